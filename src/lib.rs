@@ -1,1 +1,26 @@
-//! pumalab
+//! pumalab: the lab's planar 3-DOF RRR Puma as a library.
+//!
+//! - [`model`]: the robot file (DH table, inertias, limits);
+//! - [`kinematics`]: frames, F(q), the Jacobian, inverse kinematics,
+//!   singularity measures, and the base/display frame conversion;
+//! - [`dynamics`]: M(q), C(q, qdot) qdot, G(q), forward dynamics;
+//! - [`trajectory`]: cubic splines, minimum times, the circle;
+//! - [`control`]: the lab simulator's controllers;
+//! - [`sim`]: the fixed-step servo loop;
+//! - [`scenario`]: scenario files, built-ins and `--set` overrides;
+//! - [`ros2`] and [`record`]: ROS 2 messages and the MCAP recorder.
+//!
+//! The analysis of logs lives in the `puma-analyze` crate.
+#![deny(missing_docs)]
+
+pub mod control;
+pub mod dynamics;
+pub mod error;
+pub mod kinematics;
+pub mod model;
+pub mod ros2;
+pub mod scenario;
+pub mod sim;
+pub mod trajectory;
+
+pub use error::{Error, Result};
