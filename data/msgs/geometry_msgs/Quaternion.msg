@@ -1,0 +1,5 @@
+# geometry_msgs/msg/Quaternion as in ROS 2 Jazzy: a rotation; defaults to identity.
+float64 x 0
+float64 y 0
+float64 z 0
+float64 w 1
