@@ -9,8 +9,8 @@
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::dynamics;
-use crate::kinematics::{display_from_base, display_from_base_matrix, forward, jacobian, jacobian_dot_qd, OpVector};
+use crate::dynamics::{dynamics, gravity_of};
+use crate::kinematics::{display_from_base, display_from_base_matrix, forward_of, jacobian_dot_qd_of, jacobian_of, OpVector, PlanarChain};
 use crate::model::{JointVector, Model};
 
 /// Controller names of the lab simulator.
@@ -87,25 +87,27 @@ pub struct Reference {
 pub fn command(kind: ControllerKind, model: &Model, gains: &Gains, q: &JointVector, qd: &JointVector, r: &Reference) -> JointVector {
     let e = r.q - q;
     let edot = r.qd - qd;
+    let chain = PlanarChain::new(model, q);
+    let g = || gravity_of(model, &chain);
     match kind {
         ControllerKind::None => JointVector::zeros(),
-        ControllerKind::Float => crate::dynamics::gravity(model, q),
-        ControllerKind::Njgoto => gains.kp.component_mul(&e) + crate::dynamics::gravity(model, q),
-        ControllerKind::Jgoto => gains.kp.component_mul(&e) - gains.kv.component_mul(qd) + crate::dynamics::gravity(model, q),
-        ControllerKind::Njtrack => gains.kp.component_mul(&e) + gains.kv.component_mul(&edot) + crate::dynamics::gravity(model, q),
+        ControllerKind::Float => g(),
+        ControllerKind::Njgoto => gains.kp.component_mul(&e) + g(),
+        ControllerKind::Jgoto => gains.kp.component_mul(&e) - gains.kv.component_mul(qd) + g(),
+        ControllerKind::Njtrack => gains.kp.component_mul(&e) + gains.kv.component_mul(&edot) + g(),
         ControllerKind::Jtrack => {
             let d = dynamics(model, q, qd);
             d.mass * (r.qdd + gains.kv.component_mul(&edot) + gains.kp.component_mul(&e)) + d.coriolis + d.gravity + d.friction
         }
         ControllerKind::Nxtrack => {
-            let (j, x, xd) = display_state(model, q, qd);
+            let (j, x, xd) = display_state(&chain, qd);
             let f = -gains.kp.component_mul(&(x - r.x)) - gains.kv.component_mul(&(xd - r.xd));
-            j.transpose() * f + crate::dynamics::gravity(model, q)
+            j.transpose() * f + g()
         }
         ControllerKind::Xtrack => {
             let d = dynamics(model, q, qd);
-            let (j, x, xd) = display_state(model, q, qd);
-            let jdot_qd = display_from_base(&jacobian_dot_qd(model, q, qd));
+            let (j, x, xd) = display_state(&chain, qd);
+            let jdot_qd = display_from_base(&jacobian_dot_qd_of(model, &chain, qd));
             let f_star = r.xdd - gains.kp.component_mul(&(x - r.x)) - gains.kv.component_mul(&(xd - r.xd));
             // M qdd = J^T Lambda (f* - Jdot qd) gives Jqdd = f* - Jdot qd exactly.
             let m_inv = d.mass.try_inverse().unwrap_or_else(Matrix3::zeros);
@@ -116,9 +118,9 @@ pub fn command(kind: ControllerKind, model: &Model, gains: &Gains, q: &JointVect
 }
 
 /// Display-frame Jacobian, pose and rate at (q, qdot).
-fn display_state(model: &Model, q: &JointVector, qd: &JointVector) -> (Matrix3<f64>, OpVector, OpVector) {
-    let j = display_from_base_matrix() * jacobian(model, q);
-    (j, display_from_base(&forward(model, q)), j * qd)
+fn display_state(chain: &PlanarChain, qd: &JointVector) -> (Matrix3<f64>, OpVector, OpVector) {
+    let j = display_from_base_matrix() * jacobian_of(chain);
+    (j, display_from_base(&forward_of(chain)), j * qd)
 }
 
 /// Saturates a torque at the model's limits, N m.

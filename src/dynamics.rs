@@ -12,7 +12,7 @@
 
 use nalgebra::{Matrix2x3, Matrix3, Vector2};
 
-use crate::kinematics::{link_frames, point_velocity_product, signs};
+use crate::kinematics::PlanarChain;
 use crate::model::{JointVector, Model, N_JOINTS};
 
 /// The dynamic terms at one state.
@@ -29,26 +29,18 @@ pub struct Dynamics {
 }
 
 /// Centre-of-mass positions (base frame, m) and their Jacobians.
-fn com_jacobians(model: &Model, q_rad: &JointVector) -> ([Vector2<f64>; N_JOINTS], [Matrix2x3<f64>; N_JOINTS], [nalgebra::Isometry3<f64>; N_JOINTS + 1]) {
-    let frames = link_frames(model, q_rad);
-    let s = signs(model);
-    let mut pc = [Vector2::zeros(); N_JOINTS];
-    let mut jv = [Matrix2x3::zeros(); N_JOINTS];
-    for i in 0..N_JOINTS {
-        let x_axis = (frames[i].rotation * nalgebra::Vector3::x()).xy();
-        pc[i] = frames[i].translation.vector.xy() + x_axis * model.links[i].com;
-        for k in 0..=i {
-            let r = pc[i] - frames[k].translation.vector.xy();
-            jv[i].set_column(k, &(Vector2::new(-r.y, r.x) * s[k]));
-        }
-    }
-    (pc, jv, frames)
+fn com_jacobians(model: &Model, c: &PlanarChain) -> ([Vector2<f64>; N_JOINTS], [Matrix2x3<f64>; N_JOINTS]) {
+    let pc: [Vector2<f64>; N_JOINTS] = std::array::from_fn(|i| c.origin[i] + c.x_axis[i] * model.links[i].com);
+    let jv = std::array::from_fn(|i| c.point_jacobian(i, &pc[i]));
+    (pc, jv)
 }
 
 /// M(q), C(q, qdot) qdot, G(q) and friction at state (q, qdot).
 pub fn dynamics(model: &Model, q_rad: &JointVector, qd_radps: &JointVector) -> Dynamics {
-    let (pc, jv, frames) = com_jacobians(model, q_rad);
-    let s = signs(model);
+    let c = PlanarChain::new(model, q_rad);
+    let (_, jv) = com_jacobians(model, &c);
+    let w = c.rates(qd_radps);
+    let origin_acc = c.origin_velocity_products(model, qd_radps);
     let g = model.gravity();
     let mut mass = Matrix3::zeros();
     let mut coriolis = JointVector::zeros();
@@ -56,11 +48,13 @@ pub fn dynamics(model: &Model, q_rad: &JointVector, qd_radps: &JointVector) -> D
     for i in 0..N_JOINTS {
         let link = &model.links[i];
         // Angular-velocity Jacobian of link i: s_k for k <= i.
-        let jw = nalgebra::RowVector3::from_fn(|_, k| if k <= i { s[k] } else { 0.0 });
+        let jw = nalgebra::RowVector3::from_fn(|_, k| if k <= i { c.sign[k] } else { 0.0 });
         mass += jv[i].transpose() * jv[i] * link.mass + jw.transpose() * jw * link.inertia;
-        let a = point_velocity_product(&frames, &s, i, &pc[i], qd_radps);
-        coriolis += jv[i].transpose() * a * link.mass;
-        gravity -= jv[i].transpose() * g * link.mass;
+        // Jdot qdot of the centre of mass: centripetal about joint i on top
+        // of its joint origin's.
+        let a = origin_acc[i] - c.x_axis[i] * (link.com * w[i] * w[i]);
+        coriolis += jv[i].transpose() * (a * link.mass);
+        gravity -= jv[i].transpose() * (g * link.mass);
     }
     for i in 0..N_JOINTS {
         mass[(i, i)] += model.links[i].rotor_inertia;
@@ -71,9 +65,14 @@ pub fn dynamics(model: &Model, q_rad: &JointVector, qd_radps: &JointVector) -> D
 
 /// Gravity torques G(q) alone, N m.
 pub fn gravity(model: &Model, q_rad: &JointVector) -> JointVector {
-    let (_, jv, _) = com_jacobians(model, q_rad);
+    gravity_of(model, &PlanarChain::new(model, q_rad))
+}
+
+/// G of an already computed chain, N m.
+pub fn gravity_of(model: &Model, c: &PlanarChain) -> JointVector {
+    let (_, jv) = com_jacobians(model, c);
     let g = model.gravity();
-    (0..N_JOINTS).fold(JointVector::zeros(), |acc, i| acc - jv[i].transpose() * g * model.links[i].mass)
+    (0..N_JOINTS).fold(JointVector::zeros(), |acc, i| acc - jv[i].transpose() * (g * model.links[i].mass))
 }
 
 /// Forward dynamics qddot = M^-1 (tau - C qdot - G - B qdot), rad/s^2.
@@ -95,7 +94,7 @@ pub fn kinetic_energy(model: &Model, q_rad: &JointVector, qd_radps: &JointVector
 
 /// Potential energy -sum m_i g . p_ci, J (zero at the base frame's origin).
 pub fn potential_energy(model: &Model, q_rad: &JointVector) -> f64 {
-    let (pc, _, _) = com_jacobians(model, q_rad);
+    let (pc, _) = com_jacobians(model, &PlanarChain::new(model, q_rad));
     let g = model.gravity();
     (0..N_JOINTS).map(|i| -model.links[i].mass * g.dot(&pc[i])).sum()
 }

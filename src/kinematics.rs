@@ -70,46 +70,107 @@ fn axis_signs(model: &Model) -> ([f64; N_JOINTS], f64) {
     (out, s * model.tool.alpha.cos().signum())
 }
 
+/// The chain at one configuration, in the plane of the base frame: the
+/// orientation of each frame's x axis and each frame's origin. Index i < 3 is
+/// joint frame i+1, index 3 the tool frame E. Computed from the DH rows with
+/// 2-D rotations (alpha is 0 or pi, d is out of plane), which is what the hot
+/// loop uses; [`link_frames`] gives the same frames as 3-D transforms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanarChain {
+    /// Angle of each frame's x axis from x0, rad (unwrapped).
+    pub phi: [f64; N_JOINTS + 1],
+    /// Unit x axis of each frame, (cos phi, sin phi).
+    pub x_axis: [Vector2<f64>; N_JOINTS + 1],
+    /// Origin of each frame, m.
+    pub origin: [Vector2<f64>; N_JOINTS + 1],
+    /// Sign of each joint axis along z0.
+    pub sign: [f64; N_JOINTS],
+}
+
+impl PlanarChain {
+    /// The chain of `model` at joint angles `q_rad`.
+    pub fn new(model: &Model, q_rad: &JointVector) -> Self {
+        let (sign, s_tool) = axis_signs(model);
+        let mut phi = [0.0; N_JOINTS + 1];
+        let mut x_axis = [Vector2::zeros(); N_JOINTS + 1];
+        let mut origin = [Vector2::zeros(); N_JOINTS + 1];
+        let (mut p, mut ph, mut u) = (Vector2::zeros(), 0.0, Vector2::new(1.0, 0.0));
+        for i in 0..N_JOINTS {
+            p += u * model.dh[i].a;
+            ph += sign[i] * (q_rad[i] + model.dh[i].theta_offset);
+            let (sn, cs) = ph.sin_cos();
+            u = Vector2::new(cs, sn);
+            (phi[i], x_axis[i], origin[i]) = (ph, u, p);
+        }
+        let ph_e = ph + s_tool * model.tool.theta_offset;
+        phi[N_JOINTS] = ph_e;
+        x_axis[N_JOINTS] = Vector2::new(ph_e.cos(), ph_e.sin());
+        origin[N_JOINTS] = p + u * model.tool.a;
+        PlanarChain { phi, x_axis, origin, sign }
+    }
+
+    /// Translational Jacobian (2x3) of point `p` attached to link `link`
+    /// (0-based): column k <= link is s_k z0 x (p - o_k).
+    pub fn point_jacobian(&self, link: usize, p: &Vector2<f64>) -> nalgebra::Matrix2x3<f64> {
+        let mut j = nalgebra::Matrix2x3::zeros();
+        for k in 0..=link.min(N_JOINTS - 1) {
+            let r = p - self.origin[k];
+            j[(0, k)] = -r.y * self.sign[k];
+            j[(1, k)] = r.x * self.sign[k];
+        }
+        j
+    }
+
+    /// Angular rates of the link frames, rad/s: phidot_i = sum_{k<=i} s_k qdot_k.
+    pub fn rates(&self, qd: &JointVector) -> [f64; N_JOINTS] {
+        let mut w = [0.0; N_JOINTS];
+        let mut acc = 0.0;
+        for i in 0..N_JOINTS {
+            acc += self.sign[i] * qd[i];
+            w[i] = acc;
+        }
+        w
+    }
+
+    /// Velocity-product accelerations (Jdot qdot: the acceleration at zero
+    /// joint acceleration) of the frame origins 1..3 and E, recursively:
+    /// a_{i+1} = a_i - a_i_len phidot_i^2 x_i.
+    pub fn origin_velocity_products(&self, model: &Model, qd: &JointVector) -> [Vector2<f64>; N_JOINTS + 1] {
+        let w = self.rates(qd);
+        let mut out = [Vector2::zeros(); N_JOINTS + 1];
+        for i in 1..=N_JOINTS {
+            let len = if i < N_JOINTS { model.dh[i].a } else { model.tool.a };
+            out[i] = out[i - 1] - self.x_axis[i - 1] * (len * w[i - 1] * w[i - 1]);
+        }
+        out
+    }
+}
+
 /// Forward kinematics F(q) = (x, y, alpha) of the tool point, base frame
 /// (Eq. 1.3.1). alpha is unwrapped: the signed sum of the DH angles.
 pub fn forward(model: &Model, q_rad: &JointVector) -> OpVector {
-    let frames = link_frames(model, q_rad);
-    let p = frames[N_JOINTS].translation.vector;
-    let (s, s_tool) = axis_signs(model);
-    let alpha: f64 = (0..N_JOINTS).map(|i| s[i] * (q_rad[i] + model.dh[i].theta_offset)).sum::<f64>()
-        + s_tool * model.tool.theta_offset;
-    Vector3::new(p.x, p.y, alpha)
+    forward_of(&PlanarChain::new(model, q_rad))
 }
 
 /// Positions (base frame, m) of joint 1, 2, 3 and the tool point: the arm as
 /// a polyline, for drawing and for the singularity figures.
 pub fn joint_positions(model: &Model, q_rad: &JointVector) -> [Vector2<f64>; N_JOINTS + 1] {
-    link_frames(model, q_rad).map(|f| f.translation.vector.xy())
-}
-
-/// Translational Jacobian (2x3, base frame) of a point `p` attached to link
-/// `link` (0-based), given the link frames: column j <= link is z_j x (p - o_j).
-fn point_jacobian(frames: &[Isometry3<f64>], signs: &[f64; N_JOINTS], link: usize, p: &Vector2<f64>) -> nalgebra::Matrix2x3<f64> {
-    let mut j = nalgebra::Matrix2x3::zeros();
-    for k in 0..=link {
-        let r = p - frames[k].translation.vector.xy();
-        // z_k = s_k * z0; z0 x (rx, ry, 0) = (-ry, rx, 0).
-        j.set_column(k, &(Vector2::new(-r.y, r.x) * signs[k]));
-    }
-    j
+    PlanarChain::new(model, q_rad).origin
 }
 
 /// The analytic Jacobian dF/dq (Eq. 1.4.2), base frame: rows x, y, alpha.
 pub fn jacobian(model: &Model, q_rad: &JointVector) -> Matrix3<f64> {
-    let frames = link_frames(model, q_rad);
-    let (s, _) = axis_signs(model);
-    let p = frames[N_JOINTS].translation.vector.xy();
-    let jv = point_jacobian(&frames, &s, N_JOINTS - 1, &p);
+    jacobian_of(&PlanarChain::new(model, q_rad))
+}
+
+/// The Jacobian of an already computed chain.
+pub fn jacobian_of(c: &PlanarChain) -> Matrix3<f64> {
+    let jv = c.point_jacobian(N_JOINTS - 1, &c.origin[N_JOINTS]);
     let mut j = Matrix3::zeros();
     for k in 0..N_JOINTS {
         j[(0, k)] = jv[(0, k)];
         j[(1, k)] = jv[(1, k)];
-        j[(2, k)] = s[k];
+        j[(2, k)] = c.sign[k];
     }
     j
 }
@@ -117,36 +178,19 @@ pub fn jacobian(model: &Model, q_rad: &JointVector) -> Matrix3<f64> {
 /// Jdot(q, qdot) qdot: the tool's operational acceleration at zero joint
 /// acceleration, base frame.
 pub fn jacobian_dot_qd(model: &Model, q_rad: &JointVector, qd_radps: &JointVector) -> OpVector {
-    let frames = link_frames(model, q_rad);
-    let (s, _) = axis_signs(model);
-    let p = frames[N_JOINTS].translation.vector.xy();
-    let a = point_velocity_product(&frames, &s, N_JOINTS - 1, &p, qd_radps);
+    jacobian_dot_qd_of(model, &PlanarChain::new(model, q_rad), qd_radps)
+}
+
+/// Jdot qdot of an already computed chain.
+pub fn jacobian_dot_qd_of(model: &Model, c: &PlanarChain, qd_radps: &JointVector) -> OpVector {
+    let a = c.origin_velocity_products(model, qd_radps)[N_JOINTS];
     Vector3::new(a.x, a.y, 0.0)
 }
 
-/// Velocity-product acceleration Jdot qdot of point `p` on link `link`:
-/// d/dt [s_k perp(p - o_k)] = s_k perp(pdot - odot_k), summed with qdot_k.
-pub(crate) fn point_velocity_product(
-    frames: &[Isometry3<f64>],
-    signs: &[f64; N_JOINTS],
-    link: usize,
-    p: &Vector2<f64>,
-    qd: &JointVector,
-) -> Vector2<f64> {
-    let pdot = point_jacobian(frames, signs, link, p) * qd;
-    let mut acc = Vector2::zeros();
-    for k in 0..=link {
-        let ok = frames[k].translation.vector.xy();
-        // Joint k's origin lies on link k-1 (the base for k = 0).
-        let okdot = if k == 0 { Vector2::zeros() } else { point_jacobian(frames, signs, k - 1, &ok) * qd };
-        let r = pdot - okdot;
-        acc += Vector2::new(-r.y, r.x) * (signs[k] * qd[k]);
-    }
-    acc
-}
-
-pub(crate) fn signs(model: &Model) -> [f64; N_JOINTS] {
-    axis_signs(model).0
+/// F(q) of an already computed chain.
+pub fn forward_of(c: &PlanarChain) -> OpVector {
+    let p = c.origin[N_JOINTS];
+    Vector3::new(p.x, p.y, c.phi[N_JOINTS])
 }
 
 /// The elbow branch of an inverse-kinematics solution, named in the display
@@ -236,7 +280,7 @@ pub struct Singularity {
     pub det: f64,
     /// Numerical rank: singular values above `1e-9 * sigma_max`.
     pub rank: usize,
-    /// Yoshikawa's manipulability sqrt(det(J J^T)) = |det J|.
+    /// Yoshikawa's manipulability sqrt(det(J J^T)), which is |det J| for the square J.
     pub manipulability: f64,
     /// Condition number sigma_max / sigma_min (infinite at a singularity).
     pub condition: f64,
@@ -264,7 +308,7 @@ pub fn singularity_of(j: &Matrix3<f64>) -> Singularity {
     let rank = sv.iter().filter(|&&s| s > tol).count();
     let condition = if rank < N_JOINTS { f64::INFINITY } else { sigma_max / sigma_min };
     let det = j.determinant();
-    Singularity { det, rank, manipulability: (j * j.transpose()).determinant().max(0.0).sqrt(), condition, sigma_min, sigma_max }
+    Singularity { det, rank, manipulability: det.abs(), condition, sigma_min, sigma_max }
 }
 
 /// The operational velocity (base frame) that each joint produces alone at

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::control::{command, saturate, ControllerKind, Gains, Reference};
 use crate::dynamics::forward_dynamics;
-use crate::kinematics::{self, base_from_display, display_from_base, display_from_base_matrix, Elbow, OpVector};
+use crate::kinematics::{self, base_from_display, display_from_base, display_from_base_matrix, Elbow, OpVector, PlanarChain};
 use crate::model::{JointVector, Model};
 use crate::trajectory::{CirclePath, ViaSpline};
 
@@ -42,10 +42,10 @@ impl Trajectory {
                 let (x, xd, xdd) = path.eval(t);
                 let xb = base_from_display(&x);
                 let q = kinematics::inverse(model, &xb, *elbow).unwrap_or_default();
-                let j = kinematics::jacobian(model, &q);
-                let j_inv = j.try_inverse().unwrap_or_else(Matrix3::zeros);
+                let chain = PlanarChain::new(model, &q);
+                let j_inv = kinematics::jacobian_of(&chain).try_inverse().unwrap_or_else(Matrix3::zeros);
                 let qd = j_inv * base_from_display(&xd);
-                let qdd = j_inv * (base_from_display(&xdd) - kinematics::jacobian_dot_qd(model, &q, &qd));
+                let qdd = j_inv * (base_from_display(&xdd) - kinematics::jacobian_dot_qd_of(model, &chain, &qd));
                 Reference { q, qd, qdd, x, xd, xdd }
             }
         }
@@ -53,9 +53,10 @@ impl Trajectory {
 }
 
 fn joint_reference(model: &Model, q: JointVector, qd: JointVector, qdd: JointVector) -> Reference {
-    let j = display_from_base_matrix() * kinematics::jacobian(model, &q);
-    let x = display_from_base(&kinematics::forward(model, &q));
-    let xdd = j * qdd + display_from_base(&kinematics::jacobian_dot_qd(model, &q, &qd));
+    let chain = PlanarChain::new(model, &q);
+    let j = display_from_base_matrix() * kinematics::jacobian_of(&chain);
+    let x = display_from_base(&kinematics::forward_of(&chain));
+    let xdd = j * qdd + display_from_base(&kinematics::jacobian_dot_qd_of(model, &chain, &qd));
     Reference { q, qd, qdd, x, xd: j * qd, xdd }
 }
 
@@ -134,7 +135,8 @@ impl Simulator {
         let tau_cmd = command(self.controller, m, &self.gains, &self.q, &self.qd, &reference);
         let tau = saturate(m, &tau_cmd);
         let qdd = forward_dynamics(m, &self.q, &self.qd, &tau);
-        let jd = display_from_base_matrix() * kinematics::jacobian(m, &self.q);
+        let chain = PlanarChain::new(m, &self.q);
+        let jd = display_from_base_matrix() * kinematics::jacobian_of(&chain);
         let sample = Sample {
             t,
             q: self.q,
@@ -143,7 +145,7 @@ impl Simulator {
             tau_cmd,
             tau,
             reference,
-            x: display_from_base(&kinematics::forward(m, &self.q)),
+            x: display_from_base(&kinematics::forward_of(&chain)),
             xd: jd * self.qd,
         };
         let h = 1.0 / (self.options.servo_rate_hz * self.options.substeps.max(1) as f64);

@@ -64,6 +64,33 @@ fn frames_match_eq_1_2_18_and_alpha_matches_the_tool_axis() {
 }
 
 #[test]
+fn planar_chain_equals_the_3d_dh_frames_also_for_a_mirrored_table() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let mut mirrored = model();
+    mirrored.dh[1].alpha = -PI; // Table 2: base frame aligned with the display frame
+    for m in [model(), mirrored] {
+        for _ in 0..100 {
+            let q = random_q(&mut rng, &m);
+            let c = kinematics::PlanarChain::new(&m, &q);
+            let f = kinematics::link_frames(&m, &q);
+            for i in 0..4 {
+                assert!((c.origin[i] - f[i].translation.vector.xy()).norm() < 1e-12);
+                let x = f[i].rotation * Vector3::x();
+                assert!((c.x_axis[i] - x.xy()).norm() < 1e-12);
+            }
+            let j = jacobian(&m, &q);
+            let h = 1e-6;
+            for k in 0..3 {
+                let mut dq = JointVector::zeros();
+                dq[k] = h;
+                let col = (forward(&m, &(q + dq)) - forward(&m, &(q - dq))) / (2.0 * h);
+                assert!((col - j.column(k)).norm() < 1e-8);
+            }
+        }
+    }
+}
+
+#[test]
 fn jacobian_matches_central_differences() {
     let m = model();
     let mut rng = rand::rngs::StdRng::seed_from_u64(2);
@@ -132,7 +159,7 @@ fn singularity_measures_decide_configurations_i_to_iii() {
     let i = kinematics::singularity(&m, &Vector3::new(0.0, 0.0, -FRAC_PI_2));
     assert_eq!(i.rank, 3);
     assert!(close(i.det, -l[0] * l[1], 1e-12) && i.condition.is_finite());
-    // ii: links 1 and 2 aligned (q2 - pi/2 = -q1 ... theta2 = 0): row 2 = sin(0.1) l3 (1,1,1)
+    // ii: theta2 = q2 - pi/2 = 0 aligns links 1 and 2: row 2 = sin(0.1) l3 (1,1,1)
     // is parallel to row 3, so J is singular whatever q3 is; the report calls it "close".
     let ii = kinematics::singularity(&m, &Vector3::new(-FRAC_PI_2, FRAC_PI_2, 0.1));
     assert_eq!(ii.rank, 2, "{ii:?}");
