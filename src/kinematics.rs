@@ -46,6 +46,16 @@ fn dh_transform(row: &DhRow, theta: f64) -> Isometry3<f64> {
         * Isometry3::from_parts(Translation3::new(0.0, 0.0, row.d), rz)
 }
 
+/// The transforms of each DH row: 0T1, 1T2, 2T3 and 3TE at `q_rad`.
+pub fn link_transforms(model: &Model, q_rad: &JointVector) -> [Isometry3<f64>; N_JOINTS + 1] {
+    let mut out = [Isometry3::identity(); N_JOINTS + 1];
+    for i in 0..N_JOINTS {
+        out[i] = dh_transform(&model.dh[i], q_rad[i] + model.dh[i].theta_offset);
+    }
+    out[N_JOINTS] = dh_transform(&model.tool, model.tool.theta_offset);
+    out
+}
+
 /// The link frames 0T1, 0T2, 0T3 and 0TE at joint angles `q_rad`.
 pub fn link_frames(model: &Model, q_rad: &JointVector) -> [Isometry3<f64>; N_JOINTS + 1] {
     let mut t = Isometry3::identity();

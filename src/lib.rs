@@ -18,6 +18,7 @@ pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod model;
+pub mod record;
 pub mod ros2;
 pub mod scenario;
 pub mod sim;
