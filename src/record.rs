@@ -14,7 +14,7 @@
 //! | topic | type | content |
 //! |---|---|---|
 //! | `/joint_states` | sensor_msgs/msg/JointState | q, qdot, applied torque |
-//! | `/joint_reference` | trajectory_msgs/msg/JointTrajectory | one point: q_d, qdot_d, qddot_d, commanded torque |
+//! | `/joint_reference` | trajectory_msgs/msg/JointTrajectory | one point (time_from_start 0: it holds at the header stamp): q_d, qdot_d, qddot_d, commanded torque |
 //! | `/joint_actual` | trajectory_msgs/msg/JointTrajectory | one point: q, qdot, qddot (simulator), applied torque |
 //! | `/ee_pose`, `/ee_pose_desired` | geometry_msgs/msg/PoseStamped | (x, y, 0), yaw alpha |
 //! | `/ee_twist`, `/ee_twist_desired` | geometry_msgs/msg/TwistStamped | (xdot, ydot, 0), (0, 0, alphadot) |
@@ -360,7 +360,6 @@ impl<W: Write + Seek> Recorder<W> {
         let r = self.put(self.ch.joint_states, ns, &js);
         self.js = js;
         r?;
-        let from_start = Duration::from_nanos((ns - self.start_ns) as i64);
         for (which, q, qd, qdd, tau) in [(0, &s.reference.q, &s.reference.qd, &s.reference.qdd, &s.tau_cmd), (1, &s.q, &s.qd, &s.qdd, &s.tau)] {
             let mut m = std::mem::take(if which == 0 { &mut self.reference } else { &mut self.actual });
             m.header.stamp = stamp;
@@ -369,7 +368,6 @@ impl<W: Write + Seek> Recorder<W> {
             set(&mut p.velocities, qd);
             set(&mut p.accelerations, qdd);
             set(&mut p.effort, tau);
-            p.time_from_start = from_start;
             let ch = if which == 0 { self.ch.joint_reference } else { self.ch.joint_actual };
             let r = self.put(ch, ns, &m);
             *(if which == 0 { &mut self.reference } else { &mut self.actual }) = m;

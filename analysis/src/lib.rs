@@ -1,1 +1,6 @@
-//! x
+//! puma-analyze: inspect, decode, analyze, export and plot ROS 2 MCAP logs.
+#![deny(missing_docs)]
+
+pub mod cdr;
+pub mod figures;
+pub mod ros2msg;
