@@ -2,5 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod cdr;
+pub mod feed;
 pub mod figures;
+pub mod metrics;
 pub mod ros2msg;
