@@ -6,3 +6,4 @@ pub mod feed;
 pub mod figures;
 pub mod metrics;
 pub mod ros2msg;
+pub mod series;
