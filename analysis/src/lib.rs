@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod cdr;
+pub mod export;
 pub mod feed;
 pub mod figures;
 pub mod metrics;
