@@ -6,5 +6,6 @@ pub mod export;
 pub mod feed;
 pub mod figures;
 pub mod metrics;
+pub mod report;
 pub mod ros2msg;
 pub mod series;

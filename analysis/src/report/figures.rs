@@ -1,0 +1,406 @@
+//! The report's figures, built from logs: [`RunData`] (and each run's
+//! [`Analysis`]) in, PNG files out through the primitives of
+//! [`crate::figures`]. File names say what a figure shows; [`Rendered`]
+//! maps each to the lab report's figure numbering where it has one.
+//!
+//! Every run gets the generic set (joint angles against their references,
+//! torques with limits, velocities and accelerations with limits, and where
+//! the log has operational topics: x, y, alpha against references, the
+//! position error and the x-y path); some scenarios add their own (the via
+//! points of B1, the single-joint cubic test, proj3's timing law).
+
+use std::path::Path;
+
+use pumalab::kinematics::{self, display_from_base};
+use pumalab::model::{JointVector, Model};
+use pumalab::sim::Trajectory;
+
+use crate::figures::{
+    render_arm, render_bars, render_figure, render_scatter, render_xy, ArmDrawing, Arrow, BarChart, BarGroup, Figure, FigureError, HLine, LinePlot, Polyline,
+    ScatterPlot, ScatterPoint, Series, SeriesStyle, VLine, XyPlot, XySeries,
+};
+use crate::metrics::Analysis;
+use crate::series::RunData;
+
+/// One written figure.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Rendered {
+    /// File name, relative to the figures directory.
+    pub file: String,
+    /// What it shows.
+    pub caption: String,
+    /// The lab report's figure it reproduces, if any ("Figure 13").
+    pub report_figure: Option<String>,
+}
+
+/// The lab report's figure numbers by (scenario, figure kind).
+const REPORT_FIGURES: &[(&str, &str, &str)] = &[
+    ("config_i", "unit_rate_velocities", "Figure 2"),
+    ("config_ii", "unit_rate_velocities", "Figure 3"),
+    ("config_iii", "unit_rate_velocities", "Figure 4"),
+    ("b1_via_spline", "joint_angles", "Figure 5"),
+    ("cubic_test", "profile", "Figures 6-7"),
+    ("proj1", "joint_angles", "Figure 8"),
+    ("proj1", "torques", "Figure 9"),
+    ("proj1", "velocity_acceleration", "Figure 10"),
+    ("proj2_tuned", "operational", "Figure 11"),
+    ("proj2_tuned", "joint_angles", "Figure 12"),
+    ("proj2_tuned", "torques", "Figure 13"),
+    ("proj2_tuned", "position_error", "Figure 14"),
+    ("proj2_tuned", "xy_path", "Figure 15"),
+    ("proj2_low", "operational", "Figure 16a"),
+    ("proj2_low", "position_error", "Figure 16b"),
+    ("proj2_high", "operational", "Figure 17a"),
+    ("proj2_high", "position_error", "Figure 17b"),
+    ("proj2_low", "torques", "Figure 18a"),
+    ("proj2_high", "torques", "Figure 18b"),
+    ("proj3", "timing_law", "Figure 19"),
+    ("proj3", "xy_path", "Figure 20a"),
+    ("proj3", "torques", "Figure 20b"),
+];
+
+fn report_figure(run: &str, kind: &str) -> Option<String> {
+    REPORT_FIGURES.iter().find(|(r, k, _)| *r == run && *k == kind).map(|(_, _, f)| f.to_string())
+}
+
+type Result<T> = std::result::Result<T, FigureError>;
+
+fn series(run: &RunData, name: &str, label: &str, style: SeriesStyle, color: usize) -> Option<Series> {
+    run.signal(name).map(|s| Series::new(label, s.t.clone(), s.y.clone()).style(style).color(color))
+}
+
+fn limit_lines(label: &str, lim: Option<f64>, unit: &str) -> Vec<HLine> {
+    match lim {
+        Some(l) if l.is_finite() => vec![
+            HLine { label: format!("{label} = ±{l:.4} {unit}"), y: l },
+            HLine { label: format!("{label} = ±{l:.4} {unit}"), y: -l },
+        ],
+        _ => Vec::new(),
+    }
+}
+
+fn param_vec(run: &RunData, key: &str) -> Option<Vec<f64>> {
+    run.parameters.get(key).and_then(|v| serde_json::from_str(v).ok())
+}
+
+/// Gains as the report writes them under its figures.
+pub fn gains_caption(run: &RunData) -> String {
+    match (param_vec(run, "gains.kp"), param_vec(run, "gains.kv")) {
+        (Some(kp), Some(kv)) if kp.iter().chain(&kv).any(|g| *g != 0.0) => {
+            let f = |v: &[f64], p: &str| v.iter().enumerate().map(|(i, g)| format!("{p}{} = {g}", i + 1)).collect::<Vec<_>>().join(", ");
+            format!("{}: {} controller, {}, {}", run.name, run.parameters.get("controller").map(String::as_str).unwrap_or("?"), f(&kp, "kp"), f(&kv, "kv"))
+        }
+        _ => format!("{}: {} controller", run.name, run.parameters.get("controller").map(String::as_str).unwrap_or("unknown")),
+    }
+}
+
+struct Out<'a> {
+    dir: &'a Path,
+    run: &'a str,
+    done: Vec<Rendered>,
+}
+
+impl Out<'_> {
+    fn file(&self, kind: &str) -> (String, std::path::PathBuf) {
+        let f = format!("{}_{kind}.png", self.run);
+        let p = self.dir.join(&f);
+        (f, p)
+    }
+
+    fn figure(&mut self, kind: &str, fig: Figure, caption: String) -> Result<()> {
+        let (f, p) = self.file(kind);
+        render_figure(&fig, &p)?;
+        self.done.push(Rendered { file: f, caption, report_figure: report_figure(self.run, kind) });
+        Ok(())
+    }
+}
+
+fn joint_panels(run: &RunData, actual: &str, reference: Option<&str>, sym: &str, unit: &str, lim: Option<&[f64]>, lim_sym: &str) -> Vec<LinePlot> {
+    let mut panels = Vec::new();
+    for (j, name) in run.joints.iter().enumerate() {
+        let k = j + 1;
+        let mut s: Vec<Series> = Vec::new();
+        if let Some(r) = reference.and_then(|r| series(run, &format!("{r}{k}"), &format!("{sym}_d ({name}, reference)"), SeriesStyle::Dashed, 1)) {
+            s.push(r);
+        }
+        if let Some(a) = series(run, &format!("{actual}{k}"), &format!("{sym} ({name})"), SeriesStyle::Solid, 0) {
+            s.push(a);
+        }
+        if s.is_empty() {
+            continue;
+        }
+        panels.push(LinePlot {
+            title: format!("joint {k} ({name})"),
+            x_label: "t [s]".into(),
+            y_label: format!("{sym}{k} [{unit}]"),
+            series: s,
+            hlines: limit_lines(lim_sym, lim.and_then(|l| l.get(j).copied()), unit),
+            ..LinePlot::default()
+        });
+    }
+    panels
+}
+
+/// The generic set plus the scenario's own figures, into `dir`.
+pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Result<Vec<Rendered>> {
+    let mut out = Out { dir, run: &run.name, done: Vec::new() };
+    let gains = gains_caption(run);
+    let tau_max = param_vec(run, "limits.tau_max_nm").or_else(|| run.model.as_ref().map(|m| m.tau_max().iter().copied().collect()));
+    let qd_max = param_vec(run, "limits.qd_max_radps").or_else(|| run.model.as_ref().map(|m| m.qd_max().iter().copied().collect()));
+    let qdd_max = param_vec(run, "limits.qdd_max_radps2").or_else(|| run.model.as_ref().map(|m| m.qdd_max().iter().copied().collect()));
+
+    // Joint angles against their references (B1: with the via points).
+    let mut angles = joint_panels(run, "q", Some("q_d"), "q", "rad", None, "");
+    if let Some(Trajectory::Spline(sp)) = run.scenario.as_ref().map(|s| &s.trajectory) {
+        if sp.times.len() > 2 {
+            for (j, p) in angles.iter_mut().enumerate() {
+                p.series.push(Series::new("via points", sp.times.clone(), sp.points.iter().map(|q| q[j]).collect()).style(SeriesStyle::Markers).color(3));
+            }
+        }
+    }
+    if !angles.is_empty() {
+        out.figure("joint_angles", Figure::new(format!("{}: joint angles q and references q_d", run.name), angles), format!("Joint angles and their references. {gains}."))?;
+    }
+    let torques = joint_panels(run, "tau_cmd", None, "tau_cmd", "N m", tau_max.as_deref(), "tau_max");
+    let torques = if torques.is_empty() { joint_panels(run, "tau", None, "tau", "N m", tau_max.as_deref(), "tau_max") } else { torques };
+    if !torques.is_empty() {
+        let peaks = analysis.map(|a| {
+            a.peaks.iter().filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque).map(|p| format!("{} {:.0} %", p.joint, 100.0 * p.share)).collect::<Vec<_>>().join(", ")
+        });
+        let cap = format!("Commanded joint torques with their limits (dashed). {gains}.{}", peaks.map(|p| format!(" Peak |tau|/limit: {p}.")).unwrap_or_default());
+        out.figure("torques", Figure::new(format!("{}: commanded torques and limits", run.name), torques), cap)?;
+    }
+    let mut va = Vec::new();
+    for (sym, actual, reference, lim, unit, lsym) in [("qdot", "qd", "qd_d", &qd_max, "rad/s", "qd_max"), ("qddot", "qdd", "qdd_d", &qdd_max, "rad/s^2", "qdd_max")] {
+        let mut s = Vec::new();
+        for (j, name) in run.joints.iter().enumerate() {
+            let k = j + 1;
+            s.extend(series(run, &format!("{actual}{k}"), &format!("{sym}{k} ({name})"), SeriesStyle::Solid, j));
+            s.extend(series(run, &format!("{reference}{k}"), &format!("{sym}{k}_d"), SeriesStyle::Dashed, j));
+        }
+        if s.is_empty() {
+            continue;
+        }
+        let same = lim.as_ref().filter(|l| l.windows(2).all(|w| (w[0] - w[1]).abs() < 1e-12)).and_then(|l| l.first().copied());
+        va.push(LinePlot { title: format!("joint {sym}"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, same, unit), ..LinePlot::default() });
+    }
+    if !va.is_empty() {
+        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual, dashed: reference) with the limits. {gains}."))?;
+    }
+
+    // Operational space.
+    let axes = [("x", "x", "m"), ("y", "y", "m"), ("alpha", "alpha", "rad")];
+    let op: Vec<LinePlot> = axes
+        .iter()
+        .filter_map(|(k, sym, unit)| {
+            let a = series(run, k, sym, SeriesStyle::Solid, 0)?;
+            let mut s = Vec::new();
+            s.extend(series(run, &format!("{k}_d"), &format!("{sym}_d"), SeriesStyle::Dashed, 1));
+            s.push(a);
+            Some(LinePlot { title: format!("{sym} and {sym}_d"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, ..LinePlot::default() })
+        })
+        .collect();
+    if !op.is_empty() {
+        out.figure("operational", Figure::new(format!("{}: tool pose against its reference (display frame)", run.name), op), format!("Desired and reached tool pose x, y, alpha in the display frame (y up). {gains}."))?;
+    }
+    let errs: Vec<LinePlot> = axes
+        .iter()
+        .filter_map(|(k, sym, unit)| {
+            let s = series(run, &format!("e_{k}"), &format!("e_{sym} = {sym}_d - {sym}"), SeriesStyle::Solid, 2)?;
+            Some(LinePlot { title: format!("e_{sym}"), x_label: "t [s]".into(), y_label: format!("e_{sym} [{unit}]"), series: vec![s], ..LinePlot::default() })
+        })
+        .collect();
+    if !errs.is_empty() {
+        let rms = analysis.map(|a| a.tracking.operational.iter().map(|o| format!("{} {:.3e}", o.axis, o.stats.rms)).collect::<Vec<_>>().join(", ")).unwrap_or_default();
+        out.figure("position_error", Figure::new(format!("{}: operational tracking error", run.name), errs), format!("Tracking error e = x_d - x per axis. RMS: {rms}. {gains}."))?;
+    }
+    if let Some((x, y)) = &run.path {
+        let mut series = Vec::new();
+        if let Some((xd, yd)) = &run.path_desired {
+            series.push(XySeries { label: "desired path".into(), x: xd.clone(), y: yd.clone(), style: SeriesStyle::Dashed, color: Some(1) });
+        }
+        series.push(XySeries { label: "tool path".into(), x: x.clone(), y: y.clone(), style: SeriesStyle::Solid, color: Some(0) });
+        let plot = XyPlot { title: format!("{}: tool path in the x-y plane (display frame)", run.name), x_label: "x [m]".into(), y_label: "y [m]".into(), series, caption: Some(gains.clone()), ..XyPlot::default() };
+        let (f, p) = out.file("xy_path");
+        render_xy(&plot, &p)?;
+        out.done.push(Rendered { file: f, caption: format!("The tool's path against the desired one. {gains}."), report_figure: report_figure(&run.name, "xy_path") });
+    }
+
+    // Scenario-specific figures.
+    if run.name == "cubic_test" {
+        cubic_profile(run, &mut out, qd_max.as_deref(), qdd_max.as_deref())?;
+    }
+    if let (Some(circle), Some(s)) = (circle_of(run), run.signal("x_d")) {
+        timing_law(run, &mut out, circle, s.t.len())?;
+    }
+    Ok(out.done)
+}
+
+/// The moving joint of a single-joint test: the one whose reference spans most.
+fn moving_joint(run: &RunData) -> Option<usize> {
+    (1..=run.joints.len())
+        .filter_map(|k| run.signal(&format!("q_d{k}")).map(|s| (k, s.y.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b)) - s.y.iter().fold(f64::INFINITY, |a, b| a.min(*b)))))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
+}
+
+fn cubic_profile(run: &RunData, out: &mut Out, qd_max: Option<&[f64]>, qdd_max: Option<&[f64]>) -> Result<()> {
+    let Some(k) = moving_joint(run) else { return Ok(()) };
+    let name = run.joints.get(k - 1).cloned().unwrap_or_default();
+    let mut panels = Vec::new();
+    for (sym, r, a, unit, lim, lsym) in [("q", "q_d", "q", "rad", None, ""), ("qdot", "qd_d", "qd", "rad/s", qd_max, "qd_max"), ("qddot", "qdd_d", "qdd", "rad/s^2", qdd_max, "qdd_max")] {
+        let mut s = Vec::new();
+        s.extend(series(run, &format!("{r}{k}"), &format!("{sym}_test (reference)"), SeriesStyle::Dashed, 1));
+        s.extend(series(run, &format!("{a}{k}"), &format!("{sym} (actual)"), SeriesStyle::Solid, 0));
+        panels.push(LinePlot { title: format!("{sym}(t) of joint {k} ({name})"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, lim.and_then(|l| l.get(k - 1).copied()), unit), ..LinePlot::default() });
+    }
+    let tf = run.parameters.get("tf.tf_s").cloned().unwrap_or_default();
+    out.figure("profile", Figure::new(format!("{}: rest-to-rest cubic of joint {k}, t_f = {tf} s", run.name), panels), format!("The rest-to-rest cubic: position, velocity with qd_max, acceleration with qdd_max; t_f = {tf} s from both bounds."))
+}
+
+fn circle_of(run: &RunData) -> Option<([f64; 2], f64)> {
+    let c: Vec<f64> = param_vec(run, "circle.centre_m")?;
+    let r: f64 = run.parameters.get("circle.radius_m")?.parse().ok()?;
+    (c.len() == 2).then_some(([c[0], c[1]], r))
+}
+
+/// beta(t) and betadot(t) recovered from the desired pose and twist.
+fn timing_law(run: &RunData, out: &mut Out, (c, r): ([f64; 2], f64), _n: usize) -> Result<()> {
+    let (Some(xd), Some(yd)) = (run.signal("x_d"), run.signal("y_d")) else { return Ok(()) };
+    if xd.t.len() != yd.t.len() {
+        return Ok(());
+    }
+    let mut beta = Vec::with_capacity(xd.t.len());
+    let mut prev: Option<f64> = None;
+    for (x, y) in xd.y.iter().zip(&yd.y) {
+        let mut b = (y - c[1]).atan2(x - c[0]);
+        if let Some(p) = prev {
+            b = p + (b - p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        }
+        prev = Some(b);
+        beta.push(b);
+    }
+    let mut panels = vec![LinePlot { title: "beta(t)".into(), x_label: "t [s]".into(), y_label: "beta [rad]".into(), series: vec![Series::new("beta (from x_d, y_d)", xd.t.clone(), beta)], ..LinePlot::default() }];
+    if let (Some(vx), Some(vy)) = (run.signal("xd_d"), run.signal("yd_d")) {
+        if vx.t.len() == vy.t.len() {
+            let bd = vx.y.iter().zip(&vy.y).map(|(a, b)| (a * a + b * b).sqrt() / r).collect();
+            panels.push(LinePlot { title: "betadot(t)".into(), x_label: "t [s]".into(), y_label: "betadot [rad/s]".into(), series: vec![Series::new("betadot = |xdot_d| / r", vx.t.clone(), bd).color(1)], ..LinePlot::default() });
+        }
+    }
+    let tb: Option<f64> = run.parameters.get("tf.tb_s").and_then(|v| v.parse().ok());
+    let tf: Option<f64> = run.parameters.get("tf.tf_s").and_then(|v| v.parse().ok());
+    for p in &mut panels {
+        if let (Some(tb), Some(tf)) = (tb, tf) {
+            p.vlines = vec![VLine { label: format!("t_b = {tb:.3} s"), x: tb }, VLine { label: format!("t_f - t_b = {:.3} s", tf - tb), x: tf - tb }];
+        }
+    }
+    let cap = match (tb, tf) {
+        (Some(tb), Some(tf)) => format!("The timing law along the circle: t_b = {tb:.3} s, t_f = {tf:.3} s."),
+        _ => "The timing law along the circle (constant rate).".into(),
+    };
+    out.figure("timing_law", Figure::new(format!("{}: timing law beta(t), betadot(t)", run.name), panels), cap)
+}
+
+/// Figures 2-4: the arm at configurations i-iii of Section 1.5 with the
+/// tool velocity each joint produces at unit rate, and the singularity
+/// measures in the caption (display frame).
+pub fn configuration_figures(model: &Model, dir: &Path) -> Result<Vec<Rendered>> {
+    use std::f64::consts::FRAC_PI_2;
+    let configs = [("config_i", "i", JointVector::new(0.0, 0.0, -FRAC_PI_2)), ("config_ii", "ii", JointVector::new(-FRAC_PI_2, FRAC_PI_2, 0.1)), ("config_iii", "iii", JointVector::new(-FRAC_PI_2, FRAC_PI_2, 0.0))];
+    let mut done = Vec::new();
+    for (stem, roman, q) in configs {
+        let pts = kinematics::joint_positions(model, &q).map(|p| display_from_base(&nalgebra::Vector3::new(p.x, p.y, 0.0)));
+        let tool = pts[3];
+        let v = kinematics::unit_rate_velocities(model, &q).map(|c| display_from_base(&c));
+        let s = kinematics::singularity(model, &q);
+        let arrows = (0..3).map(|j| Arrow { from: [tool.x, tool.y], vec: [v[j].x * 0.5, v[j].y * 0.5], label: format!("J e{} (qdot{} = 1 rad/s): ({:.3}, {:.3}) m/s, alphadot {:.0}", j + 1, j + 1, v[j].x, v[j].y, v[j].z), color: Some(j) }).collect();
+        let verdict = if s.rank < 3 { "singular (rank 2)" } else { "regular (rank 3)" };
+        let caption = vec![
+            format!("q = ({:.4}, {:.4}, {:.4}) rad: {verdict}", q[0], q[1], q[2]),
+            format!("det J = {:.3e}, manipulability = {:.3e}, sigma_min = {:.3e}, condition = {}", s.det, s.manipulability, s.sigma_min, if s.condition.is_finite() { format!("{:.1}", s.condition) } else { "inf".into() }),
+            "arrows: tool velocity per joint at unit rate, drawn at 0.5 s".into(),
+        ];
+        let drawing = ArmDrawing {
+            title: format!("Configuration {roman}: tool velocity of each joint at unit rate (display frame)"),
+            x_label: "x [m]".into(),
+            y_label: "y [m]".into(),
+            links: pts.iter().map(|p| [p.x, p.y]).collect(),
+            arrows,
+            caption: caption.clone(),
+            ..ArmDrawing::default()
+        };
+        let f = format!("{stem}_unit_rate_velocities.png");
+        render_arm(&drawing, &dir.join(&f))?;
+        done.push(Rendered { file: f, caption: caption.join("; "), report_figure: report_figure(stem, "unit_rate_velocities") });
+    }
+    Ok(done)
+}
+
+/// t_f of each method side by side for one run's moves (the report lacks it).
+pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<Rendered>> {
+    let rows: Vec<_> = a.tf.iter().filter(|r| r.move_index == 0).collect();
+    if rows.is_empty() {
+        return Ok(None);
+    }
+    let cats: Vec<String> = rows.iter().map(|r| r.joint.clone()).collect();
+    let g = |label: &str, f: &dyn Fn(&crate::metrics::moves::TfRow) -> f64, c: usize| BarGroup { label: label.into(), values: rows.iter().map(|r| f(r)).collect(), color: Some(c) };
+    let chart = BarChart {
+        title: format!("{name}: minimum execution time t_f by method, per joint"),
+        x_label: "joint".into(),
+        y_label: "t_f [s]".into(),
+        categories: cats,
+        groups: vec![
+            g("cubic, velocity bound 1.5|dq|/qd_max", &|r| r.tf_vel, 0),
+            g("cubic, acceleration bound sqrt(6|dq|/qdd_max)", &|r| r.tf_acc, 1),
+            g("trapezoid (LSPB)", &|r| r.tf_trapezoid, 2),
+            g("jerk-limited (Ruckig)", &|r| r.tf_jerk_limited.unwrap_or(f64::NAN), 3),
+            g("recorded", &|r| r.tf_recorded, 4),
+        ],
+        caption: Some(format!("Binding: joint {} ({}), t_f,min = {:.3} s; recorded {:.3} s.", rows.iter().find(|r| r.binding_joint).map(|r| r.joint.as_str()).unwrap_or("?"), rows.iter().find(|r| r.binding_joint).map(|r| r.binding.to_string()).unwrap_or_default(), rows[0].tf_min, rows[0].tf_recorded)),
+        ..BarChart::default()
+    };
+    let f = format!("{name}_tf_methods.png");
+    render_bars(&chart, &dir.join(&f))?;
+    Ok(Some(Rendered { file: f, caption: "t_f per joint by method: the cubic's velocity and acceleration bounds, the trapezoid, the jerk-limited profile, and the recorded move.".into(), report_figure: None }))
+}
+
+/// RMS position error against peak |torque|/limit for a set of runs.
+pub fn tradeoff_figure(file_stem: &str, title: &str, runs: &[(String, &Analysis)], dir: &Path) -> Result<Option<Rendered>> {
+    let pts: Vec<ScatterPoint> = runs
+        .iter()
+        .filter_map(|(name, a)| {
+            let ex = a.tracking.operational.iter().find(|o| o.axis == "x")?.stats.rms;
+            let ey = a.tracking.operational.iter().find(|o| o.axis == "y")?.stats.rms;
+            let share = a.peaks.iter().filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque).map(|p| p.share).fold(0.0, f64::max);
+            let violates = a.violations.iter().any(|v| v.kind == crate::metrics::limits::LimitKind::Torque);
+            Some(ScatterPoint { x: share, y: (ex * ex + ey * ey).sqrt(), label: name.clone(), highlighted: !violates })
+        })
+        .collect();
+    if pts.len() < 2 {
+        return Ok(None);
+    }
+    let mut sorted: Vec<_> = pts.iter().map(|p| (p.x, p.y)).collect();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for (x, y) in sorted {
+        if y < best {
+            best = y;
+            front.push((x, y));
+        }
+    }
+    let plot = ScatterPlot {
+        title: title.into(),
+        x_label: "peak |commanded torque| / limit (max over joints) [-]".into(),
+        y_label: "RMS position error sqrt(rms_x^2 + rms_y^2) [m]".into(),
+        points: pts,
+        front: Some(Polyline { label: "Pareto front".into(), points: front }),
+        highlighted_label: "within torque limits".into(),
+        other_label: "violates a torque limit".into(),
+        caption: Some("Each point is one run; lower and further left is better.".into()),
+        ..ScatterPlot::default()
+    };
+    let f = format!("{file_stem}.png");
+    render_scatter(&plot, &dir.join(&f))?;
+    Ok(Some(Rendered { file: f, caption: "RMS tracking error against peak torque share per gain set; greyed points violate a torque limit.".into(), report_figure: None }))
+}
