@@ -1,0 +1,193 @@
+//! Arm drawings ([`ArmDrawing`], [`render_arm`]): a planar arm as thick
+//! links with joint circles on a hatched base, and arrows such as the tool
+//! velocity each joint produces at unit rate, on equal scales.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::draw;
+use super::layout::Chart;
+use super::legend::{LegendEntry, Swatch};
+use super::output::{render_png, Canvas, DrawResult};
+use super::style::{color, finite_bounds, Sizes, INK};
+use super::xy::{equal_aspect_chart, Frame};
+use super::{FigureError, Result, DEFAULT_HEIGHT, DEFAULT_WIDTH};
+
+/// An arrow in data units: from `from` along `vec`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Arrow {
+    /// Tail position, in m (display frame, y up).
+    pub from: [f64; 2],
+    /// Arrow vector, drawn in the same units as positions.
+    pub vec: [f64; 2],
+    /// Legend label.
+    pub label: String,
+    /// Index into [`PALETTE`](super::PALETTE); `None` uses the arrow's position.
+    pub color: Option<usize>,
+}
+
+/// A planar arm: links as thick segments, joints as circles, and arrows
+/// (e.g. the end-effector velocity each joint produces at unit rate).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmDrawing {
+    /// Figure title.
+    pub title: String,
+    /// x axis label with unit, e.g. `"x [m]"`.
+    pub x_label: String,
+    /// y axis label with unit, e.g. `"y [m]"`.
+    pub y_label: String,
+    /// Joint positions from the base to the tool, in m (display frame, y up).
+    pub links: Vec<[f64; 2]>,
+    /// Arrows, listed in the legend.
+    pub arrows: Vec<Arrow>,
+    /// Lines of text written under the drawing.
+    pub caption: Vec<String>,
+    /// Width in pixels (default 1600).
+    pub width: u32,
+    /// Height in pixels (default 1000).
+    pub height: u32,
+}
+
+impl Default for ArmDrawing {
+    fn default() -> Self {
+        ArmDrawing {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            links: Vec::new(),
+            arrows: Vec::new(),
+            caption: Vec::new(),
+            width: DEFAULT_WIDTH,
+            height: DEFAULT_HEIGHT,
+        }
+    }
+}
+
+/// Link colour of arm drawings.
+const LINK: RGBColor = RGBColor(95, 105, 120);
+
+/// Renders `arm` to a PNG at `path` (atomically).
+pub fn render_arm(arm: &ArmDrawing, path: &Path) -> Result<()> {
+    if arm.links.is_empty() {
+        return Err(FigureError::Empty {
+            path: path.to_path_buf(),
+            reason: format!("arm drawing {:?} has no joint positions", arm.title),
+        });
+    }
+    render_png(path, arm.width, arm.height, |root| {
+        let sizes = Sizes::new(arm.width, arm.height);
+        let width = sizes.px(4.0);
+        let entries: Vec<LegendEntry> = arm
+            .arrows
+            .iter()
+            .enumerate()
+            .map(|(i, a)| LegendEntry {
+                label: a.label.clone(),
+                swatch: Swatch::Arrow {
+                    color: color(a.color.unwrap_or(i)),
+                    width,
+                },
+            })
+            .collect();
+        let pts = arm.links.iter().copied().chain(
+            arm.arrows
+                .iter()
+                .flat_map(|a| [a.from, [a.from[0] + a.vec[0], a.from[1] + a.vec[1]]]),
+        );
+        let pts: Vec<[f64; 2]> = pts
+            .filter(|p| p[0].is_finite() && p[1].is_finite())
+            .collect();
+        let xb = finite_bounds(pts.iter().map(|p| p[0]));
+        let yb = finite_bounds(pts.iter().map(|p| p[1]));
+        let labels = (arm.x_label.as_str(), arm.y_label.as_str());
+        let frame = Frame {
+            title: &arm.title,
+            labels,
+            caption: &arm.caption,
+            entries: &entries,
+            pad_px: sizes.px(60),
+        };
+        equal_aspect_chart(root, &frame, (xb, yb), &sizes, |area, chart| {
+            draw_arm(area, chart, arm, &sizes)
+        })
+    })
+}
+
+fn draw_arm(
+    area: &Canvas<'_>,
+    chart: &mut Chart<'_, '_>,
+    arm: &ArmDrawing,
+    sizes: &Sizes,
+) -> DrawResult {
+    let joints: Vec<(f64, f64)> = arm
+        .links
+        .iter()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .map(|p| draw::clamp_in(chart, (p[0], p[1])))
+        .collect();
+    let Some(&base) = joints.first() else {
+        return Ok(());
+    };
+    // Base: a triangle under the first joint on a hatched ground line.
+    let (b, g) = (sizes.px(26.0) as i32, sizes.px(38.0) as i32);
+    let h = (b as f64 * 1.2) as i32;
+    let tri = Polygon::new(vec![(0, 0), (-b, h), (b, h)], LINK.mix(0.35).filled());
+    chart
+        .plotting_area()
+        .draw(&(EmptyElement::at(base) + tri))?;
+    let ground = PathElement::new(vec![(-g, h), (g, h)], LINK.stroke_width(sizes.px(3.0)));
+    chart
+        .plotting_area()
+        .draw(&(EmptyElement::at(base) + ground))?;
+    for k in 0..6 {
+        let x = -g + k * (2 * g) / 5;
+        let hatch = PathElement::new(
+            vec![(x, h), (x - b / 2, h + b / 2)],
+            LINK.stroke_width(sizes.px(2.0)),
+        );
+        chart
+            .plotting_area()
+            .draw(&(EmptyElement::at(base) + hatch))?;
+    }
+    chart.draw_series(LineSeries::new(
+        joints.clone(),
+        LINK.stroke_width(sizes.px(14.0)),
+    ))?;
+    let r = sizes.px(11.0);
+    let n = joints.len();
+    for (i, &j) in joints.iter().enumerate() {
+        if i + 1 == n && n > 1 {
+            chart.draw_series(std::iter::once(Circle::new(j, sizes.px(8.0), INK.filled())))?;
+        } else {
+            chart.draw_series(std::iter::once(Circle::new(j, r, WHITE.filled())))?;
+            chart.draw_series(std::iter::once(Circle::new(
+                j,
+                r,
+                INK.stroke_width(sizes.px(3.0)),
+            )))?;
+        }
+    }
+    let head = f64::from(sizes.px(22.0));
+    for (i, a) in arm.arrows.iter().enumerate() {
+        let tip = (a.from[0] + a.vec[0], a.from[1] + a.vec[1]);
+        if ![a.from[0], a.from[1], tip.0, tip.1]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            continue;
+        }
+        let c = color(a.color.unwrap_or(i));
+        let p0 = draw::to_px(area, chart, (a.from[0], a.from[1]));
+        let p1 = draw::to_px(area, chart, tip);
+        if !draw::arrow(area, p0, p1, c, sizes.px(4.0), head)? {
+            // A zero arrow (singular direction): a ring at its tail.
+            area.draw(&Circle::new(
+                p0,
+                sizes.px(9.0),
+                c.stroke_width(sizes.px(3.0)),
+            ))?;
+        }
+    }
+    Ok(())
+}

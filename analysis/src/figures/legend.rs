@@ -1,0 +1,155 @@
+//! Legends, drawn in a column to the right of the plot so they never cover
+//! data: one row per series (or limit, arrow, bar group) with a swatch in
+//! the style it is drawn in.
+
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::HPos;
+
+use super::layout::{fit, text_at, text_size};
+use super::output::{Canvas, DrawResult};
+use super::style::{font, Sizes, AXIS, MUTED};
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Swatch {
+    /// A line segment; `dash` is (on, off) in pixels.
+    Line {
+        color: RGBColor,
+        width: u32,
+        dash: Option<(u32, u32)>,
+    },
+    /// A filled circle.
+    Marker { color: RGBColor, radius: u32 },
+    /// A short arrow.
+    Arrow { color: RGBColor, width: u32 },
+    /// A filled box (bars).
+    Block { color: RGBColor },
+}
+
+/// One row of a legend.
+#[derive(Clone, Debug)]
+pub(crate) struct LegendEntry {
+    pub label: String,
+    pub swatch: Swatch,
+}
+
+/// Adds `entry` unless an entry with the same label is already there.
+pub(crate) fn push_unique(entries: &mut Vec<LegendEntry>, entry: LegendEntry) {
+    if !entries.iter().any(|e| e.label == entry.label) {
+        entries.push(entry);
+    }
+}
+
+/// Width of the legend column for `entries`, at most `max_w` (0 if none).
+pub(crate) fn legend_width(
+    area: &Canvas<'_>,
+    entries: &[LegendEntry],
+    sizes: &Sizes,
+    max_w: u32,
+) -> u32 {
+    let style = font(sizes.legend, false);
+    let text_w = entries
+        .iter()
+        .map(|e| text_size(area, &e.label, &style).0)
+        .max();
+    match text_w {
+        None => 0,
+        // Mirrors draw_legend: gap, pad, swatch, pad, text, pad, frame.
+        Some(tw) => (tw + sizes.px(14) + 3 * sizes.px(12) + sizes.px(48) + 6).min(max_w),
+    }
+}
+
+/// Draws the legend box at the top of the legend column `area`, starting
+/// `top` pixels down. Rows that do not fit become a "+ n more" row.
+pub(crate) fn draw_legend(
+    area: &Canvas<'_>,
+    entries: &[LegendEntry],
+    sizes: &Sizes,
+    top: i32,
+) -> DrawResult {
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let (w, h) = area.dim_in_pixel();
+    let style = font(sizes.legend, false);
+    let (gap, pad, sw) = (
+        sizes.px(14) as i32,
+        sizes.px(12) as i32,
+        sizes.px(48) as i32,
+    );
+    let row = (sizes.legend * 1.6).round() as i32;
+    let fits = ((h as i32 - top - 2 * pad) / row).max(1) as usize;
+    let shown = if entries.len() > fits {
+        fits - 1
+    } else {
+        entries.len()
+    };
+    let rows = if entries.len() > fits { fits } else { shown };
+    let (x0, x1) = (gap, w as i32 - 2);
+    let (y0, y1) = (top, top + rows as i32 * row + 2 * pad);
+    area.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.filled()))?;
+    area.draw(&Rectangle::new(
+        [(x0, y0), (x1, y1)],
+        AXIS.mix(0.5).stroke_width(1),
+    ))?;
+    let text_x = x0 + 2 * pad + sw;
+    let text_w = (x1 - pad - text_x).max(0) as u32;
+    for (i, e) in entries.iter().take(shown).enumerate() {
+        let cy = y0 + pad + i as i32 * row + row / 2;
+        draw_swatch(area, &e.swatch, (x0 + pad, cy), sw, sizes)?;
+        let label = fit(area, &e.label, &style, text_w);
+        text_at(area, &label, &style, (text_x, cy), HPos::Left)?;
+    }
+    if shown < entries.len() {
+        let cy = y0 + pad + shown as i32 * row + row / 2;
+        let more = format!("+ {} more", entries.len() - shown);
+        text_at(area, &more, &style.color(&MUTED), (text_x, cy), HPos::Left)?;
+    }
+    Ok(())
+}
+
+/// Draws one swatch `sw` pixels wide with its left end at `(x, cy)`.
+fn draw_swatch(
+    area: &Canvas<'_>,
+    s: &Swatch,
+    (x, cy): (i32, i32),
+    sw: i32,
+    sizes: &Sizes,
+) -> DrawResult {
+    match *s {
+        Swatch::Line { color, width, dash } => {
+            let style = color.stroke_width(width);
+            let pts = vec![(x, cy), (x + sw, cy)];
+            match dash {
+                Some((on, off)) => area.draw(&DashedPathElement::new(pts, on, off, style))?,
+                None => area.draw(&PathElement::new(pts, style))?,
+            }
+        }
+        Swatch::Marker { color, radius } => {
+            area.draw(&Circle::new((x + sw / 2, cy), radius, color.filled()))?;
+        }
+        Swatch::Arrow { color, width } => {
+            let head = sizes.px(14) as i32;
+            let tip = x + sw;
+            area.draw(&PathElement::new(
+                vec![(x, cy), (tip - head / 2, cy)],
+                color.stroke_width(width),
+            ))?;
+            let poly = vec![
+                (tip, cy),
+                (tip - head, cy - head / 2),
+                (tip - head, cy + head / 2),
+            ];
+            area.draw(&Polygon::new(poly, color.filled()))?;
+        }
+        Swatch::Block { color } => {
+            let hh = sizes.px(9) as i32;
+            area.draw(&Rectangle::new(
+                [(x + sw / 4, cy - hh), (x + 3 * sw / 4, cy + hh)],
+                color.filled(),
+            ))?;
+        }
+    }
+    Ok(())
+}
