@@ -124,7 +124,26 @@ fn flatten(prefix: &str, v: &Value, names: Option<&[String]>, out: &mut Vec<(Str
     }
 }
 
+fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, Cell)>) {
+    let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+    match v {
+        serde_json::Value::Null => {}
+        serde_json::Value::Bool(b) => out.push((prefix.to_string(), Cell::B(*b))),
+        serde_json::Value::Number(n) => out.push((prefix.to_string(), if let Some(u) = n.as_u64() { Cell::U(u) } else if let Some(i) = n.as_i64() { Cell::I(i) } else { Cell::F(n.as_f64().unwrap_or(f64::NAN)) })),
+        serde_json::Value::String(s) => out.push((prefix.to_string(), Cell::S(s.clone()))),
+        serde_json::Value::Array(a) => a.iter().enumerate().for_each(|(i, x)| flatten_json(&key(&i.to_string()), x, out)),
+        serde_json::Value::Object(o) => o.iter().for_each(|(k, x)| flatten_json(&key(k), x, out)),
+    }
+}
+
 impl TableBuilder {
+    /// Adds one JSON-encoded message as a row.
+    pub fn push_json(&mut self, log_time_ns: u64, t_s: f64, message: &serde_json::Value) {
+        let mut row = vec![("log_time_ns".to_string(), Cell::U(log_time_ns)), ("t_s".to_string(), Cell::F(t_s))];
+        flatten_json("", message, &mut row);
+        self.push_row(row);
+    }
+
     /// An empty table.
     pub fn new() -> Self {
         Self::default()
@@ -142,6 +161,10 @@ impl TableBuilder {
         row.push(("log_time_ns".into(), Cell::U(log_time_ns)));
         row.push(("t_s".into(), Cell::F(t_s)));
         flatten("", message, None, &mut row);
+        self.push_row(row);
+    }
+
+    fn push_row(&mut self, mut row: Vec<(String, Cell)>) {
         let n = self.rows;
         for (k, cell) in row.drain(..) {
             let col = self.cols.entry(k.clone()).or_insert_with(|| {
@@ -177,6 +200,11 @@ impl TableBuilder {
         self.row = row;
     }
 
+    /// The rows so far as a DataFrame; the builder starts over empty.
+    pub fn take_frame(&mut self) -> PolarsResult<DataFrame> {
+        std::mem::take(self).into_frame()
+    }
+
     /// The table as a polars DataFrame, columns in first-seen order.
     pub fn into_frame(mut self) -> PolarsResult<DataFrame> {
         let mut columns = Vec::with_capacity(self.order.len());
@@ -193,6 +221,106 @@ impl TableBuilder {
             columns.push(s.into());
         }
         DataFrame::new(self.rows, columns)
+    }
+}
+
+enum Batched {
+    Parquet(polars_io::parquet::write::BatchedWriter<std::fs::File>),
+    Csv(polars_io::csv::write::BatchedWriter<std::fs::File>),
+}
+
+/// Rows per batch written.
+pub const BATCH_ROWS: usize = 65_536;
+
+/// Streams one topic's rows into a Parquet or CSV file in batches of
+/// [`BATCH_ROWS`], so memory stays bounded. The first batch fixes the
+/// columns; columns first seen later are dropped (and counted).
+pub struct TopicWriter {
+    path: std::path::PathBuf,
+    tmp: tempfile::NamedTempFile,
+    format: Format,
+    /// The row builder: push rows into it, then call [`TopicWriter::maybe_flush`].
+    pub table: TableBuilder,
+    writer: Option<(Batched, Schema)>,
+    /// Columns seen after the first batch and not written.
+    pub dropped: std::collections::BTreeSet<String>,
+    /// Rows written.
+    pub rows: u64,
+}
+
+impl TopicWriter {
+    /// A writer of `path` (through a temporary file beside it).
+    pub fn create(path: &Path, format: Format) -> anyhow::Result<Self> {
+        use anyhow::Context as _;
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let tmp = tempfile::Builder::new().prefix(".export.").suffix(".partial").tempfile_in(dir).with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+        Ok(TopicWriter { path: path.to_path_buf(), tmp, format, table: TableBuilder::new(), writer: None, dropped: Default::default(), rows: 0 })
+    }
+
+    /// Writes a batch when enough rows are buffered.
+    pub fn maybe_flush(&mut self) -> anyhow::Result<()> {
+        if self.table.rows() >= BATCH_ROWS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> anyhow::Result<()> {
+        use anyhow::Context as _;
+        if self.table.rows() == 0 {
+            return Ok(());
+        }
+        let df = self.table.take_frame()?;
+        let what = || format!("writing {}", self.path.display());
+        if self.writer.is_none() {
+            let schema = df.schema().as_ref().clone();
+            let file = self.tmp.as_file().try_clone().with_context(what)?;
+            let w = match self.format {
+                Format::Parquet => Batched::Parquet(ParquetWriter::new(file).with_compression(ParquetCompression::Zstd(None)).batched(&schema).map_err(anyhow::Error::from).with_context(what)?),
+                Format::Csv => Batched::Csv(CsvWriter::new(file).include_header(true).batched(&schema).map_err(anyhow::Error::from).with_context(what)?),
+            };
+            self.writer = Some((w, schema));
+        }
+        let Some((w, schema)) = &mut self.writer else { return Ok(()) };
+        let height = df.height();
+        for name in df.get_column_names() {
+            if schema.get(name.as_str()).is_none() {
+                self.dropped.insert(name.to_string());
+            }
+        }
+        let mut cols = Vec::with_capacity(schema.len());
+        for (name, dtype) in schema.iter() {
+            let c = match df.column(name.as_str()) {
+                Ok(c) => c.cast(dtype).unwrap_or_else(|_| Column::full_null(name.clone(), height, dtype)),
+                Err(_) => Column::full_null(name.clone(), height, dtype),
+            };
+            cols.push(c);
+        }
+        let aligned = DataFrame::new(height, cols)?;
+        match w {
+            Batched::Parquet(p) => p.write_batch(&aligned).map_err(anyhow::Error::from).with_context(what)?,
+            Batched::Csv(c) => c.write_batch(&aligned).map_err(anyhow::Error::from).with_context(what)?,
+        }
+        self.rows += height as u64;
+        Ok(())
+    }
+
+    /// Writes what is left and renames the file into place.
+    pub fn finish(mut self) -> anyhow::Result<u64> {
+        use anyhow::Context as _;
+        self.flush()?;
+        let what = || format!("writing {}", self.path.display());
+        match &mut self.writer {
+            Some((Batched::Parquet(p), _)) => {
+                p.finish().map_err(anyhow::Error::from).with_context(what)?;
+            }
+            Some((Batched::Csv(c), _)) => c.finish().map_err(anyhow::Error::from).with_context(what)?,
+            None => {}
+        }
+        self.writer = None;
+        self.tmp.as_file().sync_all().with_context(what)?;
+        self.tmp.persist(&self.path).map_err(|e| e.error).with_context(|| format!("renaming into {}", self.path.display()))?;
+        Ok(self.rows)
     }
 }
 

@@ -11,6 +11,42 @@ use crate::cdr::{Extracted, Extractor};
 use crate::metrics::Analyzer;
 use crate::ros2msg::Schema;
 
+/// Where decoded samples go (the [`Analyzer`], the figure series, or both).
+/// Times s; joint vectors in the analyzed joints' order, NaN where a
+/// message lacks a joint; empty slices where a field is absent.
+pub trait Sink {
+    /// A measured joint state.
+    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]);
+    /// A joint reference.
+    fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]);
+    /// A commanded torque, N m.
+    fn commanded_torque(&mut self, t: f64, tau: &[f64]);
+    /// An actual tool pose (x, y, alpha).
+    fn pose(&mut self, t: f64, x: &[f64; 3]);
+    /// A desired tool pose.
+    fn pose_reference(&mut self, t: f64, x: &[f64; 3]);
+    /// A desired tool twist (xdot, ydot, alphadot).
+    fn twist_reference(&mut self, _t: f64, _v: &[f64; 3]) {}
+}
+
+impl Sink for Analyzer {
+    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], _tau: &[f64]) {
+        Analyzer::actual(self, t, q, qd, qdd)
+    }
+    fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        Analyzer::reference(self, t, q, qd, qdd)
+    }
+    fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
+        Analyzer::commanded_torque(self, t, tau)
+    }
+    fn pose(&mut self, t: f64, x: &[f64; 3]) {
+        Analyzer::pose(self, t, x)
+    }
+    fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
+        Analyzer::pose_reference(self, t, x)
+    }
+}
+
 /// What a topic is used for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
@@ -24,6 +60,8 @@ pub enum Role {
     Pose,
     /// Desired operational pose.
     PoseReference,
+    /// Desired operational twist (for plots of the timing law).
+    TwistReference,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,6 +70,7 @@ enum Kind {
     JointTrajectory,
     ControllerState,
     Pose,
+    Twist,
 }
 
 /// Reads one topic's messages into an [`Analyzer`].
@@ -71,6 +110,7 @@ fn kind_of(type_name: &str) -> Option<Kind> {
         "trajectory_msgs/JointTrajectory" => Some(Kind::JointTrajectory),
         "control_msgs/JointTrajectoryControllerState" => Some(Kind::ControllerState),
         "geometry_msgs/PoseStamped" => Some(Kind::Pose),
+        "geometry_msgs/TwistStamped" => Some(Kind::Twist),
         _ => None,
     }
 }
@@ -80,8 +120,13 @@ impl TopicFeed {
     /// naming the topic, when the type can't serve the role.
     pub fn new(topic: &str, schema: &Schema, role: Role, joints: &[String]) -> Result<Self, String> {
         let kind = kind_of(schema.name()).ok_or_else(|| format!("topic {topic} has type {}, which analyze does not understand (it reads {})", schema.name(), SUPPORTED.join(", ")))?;
-        let pose_role = matches!(role, Role::Pose | Role::PoseReference);
-        if pose_role != (kind == Kind::Pose) {
+        let ok = match role {
+            Role::Pose | Role::PoseReference => kind == Kind::Pose,
+            Role::TwistReference => kind == Kind::Twist,
+            Role::Actual | Role::Reference => matches!(kind, Kind::JointState | Kind::JointTrajectory | Kind::ControllerState),
+            Role::Both => kind == Kind::ControllerState,
+        };
+        if !ok {
             return Err(format!("topic {topic} has type {}, which can't serve as the {role:?} topic", schema.name()));
         }
         let has = |f: &str| schema.top().field(f).is_some();
@@ -99,6 +144,7 @@ impl TopicFeed {
                 v
             }
             Kind::Pose => ["pose.position.x", "pose.position.y", "pose.orientation.x", "pose.orientation.y", "pose.orientation.z", "pose.orientation.w"].map(String::from).to_vec(),
+            Kind::Twist => ["twist.linear.x", "twist.linear.y", "twist.angular.z"].map(String::from).to_vec(),
         };
         let mut all = vec!["header.stamp.sec".to_string(), "header.stamp.nanosec".to_string()];
         all.extend(paths);
@@ -155,12 +201,16 @@ impl TopicFeed {
     }
 
     /// Feeds one message. Errors name the topic and what failed.
-    pub fn feed(&mut self, a: &mut Analyzer, data: &[u8], log_time_ns: u64, t0_ns: u64) -> Result<(), String> {
+    pub fn feed(&mut self, a: &mut dyn Sink, data: &[u8], log_time_ns: u64, t0_ns: u64) -> Result<(), String> {
         self.ex.extract(data, &mut self.out).map_err(|e| format!("topic {}: {e}", self.topic))?;
         self.messages += 1;
         let (sec, nsec) = (self.out.scalar(0), self.out.scalar(1));
         let stamp_ns = if sec.is_finite() && nsec.is_finite() && (sec != 0.0 || nsec != 0.0) { sec as i64 as i128 * 1_000_000_000 + nsec as i128 } else { log_time_ns as i128 };
         let t = (stamp_ns - t0_ns as i128) as f64 * 1e-9;
+        if self.kind == Kind::Twist {
+            a.twist_reference(t, &[self.out.scalar(2), self.out.scalar(3), self.out.scalar(4)]);
+            return Ok(());
+        }
         if self.kind == Kind::Pose {
             let (qx, qy, qz, qw) = (self.out.scalar(4), self.out.scalar(5), self.out.scalar(6), self.out.scalar(7));
             let mut alpha = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
@@ -203,10 +253,10 @@ impl TopicFeed {
                 continue;
             }
             match self.role {
-                Role::Actual => a.actual(t, q, qd, qdd),
+                Role::Actual => a.actual(t, q, qd, qdd, tau),
                 Role::Reference => a.reference(t, q, qd, qdd),
                 Role::Both => {
-                    a.actual(t, q, qd, qdd);
+                    a.actual(t, q, qd, qdd, &[]);
                     let [rq, rqd, rqdd, _] = &mut self.buf;
                     pick(rq, self.out.numbers(7), &self.map);
                     pick(rqd, self.out.numbers(8), &self.map);

@@ -1,0 +1,202 @@
+//! `puma-analyze analyze PATH...`: tracking error, limit violations, t_f and
+//! singularity proximity of each run, as tables or JSON; with several runs
+//! (files, bag directories, or directories of them) and `--table`, one
+//! Parquet/CSV row per run for fleet-scale queries.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context as _, Result};
+
+use super::Context;
+use crate::cli::Status;
+use crate::ingest::Log;
+use crate::metrics::Limits;
+use crate::runlog::{analyze_log, AnalyzeOptions, RunReport};
+
+/// Arguments of `analyze`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct AnalyzeArgs {
+    /// MCAP files, rosbag2 directories, or directories holding them.
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// Print JSON (an object for one run, an array for several).
+    #[arg(long)]
+    pub json: bool,
+    /// Write one row per run to this Parquet (.parquet) or CSV (.csv) file.
+    #[arg(long, value_name = "FILE")]
+    pub table: Option<PathBuf>,
+    /// Actual joint-state topic (JointState, JointTrajectory or JointTrajectoryControllerState).
+    #[arg(long, value_name = "TOPIC")]
+    pub actual: Option<String>,
+    /// Joint reference topic.
+    #[arg(long, value_name = "TOPIC")]
+    pub reference: Option<String>,
+    /// Actual tool pose topic (geometry_msgs/msg/PoseStamped).
+    #[arg(long, value_name = "TOPIC")]
+    pub pose: Option<String>,
+    /// Desired tool pose topic (geometry_msgs/msg/PoseStamped).
+    #[arg(long, value_name = "TOPIC")]
+    pub pose_reference: Option<String>,
+    /// Joints to analyze, comma-separated (default: the file's, or the actual topic's first message).
+    #[arg(long, value_delimiter = ',')]
+    pub joints: Option<Vec<String>>,
+    /// Lower joint limits, rad (one for all or one per joint, comma-separated).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_name = "RAD")]
+    pub q_min: Option<Vec<f64>>,
+    /// Upper joint limits, rad.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_name = "RAD")]
+    pub q_max: Option<Vec<f64>>,
+    /// Velocity limits, rad/s.
+    #[arg(long, value_delimiter = ',', value_name = "RAD_PER_S")]
+    pub qd_max: Option<Vec<f64>>,
+    /// Acceleration limits, rad/s^2.
+    #[arg(long, value_delimiter = ',', value_name = "RAD_PER_S2")]
+    pub qdd_max: Option<Vec<f64>>,
+    /// Jerk limits for the jerk-limited minimum time, rad/s^3 (default: 10 x qdd_max per s).
+    #[arg(long, value_delimiter = ',', value_name = "RAD_PER_S3")]
+    pub qddd_max: Option<Vec<f64>>,
+    /// Torque limits, N m.
+    #[arg(long, value_delimiter = ',', value_name = "NM")]
+    pub tau_max: Option<Vec<f64>>,
+    /// Model for singularity measures (built-in name or TOML file) when the log carries none.
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Exit with status 3 when any limit is violated.
+    #[arg(long)]
+    pub fail_on_violation: bool,
+}
+
+impl AnalyzeArgs {
+    /// The library options these flags ask for.
+    pub fn options(&self) -> Result<AnalyzeOptions> {
+        let check = |name: &str, v: &Option<Vec<f64>>, positive: bool| -> Result<Option<Vec<f64>>> {
+            if let Some(v) = v {
+                if let Some(x) = v.iter().find(|x| !x.is_finite() || (positive && **x <= 0.0)) {
+                    bail!("--{name}: {x} is not a {}number", if positive { "positive " } else { "finite " });
+                }
+            }
+            Ok(v.clone())
+        };
+        Ok(AnalyzeOptions {
+            actual: self.actual.clone(),
+            reference: self.reference.clone(),
+            pose: self.pose.clone(),
+            pose_reference: self.pose_reference.clone(),
+            joints: self.joints.clone(),
+            limits: Limits {
+                q_min: check("q-min", &self.q_min, false)?,
+                q_max: check("q-max", &self.q_max, false)?,
+                qd_max: check("qd-max", &self.qd_max, true)?,
+                qdd_max: check("qdd-max", &self.qdd_max, true)?,
+                qddd_max: check("qddd-max", &self.qddd_max, true)?,
+                tau_max: check("tau-max", &self.tau_max, true)?,
+            },
+            model: self.model.clone(),
+            series_columns: None,
+        })
+    }
+}
+
+/// Expands directories: a bag directory (with metadata.yaml) is one run;
+/// another directory contributes its `.mcap` files and bag directories.
+pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() && !p.join("metadata.yaml").exists() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| p.display().to_string())?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|e| (e.is_file() && e.extension().is_some_and(|x| x == "mcap")) || (e.is_dir() && e.join("metadata.yaml").exists()))
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                // Let the ingest layer say what is wrong with it.
+                out.push(p.clone());
+            }
+            out.extend(found);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
+/// Runs `analyze`.
+pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
+    let opts = args.options()?;
+    let paths = expand_paths(&args.paths)?;
+    let mut reports = Vec::new();
+    let mut partial = false;
+    for p in &paths {
+        let log = Log::open(p)?;
+        partial |= log.is_partial();
+        let (r, _) = analyze_log(&log, &opts)?;
+        for w in &r.analysis.warnings {
+            ctx.warn(format!("{}: {w}", p.display()));
+        }
+        reports.push(r);
+    }
+    if args.json {
+        let v = if reports.len() == 1 { serde_json::to_string_pretty(&reports[0])? } else { serde_json::to_string_pretty(&reports)? };
+        println!("{v}");
+    } else {
+        for r in &reports {
+            println!("{}", text(r));
+        }
+    }
+    if let Some(t) = &args.table {
+        write_table(&reports, t)?;
+        ctx.note(format!("wrote {} ({} runs)", t.display(), reports.len()));
+    }
+    let violated = reports.iter().any(|r| !r.analysis.violations.is_empty());
+    Ok(if args.fail_on_violation && violated { Status::Violation } else { Status::partial_if(partial) })
+}
+
+/// The human-readable summary of one run.
+pub fn text(r: &RunReport) -> String {
+    let mut s = format!("# {} ({})\n\n", r.name, r.source);
+    s.push_str(&format!("{} s, {} messages; actual {}, reference {}, pose {}, desired pose {}\n\n", crate::report::tables::num(r.duration_s), r.messages, r.topics.actual.as_deref().unwrap_or("-"), r.topics.reference.as_deref().unwrap_or("-"), r.topics.pose.as_deref().unwrap_or("-"), r.topics.pose_reference.as_deref().unwrap_or("-")));
+    s.push_str(&crate::report::tables::metric_tables(r));
+    s
+}
+
+/// One row per run: identification, gains, tracking, peaks and violations.
+pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
+    use polars::prelude::*;
+    let n_j = reports.iter().map(|r| r.joints.len()).max().unwrap_or(0);
+    let col_s = |name: &str, f: &dyn Fn(&RunReport) -> Option<String>| -> Column { Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into() };
+    let col_f = |name: &str, f: &dyn Fn(&RunReport) -> Option<f64>| -> Column { Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into() };
+    let mut cols = vec![
+        col_s("source", &|r| Some(r.source.clone())),
+        col_s("name", &|r| Some(r.name.clone())),
+        col_s("controller", &|r| r.parameters.get("controller").cloned()),
+        col_s("gains_kp", &|r| r.parameters.get("gains.kp").cloned()),
+        col_s("gains_kv", &|r| r.parameters.get("gains.kv").cloned()),
+        col_f("duration_s", &|r| Some(r.duration_s)),
+        Series::new("start_ns".into(), reports.iter().map(|r| r.start_ns).collect::<Vec<_>>()).into(),
+        Series::new("messages".into(), reports.iter().map(|r| r.messages).collect::<Vec<_>>()).into(),
+        Series::new("violations".into(), reports.iter().map(|r| r.analysis.violations.len() as u64).collect::<Vec<_>>()).into(),
+        Series::new("violation_samples".into(), reports.iter().map(|r| r.analysis.violations.iter().map(|v| v.samples).sum::<u64>()).collect::<Vec<_>>()).into(),
+    ];
+    for j in 0..n_j {
+        let k = j + 1;
+        cols.push(col_s(&format!("joint{k}"), &|r| r.joints.get(j).cloned()));
+        cols.push(col_f(&format!("rms_q{k}"), &|r| r.analysis.tracking.joint.get(j).map(|s| s.rms)));
+        cols.push(col_f(&format!("max_abs_q{k}"), &|r| r.analysis.tracking.joint.get(j).map(|s| s.max_abs)));
+        cols.push(col_f(&format!("lag_q{k}_s"), &|r| r.analysis.tracking.joint.get(j).and_then(|s| s.lag_s)));
+        for kind in ["velocity", "acceleration", "torque"] {
+            cols.push(col_f(&format!("peak_{kind}_share_q{k}"), &|r| {
+                let name = r.joints.get(j)?;
+                r.analysis.peaks.iter().find(|p| &p.joint == name && format!("{:?}", p.kind).to_lowercase() == kind).map(|p| p.share)
+            }));
+        }
+    }
+    for axis in ["x", "y", "alpha"] {
+        cols.push(col_f(&format!("rms_{axis}"), &|r| r.analysis.tracking.operational.iter().find(|o| o.axis == axis).map(|o| o.stats.rms)));
+        cols.push(col_f(&format!("max_abs_{axis}"), &|r| r.analysis.tracking.operational.iter().find(|o| o.axis == axis).map(|o| o.stats.max_abs)));
+    }
+    cols.push(col_f("min_manipulability", &|r| r.analysis.singularity.as_ref().map(|s| s.min_manipulability)));
+    let mut df = DataFrame::new(reports.len(), cols)?;
+    let format = if path.extension().is_some_and(|e| e == "csv") { crate::export::Format::Csv } else { crate::export::Format::Parquet };
+    crate::export::write_frame(&mut df, path, format)
+}

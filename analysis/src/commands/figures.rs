@@ -1,0 +1,49 @@
+//! `puma-analyze figures PATH... -o DIR`: the report's figures of each run
+//! (and the comparisons between runs), rendered from the logs, with a
+//! caption list (`CAPTIONS.md`) mapping file names to the lab report's
+//! figure numbers.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::analyze::expand_paths;
+use super::Context;
+use crate::cli::Status;
+use crate::report::{analyze_runs, captions_markdown, render_all, write_atomic};
+use crate::runlog::AnalyzeOptions;
+
+/// Arguments of `figures`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FiguresArgs {
+    /// MCAP files, rosbag2 directories, or directories holding them.
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// Output directory (created if missing); figures in it are replaced.
+    #[arg(short, long, default_value = "figures")]
+    pub output: PathBuf,
+    /// Worker threads (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Print the list of figures as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `figures`.
+pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
+    let paths = expand_paths(&args.paths)?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let runs = analyze_runs(&paths, &AnalyzeOptions::default(), jobs, &|_| {})?;
+    let figs = render_all(&runs, &args.output, jobs)?;
+    write_atomic(&args.output.join("CAPTIONS.md"), captions_markdown(&figs).as_bytes())?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&figs)?);
+    } else {
+        for f in &figs {
+            println!("{}", args.output.join(&f.file).display());
+        }
+    }
+    ctx.note(format!("{} figures in {}", figs.len(), args.output.display()));
+    Ok(Status::Success)
+}

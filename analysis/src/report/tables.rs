@@ -1,0 +1,140 @@
+//! The metric tables of one run as Markdown, shared by `analyze` (text
+//! output) and `report` (REPORT.md), so both print the same numbers from the
+//! same [`RunReport`]. Numbers have 4 significant digits ([`num`]).
+
+use std::fmt::Write;
+
+use crate::runlog::RunReport;
+
+/// A number with 4 significant digits: fixed for 1e-3 <= |v| < 1e4,
+/// scientific otherwise; `-` for a missing (NaN) value.
+pub fn num(v: f64) -> String {
+    if v.is_nan() {
+        return "-".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e4).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("-".into(), num)
+}
+
+fn table(out: &mut String, head: &[&str], rows: &[Vec<String>]) {
+    let _ = writeln!(out, "| {} |", head.join(" | "));
+    let _ = writeln!(out, "|{}|", head.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+    for r in rows {
+        let _ = writeln!(out, "| {} |", r.join(" | "));
+    }
+    out.push('\n');
+}
+
+/// Tracking, violations, peaks, t_f and singularity tables of one run.
+pub fn metric_tables(r: &RunReport) -> String {
+    let mut out = String::new();
+    let a = &r.analysis;
+    let stats_head = ["", "RMS", "mean", "std", "max abs", "t at max [s]", "final", "lag [s]"];
+    let row = |name: &str, s: &crate::metrics::stats::ErrorStats| vec![name.to_string(), num(s.rms), num(s.mean), num(s.std), num(s.max_abs), num(s.t_max_abs), num(s.r#final), opt(s.lag_s)];
+    if !a.tracking.joint.is_empty() {
+        out.push_str("Joint tracking error e = q_d - q [rad]:\n\n");
+        table(&mut out, &stats_head, &a.tracking.joint.iter().map(|s| row(&s.name, s)).collect::<Vec<_>>());
+    }
+    if !a.tracking.operational.is_empty() {
+        out.push_str("Operational tracking error e = x_d - x [m, m, rad]:\n\n");
+        table(&mut out, &stats_head, &a.tracking.operational.iter().map(|s| row(&s.axis, &s.stats)).collect::<Vec<_>>());
+    }
+    if a.violations.is_empty() {
+        out.push_str("Limit violations: none.\n\n");
+    } else {
+        out.push_str("Limit violations:\n\n");
+        let rows: Vec<_> = a
+            .violations
+            .iter()
+            .map(|v| {
+                let iv: Vec<String> = v.intervals.iter().take(3).map(|[a, b]| format!("[{}, {}]", num(*a), num(*b))).collect();
+                let more = if v.n_intervals > 3 { format!(" +{}", v.n_intervals - 3) } else { String::new() };
+                vec![v.joint.clone(), format!("{:?}", v.kind).to_lowercase(), num(v.limit), num(v.peak), num(v.peak_ratio), v.samples.to_string(), num(v.duration_s), v.n_intervals.to_string(), num(v.first_s), format!("{}{more}", iv.join(" "))]
+            })
+            .collect();
+        table(&mut out, &["joint", "kind", "limit", "peak", "peak/limit", "samples", "duration [s]", "intervals", "first [s]", "first intervals [s]"], &rows);
+    }
+    if !a.peaks.is_empty() {
+        out.push_str("Peak use of each limit (|value| / limit):\n\n");
+        let kinds = ["velocity", "acceleration", "torque"];
+        let mut rows = Vec::new();
+        for j in &r.joints {
+            let mut row = vec![j.clone()];
+            for k in kinds {
+                row.push(a.peaks.iter().find(|p| &p.joint == j && format!("{:?}", p.kind).to_lowercase() == k).map_or("-".into(), |p| format!("{} / {} = {}", num(p.peak), num(p.limit), num(p.share))));
+            }
+            rows.push(row);
+        }
+        table(&mut out, &["joint", "velocity [rad/s]", "acceleration [rad/s^2]", "torque [N m]"], &rows);
+    }
+    if !a.tf.is_empty() {
+        out.push_str("Rest-to-rest moves of the reference and their minimum times [s] (* marks the binding joint):\n\n");
+        let rows: Vec<_> = a
+            .tf
+            .iter()
+            .map(|t| {
+                vec![
+                    t.move_index.to_string(),
+                    format!("{}{}", t.joint, if t.binding_joint { " *" } else { "" }),
+                    num(t.dq),
+                    num(t.tf_vel),
+                    num(t.tf_acc),
+                    t.binding.to_string(),
+                    num(t.tf_min),
+                    num(t.tf_recorded),
+                    num(t.margin),
+                    num(t.tf_trapezoid),
+                    num(t.tf_quintic),
+                    opt(t.tf_jerk_limited),
+                    num(t.peak_qd_share),
+                    num(t.peak_qdd_share),
+                ]
+            })
+            .collect();
+        table(&mut out, &["move", "joint", "dq [rad]", "t_f,vel", "t_f,acc", "binding", "t_f,min", "recorded", "margin", "trapezoid", "quintic", "jerk-limited", "peak qd/qd_max", "peak qdd/qdd_max"], &rows);
+    }
+    match &a.singularity {
+        Some(s) => {
+            let _ = writeln!(out, "Singularity proximity: min |det J| = {} m^2 at t = {} s; min sigma(J) = {} at t = {} s.\n", num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma));
+        }
+        None => out.push_str("Singularity proximity: not computed (no planar 3-joint model in the log; pass --model).\n\n"),
+    }
+    if !a.warnings.is_empty() {
+        out.push_str("Warnings:\n\n");
+        for w in &a.warnings {
+            let _ = writeln!(out, "- {w}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+
+    #[test]
+    fn four_significant_digits() {
+        assert_eq!(num(2.59), "2.590");
+        assert_eq!(num(0.012345), "0.01235");
+        assert_eq!(num(1234.5), "1234");
+        assert_eq!(num(1.2345e-5), "1.234e-5");
+        assert_eq!(num(f64::NAN), "-");
+        assert_eq!(num(-156.4), "-156.4");
+    }
+}

@@ -1,0 +1,428 @@
+//! One pass over a log for `analyze`, `figures` and `report`: decides which
+//! topics hold the actual state, the reference and the tool pose (the
+//! `pumalab` metadata record, flags, or the message types), reads the run's
+//! parameters, model and scenario from the file, streams the messages once
+//! into the [`Analyzer`] (and, when asked, the bounded plot series of a
+//! [`RunData`]), and returns a [`RunReport`], whose JSON is `analyze --json`.
+
+use std::collections::BTreeMap;
+use std::io::{Read, Seek, SeekFrom};
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::Serialize;
+
+use crate::feed::{Role, Sink, TopicFeed};
+use crate::ingest::{Log, MessageFilter};
+use crate::metrics::pairing::Pairer;
+use crate::metrics::{Analysis, Analyzer, Config, Limits};
+use crate::ros2msg::Schema;
+use crate::series::{PathBuilder, RunData, Signal, SignalBuilder};
+
+/// Which topics to read, and overrides of what the file says.
+#[derive(Debug, Clone, Default)]
+pub struct AnalyzeOptions {
+    /// Actual joint-state topic.
+    pub actual: Option<String>,
+    /// Joint reference topic.
+    pub reference: Option<String>,
+    /// Actual tool pose topic (geometry_msgs/msg/PoseStamped).
+    pub pose: Option<String>,
+    /// Desired tool pose topic.
+    pub pose_reference: Option<String>,
+    /// Joints to analyze, by name.
+    pub joints: Option<Vec<String>>,
+    /// Limit overrides: one value for all joints or one per joint.
+    pub limits: Limits,
+    /// A model (built-in name or file) for singularity measures of logs
+    /// that carry none.
+    pub model: Option<String>,
+    /// Collect plot series (figure width in columns); None: analysis only.
+    pub series_columns: Option<usize>,
+}
+
+/// The topics analyzed.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct TopicChoice {
+    /// Actual joint state.
+    pub actual: Option<String>,
+    /// Joint reference.
+    pub reference: Option<String>,
+    /// Actual pose.
+    pub pose: Option<String>,
+    /// Desired pose.
+    pub pose_reference: Option<String>,
+}
+
+/// `analyze`'s result for one log (the JSON of `analyze --json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunReport {
+    /// The path analyzed.
+    pub source: String,
+    /// Run name: the scenario, or the file stem.
+    pub name: String,
+    /// Log duration, s.
+    pub duration_s: f64,
+    /// First and last log time, ns.
+    pub start_ns: u64,
+    /// Last log time, ns.
+    pub end_ns: u64,
+    /// Messages decoded.
+    pub messages: u64,
+    /// The topics used.
+    pub topics: TopicChoice,
+    /// Joint names.
+    pub joints: Vec<String>,
+    /// Limits used (rad, rad/s, rad/s^2, rad/s^3, N m).
+    pub limits: Limits,
+    /// The run's parameters from the file (pumalab metadata).
+    pub parameters: BTreeMap<String, String>,
+    /// The results.
+    #[serde(flatten)]
+    pub analysis: Analysis,
+}
+
+/// The `pumalab` metadata record, if the log has one.
+pub fn parameters(log: &Log) -> BTreeMap<String, String> {
+    log.files.iter().flat_map(|f| f.metadata.iter()).find(|m| m.name == pumalab::record::METADATA_NAME).map(|m| m.metadata.clone()).unwrap_or_default()
+}
+
+/// The data of attachment `name` (the first file that has it).
+pub fn attachment(log: &Log, name: &str) -> Result<Option<Vec<u8>>> {
+    for f in &log.files {
+        let Some(idx) = f.attachments.iter().find(|a| a.name == name) else { continue };
+        if idx.offset.checked_add(idx.length).is_none_or(|end| end > f.size_bytes) {
+            bail!("{}: attachment {name} at offset {} runs past the end of the file", f.path.display(), idx.offset);
+        }
+        let mut file = std::fs::File::open(&f.path).with_context(|| f.path.display().to_string())?;
+        file.seek(SeekFrom::Start(idx.offset)).with_context(|| f.path.display().to_string())?;
+        let mut buf = vec![0u8; idx.length as usize];
+        file.read_exact(&mut buf).with_context(|| format!("{}: reading attachment {name}", f.path.display()))?;
+        let local = mcap::records::AttachmentIndex { offset: 0, ..idx.clone() };
+        let a = mcap::read::attachment(&buf, &local).map_err(|e| anyhow!("{}: attachment {name} at offset {}: {e}", f.path.display(), idx.offset))?;
+        return Ok(Some(a.data.into_owned()));
+    }
+    Ok(None)
+}
+
+fn json_vec(p: &BTreeMap<String, String>, key: &str) -> Option<Vec<f64>> {
+    p.get(key).and_then(|v| serde_json::from_str(v).ok())
+}
+
+fn schema_of(log: &Log, topic: &str) -> Result<Schema> {
+    let ch = log.channels.iter().find(|c| c.topic == topic).ok_or_else(|| anyhow!("{}: no topic {topic}; the log has: {}", log.path.display(), log.topics().join(", ")))?;
+    let s = ch.schema.as_ref().ok_or_else(|| anyhow!("{}: topic {topic} has no schema", log.path.display()))?;
+    if s.encoding != "ros2msg" {
+        bail!("{}: topic {topic} has schema encoding {:?}; analyze reads ros2msg (CDR) topics", log.path.display(), s.encoding);
+    }
+    let text = String::from_utf8_lossy(&s.data);
+    Schema::parse(&s.name, &text).map_err(|e| anyhow!("{}: topic {topic}: {e}", log.path.display()))
+}
+
+fn topics_of_type<'a>(log: &'a Log, suffix: &str) -> Vec<&'a str> {
+    log.channels.iter().filter(|c| c.type_name().is_some_and(|t| t.replace("/msg/", "/") == suffix)).map(|c| c.topic.as_str()).collect()
+}
+
+fn pick<'a>(cands: &[&'a str], prefer: &[&str], avoid: &[&str]) -> Option<&'a str> {
+    cands.iter().find(|t| prefer.iter().any(|p| t.contains(p))).or_else(|| cands.iter().find(|t| !avoid.iter().any(|p| t.contains(p)))).copied()
+}
+
+/// Chooses the topics: flags, then pumalab's metadata, then message types.
+pub fn choose_topics(log: &Log, opts: &AnalyzeOptions, params: &BTreeMap<String, String>) -> TopicChoice {
+    let meta: BTreeMap<String, String> = params.get("topics").and_then(|t| serde_json::from_str(t).ok()).unwrap_or_default();
+    let meta_topic = |k: &str| meta.get(k).and_then(|v| v.split('|').next()).map(str::to_string).filter(|t| log.channels.iter().any(|c| &c.topic == t));
+    let desired = ["desired", "reference", "target", "goal", "command", "setpoint"];
+    let states = topics_of_type(log, "sensor_msgs/JointState");
+    let trajs = topics_of_type(log, "trajectory_msgs/JointTrajectory");
+    let ctrl = topics_of_type(log, "control_msgs/JointTrajectoryControllerState");
+    let poses = topics_of_type(log, "geometry_msgs/PoseStamped");
+    let actual = opts.actual.clone().or_else(|| meta_topic("actual_full")).or_else(|| meta_topic("actual")).or_else(|| ctrl.first().map(|s| s.to_string())).or_else(|| pick(&states, &["joint_states"], &desired).map(str::to_string));
+    let reference = opts.reference.clone().or_else(|| meta_topic("reference")).or_else(|| ctrl.first().map(|s| s.to_string())).or_else(|| pick(&trajs, &desired, &[]).map(str::to_string)).or_else(|| {
+        states.iter().find(|t| desired.iter().any(|d| t.contains(d))).map(|s| s.to_string())
+    });
+    let pose = opts.pose.clone().or_else(|| meta_topic("pose")).or_else(|| pick(&poses, &["ee_pose", "tool", "tcp"], &desired).filter(|t| !desired.iter().any(|d| t.contains(d))).map(str::to_string));
+    let pose_reference = opts.pose_reference.clone().or_else(|| meta_topic("pose_desired")).or_else(|| poses.iter().find(|t| desired.iter().any(|d| t.contains(d))).map(|s| s.to_string()));
+    TopicChoice { actual, reference, pose, pose_reference }
+}
+
+fn merge(file: Option<Vec<f64>>, flag: &Option<Vec<f64>>, n: usize, name: &str) -> Result<Option<Vec<f64>>> {
+    match flag {
+        Some(v) if v.len() == 1 => Ok(Some(vec![v[0]; n])),
+        Some(v) if v.len() == n => Ok(Some(v.clone())),
+        Some(v) => bail!("--{name}: give one value or {n} (one per joint), got {}", v.len()),
+        None => Ok(file.filter(|v| v.len() == n)),
+    }
+}
+
+/// The figure series of one run, filled from the same samples as the analysis.
+struct SeriesSink {
+    cols: usize,
+    dur: f64,
+    sig: BTreeMap<String, SignalBuilder>,
+    pose_pairs: Pairer,
+    path: PathBuilder,
+    path_d: PathBuilder,
+}
+
+impl SeriesSink {
+    fn push(&mut self, name: String, t: f64, y: f64) {
+        let (cols, dur) = (self.cols, self.dur);
+        self.sig.entry(name).or_insert_with(|| SignalBuilder::new(0.0, dur, cols)).push(t, y);
+    }
+    fn joints(&mut self, prefix: &str, t: f64, v: &[f64]) {
+        for (j, x) in v.iter().enumerate() {
+            self.push(format!("{prefix}{}", j + 1), t, *x);
+        }
+    }
+}
+
+impl Sink for SeriesSink {
+    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {
+        self.joints("q", t, q);
+        self.joints("qd", t, qd);
+        self.joints("qdd", t, qdd);
+        self.joints("tau", t, tau);
+    }
+    fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        self.joints("q_d", t, q);
+        self.joints("qd_d", t, qd);
+        self.joints("qdd_d", t, qdd);
+    }
+    fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
+        self.joints("tau_cmd", t, tau);
+    }
+    fn pose(&mut self, t: f64, x: &[f64; 3]) {
+        for (k, v) in ["x", "y", "alpha"].iter().zip(x) {
+            self.push(k.to_string(), t, *v);
+        }
+        self.path.push(x[0], x[1]);
+        let mut errs = Vec::new();
+        self.pose_pairs.actual(t, x, &mut |(t, a, r)| errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]])));
+        self.errors(errs);
+    }
+    fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
+        for (k, v) in ["x_d", "y_d", "alpha_d"].iter().zip(x) {
+            self.push(k.to_string(), t, *v);
+        }
+        self.path_d.push(x[0], x[1]);
+        let mut errs = Vec::new();
+        self.pose_pairs.reference(t, x, &mut |(t, a, r)| errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]])));
+        self.errors(errs);
+    }
+    fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
+        self.push("xd_d".into(), t, v[0]);
+        self.push("yd_d".into(), t, v[1]);
+    }
+}
+
+impl SeriesSink {
+    fn errors(&mut self, errs: Vec<(f64, [f64; 3])>) {
+        for (t, e) in errs {
+            let alpha = (e[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            self.push("e_x".into(), t, e[0]);
+            self.push("e_y".into(), t, e[1]);
+            self.push("e_alpha".into(), t, alpha);
+        }
+    }
+}
+
+struct Tee<'a>(&'a mut Analyzer, Option<&'a mut SeriesSink>);
+
+impl Sink for Tee<'_> {
+    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {
+        Sink::actual(self.0, t, q, qd, qdd, tau);
+        if let Some(s) = &mut self.1 {
+            s.actual(t, q, qd, qdd, tau);
+        }
+    }
+    fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        Sink::reference(self.0, t, q, qd, qdd);
+        if let Some(s) = &mut self.1 {
+            s.reference(t, q, qd, qdd);
+        }
+    }
+    fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
+        Sink::commanded_torque(self.0, t, tau);
+        if let Some(s) = &mut self.1 {
+            s.commanded_torque(t, tau);
+        }
+    }
+    fn pose(&mut self, t: f64, x: &[f64; 3]) {
+        Sink::pose(self.0, t, x);
+        if let Some(s) = &mut self.1 {
+            s.pose(t, x);
+        }
+    }
+    fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
+        Sink::pose_reference(self.0, t, x);
+        if let Some(s) = &mut self.1 {
+            s.pose_reference(t, x);
+        }
+    }
+    fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
+        if let Some(s) = &mut self.1 {
+            s.twist_reference(t, v);
+        }
+    }
+}
+
+/// Analyzes `log` in one pass; with `opts.series_columns`, also returns the
+/// plot series of the run.
+pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Option<RunData>)> {
+    let path = log.path.display().to_string();
+    let params = parameters(log);
+    let topics = choose_topics(log, opts, &params);
+    for (flag, t) in [("actual", &opts.actual), ("reference", &opts.reference), ("pose", &opts.pose), ("pose-reference", &opts.pose_reference)] {
+        if let Some(t) = t {
+            if !log.channels.iter().any(|c| &c.topic == t) {
+                bail!("{path}: --{flag} {t}: no such topic; the log has: {}", log.topics().join(", "));
+            }
+        }
+    }
+    let Some(actual_topic) = topics.actual.clone() else {
+        bail!("{path}: no joint-state topic found (sensor_msgs/msg/JointState, trajectory_msgs/msg/JointTrajectory or control_msgs/msg/JointTrajectoryControllerState); name one with --actual. The log has: {}", log.topics().join(", "));
+    };
+    let (start_ns, end_ns) = log.time_range_ns().unwrap_or((0, 0));
+    // Joint names: flag, metadata, or the first actual message.
+    let joints: Vec<String> = match (&opts.joints, json_names(&params)) {
+        (Some(j), _) => j.clone(),
+        (None, Some(j)) => j,
+        (None, None) => first_names(log, &actual_topic)?,
+    };
+    if joints.is_empty() {
+        bail!("{path}: topic {actual_topic} names no joints; pass --joints");
+    }
+    let n = joints.len();
+    let l = &opts.limits;
+    let limits = Limits {
+        q_min: merge(json_vec(&params, "limits.q_min_rad"), &l.q_min, n, "q-min")?,
+        q_max: merge(json_vec(&params, "limits.q_max_rad"), &l.q_max, n, "q-max")?,
+        qd_max: merge(json_vec(&params, "limits.qd_max_radps"), &l.qd_max, n, "qd-max")?,
+        qdd_max: merge(json_vec(&params, "limits.qdd_max_radps2"), &l.qdd_max, n, "qdd-max")?,
+        qddd_max: merge(None, &l.qddd_max, n, "qddd-max")?,
+        tau_max: merge(json_vec(&params, "limits.tau_max_nm"), &l.tau_max, n, "tau-max")?,
+    };
+    let model = match &opts.model {
+        Some(spec) => Some(load_model(spec)?),
+        None => match attachment(log, "model.toml")? {
+            Some(bytes) => Some(pumalab::model::Model::from_toml_str(&String::from_utf8_lossy(&bytes), &format!("{path}: attachment model.toml"))?),
+            None => None,
+        },
+    };
+    let scenario = match attachment(log, "scenario.toml")? {
+        Some(bytes) => pumalab::scenario::Scenario::from_toml_str(&String::from_utf8_lossy(&bytes), &format!("{path}: attachment scenario.toml"), None, &[]).ok(),
+        None => None,
+    };
+    let mut analyzer = Analyzer::new(Config { joints: joints.clone(), limits: limits.clone(), model: model.clone().filter(|_| n == 3) });
+
+    // Feeds, one per topic and role.
+    let both = topics.reference.as_deref() == Some(actual_topic.as_str());
+    let mut feeds: Vec<TopicFeed> = Vec::new();
+    let add = |feeds: &mut Vec<TopicFeed>, topic: &str, role: Role| -> Result<()> {
+        let schema = schema_of(log, topic)?;
+        feeds.push(TopicFeed::new(topic, &schema, role, &joints).map_err(|e| anyhow!("{path}: {e}"))?);
+        Ok(())
+    };
+    add(&mut feeds, &actual_topic, if both { Role::Both } else { Role::Actual })?;
+    if let Some(r) = topics.reference.as_deref().filter(|_| !both) {
+        add(&mut feeds, r, Role::Reference)?;
+    }
+    if !feeds.iter().any(|f| f.gives_torque) {
+        feeds[0].use_effort_as_torque();
+        analyzer.warn(format!("no commanded torque in the log: the torque check uses the effort of {actual_topic}"));
+    }
+    if let Some(p) = &topics.pose {
+        add(&mut feeds, p, Role::Pose)?;
+    }
+    if let Some(p) = &topics.pose_reference {
+        add(&mut feeds, p, Role::PoseReference)?;
+    }
+    let twist_desired = if opts.series_columns.is_some() { params.get("topics").and_then(|t| serde_json::from_str::<BTreeMap<String, String>>(t).ok()).and_then(|m| m.get("twist_desired").and_then(|v| v.split('|').next().map(str::to_string))) } else { None };
+    if let Some(t) = twist_desired.as_deref().filter(|t| log.channels.iter().any(|c| c.topic == *t)) {
+        add(&mut feeds, t, Role::TwistReference)?;
+    }
+
+    let duration_s = end_ns.saturating_sub(start_ns) as f64 * 1e-9;
+    let mut series = opts.series_columns.map(|cols| {
+        let expect = |t: &Option<String>| t.as_ref().and_then(|t| log.channels.iter().find(|c| &c.topic == t)).map_or(0, |c| c.message_count);
+        SeriesSink { cols, dur: duration_s, sig: BTreeMap::new(), pose_pairs: Pairer::new(3), path: PathBuilder::new(expect(&topics.pose)), path_d: PathBuilder::new(expect(&topics.pose_reference)) }
+    });
+    let mut wanted: Vec<String> = feeds.iter().map(|f| f.topic.clone()).collect();
+    wanted.dedup();
+    let mut stream = log.messages(&MessageFilter::new().topics(wanted)).map_err(|e| anyhow!("{e}"))?;
+    let mut messages = 0u64;
+    let mut decode_errors: BTreeMap<String, (u64, String)> = BTreeMap::new();
+    while let Some(m) = stream.next() {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                analyzer.warn(e.to_string());
+                continue;
+            }
+        };
+        messages += 1;
+        let mut tee = Tee(&mut analyzer, series.as_mut());
+        for f in feeds.iter_mut().filter(|f| f.topic == m.channel.topic) {
+            if let Err(e) = f.feed(&mut tee, m.data, m.log_time_ns, start_ns) {
+                let entry = decode_errors.entry(f.topic.clone()).or_insert((0, e));
+                entry.0 += 1;
+            }
+        }
+    }
+    for e in stream.take_issues() {
+        analyzer.warn(e.to_string());
+    }
+    for (topic, (count, first)) in decode_errors {
+        analyzer.warn(format!("{count} messages on {topic} could not be decoded and were skipped; the first: {first}"));
+    }
+    for f in &feeds {
+        if f.unmatched > 0 {
+            analyzer.warn(format!("{} messages on {} named none of the joints {}", f.unmatched, f.topic, joints.join(", ")));
+        }
+    }
+    if log.is_partial() {
+        analyzer.warn(format!("{path}: the log is incomplete (truncated or damaged): the results cover what could be read"));
+    }
+    let name = params.get("scenario").cloned().unwrap_or_else(|| Path::new(&path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    let analysis = analyzer.finish();
+    let run = series.map(|s| {
+        let signals: BTreeMap<String, Signal> = s.sig.into_iter().map(|(k, b)| (k, b.finish())).collect();
+        RunData {
+            name: name.clone(),
+            parameters: params.clone(),
+            model: model.clone(),
+            scenario,
+            joints: joints.clone(),
+            signals,
+            path: (!s.path.x.is_empty()).then_some((s.path.x, s.path.y)),
+            path_desired: (!s.path_d.x.is_empty()).then_some((s.path_d.x, s.path_d.y)),
+            duration_s,
+        }
+    });
+    Ok((RunReport { source: path, name, duration_s, start_ns, end_ns, messages, topics, joints, limits, parameters: params, analysis }, run))
+}
+
+fn json_names(p: &BTreeMap<String, String>) -> Option<Vec<String>> {
+    p.get("joint_names").and_then(|v| serde_json::from_str(v).ok())
+}
+
+fn first_names(log: &Log, topic: &str) -> Result<Vec<String>> {
+    let schema = schema_of(log, topic)?;
+    let mut stream = log.messages(&MessageFilter::new().topic(topic)).map_err(|e| anyhow!("{e}"))?;
+    while let Some(m) = stream.next() {
+        if let Ok(m) = m {
+            if let Some(names) = TopicFeed::names_in(&schema, m.data) {
+                return Ok(names);
+            }
+        }
+    }
+    bail!("{}: topic {topic} has no readable message to take joint names from; pass --joints", log.path.display())
+}
+
+/// A model by built-in name or path.
+pub fn load_model(spec: &str) -> Result<pumalab::model::Model> {
+    if pumalab::model::BUILTIN_MODELS.iter().any(|(n, _)| *n == spec) {
+        return Ok(pumalab::model::Model::builtin(spec)?);
+    }
+    Ok(pumalab::model::Model::from_file(Path::new(spec))?)
+}
