@@ -156,6 +156,9 @@ fn merge(file: Option<Vec<f64>>, flag: &Option<Vec<f64>>, n: usize, name: &str) 
 
 /// The figure series of one run, filled from the same samples as the analysis.
 struct SeriesSink {
+    /// Circle centre (m) and radius (m) of a circle run, for beta(t).
+    circle: Option<([f64; 2], f64)>,
+    last_beta: Option<f64>,
     cols: usize,
     dur: f64,
     sig: BTreeMap<String, SignalBuilder>,
@@ -205,6 +208,14 @@ impl Sink for SeriesSink {
             self.push(k.to_string(), t, *v);
         }
         self.path_d.push(x[0], x[1]);
+        if let Some((c, _)) = self.circle {
+            let mut b = (x[1] - c[1]).atan2(x[0] - c[0]);
+            if let Some(p) = self.last_beta {
+                b = p + (b - p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            }
+            self.last_beta = Some(b);
+            self.push("beta_d".into(), t, b);
+        }
         let mut errs = Vec::new();
         self.pose_pairs.reference(t, x, &mut |(t, a, r)| errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]])));
         self.errors(errs);
@@ -212,6 +223,9 @@ impl Sink for SeriesSink {
     fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
         self.push("xd_d".into(), t, v[0]);
         self.push("yd_d".into(), t, v[1]);
+        if let Some((_, r)) = self.circle {
+            self.push("betadot_d".into(), t, (v[0] * v[0] + v[1] * v[1]).sqrt() / r);
+        }
     }
 }
 
@@ -345,7 +359,8 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     let duration_s = end_ns.saturating_sub(start_ns) as f64 * 1e-9;
     let mut series = opts.series_columns.map(|cols| {
         let expect = |t: &Option<String>| t.as_ref().and_then(|t| log.channels.iter().find(|c| &c.topic == t)).map_or(0, |c| c.message_count);
-        SeriesSink { cols, dur: duration_s, sig: BTreeMap::new(), pose_pairs: Pairer::new(3), path: PathBuilder::new(expect(&topics.pose)), path_d: PathBuilder::new(expect(&topics.pose_reference)) }
+        let circle = json_vec(&params, "circle.centre_m").filter(|c| c.len() == 2).zip(params.get("circle.radius_m").and_then(|r| r.parse::<f64>().ok())).map(|(c, r)| ([c[0], c[1]], r));
+        SeriesSink { circle, last_beta: None, cols, dur: duration_s, sig: BTreeMap::new(), pose_pairs: Pairer::new(3), path: PathBuilder::new(expect(&topics.pose)), path_d: PathBuilder::new(expect(&topics.pose_reference)) }
     });
     let mut wanted: Vec<String> = feeds.iter().map(|f| f.topic.clone()).collect();
     wanted.dedup();

@@ -149,7 +149,8 @@ pub struct RunData {
     /// Signals by name: per joint j (1-based) `q{j}`, `qd{j}`, `qdd{j}`,
     /// `tau{j}` (applied), `q_d{j}`, `qd_d{j}`, `qdd_d{j}`, `tau_cmd{j}`;
     /// operational `x`, `y`, `alpha`, `x_d`, `y_d`, `alpha_d`, `xd_d`, `yd_d`,
-    /// and errors `e_x`, `e_y`, `e_alpha` (desired - actual, at equal stamps).
+    /// errors `e_x`, `e_y`, `e_alpha` (desired - actual, at equal stamps),
+    /// and for circle runs `beta_d` (rad) and `betadot_d` (rad/s).
     pub signals: BTreeMap<String, Signal>,
     /// Actual x-y path of the tool (m).
     pub path: Option<(Vec<f64>, Vec<f64>)>,

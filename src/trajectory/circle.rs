@@ -30,7 +30,7 @@ impl Direction {
 /// beta(t), the angle travelled along the circle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum TimingLaw {
-    /// beta = rate t until `total`, then hold.
+    /// beta = rate t on [0, total/rate], then hold.
     Constant {
         /// rad/s.
         rate: f64,
@@ -76,10 +76,12 @@ impl TimingLaw {
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         match *self {
             TimingLaw::Constant { rate, total } => {
+                // Moving on [0, t_end] (the report's proj2 starts at full
+                // rate from rest: the torque spike it discusses), held after.
                 let t_end = total / rate;
-                if t <= 0.0 {
+                if t < 0.0 {
                     (0.0, 0.0, 0.0)
-                } else if t < t_end {
+                } else if t <= t_end {
                     (rate * t, rate, 0.0)
                 } else {
                     (total, 0.0, 0.0)

@@ -72,8 +72,8 @@ fn series(run: &RunData, name: &str, label: &str, style: SeriesStyle, color: usi
 fn limit_lines(label: &str, lim: Option<f64>, unit: &str) -> Vec<HLine> {
     match lim {
         Some(l) if l.is_finite() => vec![
-            HLine { label: format!("{label} = ±{l:.4} {unit}"), y: l },
-            HLine { label: format!("{label} = ±{l:.4} {unit}"), y: -l },
+            HLine { label: format!("{label} = ±{} {unit}", super::tables::num(l)), y: l },
+            HLine { label: format!("{label} = ±{} {unit}", super::tables::num(l)), y: -l },
         ],
         _ => Vec::new(),
     }
@@ -230,9 +230,7 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
     if run.name == "cubic_test" {
         cubic_profile(run, &mut out, qd_max.as_deref(), qdd_max.as_deref())?;
     }
-    if let (Some(circle), Some(s)) = (circle_of(run), run.signal("x_d")) {
-        timing_law(run, &mut out, circle, s.t.len())?;
-    }
+    timing_law(run, &mut out)?;
     Ok(out.done)
 }
 
@@ -258,45 +256,24 @@ fn cubic_profile(run: &RunData, out: &mut Out, qd_max: Option<&[f64]>, qdd_max: 
     out.figure("profile", Figure::new(format!("{}: rest-to-rest cubic of joint {k}, t_f = {tf} s", run.name), panels), format!("The rest-to-rest cubic: position, velocity with qd_max, acceleration with qdd_max; t_f = {tf} s from both bounds."))
 }
 
-fn circle_of(run: &RunData) -> Option<([f64; 2], f64)> {
-    let c: Vec<f64> = param_vec(run, "circle.centre_m")?;
-    let r: f64 = run.parameters.get("circle.radius_m")?.parse().ok()?;
-    (c.len() == 2).then_some(([c[0], c[1]], r))
-}
-
-/// beta(t) and betadot(t) recovered from the desired pose and twist.
-fn timing_law(run: &RunData, out: &mut Out, (c, r): ([f64; 2], f64), _n: usize) -> Result<()> {
-    let (Some(xd), Some(yd)) = (run.signal("x_d"), run.signal("y_d")) else { return Ok(()) };
-    if xd.t.len() != yd.t.len() {
-        return Ok(());
-    }
-    let mut beta = Vec::with_capacity(xd.t.len());
-    let mut prev: Option<f64> = None;
-    for (x, y) in xd.y.iter().zip(&yd.y) {
-        let mut b = (y - c[1]).atan2(x - c[0]);
-        if let Some(p) = prev {
-            b = p + (b - p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-        }
-        prev = Some(b);
-        beta.push(b);
-    }
-    let mut panels = vec![LinePlot { title: "beta(t)".into(), x_label: "t [s]".into(), y_label: "beta [rad]".into(), series: vec![Series::new("beta (from x_d, y_d)", xd.t.clone(), beta)], ..LinePlot::default() }];
-    if let (Some(vx), Some(vy)) = (run.signal("xd_d"), run.signal("yd_d")) {
-        if vx.t.len() == vy.t.len() {
-            let bd = vx.y.iter().zip(&vy.y).map(|(a, b)| (a * a + b * b).sqrt() / r).collect();
-            panels.push(LinePlot { title: "betadot(t)".into(), x_label: "t [s]".into(), y_label: "betadot [rad/s]".into(), series: vec![Series::new("betadot = |xdot_d| / r", vx.t.clone(), bd).color(1)], ..LinePlot::default() });
-        }
+/// beta(t) and betadot(t), recovered from the desired pose and twist of
+/// the log (the `beta_d` and `betadot_d` signals of [`RunData`]).
+fn timing_law(run: &RunData, out: &mut Out) -> Result<()> {
+    let Some(beta) = series(run, "beta_d", "beta (from x_d, y_d)", SeriesStyle::Solid, 0) else { return Ok(()) };
+    let mut panels = vec![LinePlot { title: "beta(t)".into(), x_label: "t [s]".into(), y_label: "beta [rad]".into(), series: vec![beta], ..LinePlot::default() }];
+    if let Some(bd) = series(run, "betadot_d", "betadot = |xdot_d| / r", SeriesStyle::Solid, 1) {
+        panels.push(LinePlot { title: "betadot(t)".into(), x_label: "t [s]".into(), y_label: "betadot [rad/s]".into(), series: vec![bd], ..LinePlot::default() });
     }
     let tb: Option<f64> = run.parameters.get("tf.tb_s").and_then(|v| v.parse().ok());
     let tf: Option<f64> = run.parameters.get("tf.tf_s").and_then(|v| v.parse().ok());
     for p in &mut panels {
         if let (Some(tb), Some(tf)) = (tb, tf) {
-            p.vlines = vec![VLine { label: format!("t_b = {tb:.3} s"), x: tb }, VLine { label: format!("t_f - t_b = {:.3} s", tf - tb), x: tf - tb }];
+            p.vlines = vec![VLine { label: format!("t_b = {} s", super::tables::num(tb)), x: tb }, VLine { label: format!("t_f - t_b = {} s", super::tables::num(tf - tb)), x: tf - tb }];
         }
     }
     let cap = match (tb, tf) {
-        (Some(tb), Some(tf)) => format!("The timing law along the circle: t_b = {tb:.3} s, t_f = {tf:.3} s."),
-        _ => "The timing law along the circle (constant rate).".into(),
+        (Some(tb), Some(tf)) => format!("The timing law along the circle, from the logged reference: t_b = {} s, t_f = {} s.", super::tables::num(tb), super::tables::num(tf)),
+        _ => "The timing law along the circle, from the logged reference (constant rate).".into(),
     };
     out.figure("timing_law", Figure::new(format!("{}: timing law beta(t), betadot(t)", run.name), panels), cap)
 }
@@ -313,12 +290,12 @@ pub fn configuration_figures(model: &Model, dir: &Path) -> Result<Vec<Rendered>>
         let tool = pts[3];
         let v = kinematics::unit_rate_velocities(model, &q).map(|c| display_from_base(&c));
         let s = kinematics::singularity(model, &q);
-        let arrows = (0..3).map(|j| Arrow { from: [tool.x, tool.y], vec: [v[j].x * 0.5, v[j].y * 0.5], label: format!("J e{} (qdot{} = 1 rad/s): ({:.3}, {:.3}) m/s, alphadot {:.0}", j + 1, j + 1, v[j].x, v[j].y, v[j].z), color: Some(j) }).collect();
+        let arrows = (0..3).map(|j| Arrow { from: [tool.x, tool.y], vec: [v[j].x * 0.5, v[j].y * 0.5], label: format!("joint {}: ({:.3}, {:.3}) m/s", j + 1, v[j].x, v[j].y), color: Some(j) }).collect();
         let verdict = if s.rank < 3 { "singular (rank 2)" } else { "regular (rank 3)" };
         let caption = vec![
             format!("q = ({:.4}, {:.4}, {:.4}) rad: {verdict}", q[0], q[1], q[2]),
             format!("det J = {:.3e}, manipulability = {:.3e}, sigma_min = {:.3e}, condition = {}", s.det, s.manipulability, s.sigma_min, if s.condition.is_finite() { format!("{:.1}", s.condition) } else { "inf".into() }),
-            "arrows: tool velocity per joint at unit rate, drawn at 0.5 s".into(),
+            format!("arrows: J(q) e_j, the tool velocity of joint j alone at 1 rad/s, drawn as 0.5 s of travel; alphadot = {:.0}, {:.0}, {:.0} rad/s", v[0].z, v[1].z, v[2].z),
         ];
         let drawing = ArmDrawing {
             title: format!("Configuration {roman}: tool velocity of each joint at unit rate (display frame)"),
@@ -350,8 +327,8 @@ pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<
         y_label: "t_f [s]".into(),
         categories: cats,
         groups: vec![
-            g("cubic, velocity bound 1.5|dq|/qd_max", &|r| r.tf_vel, 0),
-            g("cubic, acceleration bound sqrt(6|dq|/qdd_max)", &|r| r.tf_acc, 1),
+            g("cubic: velocity bound", &|r| r.tf_vel, 0),
+            g("cubic: acceleration bound", &|r| r.tf_acc, 1),
             g("trapezoid (LSPB)", &|r| r.tf_trapezoid, 2),
             g("jerk-limited (Ruckig)", &|r| r.tf_jerk_limited.unwrap_or(f64::NAN), 3),
             g("recorded", &|r| r.tf_recorded, 4),
