@@ -48,8 +48,9 @@ pub fn heuristic_via_velocity(slope_in: f64, slope_out: f64) -> f64 {
 
 /// A joint-space spline through via points at given times: one cubic per
 /// joint and segment, at rest at both ends, via velocities by
-/// [`heuristic_via_velocity`]. Before the first time it holds the first point,
-/// after the last it holds the last.
+/// [`heuristic_via_velocity`]. The knot times themselves belong to the
+/// segments (so the acceleration at t0 is the cubic's); before the first
+/// time it holds the first point, after the last it holds the last.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ViaSpline {
     /// Knot times, s, strictly increasing.
@@ -95,10 +96,10 @@ impl ViaSpline {
     pub fn eval(&self, t: f64) -> (JointVector, JointVector, JointVector) {
         let (mut q, mut qd, mut qdd) = (JointVector::zeros(), JointVector::zeros(), JointVector::zeros());
         let Some(first) = self.points.first() else { return (q, qd, qdd) };
-        if self.segments.is_empty() || t <= self.times[0] {
+        if self.segments.is_empty() || t < self.times[0] {
             return (JointVector::from(*first), qd, qdd);
         }
-        if t >= self.end_time() {
+        if t > self.end_time() {
             let last = self.points.last().copied().unwrap_or(*first);
             return (JointVector::from(last), qd, qdd);
         }

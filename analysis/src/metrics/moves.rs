@@ -37,7 +37,7 @@ pub struct Move {
 #[derive(Debug, Clone)]
 pub struct MoveDetector {
     rest_tol: Vec<f64>,
-    last_rest: Option<(f64, Vec<f64>)>,
+    last_rest: Option<(f64, Vec<f64>, Vec<f64>)>,
     current: Option<Move>,
     moves: Vec<Move>,
 }
@@ -61,18 +61,20 @@ impl MoveDetector {
                 m.q_end = q[..n].to_vec();
                 self.moves.push(m);
             }
-            self.last_rest = Some((t, q[..n].to_vec()));
+            let a = (0..n).map(|j| qdd.get(j).copied().filter(|a| a.is_finite()).unwrap_or(0.0).abs()).collect();
+            self.last_rest = Some((t, q[..n].to_vec(), a));
             return;
         }
         let m = match (&mut self.current, &self.last_rest) {
             (Some(m), _) => m,
-            (None, Some((t0, q0))) => self.current.insert(Move {
+            // The rest sample that starts the move already accelerates.
+            (None, Some((t0, q0, a0))) => self.current.insert(Move {
                 t_start: *t0,
                 t_end: f64::NAN,
                 q_start: q0.clone(),
                 q_end: Vec::new(),
                 peak_qd_ref: vec![0.0; n],
-                peak_qdd_ref: vec![0.0; n],
+                peak_qdd_ref: a0.clone(),
                 peak_qd: vec![0.0; n],
                 peak_qdd: vec![0.0; n],
             }),
