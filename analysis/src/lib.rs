@@ -2,10 +2,14 @@
 #![deny(missing_docs)]
 
 pub mod cdr;
+pub mod cli;
+pub mod commands;
 pub mod export;
 pub mod feed;
 pub mod figures;
+pub mod ingest;
 pub mod metrics;
 pub mod report;
 pub mod ros2msg;
+pub mod runlog;
 pub mod series;

@@ -1,0 +1,138 @@
+//! The `puma-analyze` command line: clap definitions and dispatch. Each
+//! subcommand lives in its own file under [`crate::commands`] with an
+//! `XArgs` struct and a `run(args, ctx)` function; adding one is a variant
+//! in [`Command`] and an arm in [`run`].
+//!
+//! # Exit codes
+//!
+//! | code | meaning |
+//! |---|---|
+//! | 0 | success |
+//! | 1 | error: bad input (not MCAP, missing topic, ...), I/O |
+//! | 2 | usage: bad arguments (from clap) |
+//! | 3 | a limit was violated (`analyze --fail-on-violation`) |
+//! | 4 | partial result: the output is complete for what could be read, but part of the input could not be (truncated file, corrupt chunks, messages that do not decode) |
+//!
+//! A closed stdout (`puma-analyze cat ... | head`) ends the command quietly
+//! with status 0.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::commands::{self, Context};
+
+/// The exit-code table, shown at the end of `--help`.
+pub const EXIT_CODES_HELP: &str = "\
+Exit codes:
+  0  success
+  1  error: bad input (not MCAP, missing topic, ...), I/O
+  2  usage: bad arguments
+  3  a limit was violated (analyze --fail-on-violation)
+  4  partial result: part of the input could not be read (truncated file,
+     corrupt chunks, undecodable messages); what could be read was output";
+
+/// Inspect, decode, analyze, export and plot ROS 2 MCAP logs (pumalab's
+/// and any other), without ROS.
+#[derive(Debug, Parser)]
+#[command(name = "puma-analyze", version, about, after_help = EXIT_CODES_HELP)]
+pub struct Cli {
+    /// Do not print warnings on stderr (errors are still printed).
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+#[allow(clippy::large_enum_variant)]
+pub enum Command {
+    /// Show what a log holds: files, times, topics, compression, metadata,
+    /// attachments (from the summary; a truncated file is scanned).
+    #[command(after_help = EXIT_CODES_HELP)]
+    Info(commands::info::InfoArgs),
+    /// Print decoded messages as NDJSON, one line per message.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Cat(commands::cat::CatArgs),
+    /// Rewrite what can be read of a damaged MCAP file as a valid, indexed one.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Recover(commands::recover::RecoverArgs),
+    /// Tracking error, limit violations, t_f and singularity proximity of runs.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Analyze(commands::analyze::AnalyzeArgs),
+    /// Each topic as a table (Parquet or CSV), arrays flattened into named columns.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Export(commands::export::ExportArgs),
+    /// Render the report's figures of runs as PNG.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Figures(commands::figures::FiguresArgs),
+    /// The main job: record the built-in runs (or take --runs), analyze, plot, write REPORT.md.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Report(commands::report::ReportArgs),
+}
+
+/// How a command that ran to its end went (errors are `Err`, status 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Exit 0.
+    Success,
+    /// Exit 3: a limit was violated.
+    Violation,
+    /// Exit 4: part of the input could not be read.
+    Partial,
+}
+
+/// Exit status for errors.
+pub const EXIT_ERROR: u8 = 1;
+/// Exit status for usage errors.
+pub const EXIT_USAGE: u8 = 2;
+
+impl Status {
+    /// The process exit status.
+    pub fn code(self) -> u8 {
+        match self {
+            Status::Success => 0,
+            Status::Violation => 3,
+            Status::Partial => 4,
+        }
+    }
+
+    /// `Partial` if `partial`, else `Success`.
+    pub fn partial_if(partial: bool) -> Self {
+        if partial {
+            Status::Partial
+        } else {
+            Status::Success
+        }
+    }
+}
+
+impl From<Status> for ExitCode {
+    fn from(s: Status) -> Self {
+        ExitCode::from(s.code())
+    }
+}
+
+/// Run the parsed command line.
+pub fn run(cli: &Cli) -> anyhow::Result<Status> {
+    let ctx = Context { quiet: cli.quiet };
+    match &cli.command {
+        Command::Info(args) => commands::info::run(args, &ctx),
+        Command::Cat(args) => commands::cat::run(args, &ctx),
+        Command::Recover(args) => commands::recover::run(args, &ctx),
+        Command::Analyze(args) => commands::analyze::run(args, &ctx),
+        Command::Export(args) => commands::export::run(args, &ctx),
+        Command::Figures(args) => commands::figures::run(args, &ctx),
+        Command::Report(args) => commands::report::run(args, &ctx),
+    }
+}
+
+/// Whether `err` comes from writing to a closed pipe.
+pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}

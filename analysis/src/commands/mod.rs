@@ -1,0 +1,87 @@
+//! The subcommands of `puma-analyze`, one file each (see [`crate::cli`]),
+//! and what they share: the [`Context`] of global flags and the formatting
+//! of times and sizes.
+
+pub mod analyze;
+pub mod cat;
+pub mod export;
+pub mod figures;
+pub mod info;
+pub mod recover;
+pub mod report;
+
+use std::fmt::Display;
+use std::io::Write;
+
+use chrono::DateTime;
+
+/// Global flags, passed to every command.
+#[derive(Debug, Clone, Default)]
+pub struct Context {
+    /// Suppress warnings.
+    pub quiet: bool,
+}
+
+impl Context {
+    /// Print a warning on stderr unless quiet.
+    pub fn warn(&self, msg: impl Display) {
+        if !self.quiet {
+            let _ = writeln!(std::io::stderr(), "warning: {msg}");
+        }
+    }
+
+    /// Print a note (a summary line) on stderr unless quiet.
+    pub fn note(&self, msg: impl Display) {
+        if !self.quiet {
+            let _ = writeln!(std::io::stderr(), "{msg}");
+        }
+    }
+}
+
+/// A Unix time in ns as ISO 8601 UTC with nanoseconds
+/// (`2024-05-01T12:00:00.000000000Z`).
+pub fn iso8601_ns(t_ns: u64) -> String {
+    let secs = (t_ns / 1_000_000_000) as i64;
+    let nanos = (t_ns % 1_000_000_000) as u32;
+    match DateTime::from_timestamp(secs, nanos) {
+        Some(t) => t.format("%Y-%m-%dT%H:%M:%S%.9fZ").to_string(),
+        None => format!("{t_ns} ns"),
+    }
+}
+
+/// A duration in ns as seconds with 9 decimals.
+pub fn seconds_ns(d_ns: u64) -> String {
+    format!("{}.{:09}", d_ns / 1_000_000_000, d_ns % 1_000_000_000)
+}
+
+/// A byte count for people: `512 B`, `1.5 KiB`, `20.0 MiB`.
+pub fn human_bytes(n: u64) -> String {
+    const UNITS: [&str; 5] = ["KiB", "MiB", "GiB", "TiB", "PiB"];
+    if n < 1024 {
+        return format!("{n} B");
+    }
+    let mut v = n as f64 / 1024.0;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    format!("{v:.1} {}", UNITS[u])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats() {
+        assert_eq!(iso8601_ns(0), "1970-01-01T00:00:00.000000000Z");
+        assert_eq!(
+            iso8601_ns(1_700_000_000_123_456_789),
+            "2023-11-14T22:13:20.123456789Z"
+        );
+        assert_eq!(seconds_ns(1_500_000_001), "1.500000001");
+        assert_eq!(human_bytes(1536), "1.5 KiB");
+        assert_eq!(human_bytes(10), "10 B");
+    }
+}

@@ -1,0 +1,177 @@
+//! Chunk contents from byte slices (no I/O): decompression (zstd, lz4,
+//! none) into a reused buffer, the CRC check, and the framing of the
+//! records inside.
+
+use std::io::Read;
+
+use mcap::records::{op, ChunkHeader};
+
+use super::records::{self, RecordIter};
+
+/// Why a chunk's contents cannot be used.
+#[derive(Debug)]
+pub(crate) enum ChunkFault {
+    /// Compression other than zstd, lz4 or none.
+    UnknownCompression(String),
+    /// Anything else, as a sentence.
+    Bad(String),
+    /// CRC of the uncompressed records differs from the stored one.
+    Crc { expected: u32, actual: u32 },
+}
+
+/// Decompressors, reused from chunk to chunk.
+pub(crate) struct Decompressor {
+    zstd: Option<zstd::bulk::Decompressor<'static>>,
+}
+
+impl Decompressor {
+    pub(crate) fn new() -> Self {
+        Decompressor { zstd: None }
+    }
+
+    /// Decompress `src` into `out` (cleared first), checking the declared
+    /// uncompressed size against `limit` and the output. Uncompressed chunks
+    /// are not copied: the caller uses `src` when this returns `Ok(false)`.
+    pub(crate) fn decompress(
+        &mut self,
+        header: &ChunkHeader,
+        src: &[u8],
+        limit: u64,
+        out: &mut Vec<u8>,
+    ) -> Result<bool, ChunkFault> {
+        let size = header.uncompressed_size;
+        if size > limit {
+            return Err(ChunkFault::Bad(format!(
+                "declared uncompressed size {size} is above the limit of {limit} bytes"
+            )));
+        }
+        let size = size as usize;
+        match header.compression.as_str() {
+            "" => {
+                if src.len() != size {
+                    return Err(ChunkFault::Bad(format!(
+                        "uncompressed chunk holds {} bytes, header says {size}",
+                        src.len()
+                    )));
+                }
+                Ok(false)
+            }
+            "zstd" => {
+                if self.zstd.is_none() {
+                    let d = zstd::bulk::Decompressor::new()
+                        .map_err(|e| ChunkFault::Bad(format!("zstd init failed: {e}")))?;
+                    self.zstd = Some(d);
+                }
+                let Some(d) = self.zstd.as_mut() else {
+                    return Err(ChunkFault::Bad("zstd unavailable".into()));
+                };
+                out.clear();
+                // Capacity only: pages that zstd never writes are not touched,
+                // so a lying size costs address space, not memory.
+                out.reserve(size);
+                let n = d
+                    .decompress_to_buffer(src, out)
+                    .map_err(|e| ChunkFault::Bad(format!("zstd decompression failed: {e}")))?;
+                check_size(n, size)?;
+                Ok(true)
+            }
+            "lz4" => {
+                out.clear();
+                out.reserve(size);
+                let mut input = src;
+                // A chunk may hold several lz4 frames: decode until the
+                // declared size is reached or the input runs out.
+                while out.len() < size && !input.is_empty() {
+                    let mut dec = lz4::Decoder::new(input)
+                        .map_err(|e| ChunkFault::Bad(format!("lz4 init failed: {e}")))?;
+                    let want = (size - out.len()) as u64;
+                    (&mut dec)
+                        .take(want)
+                        .read_to_end(out)
+                        .map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
+                    let (rest, res) = dec.finish();
+                    if out.len() < size {
+                        res.map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
+                    }
+                    if rest.len() == input.len() {
+                        break;
+                    }
+                    input = rest;
+                }
+                check_size(out.len(), size)?;
+                Ok(true)
+            }
+            other => Err(ChunkFault::UnknownCompression(other.to_owned())),
+        }
+    }
+}
+
+fn check_size(n: usize, size: usize) -> Result<(), ChunkFault> {
+    if n != size {
+        return Err(ChunkFault::Bad(format!(
+            "decompressed to {n} bytes, header says {size}"
+        )));
+    }
+    Ok(())
+}
+
+/// Check the CRC of a chunk's uncompressed records (0 means not stored).
+pub(crate) fn check_crc(header: &ChunkHeader, data: &[u8]) -> Result<(), ChunkFault> {
+    if header.uncompressed_crc == 0 {
+        return Ok(());
+    }
+    let actual = crc32fast::hash(data);
+    if actual != header.uncompressed_crc {
+        return Err(ChunkFault::Crc {
+            expected: header.uncompressed_crc,
+            actual,
+        });
+    }
+    Ok(())
+}
+
+/// Walk the records of a chunk once, checking framing and message headers;
+/// returns the number of message records.
+pub(crate) fn validate(data: &[u8]) -> Result<u64, ChunkFault> {
+    let mut messages = 0u64;
+    for rec in RecordIter::new(data) {
+        let (at, opcode, body) = rec.map_err(ChunkFault::Bad)?;
+        match opcode {
+            op::MESSAGE => {
+                if records::message(body).is_none() {
+                    return Err(ChunkFault::Bad(format!(
+                        "message record at byte {at} of the chunk is too short"
+                    )));
+                }
+                messages += 1;
+            }
+            op::SCHEMA => {
+                records::schema(body)
+                    .map_err(|e| ChunkFault::Bad(format!("schema record at byte {at}: {e}")))?;
+            }
+            op::CHANNEL => {
+                records::channel(body)
+                    .map_err(|e| ChunkFault::Bad(format!("channel record at byte {at}: {e}")))?;
+            }
+            _ => {}
+        }
+    }
+    Ok(messages)
+}
+
+/// Messages in a chunk's records, counted leniently (for reporting what a
+/// corrupt chunk held): stops at the first framing error.
+pub(crate) fn count_messages_lenient(data: &[u8], mut keep: impl FnMut(u16, u64) -> bool) -> u64 {
+    let mut n = 0;
+    for rec in RecordIter::new(data) {
+        let Ok((_, opcode, body)) = rec else { break };
+        if opcode == op::MESSAGE {
+            if let Some((h, _)) = records::message(body) {
+                if keep(h.channel_id, h.log_time) {
+                    n += 1;
+                }
+            }
+        }
+    }
+    n
+}

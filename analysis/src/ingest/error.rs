@@ -1,0 +1,335 @@
+//! The error type of [`crate::ingest`]: one enum for fatal errors and for
+//! the non-fatal issues (warnings) collected while reading.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// Result of the ingest functions.
+pub type Result<T, E = IngestError> = std::result::Result<T, E>;
+
+/// What went wrong, with the file, byte offset and values that matter.
+///
+/// The same type describes fatal errors (returned as `Err`) and issues that
+/// only cost part of the data (collected in [`crate::ingest::FileSummary::issues`]
+/// or returned by [`crate::ingest::Messages::take_issues`]).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IngestError {
+    /// Reading or opening a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file has no bytes at all.
+    #[error("{}: empty file (0 bytes), not an MCAP file", path.display())]
+    EmptyFile {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The first bytes are not the MCAP magic.
+    #[error("{}: not an MCAP file: bad magic at byte 0 (found {found}, expected 89 4D 43 41 50 30 0D 0A)", path.display())]
+    BadMagic {
+        /// The file.
+        path: PathBuf,
+        /// The first bytes, in hex.
+        found: String,
+    },
+    /// The file ends before its footer: a recording cut off mid-write.
+    #[error("{}: truncated at byte {at} {cut}", path.display())]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// Where the bytes end (the file size).
+        at: u64,
+        /// What the file was in the middle of.
+        cut: Cut,
+    },
+    /// A chunk's uncompressed data does not match its CRC.
+    #[error("{}: CRC mismatch in chunk at offset {offset}: expected {expected:08X}, got {actual:08X}", path.display())]
+    ChunkCrc {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the chunk record.
+        offset: u64,
+        /// CRC stored in the chunk.
+        expected: u32,
+        /// CRC of the data.
+        actual: u32,
+    },
+    /// The summary section does not match the footer's CRC.
+    #[error("{}: CRC mismatch in the summary section at offset {offset}: expected {expected:08X}, got {actual:08X}", path.display())]
+    SummaryCrc {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the summary section.
+        offset: u64,
+        /// CRC stored in the footer.
+        expected: u32,
+        /// CRC of the bytes.
+        actual: u32,
+    },
+    /// A chunk uses a compression other than zstd, lz4 or none.
+    #[error("{}: chunk at offset {offset} uses unknown compression `{compression}`", path.display())]
+    UnknownCompression {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the chunk record.
+        offset: u64,
+        /// The chunk's compression string.
+        compression: String,
+    },
+    /// A chunk could not be read (bad header, decompression failure, bad
+    /// records inside).
+    #[error("{}: bad chunk at offset {offset}: {reason}", path.display())]
+    BadChunk {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the chunk record.
+        offset: u64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A record outside chunks could not be parsed.
+    #[error("{}: bad {} record at offset {offset}: {reason}", path.display(), opcode_name(*opcode))]
+    BadRecord {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the record.
+        offset: u64,
+        /// The record's opcode.
+        opcode: u8,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A record declares a length above [`crate::ingest::ReadOptions::max_record_bytes`].
+    #[error("{}: {} record at offset {offset} declares {len} bytes, above the limit of {limit}", path.display(), opcode_name(*opcode))]
+    RecordTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the record.
+        offset: u64,
+        /// The record's opcode.
+        opcode: u8,
+        /// Declared length.
+        len: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The summary section or footer is inconsistent; the file is scanned instead.
+    #[error("{}: unusable summary: {reason}", path.display())]
+    BadSummary {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A channel names a schema id that no schema record defines.
+    #[error("{}: channel {channel} (`{topic}`) references missing schema {schema}", path.display())]
+    MissingSchema {
+        /// The file.
+        path: PathBuf,
+        /// Channel id.
+        channel: u16,
+        /// The channel's topic.
+        topic: String,
+        /// The schema id it names.
+        schema: u16,
+    },
+    /// Messages name a channel id that no channel record defines.
+    #[error("{}: {count} message(s) reference unknown channel {channel} (first at offset {offset})", path.display())]
+    UnknownChannel {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the first such message (of its chunk record, inside chunks).
+        offset: u64,
+        /// Channel id.
+        channel: u16,
+        /// How many messages were dropped.
+        count: u64,
+    },
+    /// A path is neither an MCAP file nor a bag directory with MCAP files.
+    #[error("{}: no .mcap files in this directory", dir.display())]
+    NoMcapFiles {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// A bag's `metadata.yaml` is missing, unreadable or lists missing files.
+    #[error("{}: {reason}", path.display())]
+    BagMetadata {
+        /// The metadata file.
+        path: PathBuf,
+        /// What is wrong, and what was done instead.
+        reason: String,
+    },
+    /// A bag that this reader cannot read (other storage, file compression).
+    #[error("{}: unsupported bag: {reason}", path.display())]
+    UnsupportedBag {
+        /// The bag directory or file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// Topics asked for are not in the log.
+    #[error("topic(s) not in the log: {}; the log has: {}", missing.join(", "), list_or_none(available))]
+    UnknownTopics {
+        /// The topics asked for that are missing.
+        missing: Vec<String>,
+        /// The topics the log has.
+        available: Vec<String>,
+    },
+    /// A channel's messages cannot be decoded (encoding or schema); they are skipped.
+    #[error("topic `{topic}`: messages not decoded: {reason}")]
+    UnsupportedChannel {
+        /// The topic.
+        topic: String,
+        /// Why.
+        reason: String,
+    },
+    /// One message could not be decoded.
+    #[error("topic `{topic}`: message at log time {log_time_ns} ns not decoded: {reason}")]
+    Decode {
+        /// The topic.
+        topic: String,
+        /// The message's log time.
+        log_time_ns: u64,
+        /// Why.
+        reason: String,
+    },
+    /// Recovery would write over its own input.
+    #[error("{}: refusing to write over the input {}", output.display(), input.display())]
+    SameFile {
+        /// The input.
+        input: PathBuf,
+        /// The output asked for.
+        output: PathBuf,
+    },
+    /// The output exists and overwriting was not allowed.
+    #[error("{}: exists; pass --force to overwrite", path.display())]
+    OutputExists {
+        /// The output.
+        path: PathBuf,
+    },
+    /// Writing an MCAP file failed.
+    #[error("{}: writing failed: {source}", path.display())]
+    Write {
+        /// The output.
+        path: PathBuf,
+        /// The writer's error.
+        #[source]
+        source: mcap::McapError,
+    },
+}
+
+impl IngestError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        IngestError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+/// Where inside the file's structure a truncated file ends.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Cut {
+    /// Inside the 8-byte start magic.
+    Magic,
+    /// Inside the 9-byte opcode and length of a record.
+    RecordHeader {
+        /// Where the record starts.
+        offset: u64,
+    },
+    /// Inside a record's body.
+    Record {
+        /// Where the record starts.
+        offset: u64,
+        /// Its opcode.
+        opcode: u8,
+        /// Its declared body length.
+        declared_len: u64,
+    },
+    /// After a complete record, before the data end record.
+    AfterRecord {
+        /// Where the last complete record ends.
+        offset: u64,
+    },
+    /// After the data section, inside the summary or footer: every message
+    /// is readable, the index is lost.
+    Summary {
+        /// Where the summary section starts (after the data end record).
+        offset: u64,
+    },
+}
+
+impl Cut {
+    /// Offset of the first byte that could not be used: everything from here
+    /// to the end of the file is lost.
+    pub fn lost_from(&self, file_len: u64) -> u64 {
+        match *self {
+            Cut::Magic => 0,
+            Cut::RecordHeader { offset } | Cut::Record { offset, .. } => offset,
+            Cut::AfterRecord { .. } | Cut::Summary { .. } => file_len,
+        }
+    }
+}
+
+impl fmt::Display for Cut {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Cut::Magic => write!(f, "inside the start magic"),
+            Cut::RecordHeader { offset } => {
+                write!(f, "inside the opcode and length of a record starting at byte {offset}")
+            }
+            Cut::Record { offset, opcode, declared_len } => write!(
+                f,
+                "inside a {} record starting at byte {offset} (declared length {declared_len})",
+                opcode_name(*opcode)
+            ),
+            Cut::AfterRecord { offset } => write!(
+                f,
+                "after a complete record ending at byte {offset}, before the data end record and summary"
+            ),
+            Cut::Summary { offset } => write!(
+                f,
+                "inside the summary section starting at byte {offset} (all data records are complete)"
+            ),
+        }
+    }
+}
+
+/// The spec's name of a record opcode, for messages.
+pub fn opcode_name(opcode: u8) -> &'static str {
+    use mcap::records::op;
+    match opcode {
+        op::HEADER => "header",
+        op::FOOTER => "footer",
+        op::SCHEMA => "schema",
+        op::CHANNEL => "channel",
+        op::MESSAGE => "message",
+        op::CHUNK => "chunk",
+        op::MESSAGE_INDEX => "message index",
+        op::CHUNK_INDEX => "chunk index",
+        op::ATTACHMENT => "attachment",
+        op::ATTACHMENT_INDEX => "attachment index",
+        op::STATISTICS => "statistics",
+        op::METADATA => "metadata",
+        op::METADATA_INDEX => "metadata index",
+        op::SUMMARY_OFFSET => "summary offset",
+        op::DATA_END => "data end",
+        0x80..=0xff => "private",
+        _ => "unknown",
+    }
+}
+
+fn list_or_none(v: &[String]) -> String {
+    if v.is_empty() {
+        "no topics".to_owned()
+    } else {
+        v.join(", ")
+    }
+}

@@ -1,0 +1,141 @@
+//! The I/O adapter: a file read through a buffer, by offset, with every
+//! length checked against the file size before anything is allocated.
+//! Never memory-mapped: resident memory stays bounded by the largest record
+//! held at once.
+
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+use super::error::{Cut, IngestError, Result};
+use super::records::RECORD_PREFIX;
+
+const BUF_BYTES: usize = 64 * 1024;
+
+/// An open MCAP file.
+pub(crate) struct McapFile {
+    path: PathBuf,
+    r: BufReader<File>,
+    len: u64,
+    /// Offset of the next byte `r` returns.
+    pos: u64,
+}
+
+impl McapFile {
+    pub(crate) fn open(path: &Path) -> Result<Self> {
+        let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
+        let len = file.metadata().map_err(|e| IngestError::io(path, e))?.len();
+        Ok(McapFile {
+            path: path.to_owned(),
+            r: BufReader::with_capacity(BUF_BYTES, file),
+            len,
+            pos: 0,
+        })
+    }
+
+    pub(crate) fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub(crate) fn len(&self) -> u64 {
+        self.len
+    }
+
+    fn err(&self, e: std::io::Error) -> IngestError {
+        IngestError::io(&self.path, e)
+    }
+
+    /// Move to `offset`, keeping the buffer when the target is close ahead.
+    pub(crate) fn seek(&mut self, offset: u64) -> Result<()> {
+        if offset == self.pos {
+            return Ok(());
+        }
+        let delta = offset as i128 - self.pos as i128;
+        if (0..BUF_BYTES as i128).contains(&delta) {
+            self.r
+                .seek_relative(delta as i64)
+                .map_err(|e| self.err(e))?;
+        } else {
+            self.r
+                .seek(SeekFrom::Start(offset))
+                .map_err(|e| self.err(e))?;
+        }
+        self.pos = offset;
+        Ok(())
+    }
+
+    /// Read exactly `buf.len()` bytes at the current position.
+    pub(crate) fn read_exact(&mut self, buf: &mut [u8]) -> Result<()> {
+        self.r.read_exact(buf).map_err(|e| self.err(e))?;
+        self.pos += buf.len() as u64;
+        Ok(())
+    }
+
+    /// Read `len` bytes at the current position into `buf` (resized). The
+    /// caller has checked `len` against the file size.
+    pub(crate) fn read_vec(&mut self, len: u64, buf: &mut Vec<u8>) -> Result<()> {
+        let n = usize::try_from(len)
+            .map_err(|_| self.err(std::io::Error::other("length exceeds memory")))?;
+        buf.clear();
+        buf.resize(n, 0);
+        self.read_exact(buf)
+    }
+
+    pub(crate) fn read_at(&mut self, offset: u64, buf: &mut [u8]) -> Result<()> {
+        self.seek(offset)?;
+        self.read_exact(buf)
+    }
+
+    /// Read the record starting at `offset` whose body must fit in the file
+    /// and in `limit`: returns its opcode, body in `buf`.
+    pub(crate) fn read_record_at(
+        &mut self,
+        offset: u64,
+        limit: u64,
+        buf: &mut Vec<u8>,
+    ) -> Result<u8> {
+        let (opcode, len) = self.record_header_at(offset)?;
+        if len > limit {
+            return Err(IngestError::RecordTooLarge {
+                path: self.path.clone(),
+                offset,
+                opcode,
+                len,
+                limit,
+            });
+        }
+        self.read_vec(len, buf)?;
+        Ok(opcode)
+    }
+
+    /// The opcode and body length of the record at `offset`, checked
+    /// against the file size; leaves the position at the body.
+    pub(crate) fn record_header_at(&mut self, offset: u64) -> Result<(u8, u64)> {
+        let left = self.len.saturating_sub(offset);
+        if left < RECORD_PREFIX as u64 {
+            return Err(self.truncated(Cut::RecordHeader { offset }));
+        }
+        let mut pre = [0u8; RECORD_PREFIX];
+        self.read_at(offset, &mut pre)?;
+        let opcode = pre[0];
+        let mut l = [0u8; 8];
+        l.copy_from_slice(&pre[1..]);
+        let len = u64::from_le_bytes(l);
+        if len > left - RECORD_PREFIX as u64 {
+            return Err(self.truncated(Cut::Record {
+                offset,
+                opcode,
+                declared_len: len,
+            }));
+        }
+        Ok((opcode, len))
+    }
+
+    pub(crate) fn truncated(&self, cut: Cut) -> IngestError {
+        IngestError::Truncated {
+            path: self.path.clone(),
+            at: self.len,
+            cut,
+        }
+    }
+}

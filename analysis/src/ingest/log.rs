@@ -1,0 +1,238 @@
+//! A log: one MCAP file or the splits of a bag, read in order as one, with
+//! the channels of all files merged by topic, encoding and schema.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::error::{IngestError, Result};
+use super::source::{self, Input};
+use super::stream::{MessageFilter, Messages};
+use super::summary::{self, FileSummary, Lost, Schema};
+use super::ReadOptions;
+
+/// Index of a channel in [`Log::channels`].
+pub type ChannelId = usize;
+
+/// Marks a file channel id with no log channel.
+pub(crate) const NO_CHANNEL: u32 = u32::MAX;
+
+/// A channel of the log (the same topic, encoding and schema in several
+/// files is one channel).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Channel {
+    /// Index in [`Log::channels`].
+    pub id: ChannelId,
+    /// Topic name.
+    pub topic: String,
+    /// Message encoding, e.g. `cdr`.
+    pub message_encoding: String,
+    /// The schema, `None` when the channel has none or names a missing one.
+    pub schema: Option<Arc<Schema>>,
+    /// Schema id the channel names in its first file (0: no schema).
+    pub schema_id: u16,
+    /// Channel metadata (rosbag2: `offered_qos_profiles`).
+    pub metadata: BTreeMap<String, String>,
+    /// Messages on this channel, from the statistics of every file.
+    pub message_count: u64,
+}
+
+impl Channel {
+    /// The schema name (the message type), if any.
+    pub fn type_name(&self) -> Option<&str> {
+        self.schema.as_ref().map(|s| s.name.as_str())
+    }
+}
+
+/// An opened log.
+#[derive(Debug)]
+pub struct Log {
+    /// The path as given.
+    pub path: PathBuf,
+    /// File or bag directory.
+    pub input: Input,
+    /// One summary per file read, in reading order.
+    pub files: Vec<FileSummary>,
+    /// Channels of all files.
+    pub channels: Vec<Channel>,
+    /// Problems with the input as a whole (bag metadata, unreadable splits).
+    pub issues: Vec<IngestError>,
+    pub(crate) options: ReadOptions,
+    /// Per file: channel id to index in `channels` (or [`NO_CHANNEL`]).
+    pub(crate) channel_maps: Vec<Vec<u32>>,
+    /// Whether a split named by the input could not be read at all.
+    pub(crate) files_missing: bool,
+}
+
+impl Log {
+    /// Open `path` (an `.mcap` file or a bag directory) with default options.
+    pub fn open(path: impl AsRef<Path>) -> Result<Log> {
+        Log::open_with(path, &ReadOptions::default())
+    }
+
+    /// Open `path`, reading every file's summary (or scanning files without one).
+    pub fn open_with(path: impl AsRef<Path>, options: &ReadOptions) -> Result<Log> {
+        let path = path.as_ref();
+        let mut issues = Vec::new();
+        let input = source::resolve(path, &mut issues)?;
+        let mut files_missing = issues.iter().any(|e| matches!(e, IngestError::BagMetadata { reason, .. } if reason.starts_with("lists `")));
+        let mut files = Vec::new();
+        let mut first_err = None;
+        let is_bag = matches!(input, Input::Bag { .. });
+        for f in input.files() {
+            match summary::summarize(&f, options) {
+                Ok(s) => files.push(s),
+                Err(e) if is_bag && !matches!(e, IngestError::Io { .. }) => {
+                    files_missing = true;
+                    issues.push(e);
+                    if first_err.is_none() {
+                        first_err = Some(());
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        if files.is_empty() {
+            if let Some(e) = issues.pop() {
+                return Err(e);
+            }
+        }
+        let mut log = Log {
+            path: path.to_owned(),
+            input,
+            files,
+            channels: Vec::new(),
+            issues,
+            options: options.clone(),
+            channel_maps: Vec::new(),
+            files_missing,
+        };
+        log.merge_channels();
+        log.check_bag_counts();
+        Ok(log)
+    }
+
+    fn merge_channels(&mut self) {
+        for f in &self.files {
+            let max_id = f.channels.keys().next_back().copied().unwrap_or(0) as usize;
+            let mut map = vec![NO_CHANNEL; max_id + 1];
+            for (&id, c) in &f.channels {
+                let schema = if c.schema_id == 0 {
+                    None
+                } else {
+                    f.schemas.get(&c.schema_id).cloned()
+                };
+                let same = |l: &Channel| {
+                    l.topic == c.topic
+                        && l.message_encoding == c.message_encoding
+                        && l.metadata == c.metadata
+                        && l.schema.as_deref().map(|s| (&s.name, &s.encoding, &s.data))
+                            == schema.as_deref().map(|s| (&s.name, &s.encoding, &s.data))
+                };
+                let idx = match self.channels.iter().position(same) {
+                    Some(i) => i,
+                    None => {
+                        self.channels.push(Channel {
+                            id: self.channels.len(),
+                            topic: c.topic.clone(),
+                            message_encoding: c.message_encoding.clone(),
+                            schema,
+                            schema_id: c.schema_id,
+                            metadata: c.metadata.clone(),
+                            message_count: 0,
+                        });
+                        self.channels.len() - 1
+                    }
+                };
+                self.channels[idx].message_count += f
+                    .statistics
+                    .channel_message_counts
+                    .get(&id)
+                    .copied()
+                    .unwrap_or(0);
+                map[id as usize] = idx as u32;
+            }
+            self.channel_maps.push(map);
+        }
+    }
+
+    fn check_bag_counts(&mut self) {
+        let Input::Bag {
+            dir,
+            info: Some(info),
+            ..
+        } = &self.input
+        else {
+            return;
+        };
+        let total = self.message_count();
+        if info.message_count != 0 && info.message_count != total && !self.is_partial() {
+            self.issues.push(IngestError::BagMetadata {
+                path: dir.join("metadata.yaml"),
+                reason: format!(
+                    "says {} messages, the files hold {total}",
+                    info.message_count
+                ),
+            });
+        }
+    }
+
+    /// Messages in all files (from their statistics).
+    pub fn message_count(&self) -> u64 {
+        self.files.iter().map(|f| f.statistics.message_count).sum()
+    }
+
+    /// First and last log time over all files, `None` without messages.
+    pub fn time_range_ns(&self) -> Option<(u64, u64)> {
+        self.files
+            .iter()
+            .filter_map(|f| f.time_range_ns())
+            .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
+    }
+
+    /// Sum of the file sizes.
+    pub fn size_bytes(&self) -> u64 {
+        self.files.iter().map(|f| f.size_bytes).sum()
+    }
+
+    /// Topic names, sorted, without repeats.
+    pub fn topics(&self) -> Vec<String> {
+        let mut t: Vec<String> = self.channels.iter().map(|c| c.topic.clone()).collect();
+        t.sort();
+        t.dedup();
+        t
+    }
+
+    /// What the files' summaries found unreadable.
+    pub fn lost(&self) -> Lost {
+        let mut l = Lost::default();
+        for f in &self.files {
+            l.add(&f.lost);
+        }
+        l
+    }
+
+    /// Whether only part of the log could be read: a file is truncated or
+    /// missing, or a chunk is corrupt.
+    pub fn is_partial(&self) -> bool {
+        self.files_missing
+            || self
+                .files
+                .iter()
+                .any(|f| f.truncation.is_some() || !f.lost.is_empty())
+    }
+
+    /// Every issue: the input's, then each file's.
+    pub fn all_issues(&self) -> impl Iterator<Item = &IngestError> {
+        self.issues
+            .iter()
+            .chain(self.files.iter().flat_map(|f| f.issues.iter()))
+    }
+
+    /// Stream the messages selected by `filter`, in log-time order within
+    /// each file, files in order. Fails when a topic asked for is not in
+    /// the log.
+    pub fn messages(&self, filter: &MessageFilter) -> Result<Messages<'_>> {
+        Messages::new(self, filter)
+    }
+}

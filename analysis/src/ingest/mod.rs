@@ -1,0 +1,103 @@
+//! Reading ROS 2 MCAP logs: pumalab's recordings and bags from any ROS 2
+//! system (`ros2 bag record`, Python `rosbags`, Foxglove), without ROS.
+//!
+//! Owns: resolving the input (a bare `.mcap` file, or a rosbag2 bag
+//! directory whose splits are read in `metadata.yaml` order as one log),
+//! the per-file summary ([`FileSummary`]: from the summary section without
+//! reading the data, or from a linear scan of a file without one, which
+//! says where a truncated file stops), streaming messages in log-time order
+//! ([`Log::messages`]) with a topic and time filter, per-channel decoding
+//! ([`Decoders`]), and [`recover`].
+//!
+//! Does not own: the CDR wire format and `ros2msg` schemas
+//! ([`crate::cdr`], [`crate::ros2msg`]), metrics, output formats.
+//!
+//! # Shape
+//! The byte-level parts work on slices and never touch a file
+//! (`records`: record bodies; `chunk`: decompression, CRC and framing);
+//! a small adapter (`file`) reads the file through a 64 KiB buffer, one
+//! record at a time, never memory-mapped, so resident memory is bounded by
+//! the chunks held at once (one, in a file written in order), not by the
+//! file. Every length field is checked against the bytes the file has, and
+//! against [`ReadOptions::max_record_bytes`], before anything is allocated.
+//!
+//! # Bad input
+//! Nothing panics. A file that is empty, not MCAP, or unreadable is an
+//! `Err`. A truncated file is read as far as it goes ([`FileSummary::truncation`]).
+//! A corrupt chunk (bad CRC, undecodable, bad records inside) is skipped
+//! with an issue and the scan goes on with the next record; its messages
+//! are counted as lost where the message indexes allow ([`Lost`]).
+//!
+//! ```no_run
+//! use puma_analyze::ingest::{Decoders, Log, MessageFilter};
+//! # fn main() -> Result<(), puma_analyze::ingest::IngestError> {
+//! let log = Log::open("run.mcap")?;
+//! let mut decoders = Decoders::new();
+//! let mut messages = log.messages(&MessageFilter::new().topic("/joint_states"))?;
+//! while let Some(m) = messages.next() {
+//!     let m = m?;
+//!     if let Ok(Some(value)) = decoders.decode(m.channel, m.log_time_ns, m.data) {
+//!         println!("{} {}", m.log_time_ns, value.to_json());
+//!     }
+//! }
+//! # Ok(())
+//! # }
+//! ```
+
+mod chunk;
+mod decode;
+mod error;
+mod file;
+mod log;
+mod records;
+mod recover;
+mod scan;
+mod source;
+mod stream;
+mod summary;
+
+pub use decode::{Decoded, DecoderKind, Decoders};
+pub use error::{opcode_name, Cut, IngestError, Result};
+pub use log::{Channel, ChannelId, Log};
+pub use recover::{recover, RecoverOptions, RecoverReport};
+pub use source::{BagInfo, Input};
+pub use stream::{Message, MessageFilter, Messages, StreamStats};
+pub use summary::{FileSummary, Lost, Schema, SummarySource};
+
+/// Limits and checks for reading.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// Check chunk and summary CRCs (default true).
+    pub verify_crcs: bool,
+    /// Largest record (or uncompressed chunk) read into memory; larger
+    /// ones are reported and skipped (default 1 GiB).
+    pub max_record_bytes: u64,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            verify_crcs: true,
+            max_record_bytes: 1 << 30,
+        }
+    }
+}
+
+impl ReadOptions {
+    /// The defaults.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Check CRCs or not.
+    pub fn verify_crcs(mut self, verify: bool) -> Self {
+        self.verify_crcs = verify;
+        self
+    }
+
+    /// Set the record size limit.
+    pub fn max_record_bytes(mut self, bytes: u64) -> Self {
+        self.max_record_bytes = bytes;
+        self
+    }
+}

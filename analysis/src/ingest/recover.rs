@@ -1,0 +1,392 @@
+//! Recovery: rewrite what can be read of a damaged MCAP file (cut off
+//! mid-write, corrupt chunks) as a valid, indexed one: zstd chunks, message
+//! indexes, summary with statistics, and the schemas, channels, metadata
+//! and attachments that survived.
+//!
+//! The input is scanned linearly ([`super::scan`]); every intact chunk and
+//! every message outside chunks is kept, in file order. The output is
+//! written to a temporary file beside it and renamed into place when
+//! complete; the input is never written to.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use mcap::records::MessageHeader;
+use mcap::{Compression, WriteOptions};
+use serde::Serialize;
+
+use super::error::{IngestError, Result};
+use super::file::McapFile;
+use super::records;
+use super::scan::{Event, Finish, ScanOptions, Scanner};
+use super::summary::Lost;
+use super::ReadOptions;
+
+/// Options of [`recover`].
+#[derive(Debug, Clone, Default)]
+pub struct RecoverOptions {
+    /// Replace an existing output.
+    pub force: bool,
+    /// Reading limits and checks.
+    pub read: ReadOptions,
+}
+
+impl RecoverOptions {
+    /// Defaults: no overwrite.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Allow replacing an existing output.
+    pub fn force(mut self, force: bool) -> Self {
+        self.force = force;
+        self
+    }
+}
+
+/// What [`recover`] saved and lost.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RecoverReport {
+    /// The input.
+    pub input: PathBuf,
+    /// The output written.
+    pub output: PathBuf,
+    /// Input size.
+    pub input_size_bytes: u64,
+    /// Output size.
+    pub output_size_bytes: u64,
+    /// Messages written.
+    pub messages: u64,
+    /// Of which were outside chunks in the input.
+    pub loose_messages: u64,
+    /// Schemas written.
+    pub schemas: u64,
+    /// Channels written.
+    pub channels: u64,
+    /// Intact chunks read from the input.
+    pub chunks_read: u64,
+    /// Chunks in the output.
+    pub chunks_written: u64,
+    /// Metadata records written.
+    pub metadata: u64,
+    /// Attachments written.
+    pub attachments: u64,
+    /// Corrupt chunks and the messages in them.
+    pub lost: Lost,
+    /// Bytes at the end of the input that could not be used.
+    pub bytes_lost: u64,
+    /// Where the input is cut off, if it is.
+    pub truncation: Option<String>,
+    /// Problems met, as sentences.
+    pub issues: Vec<String>,
+}
+
+/// Recover `input` into `output` (see the [module docs](self)). Refuses
+/// to write over the input, and over an existing output unless
+/// [`RecoverOptions::force`].
+pub fn recover(input: &Path, output: &Path, opts: &RecoverOptions) -> Result<RecoverReport> {
+    if input.is_dir() {
+        return Err(IngestError::UnsupportedBag {
+            path: input.to_owned(),
+            reason: "recover reads one .mcap file; recover the splits of a bag one at a time"
+                .into(),
+        });
+    }
+    let file = McapFile::open(input)?;
+    if same_file(input, output) {
+        return Err(IngestError::SameFile {
+            input: input.to_owned(),
+            output: output.to_owned(),
+        });
+    }
+    if !opts.force && output.exists() {
+        return Err(IngestError::OutputExists {
+            path: output.to_owned(),
+        });
+    }
+    let dir = match output.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let name = output
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| IngestError::io(&dir, e))?;
+    let out_file = tmp
+        .as_file()
+        .try_clone()
+        .map_err(|e| IngestError::io(tmp.path(), e))?;
+    let mut report = recover_into(file, BufWriter::new(out_file), output, opts)?;
+    tmp.as_file()
+        .sync_all()
+        .map_err(|e| IngestError::io(tmp.path(), e))?;
+    let persisted = if opts.force {
+        tmp.persist(output)
+    } else {
+        tmp.persist_noclobber(output)
+    };
+    if let Err(e) = persisted {
+        if e.error.kind() == std::io::ErrorKind::AlreadyExists {
+            return Err(IngestError::OutputExists {
+                path: output.to_owned(),
+            });
+        }
+        return Err(IngestError::io(output, e.error));
+    }
+    report.output_size_bytes = std::fs::metadata(output).map(|m| m.len()).unwrap_or(0);
+    Ok(report)
+}
+
+/// Whether `a` and `b` name the same file (through links, `..`, hard links).
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            if ma.dev() == mb.dev() && ma.ino() == mb.ino() {
+                return true;
+            }
+        }
+    }
+    let canon = |p: &Path| -> Option<PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
+        let parent = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.canonicalize().ok()?,
+            _ => std::env::current_dir().ok()?,
+        };
+        Some(parent.join(p.file_name()?))
+    };
+    match (canon(a), canon(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+type SchemaContent = (String, String, Vec<u8>);
+
+fn recover_into<W: Write + Seek>(
+    mut file: McapFile,
+    w: W,
+    output: &Path,
+    opts: &RecoverOptions,
+) -> Result<RecoverReport> {
+    let input = file.path().to_owned();
+    let len = file.len();
+    let mut report = RecoverReport {
+        input: input.clone(),
+        output: output.to_owned(),
+        input_size_bytes: len,
+        ..Default::default()
+    };
+    if len == 0 {
+        return Err(IngestError::EmptyFile { path: input });
+    }
+    let mut magic = vec![0u8; len.min(8) as usize];
+    file.read_at(0, &mut magic)?;
+    if magic[..] != mcap::MAGIC[..magic.len()] {
+        let found = magic
+            .iter()
+            .map(|b| format!("{b:02X}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        return Err(IngestError::BadMagic { path: input, found });
+    }
+    let mut profile = String::new();
+    let mut buf = Vec::new();
+    if let Ok(op) = file.read_record_at(8, 1 << 20, &mut buf) {
+        if op == mcap::records::op::HEADER {
+            if let Ok(h) = records::header(&buf) {
+                profile = h.profile;
+            }
+        }
+    }
+    let werr = |source: mcap::McapError| IngestError::Write {
+        path: output.to_owned(),
+        source,
+    };
+    let mut writer = WriteOptions::new()
+        .profile(profile)
+        .library(concat!("puma-analyze recover ", env!("CARGO_PKG_VERSION")))
+        .compression(Some(Compression::Zstd))
+        .compression_threads(0)
+        .create(w)
+        .map_err(werr)?;
+    let scan_opts = ScanOptions {
+        decode_chunks: true,
+        verify_crcs: opts.read.verify_crcs,
+        max_record_bytes: opts.read.max_record_bytes,
+        skip: Vec::new(),
+        stop_at: None,
+        messages_only: false,
+    };
+    let mut scanner = Scanner::new(file, scan_opts);
+    // Input schema id to output id and content (name, encoding, data).
+    let mut schemas: BTreeMap<u16, (u16, SchemaContent)> = BTreeMap::new();
+    let mut channels: BTreeMap<u16, u16> = BTreeMap::new();
+    let mut dropped_channels = BTreeSet::new();
+    let mut unknown: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
+    let mut uncounted_bad = false;
+    let mut issues = Vec::new();
+    while let Some(ev) = scanner.next_event() {
+        let ev = ev?;
+        if !matches!(ev, Event::MessageIndex { .. }) {
+            uncounted_bad = false;
+        }
+        match ev {
+            Event::Schema { header, data, .. } => {
+                let content = (header.name.clone(), header.encoding.clone(), data.to_vec());
+                match schemas.get(&header.id) {
+                    Some((_, old)) if *old == content => {}
+                    Some(_) => issues.push(format!(
+                        "schema {} is defined twice with different contents; the first is kept",
+                        header.id
+                    )),
+                    None => {
+                        let id = writer
+                            .add_schema(&header.name, &header.encoding, data)
+                            .map_err(werr)?;
+                        schemas.insert(header.id, (id, content));
+                    }
+                }
+            }
+            Event::Channel { channel, .. } => {
+                if channels.contains_key(&channel.id) {
+                    continue;
+                }
+                let schema_id = if channel.schema_id == 0 {
+                    Some(0)
+                } else {
+                    schemas.get(&channel.schema_id).map(|(id, _)| *id)
+                };
+                match schema_id {
+                    Some(sid) => {
+                        let id = writer
+                            .add_channel(
+                                sid,
+                                &channel.topic,
+                                &channel.message_encoding,
+                                &channel.metadata,
+                            )
+                            .map_err(werr)?;
+                        channels.insert(channel.id, id);
+                    }
+                    None => {
+                        if dropped_channels.insert(channel.id) {
+                            issues.push(
+                                IngestError::MissingSchema {
+                                    path: input.clone(),
+                                    channel: channel.id,
+                                    topic: channel.topic.clone(),
+                                    schema: channel.schema_id,
+                                }
+                                .to_string(),
+                            );
+                        }
+                    }
+                }
+            }
+            Event::Message {
+                header,
+                data,
+                offset,
+                chunk,
+            } => match channels.get(&header.channel_id) {
+                Some(&id) => {
+                    let h = MessageHeader {
+                        channel_id: id,
+                        ..header
+                    };
+                    writer.write_to_known_channel(&h, data).map_err(werr)?;
+                    report.messages += 1;
+                    if chunk.is_none() {
+                        report.loose_messages += 1;
+                    }
+                }
+                None => unknown.entry(header.channel_id).or_insert((offset, 0)).1 += 1,
+            },
+            Event::ChunkStart(_) => report.chunks_read += 1,
+            Event::BadChunk { error, messages } => {
+                issues.push(error.to_string());
+                report.lost.chunks += 1;
+                match messages {
+                    Some(n) => report.lost.messages += n,
+                    None => {
+                        report.lost.chunks_uncounted += 1;
+                        uncounted_bad = true;
+                    }
+                }
+            }
+            Event::MessageIndex { count, .. } => {
+                if uncounted_bad {
+                    report.lost.messages += count;
+                    if report.lost.chunks_uncounted > 0 && count > 0 {
+                        report.lost.chunks_uncounted -= 1;
+                    }
+                }
+            }
+            Event::Metadata(metadata) => {
+                writer.write_metadata(&metadata).map_err(werr)?;
+                report.metadata += 1;
+            }
+            Event::Attachment {
+                header, data_len, ..
+            } => {
+                let name = header.name.clone();
+                writer.start_attachment(data_len, header).map_err(werr)?;
+                let crc_ok =
+                    scanner.copy_attachment(|b| writer.put_attachment_bytes(b).map_err(werr))?;
+                writer.finish_attachment().map_err(werr)?;
+                if !crc_ok {
+                    issues.push(format!("attachment `{name}` fails its CRC; kept as read"));
+                }
+                report.attachments += 1;
+            }
+            Event::BadRecord(e) => issues.push(e.to_string()),
+            Event::End(Finish::Truncated(cut)) => {
+                let from = cut.lost_from(len);
+                report.bytes_lost = len - from;
+                report.truncation = Some(
+                    IngestError::Truncated {
+                        path: input.clone(),
+                        at: len,
+                        cut,
+                    }
+                    .to_string(),
+                );
+            }
+            Event::End(_)
+            | Event::Header(_)
+            | Event::ChunkEnd
+            | Event::ChunkSkipped
+            | Event::Other => {}
+        }
+    }
+    for (channel, (offset, count)) in unknown {
+        report.lost.messages += count;
+        issues.push(
+            IngestError::UnknownChannel {
+                path: input.clone(),
+                offset,
+                channel,
+                count,
+            }
+            .to_string(),
+        );
+    }
+    let summary = writer.finish().map_err(werr)?;
+    report.chunks_written = summary.chunk_indexes.len() as u64;
+    report.schemas = summary.schemas.len() as u64;
+    report.channels = summary.channels.len() as u64;
+    let mut w = writer.into_inner();
+    w.flush().map_err(|e| IngestError::io(output, e))?;
+    report.issues = issues;
+    Ok(report)
+}

@@ -1,0 +1,520 @@
+//! The linear scanner: walks a file's data section record by record from
+//! the start, through a buffered reader, decompressing one chunk at a time.
+//!
+//! Used where there is no usable summary (a truncated or unfinished file),
+//! by `recover`, and to find messages stored outside chunks. It never
+//! fails on bad data: a truncated file ends with [`Finish::Truncated`], a
+//! corrupt chunk becomes [`Event::BadChunk`] and the scan goes on with the
+//! next record, and only I/O errors are returned as `Err`.
+
+use mcap::records::{
+    op, AttachmentHeader, Channel, ChunkHeader, Header, MessageHeader, Metadata, SchemaHeader,
+};
+
+use super::chunk::{self, ChunkFault, Decompressor};
+use super::error::{Cut, IngestError, Result};
+use super::file::McapFile;
+use super::records::{self, RecordIter, RECORD_PREFIX};
+
+/// Attachment headers longer than this are reported as bad records.
+const ATTACHMENT_PREFIX_MAX: u64 = 1 << 20;
+
+/// What to read.
+#[derive(Debug, Clone)]
+pub(crate) struct ScanOptions {
+    /// Decompress chunks and report the records inside; otherwise chunks
+    /// are skipped unread ([`Event::ChunkSkipped`]).
+    pub decode_chunks: bool,
+    pub verify_crcs: bool,
+    pub max_record_bytes: u64,
+    /// Sorted, disjoint `[start, end)` byte ranges that start at record
+    /// boundaries and are jumped over unread (known chunks and indexes).
+    pub skip: Vec<(u64, u64)>,
+    /// End of the data section, if known: the scan ends there.
+    pub stop_at: Option<u64>,
+    /// Report only messages outside chunks (and the end): other records
+    /// are skipped unread.
+    pub messages_only: bool,
+}
+
+/// A chunk whose records passed the checks.
+#[derive(Debug, Clone)]
+pub(crate) struct ChunkSeen {
+    pub offset: u64,
+    /// Record length, prefix included.
+    pub length: u64,
+    pub header: ChunkHeader,
+}
+
+/// How the scan ended.
+#[derive(Debug, Clone)]
+pub(crate) enum Finish {
+    /// At the data end record (offset of that record).
+    DataEnd(u64),
+    /// At a footer found before any data end record.
+    Footer(u64),
+    /// At [`ScanOptions::stop_at`].
+    StopAt,
+    /// The file is cut off.
+    Truncated(Cut),
+}
+
+/// One step of the scan. Borrowed data lives until the next call.
+#[derive(Debug)]
+pub(crate) enum Event<'a> {
+    Header(Header),
+    Schema {
+        header: SchemaHeader,
+        data: &'a [u8],
+        chunk: Option<u64>,
+    },
+    Channel {
+        channel: Channel,
+        chunk: Option<u64>,
+    },
+    /// `offset` is the message record's offset, or its chunk's inside chunks.
+    Message {
+        header: MessageHeader,
+        data: &'a [u8],
+        offset: u64,
+        chunk: Option<u64>,
+    },
+    ChunkStart(ChunkSeen),
+    ChunkEnd,
+    /// A chunk that cannot be used; `messages` is what it held, if the
+    /// records inside could be counted.
+    BadChunk {
+        error: IngestError,
+        messages: Option<u64>,
+    },
+    ChunkSkipped,
+    MessageIndex {
+        offset: u64,
+        length: u64,
+        channel: u16,
+        count: u64,
+    },
+    Metadata(Metadata),
+    /// Call [`Scanner::copy_attachment`] before the next event to read the data.
+    Attachment {
+        offset: u64,
+        length: u64,
+        header: AttachmentHeader,
+        data_len: u64,
+    },
+    BadRecord(IngestError),
+    /// Any other record (summary records in the data section, private
+    /// records, unknown opcodes).
+    Other,
+    End(Finish),
+}
+
+enum State {
+    Records,
+    InChunk {
+        offset: u64,
+        in_buf: bool,
+        start: usize,
+        end: usize,
+        pos: usize,
+    },
+    Done,
+}
+
+struct PendingAttachment {
+    data_start: u64,
+    data_len: u64,
+    header_bytes: Vec<u8>,
+}
+
+/// The scanner over one file.
+pub(crate) struct Scanner {
+    file: McapFile,
+    opts: ScanOptions,
+    state: State,
+    skip_i: usize,
+    /// Where the next record starts (after the one just reported).
+    next: u64,
+    body: Vec<u8>,
+    chunk_buf: Vec<u8>,
+    decompressor: Decompressor,
+    attachment: Option<PendingAttachment>,
+}
+
+impl Scanner {
+    /// Scan `file` from just after the start magic (checked by the caller).
+    pub(crate) fn new(file: McapFile, opts: ScanOptions) -> Self {
+        Scanner {
+            file,
+            opts,
+            state: State::Records,
+            skip_i: 0,
+            next: mcap::MAGIC.len() as u64,
+            body: Vec::new(),
+            chunk_buf: Vec::new(),
+            decompressor: Decompressor::new(),
+            attachment: None,
+        }
+    }
+
+    /// Stream the data of the attachment just reported to `sink`, in pieces;
+    /// returns whether its CRC matched (true when no CRC is stored).
+    pub(crate) fn copy_attachment(
+        &mut self,
+        mut sink: impl FnMut(&[u8]) -> Result<()>,
+    ) -> Result<bool> {
+        let Some(att) = self.attachment.take() else {
+            return Ok(true);
+        };
+        let mut hasher = crc32fast::Hasher::new();
+        hasher.update(&att.header_bytes);
+        self.file.seek(att.data_start)?;
+        let mut left = att.data_len;
+        let mut piece = vec![0u8; 64 * 1024];
+        while left > 0 {
+            let n = left.min(piece.len() as u64) as usize;
+            self.file.read_exact(&mut piece[..n])?;
+            hasher.update(&piece[..n]);
+            sink(&piece[..n])?;
+            left -= n as u64;
+        }
+        let mut crc = [0u8; 4];
+        self.file.read_exact(&mut crc)?;
+        let crc = u32::from_le_bytes(crc);
+        Ok(crc == 0 || crc == hasher.finalize())
+    }
+
+    /// The next event; `None` after [`Event::End`].
+    pub(crate) fn next_event(&mut self) -> Option<Result<Event<'_>>> {
+        self.attachment = None;
+        if let State::InChunk {
+            offset,
+            in_buf,
+            start,
+            end,
+            pos,
+        } = self.state
+        {
+            let data = if in_buf {
+                &self.chunk_buf[..]
+            } else {
+                &self.body[start..end]
+            };
+            match RecordIter::new(&data[pos..]).next() {
+                None | Some(Err(_)) => {
+                    self.state = State::Records;
+                    return Some(Ok(Event::ChunkEnd));
+                }
+                Some(Ok((_, opcode, body))) => {
+                    let new_pos = pos + RECORD_PREFIX + body.len();
+                    self.state = State::InChunk {
+                        offset,
+                        in_buf,
+                        start,
+                        end,
+                        pos: new_pos,
+                    };
+                    let chunk = Some(offset);
+                    // The chunk was validated: these parse.
+                    let ev = match opcode {
+                        op::MESSAGE => {
+                            records::message(body).map(|(header, data)| Event::Message {
+                                header,
+                                data,
+                                offset,
+                                chunk,
+                            })
+                        }
+                        op::SCHEMA => {
+                            records::schema(body)
+                                .ok()
+                                .map(|(header, data)| Event::Schema {
+                                    header,
+                                    data,
+                                    chunk,
+                                })
+                        }
+                        op::CHANNEL => records::channel(body)
+                            .ok()
+                            .map(|channel| Event::Channel { channel, chunk }),
+                        _ => None,
+                    };
+                    return Some(Ok(ev.unwrap_or(Event::Other)));
+                }
+            }
+        }
+        if matches!(self.state, State::Done) {
+            return None;
+        }
+        Some(self.next_record())
+    }
+
+    /// Pass `r` on, ending the scan if it is an error.
+    fn check<T>(&mut self, r: Result<T>) -> Result<T> {
+        if r.is_err() {
+            self.state = State::Done;
+        }
+        r
+    }
+
+    fn end(&mut self, end: Finish) -> Event<'static> {
+        self.state = State::Done;
+        Event::End(end)
+    }
+
+    fn bad_record(&self, offset: u64, opcode: u8, reason: String) -> Event<'static> {
+        Event::BadRecord(IngestError::BadRecord {
+            path: self.file.path().to_owned(),
+            offset,
+            opcode,
+            reason,
+        })
+    }
+
+    fn next_record(&mut self) -> Result<Event<'_>> {
+        loop {
+            let pos = self.next;
+            if self.opts.stop_at.is_some_and(|s| pos >= s) {
+                return Ok(self.end(Finish::StopAt));
+            }
+            while self.skip_i < self.opts.skip.len() && self.opts.skip[self.skip_i].0 < pos {
+                self.skip_i += 1;
+            }
+            if let Some(&(start, end)) = self.opts.skip.get(self.skip_i) {
+                if start == pos && end > pos {
+                    self.skip_i += 1;
+                    self.next = end;
+                    continue;
+                }
+            }
+            if pos == self.file.len() {
+                return Ok(self.end(Finish::Truncated(Cut::AfterRecord { offset: pos })));
+            }
+            let (opcode, len) = match self.file.record_header_at(pos) {
+                Ok(h) => h,
+                Err(IngestError::Truncated { cut, .. }) => {
+                    return Ok(self.end(Finish::Truncated(cut)))
+                }
+                Err(e) => return self.check(Err(e)),
+            };
+            let length = RECORD_PREFIX as u64 + len;
+            self.next = pos + length;
+            if self.opts.messages_only && !matches!(opcode, op::MESSAGE | op::DATA_END | op::FOOTER)
+            {
+                continue;
+            }
+            let too_large = len > self.opts.max_record_bytes;
+            let path = self.file.path().to_owned();
+            let limit = self.opts.max_record_bytes;
+            let too_large_err = || IngestError::RecordTooLarge {
+                path: path.clone(),
+                offset: pos,
+                opcode,
+                len,
+                limit,
+            };
+            match opcode {
+                op::CHUNK if !self.opts.decode_chunks => return Ok(Event::ChunkSkipped),
+                op::CHUNK if too_large => {
+                    return Ok(Event::BadChunk {
+                        error: too_large_err(),
+                        messages: None,
+                    });
+                }
+                op::CHUNK => return self.chunk(pos, len),
+                op::DATA_END => return Ok(self.end(Finish::DataEnd(pos))),
+                op::FOOTER => return Ok(self.end(Finish::Footer(pos))),
+                op::MESSAGE_INDEX => {
+                    let mut pre = [0u8; 6];
+                    if len < 6 {
+                        return Ok(self.bad_record(
+                            pos,
+                            opcode,
+                            format!("body of {len} bytes is too short"),
+                        ));
+                    }
+                    let r = self.file.read_exact(&mut pre);
+                    self.check(r)?;
+                    let channel = u16::from_le_bytes([pre[0], pre[1]]);
+                    let bytes = u64::from(u32::from_le_bytes([pre[2], pre[3], pre[4], pre[5]]));
+                    if bytes % 16 != 0 || bytes > len - 6 {
+                        return Ok(self.bad_record(
+                            pos,
+                            opcode,
+                            format!("records array of {bytes} bytes does not fit"),
+                        ));
+                    }
+                    return Ok(Event::MessageIndex {
+                        offset: pos,
+                        length,
+                        channel,
+                        count: bytes / 16,
+                    });
+                }
+                op::ATTACHMENT => return self.attachment(pos, len),
+                op::HEADER | op::SCHEMA | op::CHANNEL | op::MESSAGE | op::METADATA => {
+                    if too_large {
+                        return Ok(Event::BadRecord(too_large_err()));
+                    }
+                    let r = self.file.read_vec(len, &mut self.body);
+                    self.check(r)?;
+                    let body = &self.body[..];
+                    let ev = match opcode {
+                        op::HEADER => records::header(body).map(Event::Header),
+                        op::SCHEMA => records::schema(body).map(|(header, data)| Event::Schema {
+                            header,
+                            data,
+                            chunk: None,
+                        }),
+                        op::CHANNEL => records::channel(body).map(|channel| Event::Channel {
+                            channel,
+                            chunk: None,
+                        }),
+                        op::MESSAGE => records::message(body)
+                            .map(|(header, data)| Event::Message {
+                                header,
+                                data,
+                                offset: pos,
+                                chunk: None,
+                            })
+                            .ok_or_else(|| "message record shorter than 22 bytes".to_owned()),
+                        _ => records::metadata(body).map(Event::Metadata),
+                    };
+                    return Ok(match ev {
+                        Ok(ev) => ev,
+                        Err(reason) => Event::BadRecord(IngestError::BadRecord {
+                            path: path.clone(),
+                            offset: pos,
+                            opcode,
+                            reason,
+                        }),
+                    });
+                }
+                _ => return Ok(Event::Other),
+            }
+        }
+    }
+
+    fn attachment(&mut self, pos: u64, len: u64) -> Result<Event<'_>> {
+        let length = RECORD_PREFIX as u64 + len;
+        let prefix = len.min(ATTACHMENT_PREFIX_MAX);
+        let r = self.file.read_vec(prefix, &mut self.body);
+        self.check(r)?;
+        let (header, data_len, header_len) = match records::attachment_header(&self.body) {
+            Ok(h) => h,
+            Err(reason) => return Ok(self.bad_record(pos, op::ATTACHMENT, reason)),
+        };
+        if (header_len as u64)
+            .checked_add(data_len)
+            .and_then(|n| n.checked_add(4))
+            != Some(len)
+        {
+            return Ok(self.bad_record(
+                pos,
+                op::ATTACHMENT,
+                format!("data length {data_len} does not match the record length {len}"),
+            ));
+        }
+        self.attachment = Some(PendingAttachment {
+            data_start: pos + RECORD_PREFIX as u64 + header_len as u64,
+            data_len,
+            header_bytes: self.body[..header_len].to_vec(),
+        });
+        Ok(Event::Attachment {
+            offset: pos,
+            length,
+            header,
+            data_len,
+        })
+    }
+
+    fn chunk(&mut self, offset: u64, len: u64) -> Result<Event<'_>> {
+        let length = RECORD_PREFIX as u64 + len;
+        let path = self.file.path().to_owned();
+        let r = self.file.read_vec(len, &mut self.body);
+        self.check(r)?;
+        let (header, range) = match records::chunk(&self.body) {
+            Ok(h) => h,
+            Err(reason) => {
+                let error = IngestError::BadChunk {
+                    path,
+                    offset,
+                    reason,
+                };
+                return Ok(Event::BadChunk {
+                    error,
+                    messages: None,
+                });
+            }
+        };
+        let fault = |f: ChunkFault| match f {
+            ChunkFault::UnknownCompression(compression) => IngestError::UnknownCompression {
+                path: path.clone(),
+                offset,
+                compression,
+            },
+            ChunkFault::Bad(reason) => IngestError::BadChunk {
+                path: path.clone(),
+                offset,
+                reason,
+            },
+            ChunkFault::Crc { expected, actual } => IngestError::ChunkCrc {
+                path: path.clone(),
+                offset,
+                expected,
+                actual,
+            },
+        };
+        let limit = self.opts.max_record_bytes;
+        let in_buf = match self.decompressor.decompress(
+            &header,
+            &self.body[range.clone()],
+            limit,
+            &mut self.chunk_buf,
+        ) {
+            Ok(b) => b,
+            Err(f) => {
+                return Ok(Event::BadChunk {
+                    error: fault(f),
+                    messages: None,
+                })
+            }
+        };
+        let data = if in_buf {
+            &self.chunk_buf[..]
+        } else {
+            &self.body[range.clone()]
+        };
+        if self.opts.verify_crcs {
+            if let Err(f) = chunk::check_crc(&header, data) {
+                let messages = Some(chunk::count_messages_lenient(data, |_, _| true));
+                return Ok(Event::BadChunk {
+                    error: fault(f),
+                    messages,
+                });
+            }
+        }
+        match chunk::validate(data) {
+            Ok(_) => {}
+            Err(f) => {
+                let messages = Some(chunk::count_messages_lenient(data, |_, _| true));
+                return Ok(Event::BadChunk {
+                    error: fault(f),
+                    messages,
+                });
+            }
+        };
+        self.state = State::InChunk {
+            offset,
+            in_buf,
+            start: range.start,
+            end: range.end,
+            pos: 0,
+        };
+        Ok(Event::ChunkStart(ChunkSeen {
+            offset,
+            length,
+            header,
+        }))
+    }
+}

@@ -1,0 +1,240 @@
+//! What a path names: a bare `.mcap` file, or a rosbag2 bag directory
+//! (`metadata.yaml` and its `.mcap` splits, read in the order the metadata
+//! lists them; without usable metadata, the `*.mcap` files in natural
+//! order, `bag_2` before `bag_10`).
+
+use std::cmp::Ordering;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::error::{IngestError, Result};
+
+/// The parts of a rosbag2 `metadata.yaml` that the reader uses or shows.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(default)]
+pub struct BagInfo {
+    /// Metadata format version.
+    pub version: u32,
+    /// Storage plugin (`mcap`, `sqlite3`).
+    pub storage_identifier: String,
+    /// The splits, relative to the bag directory, in order.
+    pub relative_file_paths: Vec<String>,
+    /// Message count the recorder wrote down.
+    pub message_count: u64,
+    /// `file`, `message` or empty.
+    pub compression_mode: String,
+    /// `zstd` or empty.
+    pub compression_format: String,
+    /// ROS distribution (version 6 and later).
+    pub ros_distro: String,
+}
+
+#[derive(Deserialize)]
+struct MetadataFile {
+    rosbag2_bagfile_information: BagInfo,
+}
+
+/// What was opened.
+#[derive(Debug, Clone)]
+pub enum Input {
+    /// One MCAP file.
+    File(PathBuf),
+    /// A rosbag2 bag directory.
+    Bag {
+        /// The directory.
+        dir: PathBuf,
+        /// Its `metadata.yaml`, if it could be read.
+        info: Option<BagInfo>,
+        /// The MCAP files, in reading order.
+        files: Vec<PathBuf>,
+    },
+}
+
+impl Input {
+    /// The MCAP files to read, in order.
+    pub fn files(&self) -> Vec<PathBuf> {
+        match self {
+            Input::File(p) => vec![p.clone()],
+            Input::Bag { files, .. } => files.clone(),
+        }
+    }
+}
+
+/// Resolve `path`; non-fatal problems (fallbacks) go to `issues`.
+pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Input> {
+    let meta = std::fs::metadata(path).map_err(|e| IngestError::io(path, e))?;
+    if !meta.is_dir() {
+        return Ok(Input::File(path.to_owned()));
+    }
+    let dir = path.to_owned();
+    let mut found = mcap_files(&dir)?;
+    found.sort_by(|a, b| natural_cmp(&a.to_string_lossy(), &b.to_string_lossy()));
+    let meta_path = dir.join("metadata.yaml");
+    let info = match std::fs::read_to_string(&meta_path) {
+        Ok(text) => {
+            match serde_yaml::from_str::<MetadataFile>(&text) {
+                Ok(m) => Some(m.rosbag2_bagfile_information),
+                Err(e) => {
+                    issues.push(IngestError::BagMetadata {
+                    path: meta_path.clone(),
+                    reason: format!("not a rosbag2 metadata file ({e}); reading the .mcap files in name order"),
+                });
+                    None
+                }
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            if !found.is_empty() {
+                issues.push(IngestError::BagMetadata {
+                    path: meta_path.clone(),
+                    reason: "missing; reading the .mcap files in name order".into(),
+                });
+            }
+            None
+        }
+        Err(e) => {
+            issues.push(IngestError::BagMetadata {
+                path: meta_path.clone(),
+                reason: format!("unreadable ({e}); reading the .mcap files in name order"),
+            });
+            None
+        }
+    };
+    let files = match &info {
+        Some(bag) => listed_files(&dir, &meta_path, bag, &found, issues)?,
+        None => found,
+    };
+    if files.is_empty() {
+        return Err(IngestError::NoMcapFiles { dir });
+    }
+    Ok(Input::Bag { dir, info, files })
+}
+
+fn listed_files(
+    dir: &Path,
+    meta_path: &Path,
+    bag: &BagInfo,
+    found: &[PathBuf],
+    issues: &mut Vec<IngestError>,
+) -> Result<Vec<PathBuf>> {
+    let storage = bag.storage_identifier.as_str();
+    if !storage.is_empty() && storage != "mcap" {
+        return Err(IngestError::UnsupportedBag {
+            path: dir.to_owned(),
+            reason: format!("storage `{storage}`: only mcap bags are read"),
+        });
+    }
+    if bag.compression_mode.eq_ignore_ascii_case("file") {
+        return Err(IngestError::UnsupportedBag {
+            path: dir.to_owned(),
+            reason: format!(
+                "whole-file {} compression: decompress the splits first (e.g. `ros2 bag decompress`)",
+                bag.compression_format
+            ),
+        });
+    }
+    let mut files = Vec::new();
+    for rel in &bag.relative_file_paths {
+        let p = dir.join(rel);
+        if p.is_file() {
+            files.push(p);
+        } else {
+            issues.push(IngestError::BagMetadata {
+                path: meta_path.to_owned(),
+                reason: format!("lists `{rel}`, which is not in the bag; reading the other files"),
+            });
+        }
+    }
+    for f in found {
+        if !files.iter().any(|p| same_file(p, f)) {
+            issues.push(IngestError::BagMetadata {
+                path: meta_path.to_owned(),
+                reason: format!("does not list `{}`; it is not read", f.display()),
+            });
+        }
+    }
+    if files.is_empty() && bag.relative_file_paths.is_empty() {
+        issues.push(IngestError::BagMetadata {
+            path: meta_path.to_owned(),
+            reason: "lists no files; reading the .mcap files in name order".into(),
+        });
+        return Ok(found.to_vec());
+    }
+    Ok(files)
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
+fn mcap_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| IngestError::io(dir, e))? {
+        let entry = entry.map_err(|e| IngestError::io(dir, e))?;
+        let p = entry.path();
+        let is_mcap = p
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+        if is_mcap && p.is_file() {
+            out.push(p);
+        }
+    }
+    Ok(out)
+}
+
+/// Compare with runs of digits as numbers: `bag_2` < `bag_10`.
+pub(crate) fn natural_cmp(a: &str, b: &str) -> Ordering {
+    let (mut a, mut b) = (a.as_bytes(), b.as_bytes());
+    loop {
+        match (a.first(), b.first()) {
+            (None, None) => return Ordering::Equal,
+            (None, _) => return Ordering::Less,
+            (_, None) => return Ordering::Greater,
+            (Some(x), Some(y)) if x.is_ascii_digit() && y.is_ascii_digit() => {
+                let da = a.iter().take_while(|c| c.is_ascii_digit()).count();
+                let db = b.iter().take_while(|c| c.is_ascii_digit()).count();
+                let (na, nb) = (trim_zeros(&a[..da]), trim_zeros(&b[..db]));
+                let ord = na
+                    .len()
+                    .cmp(&nb.len())
+                    .then_with(|| na.cmp(nb))
+                    .then_with(|| da.cmp(&db));
+                if ord != Ordering::Equal {
+                    return ord;
+                }
+                a = &a[da..];
+                b = &b[db..];
+            }
+            (Some(x), Some(y)) => {
+                if x != y {
+                    return x.cmp(y);
+                }
+                a = &a[1..];
+                b = &b[1..];
+            }
+        }
+    }
+}
+
+fn trim_zeros(d: &[u8]) -> &[u8] {
+    let n = d.iter().take_while(|&&c| c == b'0').count();
+    &d[n..]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::natural_cmp;
+    use std::cmp::Ordering;
+
+    #[test]
+    fn natural_order_puts_2_before_10() {
+        let mut v = vec!["bag_10.mcap", "bag_2.mcap", "bag_1.mcap", "bag_0.mcap"];
+        v.sort_by(|a, b| natural_cmp(a, b));
+        assert_eq!(v, ["bag_0.mcap", "bag_1.mcap", "bag_2.mcap", "bag_10.mcap"]);
+        assert_eq!(natural_cmp("a01", "a1"), Ordering::Greater);
+    }
+}

@@ -1,0 +1,577 @@
+//! What one MCAP file holds: read from its summary section (footer, then
+//! the summary records, then metadata records through their index: the
+//! data section is not read), or, when there is no usable summary, from a
+//! linear scan that recovers what it can and says where it stopped.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use mcap::records::{op, AttachmentIndex, Channel, ChunkIndex, Header, Metadata, Statistics};
+use serde::Serialize;
+
+use super::error::{Cut, IngestError, Result};
+use super::file::McapFile;
+use super::records::{self, RecordIter, FOOTER_BODY, RECORD_PREFIX};
+use super::scan::{Event, Finish, ScanOptions, Scanner};
+use super::ReadOptions;
+
+const MAGIC_LEN: u64 = 8;
+/// Footer record plus end magic.
+const TAIL: u64 = RECORD_PREFIX as u64 + FOOTER_BODY as u64 + MAGIC_LEN;
+
+/// A schema record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Schema {
+    /// Id in the file it was first read from.
+    pub id: u16,
+    /// Type name, e.g. `sensor_msgs/msg/JointState`.
+    pub name: String,
+    /// Schema encoding, e.g. `ros2msg`.
+    pub encoding: String,
+    /// The schema text or bytes.
+    pub data: Vec<u8>,
+}
+
+/// Where a [`FileSummary`] came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SummarySource {
+    /// The file's summary section.
+    Index,
+    /// A linear scan of the data section (no usable summary).
+    Scan,
+}
+
+/// Data that could not be read.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Lost {
+    /// Chunks skipped as corrupt.
+    pub chunks: u64,
+    /// Messages in those chunks (and messages on unknown channels), where
+    /// they could be counted.
+    pub messages: u64,
+    /// Corrupt chunks whose messages could not be counted.
+    pub chunks_uncounted: u64,
+}
+
+impl Lost {
+    /// Whether nothing was lost.
+    pub fn is_empty(&self) -> bool {
+        self.chunks == 0 && self.messages == 0 && self.chunks_uncounted == 0
+    }
+
+    pub(crate) fn add(&mut self, o: &Lost) {
+        self.chunks += o.chunks;
+        self.messages += o.messages;
+        self.chunks_uncounted += o.chunks_uncounted;
+    }
+}
+
+/// The contents of one MCAP file, without its messages.
+#[derive(Debug)]
+pub struct FileSummary {
+    /// The file.
+    pub path: PathBuf,
+    /// Its size.
+    pub size_bytes: u64,
+    /// The header record (empty strings if it could not be read).
+    pub header: Header,
+    /// Summary section or scan.
+    pub source: SummarySource,
+    /// Schemas by id.
+    pub schemas: BTreeMap<u16, Arc<Schema>>,
+    /// Channels by id.
+    pub channels: BTreeMap<u16, Channel>,
+    /// Counts and time range (`message_start_time`/`message_end_time` are 0
+    /// when there are no messages).
+    pub statistics: Statistics,
+    /// Chunk indexes (from a scan: the complete, intact chunks; their
+    /// `message_index_offsets` are filled from the message index records
+    /// that followed).
+    pub chunks: Vec<ChunkIndex>,
+    /// Metadata records.
+    pub metadata: Vec<Metadata>,
+    /// Attachments (their data is not read).
+    pub attachments: Vec<AttachmentIndex>,
+    /// Messages outside chunks, when counted (by a scan).
+    pub loose_messages: Option<u64>,
+    /// Where the file is cut off, if it is.
+    pub truncation: Option<Cut>,
+    /// What could not be read.
+    pub lost: Lost,
+    /// Non-fatal problems, in file order.
+    pub issues: Vec<IngestError>,
+    /// Where the data section ends (the scanner's stop).
+    pub(crate) data_end: u64,
+}
+
+impl FileSummary {
+    fn empty(file: &McapFile, source: SummarySource) -> Self {
+        FileSummary {
+            path: file.path().to_owned(),
+            size_bytes: file.len(),
+            header: Header {
+                profile: String::new(),
+                library: String::new(),
+            },
+            source,
+            schemas: BTreeMap::new(),
+            channels: BTreeMap::new(),
+            statistics: Statistics::default(),
+            chunks: Vec::new(),
+            metadata: Vec::new(),
+            attachments: Vec::new(),
+            loose_messages: None,
+            truncation: None,
+            lost: Lost::default(),
+            issues: Vec::new(),
+            data_end: file.len(),
+        }
+    }
+
+    /// Time range of the messages, `None` without messages.
+    pub fn time_range_ns(&self) -> Option<(u64, u64)> {
+        (self.statistics.message_count > 0).then_some((
+            self.statistics.message_start_time,
+            self.statistics.message_end_time,
+        ))
+    }
+
+    /// The error describing the truncation, if any.
+    pub fn truncation_error(&self) -> Option<IngestError> {
+        self.truncation.clone().map(|cut| IngestError::Truncated {
+            path: self.path.clone(),
+            at: self.size_bytes,
+            cut,
+        })
+    }
+
+    fn check_schemas(&mut self) {
+        for c in self.channels.values() {
+            if c.schema_id != 0 && !self.schemas.contains_key(&c.schema_id) {
+                self.issues.push(IngestError::MissingSchema {
+                    path: self.path.clone(),
+                    channel: c.id,
+                    topic: c.topic.clone(),
+                    schema: c.schema_id,
+                });
+            }
+        }
+    }
+}
+
+/// Read one file's summary: the index when it is usable, else a scan.
+pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<FileSummary> {
+    let mut file = McapFile::open(path)?;
+    let len = file.len();
+    if len == 0 {
+        return Err(IngestError::EmptyFile {
+            path: path.to_owned(),
+        });
+    }
+    let mut magic = vec![0u8; len.min(MAGIC_LEN) as usize];
+    file.read_at(0, &mut magic)?;
+    if magic[..] != mcap::MAGIC[..magic.len()] {
+        let found = magic
+            .iter()
+            .map(|b| format!("{b:02X}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        return Err(IngestError::BadMagic {
+            path: path.to_owned(),
+            found,
+        });
+    }
+    if len < MAGIC_LEN {
+        let mut s = FileSummary::empty(&file, SummarySource::Scan);
+        s.truncation = Some(Cut::Magic);
+        return Ok(s);
+    }
+    let (has_footer, note) = match read_index(&mut file, opts)? {
+        Indexed::Summary(s) => return Ok(*s),
+        Indexed::Scan { has_footer, note } => (has_footer, note),
+    };
+    let mut s = scan(file, opts)?;
+    if let Some(n) = note {
+        s.issues.insert(0, n);
+    }
+    if s.truncation.is_none() && !has_footer {
+        s.truncation = Some(Cut::Summary { offset: s.data_end });
+    }
+    Ok(s)
+}
+
+enum Indexed {
+    Summary(Box<FileSummary>),
+    /// Scan instead, with the reason when the summary was there but bad.
+    Scan {
+        has_footer: bool,
+        note: Option<IngestError>,
+    },
+}
+
+fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
+    let len = file.len();
+    if len < MAGIC_LEN + TAIL {
+        return Ok(Indexed::Scan {
+            has_footer: false,
+            note: None,
+        });
+    }
+    let mut tail = [0u8; TAIL as usize];
+    let footer_off = len - TAIL;
+    file.read_at(footer_off, &mut tail)?;
+    let footer_ok = tail[0] == op::FOOTER
+        && tail[1..RECORD_PREFIX] == (FOOTER_BODY as u64).to_le_bytes()
+        && tail[TAIL as usize - 8..] == *mcap::MAGIC;
+    if !footer_ok {
+        return Ok(Indexed::Scan {
+            has_footer: false,
+            note: None,
+        });
+    }
+    let path = file.path().to_owned();
+    let bad = |reason: String| {
+        Ok(Indexed::Scan {
+            has_footer: true,
+            note: Some(IngestError::BadSummary {
+                path: path.clone(),
+                reason,
+            }),
+        })
+    };
+    let footer = match records::footer(&tail[RECORD_PREFIX..RECORD_PREFIX + FOOTER_BODY]) {
+        Ok(f) => f,
+        Err(e) => return bad(e),
+    };
+    if footer.summary_start == 0 {
+        return Ok(Indexed::Scan {
+            has_footer: true,
+            note: None,
+        });
+    }
+    if footer.summary_start < MAGIC_LEN || footer.summary_start > footer_off {
+        return bad(format!(
+            "summary start {} is outside the file's data (footer at {footer_off})",
+            footer.summary_start
+        ));
+    }
+    let summary_len = footer_off - footer.summary_start;
+    if summary_len > opts.max_record_bytes {
+        return bad(format!(
+            "summary section of {summary_len} bytes is above the limit"
+        ));
+    }
+    let mut summary = Vec::new();
+    file.seek(footer.summary_start)?;
+    file.read_vec(summary_len, &mut summary)?;
+    if footer.summary_crc != 0 && opts.verify_crcs {
+        let mut h = crc32fast::Hasher::new();
+        h.update(&summary);
+        h.update(&tail[..RECORD_PREFIX + 16]);
+        let actual = h.finalize();
+        if actual != footer.summary_crc {
+            let note = IngestError::SummaryCrc {
+                path,
+                offset: footer.summary_start,
+                expected: footer.summary_crc,
+                actual,
+            };
+            return Ok(Indexed::Scan {
+                has_footer: true,
+                note: Some(note),
+            });
+        }
+    }
+    let mut s = FileSummary::empty(file, SummarySource::Index);
+    s.data_end = footer.summary_start;
+    let mut stats = None;
+    let mut metadata_indexes = Vec::new();
+    for rec in RecordIter::new(&summary) {
+        let (at, opcode, body) = match rec {
+            Ok(r) => r,
+            Err(e) => return bad(format!("summary section: {e}")),
+        };
+        let offset = footer.summary_start + at as u64;
+        let res = match opcode {
+            op::SCHEMA => records::schema(body).map(|(h, data)| {
+                let schema = Schema {
+                    id: h.id,
+                    name: h.name,
+                    encoding: h.encoding,
+                    data: data.to_vec(),
+                };
+                s.schemas.insert(h.id, Arc::new(schema));
+            }),
+            op::CHANNEL => records::channel(body).map(|c| {
+                s.channels.insert(c.id, c);
+            }),
+            op::CHUNK_INDEX => records::chunk_index(body).map(|c| s.chunks.push(c)),
+            op::ATTACHMENT_INDEX => records::attachment_index(body).map(|a| s.attachments.push(a)),
+            op::METADATA_INDEX => records::metadata_index(body).map(|m| metadata_indexes.push(m)),
+            op::STATISTICS => records::statistics(body).map(|st| stats = Some(st)),
+            _ => Ok(()),
+        };
+        if let Err(reason) = res {
+            return bad(format!(
+                "{} record at offset {offset}: {reason}",
+                super::error::opcode_name(opcode)
+            ));
+        }
+    }
+    let Some(stats) = stats else {
+        // Counts are not in the index: scan for them.
+        return Ok(Indexed::Scan {
+            has_footer: true,
+            note: None,
+        });
+    };
+    s.statistics = stats;
+    let data_end = footer.summary_start;
+    let before = s.chunks.len();
+    s.chunks.retain(|c| {
+        c.chunk_start_offset
+            .checked_add(c.chunk_length)
+            .is_some_and(|e| e <= data_end)
+    });
+    if s.chunks.len() != before {
+        return bad(format!(
+            "{} chunk index(es) point past the data section",
+            before - s.chunks.len()
+        ));
+    }
+    let mut buf = Vec::new();
+    match file.record_header_at(MAGIC_LEN) {
+        Ok((op::HEADER, hlen)) if hlen <= opts.max_record_bytes => {
+            file.read_vec(hlen, &mut buf)?;
+            match records::header(&buf) {
+                Ok(h) => s.header = h,
+                Err(reason) => s.issues.push(IngestError::BadRecord {
+                    path: path.clone(),
+                    offset: MAGIC_LEN,
+                    opcode: op::HEADER,
+                    reason,
+                }),
+            }
+        }
+        Ok(_) | Err(IngestError::Truncated { .. }) => {
+            let reason = "no header record after the magic".to_owned();
+            s.issues.push(IngestError::BadRecord {
+                path: path.clone(),
+                offset: MAGIC_LEN,
+                opcode: op::HEADER,
+                reason,
+            });
+        }
+        Err(e) => return Err(e),
+    }
+    for mi in metadata_indexes {
+        match file.read_record_at(mi.offset, opts.max_record_bytes, &mut buf) {
+            Ok(op::METADATA) => match records::metadata(&buf) {
+                Ok(m) => s.metadata.push(m),
+                Err(reason) => s.issues.push(IngestError::BadRecord {
+                    path: path.clone(),
+                    offset: mi.offset,
+                    opcode: op::METADATA,
+                    reason,
+                }),
+            },
+            Ok(other) => s.issues.push(IngestError::BadRecord {
+                path: path.clone(),
+                offset: mi.offset,
+                opcode: other,
+                reason: format!(
+                    "metadata index `{}` points to a {} record",
+                    mi.name,
+                    super::error::opcode_name(other)
+                ),
+            }),
+            Err(e @ (IngestError::Truncated { .. } | IngestError::RecordTooLarge { .. })) => {
+                s.issues.push(e)
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    s.check_schemas();
+    Ok(Indexed::Summary(Box::new(s)))
+}
+
+/// Build a summary by scanning the whole data section.
+fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
+    let mut s = FileSummary::empty(&file, SummarySource::Scan);
+    let scan_opts = ScanOptions {
+        decode_chunks: true,
+        verify_crcs: opts.verify_crcs,
+        max_record_bytes: opts.max_record_bytes,
+        skip: Vec::new(),
+        stop_at: None,
+        messages_only: false,
+    };
+    let mut scanner = Scanner::new(file, scan_opts);
+    let mut loose = 0u64;
+    let mut start = u64::MAX;
+    let mut end = 0u64;
+    let mut unknown: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
+    // Index into `chunks` of the chunk whose message indexes may follow,
+    // or a corrupt chunk whose messages are counted from them.
+    enum After {
+        Nothing,
+        Chunk(usize),
+        BadUncounted,
+        BadCounted,
+    }
+    let mut after = After::Nothing;
+    let mut header_seen = false;
+    let mut channel_ids = BTreeSet::new();
+    while let Some(ev) = scanner.next_event() {
+        let ev = ev?;
+        let keeps_after = matches!(
+            ev,
+            Event::MessageIndex { .. }
+                | Event::ChunkEnd
+                | Event::Message { chunk: Some(_), .. }
+                | Event::Schema { chunk: Some(_), .. }
+                | Event::Channel { chunk: Some(_), .. }
+        );
+        if !keeps_after {
+            after = After::Nothing;
+        }
+        match ev {
+            Event::Header(h) => {
+                if !header_seen {
+                    s.header = h;
+                    header_seen = true;
+                }
+            }
+            Event::Schema { header, data, .. } => {
+                s.schemas.entry(header.id).or_insert_with(|| {
+                    Arc::new(Schema {
+                        id: header.id,
+                        name: header.name,
+                        encoding: header.encoding,
+                        data: data.to_vec(),
+                    })
+                });
+            }
+            Event::Channel { channel, .. } => {
+                channel_ids.insert(channel.id);
+                s.channels.entry(channel.id).or_insert(channel);
+            }
+            Event::Message {
+                header,
+                offset,
+                chunk,
+                ..
+            } => {
+                if !channel_ids.contains(&header.channel_id) {
+                    let e = unknown.entry(header.channel_id).or_insert((offset, 0));
+                    e.1 += 1;
+                    continue;
+                }
+                s.statistics.message_count += 1;
+                *s.statistics
+                    .channel_message_counts
+                    .entry(header.channel_id)
+                    .or_insert(0) += 1;
+                start = start.min(header.log_time);
+                end = end.max(header.log_time);
+                if chunk.is_none() {
+                    loose += 1;
+                }
+            }
+            Event::ChunkStart(seen) => {
+                s.chunks.push(ChunkIndex {
+                    message_start_time: seen.header.message_start_time,
+                    message_end_time: seen.header.message_end_time,
+                    chunk_start_offset: seen.offset,
+                    chunk_length: seen.length,
+                    message_index_offsets: BTreeMap::new(),
+                    message_index_length: 0,
+                    compression: seen.header.compression,
+                    compressed_size: seen.header.compressed_size,
+                    uncompressed_size: seen.header.uncompressed_size,
+                });
+                after = After::Chunk(s.chunks.len() - 1);
+            }
+            Event::ChunkEnd => {}
+            Event::BadChunk { error, messages } => {
+                s.issues.push(error);
+                s.lost.chunks += 1;
+                match messages {
+                    Some(n) => s.lost.messages += n,
+                    None => {
+                        s.lost.chunks_uncounted += 1;
+                        after = After::BadUncounted;
+                    }
+                }
+            }
+            Event::MessageIndex {
+                offset,
+                length,
+                channel,
+                count,
+            } => match after {
+                After::Chunk(i) => {
+                    let c = &mut s.chunks[i];
+                    c.message_index_offsets.insert(channel, offset);
+                    c.message_index_length += length;
+                }
+                After::BadUncounted => {
+                    s.lost.messages += count;
+                    s.lost.chunks_uncounted = s.lost.chunks_uncounted.saturating_sub(1);
+                    after = After::BadCounted;
+                }
+                After::BadCounted => s.lost.messages += count,
+                After::Nothing => {}
+            },
+            Event::Metadata(metadata) => s.metadata.push(metadata),
+            Event::Attachment {
+                offset,
+                length,
+                header,
+                data_len,
+            } => s.attachments.push(AttachmentIndex {
+                offset,
+                length,
+                log_time: header.log_time,
+                create_time: header.create_time,
+                data_size: data_len,
+                name: header.name,
+                media_type: header.media_type,
+            }),
+            Event::BadRecord(e) => s.issues.push(e),
+            Event::ChunkSkipped | Event::Other => {}
+            Event::End(end_kind) => match end_kind {
+                Finish::DataEnd(off) | Finish::Footer(off) => s.data_end = off,
+                Finish::StopAt => {}
+                Finish::Truncated(cut) => {
+                    s.data_end = cut.lost_from(s.size_bytes);
+                    s.truncation = Some(cut);
+                }
+            },
+        }
+    }
+    for (channel, (offset, count)) in unknown {
+        s.lost.messages += count;
+        s.issues.push(IngestError::UnknownChannel {
+            path: s.path.clone(),
+            offset,
+            channel,
+            count,
+        });
+    }
+    let st = &mut s.statistics;
+    if st.message_count > 0 {
+        st.message_start_time = start;
+        st.message_end_time = end;
+    }
+    st.schema_count = s.schemas.len().min(u16::MAX as usize) as u16;
+    st.channel_count = s.channels.len() as u32;
+    st.chunk_count = s.chunks.len() as u32;
+    st.metadata_count = s.metadata.len() as u32;
+    st.attachment_count = s.attachments.len() as u32;
+    s.loose_messages = Some(loose);
+    s.check_schemas();
+    Ok(s)
+}
