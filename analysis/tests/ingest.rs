@@ -713,6 +713,64 @@ fn loose_messages_are_read_with_and_without_chunks() {
     assert_eq!(stream_all(&cut, &MessageFilter::new()).len() as u64, n);
 }
 
+/// Writers may leave parts out of the summary (statistics, chunk indexes,
+/// channels or schemas only in the data, no message indexes, no CRCs):
+/// every message is still counted and read, in order.
+#[test]
+fn files_with_partial_summaries_are_read_in_full() {
+    let dir = tmp();
+    let variants: Vec<(&str, WriteOptions)> = vec![
+        ("no summary", small_chunks().emit_summary_records(false)),
+        ("no statistics", small_chunks().emit_statistics(false)),
+        ("no chunk index", small_chunks().emit_chunk_indexes(false)),
+        (
+            "channels only in the data",
+            small_chunks().repeat_channels(false),
+        ),
+        (
+            "schemas only in the data",
+            small_chunks().repeat_schemas(false),
+        ),
+        (
+            "no message indexes",
+            small_chunks().emit_message_indexes(false),
+        ),
+        (
+            "no summary offsets",
+            small_chunks().emit_summary_offsets(false),
+        ),
+        (
+            "no CRCs",
+            small_chunks()
+                .calculate_chunk_crcs(false)
+                .calculate_summary_section_crc(false)
+                .calculate_data_section_crc(false),
+        ),
+    ];
+    let want: Vec<u64> = (0..900).map(|i| T0 + i * 1_000_000).collect();
+    for (name, opts) in variants {
+        let path = write_file(
+            dir.path(),
+            "partial.mcap",
+            &write_fixture(opts, &simple_plan(900), true),
+        );
+        let (code, v) = info_json(&path);
+        assert_eq!(code, 0, "{name}: {v}");
+        assert_eq!(v["messages"], 900, "{name}");
+        assert!(v["chunks"].as_u64().unwrap() > 3, "{name}: {v}");
+        for t in v["topics"].as_array().unwrap() {
+            assert_eq!(t["count"], 300, "{name}: {t}");
+            assert_ne!(t["type"], Value::Null, "{name}: {t}");
+        }
+        let got = stream_all(&path, &MessageFilter::new());
+        assert_eq!(got.iter().map(|m| m.1).collect::<Vec<_>>(), want, "{name}");
+        let (r, lines) = cat_lines(&["--topic", "/counter"], &path);
+        assert_eq!(r.code, 0, "{name}: {}", r.stderr);
+        assert_eq!(lines.len(), 300, "{name}");
+        assert!(r.stderr.is_empty(), "{name}: {}", r.stderr);
+    }
+}
+
 #[test]
 fn cat_with_a_topic_not_in_the_log_fails_listing_the_topics() {
     let dir = tmp();
@@ -1235,15 +1293,32 @@ fn damaged_files_never_panic() {
 }
 
 // ---------------------------------------------------------------------------
-// Throughput (informal): cargo test --release -p puma-analyze --test ingest -- --ignored --nocapture
+// Throughput (informal):
+//   cargo test --release -p puma-analyze --test ingest -- --ignored --nocapture
+// Writes an hour at 1 kHz (3.6 M messages of 119 B, zstd, 1 MiB chunks, half
+// the bytes random so that zstd has work to do), then times `Log::open`
+// (the summary) and a raw read of every message, and reports the peak
+// resident memory of the read (VmHWM, reset before it).
+
+fn peak_rss_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
 
 #[test]
 #[ignore]
 fn bench_raw_read_throughput() {
     let dir = tmp();
-    let n = 2_000_000u64;
+    let path = dir.path().join("bench.mcap");
+    let n = 3_600_000u64;
+    let t = std::time::Instant::now();
     let mut w = Writer::with_options(
-        std::io::BufWriter::new(std::fs::File::create(dir.path().join("bench.mcap")).unwrap()),
+        std::io::BufWriter::new(std::fs::File::create(&path).unwrap()),
         WriteOptions::new()
             .compression_threads(0)
             .chunk_size(Some(1 << 20)),
@@ -1259,25 +1334,38 @@ fn bench_raw_read_throughput() {
         })
         .collect();
     let mut data = vec![0u8; 119];
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
     for i in 0..n {
-        data[..8].copy_from_slice(&i.to_le_bytes());
-        data[8] = (i % 7) as u8;
+        for k in 0..7 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            data[8 * k..8 * k + 8].copy_from_slice(&x.to_le_bytes());
+        }
+        data[60..68].copy_from_slice(&i.to_le_bytes());
         let h = MessageHeader {
             channel_id: ids[(i % 4) as usize],
             sequence: i as u32,
-            log_time: T0 + i * 250_000,
-            publish_time: T0,
+            log_time: T0 + i * 1_000_000,
+            publish_time: T0 + i * 1_000_000,
         };
         w.write_to_known_channel(&h, &data).unwrap();
     }
     w.finish().unwrap();
     drop(w);
-    let path = dir.path().join("bench.mcap");
     let size = std::fs::metadata(&path).unwrap().len();
+    println!(
+        "wrote {n} messages, {:.1} MB, in {:.1} s",
+        size as f64 / 1e6,
+        t.elapsed().as_secs_f64()
+    );
     for round in 0..3 {
+        reset_peak_rss();
         let t = std::time::Instant::now();
         let log = Log::open(&path).unwrap();
         let t_open = t.elapsed();
+        assert_eq!(log.message_count(), n);
+        let t = std::time::Instant::now();
         let mut m = log.messages(&MessageFilter::new()).unwrap();
         let mut count = 0u64;
         let mut bytes = 0usize;
@@ -1289,14 +1377,15 @@ fn bench_raw_read_throughput() {
         let dt = t.elapsed().as_secs_f64();
         assert_eq!(count, n);
         println!(
-            "round {round}: {count} messages of 119 B (zstd, 1 MiB chunks, {:.1} MB file) in {dt:.3} s: {:.2} M msg/s, open {:?}, {bytes} payload bytes",
-            size as f64 / 1e6,
+            "round {round}: open (summary) {:.1} ms; read {count} messages ({bytes} B) in {dt:.3} s: {:.2} M msg/s; peak RSS {} KiB",
+            t_open.as_secs_f64() * 1e3,
             count as f64 / dt / 1e6,
-            t_open
+            peak_rss_kib().unwrap_or(0)
         );
         let t = std::time::Instant::now();
-        let f = MessageFilter::new().topic("/topic1");
-        let mut m = log.messages(&f).unwrap();
+        let mut m = log
+            .messages(&MessageFilter::new().topic("/topic1"))
+            .unwrap();
         let mut c = 0;
         while let Some(x) = m.next() {
             x.unwrap();
@@ -1307,4 +1396,11 @@ fn bench_raw_read_throughput() {
             t.elapsed().as_secs_f64()
         );
     }
+    let t = std::time::Instant::now();
+    let r = run_p(&["info", "--json"], &[&path]);
+    assert_eq!(r.code, 0);
+    println!(
+        "info --json (process): {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
 }

@@ -151,7 +151,9 @@ pub struct InfoReport {
     pub duration_ns: u64,
     /// Channels, by topic.
     pub topics: Vec<TopicInfo>,
-    /// Chunks by compression.
+    /// Chunks (from the statistics when there is no chunk index).
+    pub chunks: u64,
+    /// Chunks by compression (indexed or scanned chunks).
     pub compression: Vec<CompressionInfo>,
     /// Metadata records.
     pub metadata: Vec<MetadataInfo>,
@@ -271,6 +273,11 @@ pub fn report(log: &Log) -> InfoReport {
         end: end.map(Time::new),
         duration_ns,
         topics,
+        chunks: log
+            .files
+            .iter()
+            .map(|f| (f.chunks.len() as u64).max(u64::from(f.statistics.chunk_count)))
+            .sum(),
         compression: comp.into_values().collect(),
         metadata,
         attachments,
@@ -375,8 +382,8 @@ fn print_text(out: &mut impl Write, r: &InfoReport) -> std::io::Result<()> {
         label(out, "start", &format!("{} ({})", s.iso, s.ns))?;
         label(out, "end", &format!("{} ({})", e.iso, e.ns))?;
     }
-    let chunks: u64 = r.compression.iter().map(|c| c.chunks).sum();
-    if chunks > 0 {
+    let indexed: u64 = r.compression.iter().map(|c| c.chunks).sum();
+    if indexed > 0 {
         let by = r
             .compression
             .iter()
@@ -394,11 +401,14 @@ fn print_text(out: &mut impl Write, r: &InfoReport) -> std::io::Result<()> {
             out,
             "chunks",
             &format!(
-                "{chunks}: {by}; {} compressed, {} uncompressed{pct}",
+                "{}: {by}; {} compressed, {} uncompressed{pct}",
+                r.chunks,
                 human_bytes(comp),
                 human_bytes(unc)
             ),
         )?;
+    } else if r.chunks > 0 {
+        label(out, "chunks", &format!("{} (no chunk index)", r.chunks))?;
     } else {
         label(out, "chunks", "0")?;
     }

@@ -135,6 +135,8 @@ pub(crate) struct Scanner {
     skip_i: usize,
     /// Where the next record starts (after the one just reported).
     next: u64,
+    /// Offset and length of the record just reported.
+    span: (u64, u64),
     body: Vec<u8>,
     chunk_buf: Vec<u8>,
     decompressor: Decompressor,
@@ -150,6 +152,7 @@ impl Scanner {
             state: State::Records,
             skip_i: 0,
             next: mcap::MAGIC.len() as u64,
+            span: (0, 0),
             body: Vec::new(),
             chunk_buf: Vec::new(),
             decompressor: Decompressor::new(),
@@ -182,6 +185,12 @@ impl Scanner {
         self.file.read_exact(&mut crc)?;
         let crc = u32::from_le_bytes(crc);
         Ok(crc == 0 || crc == hasher.finalize())
+    }
+
+    /// Offset and length of the last record read at the top level (the
+    /// chunk, for events inside a chunk).
+    pub(crate) fn span(&self) -> (u64, u64) {
+        self.span
     }
 
     /// The next event; `None` after [`Event::End`].
@@ -299,7 +308,9 @@ impl Scanner {
             };
             let length = RECORD_PREFIX as u64 + len;
             self.next = pos + length;
-            if self.opts.messages_only && !matches!(opcode, op::MESSAGE | op::DATA_END | op::FOOTER)
+            self.span = (pos, length);
+            if self.opts.messages_only
+                && !matches!(opcode, op::MESSAGE | op::CHUNK | op::DATA_END | op::FOOTER)
             {
                 continue;
             }

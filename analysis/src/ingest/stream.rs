@@ -7,8 +7,9 @@
 //! the chunks that overlap at one time (one, in files written in order).
 //! Chunks that hold none of the wanted topics (per their index's message
 //! index offsets) or end before the time range are skipped unread. Messages
-//! outside chunks are found by a scan that jumps over the indexed chunks,
-//! and merged in (in file order among themselves).
+//! outside chunks (and in chunks the index does not list) are found by a
+//! scan that jumps over the indexed chunks, and merged in (in file order
+//! among themselves).
 //!
 //! A corrupt chunk is skipped with an issue and its messages (those the
 //! filter selects, where they can be counted from the message indexes) are
@@ -285,7 +286,8 @@ impl<'log> Messages<'log> {
             };
             if let Some(lo) = fs.loose.as_mut() {
                 if lo.head.is_none() && !lo.done {
-                    pull_loose(lo, &fs.accept, &self.filter, &mut fs.unknown)?;
+                    let (lost, issues) = (&mut self.stats.lost, &mut self.issues);
+                    pull_loose(lo, &fs.accept, &self.filter, &mut fs.unknown, lost, issues)?;
                 }
             }
             let mut best: Option<(u64, Last)> = None;
@@ -377,10 +379,10 @@ impl<'log> Messages<'log> {
             None
         } else {
             let opts = ScanOptions {
-                decode_chunks: false,
-                verify_crcs: false,
+                decode_chunks: true,
+                verify_crcs: self.log.options.verify_crcs,
                 max_record_bytes: self.log.options.max_record_bytes,
-                skip: skip_ranges(&s.chunks),
+                skip: skip_ranges(&s.chunks, &s.bad_chunks),
                 stop_at: Some(s.data_end),
                 messages_only: true,
             };
@@ -404,8 +406,9 @@ impl<'log> Messages<'log> {
 }
 
 /// Byte ranges of the indexed chunks and their message indexes, merged.
-fn skip_ranges(chunks: &[ChunkIndex]) -> Vec<(u64, u64)> {
-    let mut r: Vec<(u64, u64)> = Vec::with_capacity(chunks.len() * 2);
+fn skip_ranges(chunks: &[ChunkIndex], bad: &[(u64, u64)]) -> Vec<(u64, u64)> {
+    let mut r: Vec<(u64, u64)> = Vec::with_capacity(chunks.len() * 2 + bad.len());
+    r.extend(bad.iter().map(|&(o, l)| (o, o.saturating_add(l))));
     for c in chunks {
         r.push((
             c.chunk_start_offset,
@@ -426,35 +429,50 @@ fn skip_ranges(chunks: &[ChunkIndex]) -> Vec<(u64, u64)> {
     out
 }
 
+/// The next message of the scan for messages outside the indexed chunks
+/// (loose messages, and those of chunks the index does not list, in file
+/// order).
 fn pull_loose(
     lo: &mut Loose,
     accept: &[u32],
     filter: &MessageFilter,
     unknown: &mut BTreeMap<u16, (u64, u64)>,
+    lost: &mut Lost,
+    issues: &mut Vec<IngestError>,
 ) -> Result<()> {
     while let Some(ev) = lo.scanner.next_event() {
-        if let Event::Message {
-            header,
-            data,
-            offset,
-            chunk: None,
-        } = ev?
-        {
-            let c = accept
-                .get(header.channel_id as usize)
-                .copied()
-                .unwrap_or(NO_CHANNEL);
-            if c == NO_CHANNEL {
-                unknown.entry(header.channel_id).or_insert((offset, 0)).1 += 1;
-                continue;
+        match ev? {
+            Event::Message {
+                header,
+                data,
+                offset,
+                ..
+            } => {
+                let c = accept
+                    .get(header.channel_id as usize)
+                    .copied()
+                    .unwrap_or(NO_CHANNEL);
+                if c == NO_CHANNEL {
+                    unknown.entry(header.channel_id).or_insert((offset, 0)).1 += 1;
+                    continue;
+                }
+                if c == FILTERED || !filter.in_range(header.log_time) {
+                    continue;
+                }
+                lo.data.clear();
+                lo.data.extend_from_slice(data);
+                lo.head = Some((header.log_time, header.publish_time, header.sequence, c));
+                return Ok(());
             }
-            if c == FILTERED || !filter.in_range(header.log_time) {
-                continue;
+            Event::BadChunk { error, messages } => {
+                issues.push(error);
+                lost.chunks += 1;
+                match messages {
+                    Some(n) => lost.messages += n,
+                    None => lost.chunks_uncounted += 1,
+                }
             }
-            lo.data.clear();
-            lo.data.extend_from_slice(data);
-            lo.head = Some((header.log_time, header.publish_time, header.sequence, c));
-            return Ok(());
+            _ => {}
         }
     }
     lo.done = true;

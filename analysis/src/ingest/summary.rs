@@ -104,6 +104,8 @@ pub struct FileSummary {
     pub issues: Vec<IngestError>,
     /// Where the data section ends (the scanner's stop).
     pub(crate) data_end: u64,
+    /// Offsets and lengths of the chunks a scan found corrupt.
+    pub(crate) bad_chunks: Vec<(u64, u64)>,
 }
 
 impl FileSummary {
@@ -127,6 +129,7 @@ impl FileSummary {
             lost: Lost::default(),
             issues: Vec::new(),
             data_end: file.len(),
+            bad_chunks: Vec::new(),
         }
     }
 
@@ -327,6 +330,21 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
             note: None,
         });
     };
+    // Channels or schemas that live only in the chunks: scan to find them.
+    let no_channel = stats
+        .channel_message_counts
+        .iter()
+        .find(|(id, &n)| n > 0 && !s.channels.contains_key(id));
+    let no_schema = s
+        .channels
+        .values()
+        .find(|c| c.schema_id != 0 && !s.schemas.contains_key(&c.schema_id));
+    if no_channel.is_some() || no_schema.is_some() {
+        return Ok(Indexed::Scan {
+            has_footer: true,
+            note: None,
+        });
+    }
     s.statistics = stats;
     let data_end = footer.summary_start;
     let before = s.chunks.len();
@@ -410,6 +428,7 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
     };
     let mut scanner = Scanner::new(file, scan_opts);
     let mut loose = 0u64;
+    let mut bad_chunks = Vec::new();
     let mut start = u64::MAX;
     let mut end = 0u64;
     let mut unknown: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
@@ -496,6 +515,7 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
             }
             Event::ChunkEnd => {}
             Event::BadChunk { error, messages } => {
+                bad_chunks.push(scanner.span());
                 s.issues.push(error);
                 s.lost.chunks += 1;
                 match messages {
@@ -572,6 +592,7 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
     st.metadata_count = s.metadata.len() as u32;
     st.attachment_count = s.attachments.len() as u32;
     s.loose_messages = Some(loose);
+    s.bad_chunks = bad_chunks;
     s.check_schemas();
     Ok(s)
 }
