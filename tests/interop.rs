@@ -9,7 +9,9 @@
 //!   against rosbags and mcap-ros2-support.
 //!
 //! They need `python3` with the packages of `.ci/requirements.txt`. Without
-//! them the tests FAIL, saying so, unless `PUMALAB_SKIP_PY=1`.
+//! them the tests are skipped with a message on a developer's machine, and
+//! FAIL under CI (`CI` set) or with `PUMALAB_REQUIRE_PY=1` (`.ci/run` sets
+//! both); `PUMALAB_SKIP_PY=1` skips them anyway.
 //!
 //! Cargo is run from here to build what the scripts need in the profile of
 //! this test (`puma-analyze`; the dump of `ros2::tests`), so a run of this
@@ -29,10 +31,11 @@ fn python() -> String {
     std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
 }
 
-/// Whether the Python checks can run; panics with what is missing unless
-/// `PUMALAB_SKIP_PY=1`, in which case it says so and returns false.
+/// Whether the Python checks can run; panics with what is missing under CI
+/// or `PUMALAB_REQUIRE_PY=1`, and otherwise says so and returns false.
 fn python_ready() -> bool {
-    let skip = std::env::var("PUMALAB_SKIP_PY").is_ok_and(|v| v == "1");
+    let required = std::env::var_os("CI").is_some() || std::env::var_os("PUMALAB_REQUIRE_PY").is_some();
+    let skip = std::env::var("PUMALAB_SKIP_PY").is_ok_and(|v| v == "1") || !required;
     let probe = Command::new(python()).args(["-c", PY_MODULES]).output();
     let problem = match probe {
         Ok(o) if o.status.success() => return true,
@@ -44,7 +47,7 @@ fn python_ready() -> bool {
         Err(e) => format!("cannot run {}: {e}", python()),
     };
     if skip {
-        eprintln!("PUMALAB_SKIP_PY=1: skipping the Python interop checks ({problem})");
+        eprintln!("SKIPPED: the Python interop checks ({problem}); `python3 -m pip install -r .ci/requirements.txt` enables them");
         return false;
     }
     panic!(

@@ -463,14 +463,14 @@ struct Case {
 }
 
 /// The cases of `tests/py/gen_cdr.py`, generated once per test binary.
-/// `None` when Python is missing and `PUMALAB_SKIP_PY=1`.
+/// `None` when Python is missing, outside CI (or with `PUMALAB_SKIP_PY=1`).
 fn python_cases() -> Option<&'static [Case]> {
     static CASES: OnceLock<Result<Vec<Case>, String>> = OnceLock::new();
     let cases = CASES.get_or_init(load_python_cases);
     match cases {
         Ok(c) => Some(c),
-        Err(why) if std::env::var("PUMALAB_SKIP_PY").as_deref() == Ok("1") => {
-            println!("skipped: Python interop cases unavailable ({why}); PUMALAB_SKIP_PY=1");
+        Err(why) if std::env::var("PUMALAB_SKIP_PY").as_deref() == Ok("1") || (std::env::var_os("CI").is_none() && std::env::var_os("PUMALAB_REQUIRE_PY").is_none()) => {
+            println!("SKIPPED: Python interop cases unavailable ({why}); `python3 -m pip install -r .ci/requirements.txt` enables them (required under CI)");
             None
         }
         Err(why) => panic!(
