@@ -30,8 +30,8 @@ pub trait Sink {
 }
 
 impl Sink for Analyzer {
-    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], _tau: &[f64]) {
-        Analyzer::actual(self, t, q, qd, qdd)
+    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {
+        Analyzer::actual(self, t, q, qd, qdd, tau)
     }
     fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
         Analyzer::reference(self, t, q, qd, qdd)
@@ -89,9 +89,9 @@ pub struct TopicFeed {
     pub messages: u64,
     /// Messages whose joint names matched none of the analyzed joints.
     pub unmatched: u64,
-    /// Whether commanded torques come from this topic.
+    /// Whether commanded torques come from this topic (a reference's or a
+    /// controller state's effort).
     pub gives_torque: bool,
-    use_torque: bool,
     buf: [Vec<f64>; 4],
 }
 
@@ -166,15 +166,8 @@ impl TopicFeed {
             messages: 0,
             unmatched: 0,
             gives_torque,
-            use_torque: gives_torque,
             buf: Default::default(),
         })
-    }
-
-    /// Take commanded torques from this topic's efforts (for an actual
-    /// JointState when nothing else gives commanded torques).
-    pub fn use_effort_as_torque(&mut self) {
-        self.use_torque = true;
     }
 
     /// Joint names in the first message of an actual-state topic, to use
@@ -267,7 +260,7 @@ impl TopicFeed {
                 }
                 _ => {}
             }
-            if self.use_torque && self.buf[3].len() >= n {
+            if self.gives_torque && self.buf[3].len() >= n {
                 a.commanded_torque(t, &self.buf[3]);
             }
         }

@@ -341,10 +341,6 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     if let Some(r) = topics.reference.as_deref().filter(|_| !both) {
         add(&mut feeds, r, Role::Reference)?;
     }
-    if !feeds.iter().any(|f| f.gives_torque) {
-        feeds[0].use_effort_as_torque();
-        analyzer.warn(format!("no commanded torque in the log: the torque check uses the effort of {actual_topic}"));
-    }
     if let Some(p) = &topics.pose {
         add(&mut feeds, p, Role::Pose)?;
     }

@@ -158,6 +158,10 @@ pub struct Analyzer {
     joints: Channel,
     ops: Channel,
     monitors: Vec<LimitMonitor>,
+    /// Torque monitors fed with the measured effort of the actual topic,
+    /// used when the log has no commanded torque.
+    effort_monitors: Vec<LimitMonitor>,
+    saw_commanded: bool,
     moves: Option<MoveDetector>,
     deriv: Vec<std::collections::VecDeque<(f64, f64)>>,
     sing: Option<SingState>,
@@ -191,12 +195,15 @@ impl Analyzer {
                 monitors.push(LimitMonitor::symmetric(name, kind, v));
             }
         }
+        let effort_monitors = cfg.joints.iter().enumerate().map(|(j, name)| LimitMonitor::symmetric(name, LimitKind::Torque, l.tau_max.as_ref().and_then(|v| v.get(j)).copied().unwrap_or(f64::INFINITY))).collect();
         let moves = l.qd_max.as_ref().map(|v| MoveDetector::new(v.iter().map(|m| 1e-6 * m).collect()));
         let sing = (cfg.model.is_some() && n == 3).then_some(SingState { n: 0, min_det: (f64::INFINITY, f64::NAN, JointVector::zeros()), min_sigma: (f64::INFINITY, f64::NAN) });
         Analyzer {
             joints: Channel::new(n, vec![false; n]),
             ops: Channel::new(3, vec![false, false, true]),
             monitors,
+            effort_monitors,
+            saw_commanded: false,
             moves,
             deriv: vec![Default::default(); n],
             sing,
@@ -220,10 +227,13 @@ impl Analyzer {
     }
 
     /// An actual joint sample: q (rad), qdot (rad/s; empty if absent),
-    /// qddot (rad/s^2; empty if absent: then derived from qdot), applied
-    /// torque (N m; used for the torque check only when no commanded torque
-    /// comes with the reference: see [`Analyzer::commanded_torque_from_actual`]).
-    pub fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
+    /// qddot (rad/s^2; empty if absent: then derived from qdot), measured or
+    /// applied torque (N m; empty if absent), which the torque check uses
+    /// only when the log carries no commanded torque.
+    pub fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {
+        for (m, v) in self.effort_monitors.iter_mut().zip(tau) {
+            m.push(t, *v);
+        }
         let n = self.cfg.joints.len();
         if t < self.last_t_actual {
             self.backwards += 1;
@@ -300,6 +310,7 @@ impl Analyzer {
 
     /// A commanded torque sample (N m), checked against the torque limits.
     pub fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
+        self.saw_commanded |= !tau.is_empty();
         for j in 0..self.cfg.joints.len().min(tau.len()) {
             self.monitor(j, LimitKind::Torque).push(t, tau[j]);
         }
@@ -353,7 +364,16 @@ impl Analyzer {
             .collect();
         let mut peaks = Vec::new();
         let mut violations = Vec::new();
-        for m in self.monitors {
+        let mut monitors = self.monitors;
+        if !self.saw_commanded && self.effort_monitors.iter().any(|m| m.max_abs() > 0.0) {
+            self.warnings.push("the log has no commanded torque: the torque check uses the effort of the actual topic".into());
+            for (j, m) in self.effort_monitors.into_iter().enumerate() {
+                if let Some(slot) = monitors.get_mut(4 * j + 3) {
+                    *slot = m;
+                }
+            }
+        }
+        for m in monitors {
             let (joint, kind, max_abs, lim) = m.describe();
             if lim.is_finite() && max_abs > 0.0 {
                 peaks.push(Peak { joint, kind, peak: max_abs, limit: lim, share: max_abs / lim });
