@@ -65,19 +65,29 @@ impl Decompressor {
                 let Some(d) = self.zstd.as_mut() else {
                     return Err(ChunkFault::Bad("zstd unavailable".into()));
                 };
-                out.clear();
-                // Capacity only: pages that zstd never writes are not touched,
-                // so a lying size costs address space, not memory.
-                out.reserve(size);
-                let n = d
-                    .decompress_to_buffer(src, out)
-                    .map_err(|e| ChunkFault::Bad(format!("zstd decompression failed: {e}")))?;
-                check_size(n, size)?;
-                Ok(true)
+                // Start with room for a plausible ratio and grow to the
+                // declared size only if zstd needs it: a lying size then
+                // costs neither memory nor address space.
+                let first = size.min(plausible(src.len()));
+                for cap in [first, size] {
+                    out.clear();
+                    out.reserve(cap);
+                    match d.decompress_to_buffer(src, out) {
+                        Ok(n) => {
+                            check_size(n, size)?;
+                            return Ok(true);
+                        }
+                        Err(_) if cap < size => continue,
+                        Err(e) => {
+                            return Err(ChunkFault::Bad(format!("zstd decompression failed: {e}")))
+                        }
+                    }
+                }
+                Err(ChunkFault::Bad("zstd decompression failed".into()))
             }
             "lz4" => {
                 out.clear();
-                out.reserve(size);
+                out.reserve(size.min(plausible(src.len())));
                 let mut input = src;
                 // A chunk may hold several lz4 frames: decode until the
                 // declared size is reached or the input runs out.
@@ -104,6 +114,11 @@ impl Decompressor {
             other => Err(ChunkFault::UnknownCompression(other.to_owned())),
         }
     }
+}
+
+/// Output room to reserve up front for `compressed` bytes (a 32:1 ratio).
+fn plausible(compressed: usize) -> usize {
+    compressed.saturating_mul(32).saturating_add(64 * 1024)
 }
 
 fn check_size(n: usize, size: usize) -> Result<(), ChunkFault> {

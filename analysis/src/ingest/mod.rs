@@ -48,6 +48,7 @@ mod chunk;
 mod decode;
 mod error;
 mod file;
+mod load;
 mod log;
 mod records;
 mod recover;

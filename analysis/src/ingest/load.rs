@@ -1,0 +1,403 @@
+//! Loading for the message stream: one indexed chunk read, checked and
+//! indexed into a reused buffer (messages selected by the filter, sorted by
+//! log time), and the scan for messages outside the indexed chunks.
+
+use std::collections::BTreeMap;
+
+use mcap::records::{op, ChunkIndex};
+
+use super::chunk::{self, ChunkFault, Decompressor};
+use super::error::{opcode_name, IngestError, Result};
+use super::file::McapFile;
+use super::log::NO_CHANNEL;
+use super::records::{self, RecordIter, MESSAGE_HEADER, RECORD_PREFIX};
+use super::scan::{Event, Scanner};
+use super::stream::{MessageFilter, StreamStats};
+use super::ReadOptions;
+
+/// A channel id filtered out by the topic filter.
+pub(super) const FILTERED: u32 = u32::MAX - 1;
+
+/// One selected message of a loaded chunk.
+#[derive(Clone, Copy)]
+pub(super) struct Entry {
+    pub log_time: u64,
+    /// Offset of the message record's body in the chunk's records.
+    pub off: u32,
+    pub len: u32,
+    /// Log channel.
+    pub channel: u32,
+}
+
+/// A chunk's records and its selected messages, in log-time order.
+pub(super) struct Loaded {
+    pub buf: Vec<u8>,
+    /// Where the records start in `buf`.
+    pub start: usize,
+    pub entries: Vec<Entry>,
+    pub cur: usize,
+}
+
+impl Loaded {
+    /// The body of the current message record.
+    pub fn body(&self) -> &[u8] {
+        let e = self.entries[self.cur];
+        let at = self.start + e.off as usize;
+        &self.buf[at..at + e.len as usize]
+    }
+}
+
+/// What the loader needs of one file.
+pub(super) struct FileCtx {
+    pub file: McapFile,
+    /// File channel id to log channel, [`NO_CHANNEL`] or [`FILTERED`].
+    pub accept: Vec<u32>,
+    /// Messages on channels the file does not define: first offset, count.
+    pub unknown: BTreeMap<u16, (u64, u64)>,
+}
+
+impl FileCtx {
+    fn channel(&self, id: u16) -> u32 {
+        self.accept.get(id as usize).copied().unwrap_or(NO_CHANNEL)
+    }
+
+    fn selected(&self, id: u16) -> bool {
+        !matches!(self.channel(id), NO_CHANNEL | FILTERED)
+    }
+}
+
+/// Reads chunks, reusing its buffers.
+pub(super) struct Loader {
+    raw: Vec<u8>,
+    spare: Vec<u8>,
+    pool: Vec<Vec<u8>>,
+    decompressor: Decompressor,
+    verify_crcs: bool,
+    limit: u64,
+}
+
+impl Loader {
+    pub fn new(opts: &ReadOptions) -> Self {
+        Loader {
+            raw: Vec::new(),
+            spare: Vec::new(),
+            pool: Vec::new(),
+            decompressor: Decompressor::new(),
+            verify_crcs: opts.verify_crcs,
+            limit: opts.max_record_bytes,
+        }
+    }
+
+    /// Take back the buffer of a chunk that has been read out.
+    pub fn recycle(&mut self, buf: Vec<u8>) {
+        self.pool.push(buf);
+    }
+
+    /// Read, check and index the chunk of `c`; `None` when it is skipped
+    /// by the filter, holds no selected message, or is corrupt (then
+    /// counted as lost, with an issue).
+    pub fn load(
+        &mut self,
+        fc: &mut FileCtx,
+        c: &ChunkIndex,
+        filter: &MessageFilter,
+        stats: &mut StreamStats,
+        issues: &mut Vec<IngestError>,
+    ) -> Result<Option<Loaded>> {
+        let out_of_range = filter.end_ns.is_some_and(|e| c.message_start_time >= e)
+            || filter.start_ns.is_some_and(|s| c.message_end_time < s);
+        let no_topic = !c.message_index_offsets.is_empty()
+            && !c.message_index_offsets.keys().any(|&id| fc.selected(id));
+        if out_of_range || no_topic {
+            stats.chunks_skipped += 1;
+            return Ok(None);
+        }
+        if self.spare.capacity() == 0 {
+            self.spare = self.pool.pop().unwrap_or_default();
+        }
+        let path = fc.file.path().to_owned();
+        let offset = c.chunk_start_offset;
+        let bad = |reason: String| IngestError::BadChunk {
+            path: path.clone(),
+            offset,
+            reason,
+        };
+        let fault = |f: ChunkFault| match f {
+            ChunkFault::UnknownCompression(compression) => IngestError::UnknownCompression {
+                path: path.clone(),
+                offset,
+                compression,
+            },
+            ChunkFault::Bad(reason) => bad(reason),
+            ChunkFault::Crc { expected, actual } => IngestError::ChunkCrc {
+                path: path.clone(),
+                offset,
+                expected,
+                actual,
+            },
+        };
+        let (raw, buf, limit) = (&mut self.raw, &mut self.spare, self.limit);
+        let read = match fc.file.read_record_at(offset, limit, raw) {
+            Ok(op::CHUNK) => Ok(()),
+            Ok(other) => Err(bad(format!(
+                "the chunk index points to a {} record",
+                opcode_name(other)
+            ))),
+            Err(e @ (IngestError::Truncated { .. } | IngestError::RecordTooLarge { .. })) => Err(e),
+            Err(e) => return Err(e),
+        };
+        let decompressor = &mut self.decompressor;
+        let result = read.and_then(|()| {
+            let (header, range) = records::chunk(raw).map_err(bad)?;
+            let in_buf = decompressor
+                .decompress(&header, &raw[range.clone()], limit, buf)
+                .map_err(fault)?;
+            Ok((header, range, in_buf))
+        });
+        let (header, range, in_buf) = match result {
+            Ok(v) => v,
+            Err(e) => {
+                lose(fc, c, filter, None, limit, stats, issues, e)?;
+                return Ok(None);
+            }
+        };
+        let (data, start) = if in_buf {
+            (&buf[..], 0)
+        } else {
+            (&raw[range.clone()], range.start)
+        };
+        if data.len() > u32::MAX as usize {
+            let e = bad("chunk data above 4 GiB".into());
+            lose(fc, c, filter, None, limit, stats, issues, e)?;
+            return Ok(None);
+        }
+        if self.verify_crcs {
+            if let Err(f) = chunk::check_crc(&header, data) {
+                lose(fc, c, filter, Some(data), limit, stats, issues, fault(f))?;
+                return Ok(None);
+            }
+        }
+        let (entries, framing) = index(fc, offset, data, filter);
+        if let Some(reason) = framing {
+            lose(fc, c, filter, Some(data), limit, stats, issues, bad(reason))?;
+            return Ok(None);
+        }
+        stats.chunks_read += 1;
+        if entries.is_empty() {
+            return Ok(None);
+        }
+        let buf = if in_buf {
+            std::mem::take(buf)
+        } else {
+            std::mem::replace(raw, std::mem::take(buf))
+        };
+        Ok(Some(Loaded {
+            buf,
+            start,
+            entries,
+            cur: 0,
+        }))
+    }
+}
+
+/// The selected messages of a chunk's records, sorted by log time, and the
+/// framing error that stopped the walk, if any.
+fn index(
+    fc: &mut FileCtx,
+    offset: u64,
+    data: &[u8],
+    filter: &MessageFilter,
+) -> (Vec<Entry>, Option<String>) {
+    let mut entries = Vec::new();
+    let mut sorted = true;
+    let mut last_t = 0u64;
+    for rec in RecordIter::new(data) {
+        let (at, opcode, body) = match rec {
+            Ok(r) => r,
+            Err(e) => return (entries, Some(e)),
+        };
+        if opcode != op::MESSAGE {
+            continue;
+        }
+        if body.len() < MESSAGE_HEADER {
+            return (
+                entries,
+                Some(format!(
+                    "message record at byte {at} of the chunk is too short"
+                )),
+            );
+        }
+        let id = u16::from_le_bytes([body[0], body[1]]);
+        let mut t = [0u8; 8];
+        t.copy_from_slice(&body[6..14]);
+        let log_time = u64::from_le_bytes(t);
+        let ch = fc.channel(id);
+        if ch == NO_CHANNEL {
+            fc.unknown.entry(id).or_insert((offset, 0)).1 += 1;
+            continue;
+        }
+        if ch == FILTERED || !filter.in_range(log_time) {
+            continue;
+        }
+        sorted &= log_time >= last_t;
+        last_t = log_time;
+        entries.push(Entry {
+            log_time,
+            off: (at + RECORD_PREFIX) as u32,
+            len: body.len() as u32,
+            channel: ch,
+        });
+    }
+    if !sorted {
+        // Stable: messages with equal log times keep their file order.
+        entries.sort_by_key(|e| e.log_time);
+    }
+    (entries, None)
+}
+
+/// Count a corrupt chunk's selected messages as lost (from its message
+/// indexes, else from its records when they could be read) and record the
+/// issue.
+#[allow(clippy::too_many_arguments)]
+fn lose(
+    fc: &mut FileCtx,
+    c: &ChunkIndex,
+    filter: &MessageFilter,
+    data: Option<&[u8]>,
+    limit: u64,
+    stats: &mut StreamStats,
+    issues: &mut Vec<IngestError>,
+    error: IngestError,
+) -> Result<()> {
+    issues.push(error);
+    stats.lost.chunks += 1;
+    let mut counted = None;
+    if !c.message_index_offsets.is_empty() {
+        let mut n = 0u64;
+        let mut body = Vec::new();
+        let mut ok = true;
+        for (&id, &off) in &c.message_index_offsets {
+            if !fc.selected(id) {
+                continue;
+            }
+            match fc.file.read_record_at(off, limit, &mut body) {
+                Ok(op::MESSAGE_INDEX) => match records::message_index_times(&body) {
+                    Ok((_, times)) => {
+                        n += times.iter().filter(|&&t| filter.in_range(t)).count() as u64
+                    }
+                    Err(_) => ok = false,
+                },
+                Ok(_)
+                | Err(IngestError::Truncated { .. })
+                | Err(IngestError::RecordTooLarge { .. }) => ok = false,
+                Err(e) => return Err(e),
+            }
+        }
+        if ok {
+            counted = Some(n);
+        }
+    }
+    if counted.is_none() {
+        if let Some(data) = data {
+            let fc = &*fc;
+            counted = Some(chunk::count_messages_lenient(data, |id, t| {
+                fc.selected(id) && filter.in_range(t)
+            }));
+        }
+    }
+    match counted {
+        Some(n) => stats.lost.messages += n,
+        None => stats.lost.chunks_uncounted += 1,
+    }
+    Ok(())
+}
+
+/// The scan for messages outside the indexed chunks (loose messages, and
+/// those of chunks the index does not list), one message ahead.
+pub(super) struct Loose {
+    pub scanner: Scanner,
+    /// The next selected message: log time, publish time, sequence, channel.
+    pub head: Option<(u64, u64, u32, u32)>,
+    pub data: Vec<u8>,
+    pub done: bool,
+}
+
+impl Loose {
+    pub fn new(scanner: Scanner) -> Self {
+        Loose {
+            scanner,
+            head: None,
+            data: Vec::new(),
+            done: false,
+        }
+    }
+
+    /// Fill `head` with the next selected message, or set `done`.
+    pub fn pull(
+        &mut self,
+        fc: &mut FileCtx,
+        filter: &MessageFilter,
+        stats: &mut StreamStats,
+        issues: &mut Vec<IngestError>,
+    ) -> Result<()> {
+        while let Some(ev) = self.scanner.next_event() {
+            match ev? {
+                Event::Message {
+                    header,
+                    data,
+                    offset,
+                    ..
+                } => {
+                    let c = fc.channel(header.channel_id);
+                    if c == NO_CHANNEL {
+                        fc.unknown.entry(header.channel_id).or_insert((offset, 0)).1 += 1;
+                        continue;
+                    }
+                    if c == FILTERED || !filter.in_range(header.log_time) {
+                        continue;
+                    }
+                    self.data.clear();
+                    self.data.extend_from_slice(data);
+                    self.head = Some((header.log_time, header.publish_time, header.sequence, c));
+                    return Ok(());
+                }
+                Event::BadChunk { error, messages } => {
+                    issues.push(error);
+                    stats.lost.chunks += 1;
+                    match messages {
+                        Some(n) => stats.lost.messages += n,
+                        None => stats.lost.chunks_uncounted += 1,
+                    }
+                }
+                _ => {}
+            }
+        }
+        self.done = true;
+        Ok(())
+    }
+}
+
+/// Byte ranges of the indexed chunks, their message indexes and the chunks
+/// known to be corrupt, sorted and merged: the loose scan jumps over them.
+pub(super) fn skip_ranges(chunks: &[ChunkIndex], bad: &[(u64, u64)]) -> Vec<(u64, u64)> {
+    let mut r: Vec<(u64, u64)> = Vec::with_capacity(chunks.len() * 2 + bad.len());
+    r.extend(bad.iter().map(|&(o, l)| (o, o.saturating_add(l))));
+    for c in chunks {
+        r.push((
+            c.chunk_start_offset,
+            c.chunk_start_offset.saturating_add(c.chunk_length),
+        ));
+        if let Some(&mi) = c.message_index_offsets.values().min() {
+            r.push((mi, mi.saturating_add(c.message_index_length)));
+        }
+    }
+    r.sort_unstable();
+    let mut out: Vec<(u64, u64)> = Vec::with_capacity(r.len());
+    for (s, e) in r {
+        match out.last_mut() {
+            Some(last) if s <= last.1 => last.1 = last.1.max(e),
+            _ => out.push((s, e)),
+        }
+    }
+    out
+}
