@@ -69,6 +69,9 @@ pub struct RunReport {
     pub end_ns: u64,
     /// Messages decoded.
     pub messages: u64,
+    /// Whether part of the input could not be read (truncated or damaged
+    /// file, damaged attachment, messages that do not decode).
+    pub partial: bool,
     /// The topics used.
     pub topics: TopicChoice,
     /// Joint names.
@@ -316,18 +319,36 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         qddd_max: merge(None, &l.qddd_max, n, "qddd-max")?,
         tau_max: merge(json_vec(&params, "limits.tau_max_nm"), &l.tau_max, n, "tau-max")?,
     };
-    let model = match &opts.model {
-        Some(spec) => Some(load_model(spec)?),
-        None => match attachment(log, "model.toml")? {
-            Some(bytes) => Some(pumalab::model::Model::from_toml_str(&String::from_utf8_lossy(&bytes), &format!("{path}: attachment model.toml"))?),
-            None => None,
+    // A damaged attachment costs the model (singularity measures) or the
+    // scenario (via points in figures), not the analysis.
+    let mut early_warnings = Vec::new();
+    let mut partial = log.is_partial();
+    let mut read_attachment = |name: &str| match attachment(log, name) {
+        Ok(a) => a,
+        Err(e) => {
+            early_warnings.push(format!("{e:#}; analyzing without it"));
+            None
+        }
+    };
+    let model_bytes = read_attachment("model.toml");
+    let scenario_bytes = read_attachment("scenario.toml");
+    let model = match (&opts.model, model_bytes) {
+        (Some(spec), _) => Some(load_model(spec)?),
+        (None, Some(bytes)) => match pumalab::model::Model::from_toml_str(&String::from_utf8_lossy(&bytes), "attachment model.toml") {
+            Ok(m) => Some(m),
+            Err(e) => {
+                early_warnings.push(format!("{e}; analyzing without the model"));
+                None
+            }
         },
+        (None, None) => None,
     };
-    let scenario = match attachment(log, "scenario.toml")? {
-        Some(bytes) => pumalab::scenario::Scenario::from_toml_str(&String::from_utf8_lossy(&bytes), &format!("{path}: attachment scenario.toml"), None, &[]).ok(),
-        None => None,
-    };
+    let scenario = scenario_bytes.and_then(|bytes| pumalab::scenario::Scenario::from_toml_str(&String::from_utf8_lossy(&bytes), "attachment scenario.toml", None, &[]).ok());
     let mut analyzer = Analyzer::new(Config { joints: joints.clone(), limits: limits.clone(), model: model.clone().filter(|_| n == 3) });
+    partial |= !early_warnings.is_empty();
+    for w in early_warnings {
+        analyzer.warn(w);
+    }
 
     // Feeds, one per topic and role.
     let both = topics.reference.as_deref() == Some(actual_topic.as_str());
@@ -383,6 +404,7 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     for e in stream.take_issues() {
         analyzer.warn(e.to_string());
     }
+    partial |= !decode_errors.is_empty();
     for (topic, (count, first)) in decode_errors {
         analyzer.warn(format!("{count} messages on {topic} could not be decoded and were skipped; the first: {first}"));
     }
@@ -392,7 +414,7 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         }
     }
     if log.is_partial() {
-        analyzer.warn(format!("{path}: the log is incomplete (truncated or damaged): the results cover what could be read"));
+        analyzer.warn("the log is incomplete (truncated or damaged): the results cover what could be read".into());
     }
     let name = params.get("scenario").cloned().unwrap_or_else(|| Path::new(&path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
     let analysis = analyzer.finish();
@@ -410,7 +432,7 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
             duration_s,
         }
     });
-    Ok((RunReport { source: path, name, duration_s, start_ns, end_ns, messages, topics, joints, limits, parameters: params, analysis }, run))
+    Ok((RunReport { source: path, name, duration_s, start_ns, end_ns, messages, partial, topics, joints, limits, parameters: params, analysis }, run))
 }
 
 fn json_names(p: &BTreeMap<String, String>) -> Option<Vec<String>> {

@@ -129,10 +129,15 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
     let mut partial = false;
     for p in &paths {
         let log = Log::open(p)?;
-        partial |= log.is_partial();
         let (r, _) = analyze_log(&log, &opts)?;
+        partial |= r.partial;
+        let prefix = p.display().to_string();
         for w in &r.analysis.warnings {
-            ctx.warn(format!("{}: {w}", p.display()));
+            if w.starts_with(&prefix) {
+                ctx.warn(w);
+            } else {
+                ctx.warn(format!("{prefix}: {w}"));
+            }
         }
         reports.push(r);
     }
