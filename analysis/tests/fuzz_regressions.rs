@@ -1,0 +1,81 @@
+//! Fuzzing in CI without libFuzzer: every committed seed of `fuzz/seeds/`
+//! and every minimized crash found by `cargo fuzz` goes through the fuzz
+//! targets' own entry points (`fuzz/src/lib.rs`, included below), which
+//! panic on a crash or a broken invariant.
+//!
+//! A regression test is named after what broke and says why it exists;
+//! its input is the minimized libFuzzer artifact, under
+//! `tests/data/fuzz/` or inline.
+
+use std::path::{Path, PathBuf};
+
+#[path = "../../fuzz/src/lib.rs"]
+mod entry;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Run every file of `fuzz/seeds/TARGET/` through `run`.
+fn seeds(target: &str, run: fn(&[u8])) {
+    let dir = repo().join("fuzz/seeds").join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no seeds in {}", dir.display());
+    for f in &files {
+        let data = std::fs::read(f).unwrap();
+        let outcome = std::panic::catch_unwind(|| run(&data));
+        assert!(outcome.is_ok(), "seed {} crashed", f.display());
+    }
+}
+
+/// A minimized crash input kept under `tests/data/fuzz/`.
+#[allow(dead_code)]
+fn artifact(name: &str) -> Vec<u8> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz").join(name);
+    std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn seeds_ros2msg_parse() {
+    seeds("ros2msg_parse", entry::ros2msg_parse);
+}
+
+#[test]
+fn seeds_cdr_decode() {
+    seeds("cdr_decode", entry::cdr_decode);
+}
+
+#[test]
+fn seeds_cdr_schema() {
+    seeds("cdr_schema", entry::cdr_schema);
+}
+
+#[test]
+fn seeds_ingest() {
+    seeds("ingest", entry::ingest);
+}
+
+/// The seeds are real: each cdr_decode seed decodes, each ingest seed that
+/// is not a truncated copy opens whole. Guards against seeds that rot into
+/// inputs rejected at the first byte, which would fuzz nothing.
+#[test]
+fn seeds_are_valid_inputs() {
+    for f in std::fs::read_dir(repo().join("fuzz/seeds/cdr_decode")).unwrap() {
+        let data = std::fs::read(f.unwrap().path()).unwrap();
+        let (schema_name, text) = entry::SCHEMAS[usize::from(data[0]) % entry::SCHEMAS.len()];
+        let schema = puma_analyze::ros2msg::Schema::parse(schema_name, text).unwrap();
+        puma_analyze::cdr::decode(&schema, &data[1..]).unwrap();
+    }
+    for f in std::fs::read_dir(repo().join("fuzz/seeds/ingest")).unwrap() {
+        let path = f.unwrap().path();
+        if path.extension().is_some_and(|e| e == "mcap") {
+            let log = puma_analyze::ingest::Log::open(&path).unwrap();
+            assert!(!log.is_partial(), "{}", path.display());
+            assert!(log.message_count() > 0, "{}", path.display());
+        }
+    }
+}

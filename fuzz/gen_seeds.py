@@ -1,0 +1,226 @@
+#!/usr/bin/env python3
+"""Write the fuzz crate's schema texts and seed corpus.
+
+    python3 fuzz/gen_seeds.py [PUMA_RECORD]
+
+Run from the repository root. Writes:
+
+- fuzz/schemas/*.msg: the ros2msg texts the `cdr_decode` target parses once
+  (ROS 2 Jazzy, as rosbag2 stores them: rosbags' `generate_msgdef` with the
+  real comments; control_msgs' JointTrajectoryControllerState, which
+  rosbags lacks, and the made-up `pumatest/msg/Kitchen` with fixed and
+  bounded arrays and bounded strings come from analysis/tests/py/gen_cdr.py);
+- fuzz/seeds/ros2msg_parse/: `TYPE_NAME \\n TEXT`;
+- fuzz/seeds/cdr_decode/: one byte picking the schema (its index in
+  SCHEMAS below, as in fuzz/src/lib.rs), then a CDR message from rosbags;
+- fuzz/seeds/cdr_schema/: `TYPE_NAME \\n TEXT \\0 CDR`;
+- fuzz/seeds/ingest/: MCAP files: a pumalab recording (puma-record, a few
+  ms of proj1), rosbag2 bags written by rosbags (plain and zstd chunks), a
+  file from the `mcap` writer with lz4 chunks, a JSON channel, metadata and
+  an attachment, and truncated copies of each.
+
+Deterministic: seeded messages, fixed start times.
+Needs: pip install rosbags mcap mcap-ros2-support numpy
+"""
+
+import json
+import random
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "analysis" / "tests" / "py"))
+
+import gen_cdr  # noqa: E402
+import ingest_fixtures  # noqa: E402
+from mcap.writer import CompressionType, Writer as McapWriter  # noqa: E402
+from rosbags.typesys import get_types_from_msg  # noqa: E402
+
+FUZZ = ROOT / "fuzz"
+SEP = gen_cdr.SEP
+
+# (file stem, type name); the order is the index the first byte of a
+# `cdr_decode` input picks (modulo the count).
+SCHEMAS = [
+    ("JointState", "sensor_msgs/msg/JointState"),
+    ("TFMessage", "tf2_msgs/msg/TFMessage"),
+    ("JointTrajectory", "trajectory_msgs/msg/JointTrajectory"),
+    ("JointTrajectoryControllerState", "control_msgs/msg/JointTrajectoryControllerState"),
+    ("Kitchen", "pumatest/msg/Kitchen"),
+]
+
+# Small hand-written schemas for features rosbags cannot serialize (wstring)
+# or that real types lack (constants, empty types, deep nesting).
+HANDWRITTEN = {
+    "wide": (
+        "pumatest/msg/Wide",
+        "wstring w\nwstring<=3 short_w\nwstring[] ws\nuint8 tail\n",
+    ),
+    "constants": (
+        "pumatest/msg/Constants",
+        "int32 A=1\nstring S='x # y'\nfloat64 F = 1e3\nbool flag true\nEmpty e\nEmpty[2] es\n"
+        f"{SEP}\nMSG: pumatest/Empty\n",
+    ),
+    "nested": (
+        "pumatest/msg/A",
+        f"B[<=2] b\nint64 x\n{SEP}\nMSG: pumatest/B\nC c\nfloat32[3] f\n"
+        f"{SEP}\nMSG: pumatest/C\nint8 i\nstring<=2[<=2] s\n",
+    ),
+}
+
+
+def typestore():
+    ts = gen_cdr.TYPESTORE
+    name = "control_msgs/msg/JointTrajectoryControllerState"
+    if name not in ts.types:
+        ts.register(get_types_from_msg(gen_cdr.JTC_STATE, name))
+        kitchen_top, _, point = gen_cdr.KITCHEN.partition("===\n")
+        ts.register(get_types_from_msg(point.partition("\n")[2], "pumatest/msg/Point"))
+        ts.register(get_types_from_msg(kitchen_top, "pumatest/msg/Kitchen"))
+    return ts
+
+
+def schema_texts(ts):
+    """Type name -> schema text, as the fuzz targets parse it."""
+    texts = {}
+    for _, name in SCHEMAS:
+        if name == "control_msgs/msg/JointTrajectoryControllerState":
+            texts[name] = gen_cdr.schema_text(ts, name, gen_cdr.JTC_STATE)
+        elif name == "pumatest/msg/Kitchen":
+            vector3 = SEP + "\nMSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
+            texts[name] = gen_cdr.KITCHEN + vector3
+        else:
+            texts[name] = gen_cdr.schema_text(ts, name, gen_cdr.COMMENTED.get(name))
+    return texts
+
+
+def fresh(d):
+    shutil.rmtree(d, ignore_errors=True)
+    d.mkdir(parents=True)
+    return d
+
+
+def wide_message():
+    """A little-endian `pumatest/msg/Wide` (wstring: u32 count of UTF-16 units)."""
+    def wstr(s, out):
+        units = s.encode("utf-16-le")
+        while len(out) % 4:
+            out.append(0)
+        out += struct.pack("<I", len(units) // 2) + units
+
+    out = bytearray()
+    wstr("µ✓x", out)
+    wstr("ab", out)
+    while len(out) % 4:
+        out.append(0)
+    out += struct.pack("<I", 2)
+    wstr("", out)
+    wstr("z", out)
+    out.append(7)
+    return b"\x00\x01\x00\x00" + bytes(out)
+
+
+def cdr_seeds(ts, texts):
+    d1 = fresh(FUZZ / "seeds" / "cdr_decode")
+    d2 = fresh(FUZZ / "seeds" / "cdr_schema")
+    for i, (stem, name) in enumerate(SCHEMAS):
+        gen = gen_cdr.Gen(ts, seed=100 + i)
+        for k in range(2):
+            msg = gen.message(name)
+            for le in (True, False):
+                cdr = bytes(ts.serialize_cdr(msg, name, little_endian=le))
+                tag = f"{stem}-{k}-{'le' if le else 'be'}"
+                (d1 / tag).write_bytes(bytes([i]) + cdr)
+                if k == 0 and stem in ("JointState", "TFMessage", "Kitchen"):
+                    (d2 / tag).write_bytes(f"{name}\n{texts[name]}".encode() + b"\0" + cdr)
+    name, text = HANDWRITTEN["wide"]
+    (d2 / "wide-le").write_bytes(f"{name}\n{text}".encode() + b"\0" + wide_message())
+    name, text = HANDWRITTEN["constants"]
+    (d2 / "constants-le").write_bytes(f"{name}\n{text}".encode() + b"\0" + b"\0\x01\0\0\x07\x08\x09")
+
+
+def ros2msg_seeds(texts):
+    d = fresh(FUZZ / "seeds" / "ros2msg_parse")
+    for stem, name in SCHEMAS:
+        (d / stem).write_bytes(f"{name}\n{texts[name]}".encode())
+    for stem, (name, text) in HANDWRITTEN.items():
+        (d / stem).write_bytes(f"{name}\n{text}".encode())
+
+
+def truncate(src, dst_dir, fractions):
+    data = src.read_bytes()
+    for f in fractions:
+        (dst_dir / f"{src.stem}-cut{int(f * 100)}").write_bytes(data[: int(len(data) * f)])
+
+
+def rosbags_bag(out, name, seed, n, compress, topics):
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / name
+        ingest_fixtures.write_bag(bag, seed, n, ingest_fixtures.T0, compress, topics)
+        (mcap,) = bag.glob("*.mcap")
+        dst = out / f"{name}.mcap"
+        shutil.copyfile(mcap, dst)
+        return dst
+
+
+def mcap_writer_file(out, ts):
+    """lz4 chunks, a JSON channel, a controller-state topic, metadata, an
+    attachment; written by the `mcap` library, not rosbag2."""
+    dst = out / "mcap-lz4.mcap"
+    name = "control_msgs/msg/JointTrajectoryControllerState"
+    text = gen_cdr.schema_text(ts, name, gen_cdr.JTC_STATE)
+    gen = gen_cdr.Gen(ts, seed=7)
+    with open(dst, "wb") as f:
+        w = McapWriter(f, compression=CompressionType.LZ4, chunk_size=1024)
+        w.start(profile="ros2", library="gen_seeds.py")
+        sid = w.register_schema(name=name, encoding="ros2msg", data=text.encode())
+        ctrl = w.register_channel(topic="/controller_state", message_encoding="cdr", schema_id=sid)
+        js = w.register_channel(topic="/events", message_encoding="json", schema_id=0)
+        t0 = 1_700_000_000_000_000_000
+        for k in range(4):
+            cdr = bytes(ts.serialize_cdr(gen.message(name), name))
+            w.add_message(ctrl, log_time=t0 + k * 1_000_000, publish_time=t0 + k * 1_000_000, data=cdr, sequence=k)
+            event = json.dumps({"k": k, "ok": k % 2 == 0}).encode()
+            w.add_message(js, log_time=t0 + k * 1_000_000 + 1, publish_time=t0, data=event, sequence=k)
+        w.add_metadata("pumalab", {"scenario": "proj1", "joints": "joint_1,joint_2,joint_3"})
+        w.add_attachment(create_time=t0, log_time=t0, name="note.txt", media_type="text/plain", data=b"hello")
+        w.finish()
+    return dst
+
+
+def ingest_seeds(ts, puma_record):
+    d = fresh(FUZZ / "seeds" / "ingest")
+    files = []
+    if puma_record:
+        dst = d / "pumalab-proj1.mcap"
+        subprocess.run(
+            [puma_record, "proj1", "--set", "duration=0.003", "--start-time", "1700000000",
+             "-q", "--force", "-o", str(dst)],
+            check=True,
+        )
+        files.append(dst)
+    files.append(rosbags_bag(d, "rosbags-plain", 1, 12, False, ["/joint_states", "/trajectory", "/chatter"]))
+    files.append(rosbags_bag(d, "rosbags-zstd", 2, 12, True, ["/joint_states", "/pose", "/big"]))
+    files.append(mcap_writer_file(d, ts))
+    for f in files:
+        truncate(f, d, [0.5, 0.9])
+
+
+def main():
+    puma_record = sys.argv[1] if len(sys.argv) > 1 else None
+    ts = typestore()
+    texts = schema_texts(ts)
+    schemas = fresh(FUZZ / "schemas")
+    for stem, name in SCHEMAS:
+        (schemas / f"{stem}.msg").write_text(texts[name])
+    ros2msg_seeds(texts)
+    cdr_seeds(ts, texts)
+    ingest_seeds(ts, puma_record)
+
+
+if __name__ == "__main__":
+    main()
