@@ -881,17 +881,47 @@ fn undecodable_channels_are_reported_once_and_skipped() {
 // recover.
 
 /// Cut a small file at every record boundary and inside every chunk:
-/// recover keeps exactly the messages of the complete chunks (and the loose
-/// messages before the cut), and writes a valid MCAP that the mcap crate
-/// reads in full.
+/// recover keeps exactly the messages of the complete chunks (and, from the
+/// chunk the cut falls in, the complete message records written of it:
+/// counted exactly for uncompressed chunks, at most that chunk's messages
+/// for zstd), and writes a valid MCAP that the mcap crate and Python's
+/// mcap reader (CRCs validated) read in full.
 #[test]
 fn recover_keeps_every_message_of_every_complete_chunk() {
     let dir = tmp();
-    let bytes = write_fixture(
-        small_chunks().compression(Some(Compression::Zstd)),
-        &simple_plan(400),
-        true,
+    for compression in [Some(Compression::Zstd), None] {
+        let bytes = write_fixture(
+            small_chunks().compression(compression),
+            &simple_plan(400),
+            true,
+        );
+        recover_at_every_cut(dir.path(), &bytes, compression.is_none());
+    }
+    let bytes = write_fixture(small_chunks(), &simple_plan(400), true);
+    let input = dir.path().join("cut.mcap");
+    let output = dir.path().join("out.mcap");
+    // The whole file recovers to all its messages, exit 0.
+    std::fs::write(&input, &bytes).unwrap();
+    let r = run_p(&["recover", "--force", "--json", "-o"], &[&output, &input]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["messages"], 400);
+    assert_eq!(v["bytes_lost"], 0);
+    assert_eq!(v["attachments"], 1);
+    assert_eq!(v["metadata"], 1);
+    // A cut file: exit 4, and the report says what was lost.
+    std::fs::write(&input, &bytes[..bytes.len() / 2]).unwrap();
+    let r = run_p(&["recover", "--force", "-o"], &[&output, &input]);
+    assert_eq!(r.code, 4, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("recovered") && r.stderr.contains("byte(s) at the end"),
+        "{}",
+        r.stderr
     );
+    assert!(r.stderr.contains("truncated at byte"), "{}", r.stderr);
+}
+
+fn recover_at_every_cut(dir: &Path, bytes: &[u8], exact_salvage: bool) {
     let recs = records(&bytes);
     assert!(recs.iter().filter(|r| r.1 == op::CHUNK).count() >= 5);
     let mut cuts: Vec<usize> = recs.iter().map(|r| r.0).collect();
@@ -907,15 +937,34 @@ fn recover_keeps_every_message_of_every_complete_chunk() {
             .map(|&(off, _, len)| chunk_messages(&bytes[off..off + len]))
             .sum()
     };
-    let input = dir.path().join("cut.mcap");
-    let output = dir.path().join("out.mcap");
+    let input = dir.join("cut.mcap");
+    let output = dir.join("out.mcap");
     let mut validated = 0;
     for (i, &cut) in cuts.iter().enumerate() {
         std::fs::write(&input, &bytes[..cut]).unwrap();
         let report =
             puma_analyze::ingest::recover(&input, &output, &RecoverOptions::new().force(true))
                 .unwrap();
-        let want = expected(cut);
+        // The chunk the cut falls in, and the messages salvaged from it.
+        let cut_chunk = recs
+            .iter()
+            .find(|r| r.1 == op::CHUNK && r.0 + 9 < cut && cut < r.0 + r.2);
+        let salvaged = report.salvaged_messages as usize;
+        match cut_chunk {
+            None => assert_eq!(salvaged, 0, "cut at {cut}"),
+            Some(&(off, _, len)) => {
+                assert!(
+                    salvaged <= chunk_messages(&bytes[off..off + len]),
+                    "cut at {cut}"
+                );
+                if exact_salvage {
+                    // Records start after the 40-byte header of an uncompressed chunk.
+                    let body = &bytes[(off + 9 + 40).min(cut)..cut];
+                    assert_eq!(salvaged, complete_messages(body), "cut at {cut}");
+                }
+            }
+        }
+        let want = expected(cut) + salvaged;
         assert_eq!(report.messages as usize, want, "cut at {cut}");
         // Lost: from the start of the record the cut falls in (nothing
         // when it falls on a boundary or after the data section).
@@ -960,25 +1009,79 @@ fn recover_keeps_every_message_of_every_complete_chunk() {
             assert_eq!(v["messages_linear"].as_u64().unwrap() as usize, want);
         }
     }
-    // The whole file recovers to all its messages, exit 0.
-    std::fs::write(&input, &bytes).unwrap();
-    let r = run_p(&["recover", "--force", "--json", "-o"], &[&output, &input]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let v: Value = serde_json::from_str(&r.stdout).unwrap();
-    assert_eq!(v["messages"], 400);
-    assert_eq!(v["bytes_lost"], 0);
-    assert_eq!(v["attachments"], 1);
-    assert_eq!(v["metadata"], 1);
-    // A cut file: exit 4, and the report says what was lost.
-    std::fs::write(&input, &bytes[..bytes.len() / 2]).unwrap();
-    let r = run_p(&["recover", "--force", "-o"], &[&output, &input]);
+}
+
+/// Complete message records at the start of a chunk's records.
+fn complete_messages(mut b: &[u8]) -> usize {
+    let mut n = 0;
+    while b.len() >= 9 {
+        let len = u64::from_le_bytes(b[1..9].try_into().unwrap()) as usize;
+        if b.len() - 9 < len {
+            break;
+        }
+        n += usize::from(b[0] == op::MESSAGE);
+        b = &b[9 + len..];
+    }
+    n
+}
+
+/// A writer that streams its chunks (the mcap crate's, pumalab's recorder)
+/// leaves, when killed, a chunk whose length fields are still the
+/// placeholder u64::MAX: recover keeps the complete records written of it
+/// (of a zstd chunk: up to its last complete zstd block, 128 KiB of records).
+#[test]
+fn recover_salvages_the_chunk_a_killed_streaming_writer_left() {
+    let dir = tmp();
+    let opts = WriteOptions::new().compression_threads(0);
+    let bytes = write_fixture(opts, &simple_plan(40_000), false);
+    let recs = records(&bytes);
+    let chunks: Vec<_> = recs.iter().filter(|r| r.1 == op::CHUNK).copied().collect();
+    assert!(chunks.len() >= 3);
+    let (off, _, len) = chunks[1];
+    let before: usize = chunks[..1]
+        .iter()
+        .map(|&(o, _, l)| chunk_messages(&bytes[o..o + l]))
+        .sum();
+    let in_chunk = chunk_messages(&bytes[off..off + len]);
+    let mut cut = bytes[..off + len * 3 / 5].to_vec();
+    cut[off + 1..off + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+    let body = off + 9;
+    cut[body + 16..body + 24].copy_from_slice(&u64::MAX.to_le_bytes());
+    cut[body + 24..body + 28].copy_from_slice(&u32::MAX.to_le_bytes());
+    cut[body + 36..body + 44].copy_from_slice(&u64::MAX.to_le_bytes());
+    let input = write_file(dir.path(), "killed.mcap", &cut);
+    let output = dir.path().join("recovered.mcap");
+    let r = run_p(&["recover", "--json", "-o"], &[&output, &input]);
     assert_eq!(r.code, 4, "{}", r.stderr);
     assert!(
-        r.stderr.contains("recovered") && r.stderr.contains("byte(s) at the end"),
+        r.stderr.contains("its length was never written"),
         "{}",
         r.stderr
     );
-    assert!(r.stderr.contains("truncated at byte"), "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let salvaged = v["salvaged_messages"].as_u64().unwrap() as usize;
+    assert!(
+        salvaged > in_chunk / 3 && salvaged < in_chunk,
+        "{salvaged} of {in_chunk}"
+    );
+    assert_eq!(v["messages"].as_u64().unwrap() as usize, before + salvaged);
+    assert_eq!(
+        mcap_count(&std::fs::read(&output).unwrap()),
+        before + salvaged
+    );
+    // They are the first messages of the original, in order.
+    let got: Vec<u64> = stream_all(&output, &MessageFilter::new())
+        .iter()
+        .map(|m| m.1)
+        .collect();
+    let want: Vec<u64> = (0..(before + salvaged) as u64)
+        .map(|i| T0 + i * 1_000_000)
+        .collect();
+    assert_eq!(got, want);
+    // info and cat on the killed file itself do not use the unverified part.
+    let (code, info) = info_json(&input);
+    assert_eq!(code, 4);
+    assert_eq!(info["messages"].as_u64().unwrap() as usize, before);
 }
 
 #[test]

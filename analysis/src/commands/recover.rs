@@ -61,6 +61,12 @@ pub fn run(args: &RecoverArgs, ctx: &Context) -> anyhow::Result<Status> {
     } else {
         String::new()
     };
+    if r.salvaged_messages > 0 {
+        ctx.note(format!(
+            "{} of them salvaged from the chunk the input is cut off in (complete records; unverified, its CRC cannot be checked)",
+            r.salvaged_messages
+        ));
+    }
     ctx.note(format!(
         "lost: {} byte(s) at the end of {} bytes, {} corrupt chunk(s) with {} message(s){unc}",
         r.bytes_lost, r.input_size_bytes, r.lost.chunks, r.lost.messages

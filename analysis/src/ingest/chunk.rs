@@ -190,3 +190,44 @@ pub(crate) fn count_messages_lenient(data: &[u8], mut keep: impl FnMut(u16, u64)
     }
     n
 }
+
+/// Decompress as much of a cut-off chunk's records as the bytes allow, up
+/// to `limit` bytes of output, into `out`; `Some(false)` when the chunk is
+/// not compressed (use `src`), `None` when nothing can be decoded.
+pub(crate) fn decompress_prefix(
+    compression: &str,
+    src: &[u8],
+    limit: u64,
+    out: &mut Vec<u8>,
+) -> Option<bool> {
+    out.clear();
+    let mut reader: Box<dyn Read + '_> = match compression {
+        "" => return Some(false),
+        "zstd" => Box::new(zstd::stream::read::Decoder::with_buffer(src).ok()?),
+        "lz4" => Box::new(lz4::Decoder::new(src).ok()?),
+        _ => return None,
+    };
+    let mut piece = vec![0u8; 64 * 1024];
+    while (out.len() as u64) < limit {
+        let want = piece.len().min((limit - out.len() as u64) as usize);
+        match reader.read(&mut piece[..want]) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => out.extend_from_slice(&piece[..n]),
+        }
+    }
+    (!out.is_empty()).then_some(true)
+}
+
+/// Length of the longest prefix of `data` made of complete records whose
+/// message records are well formed.
+pub(crate) fn complete_prefix(data: &[u8]) -> usize {
+    let mut end = 0;
+    for rec in RecordIter::new(data) {
+        let Ok((at, opcode, body)) = rec else { break };
+        if opcode == op::MESSAGE && records::message(body).is_none() {
+            break;
+        }
+        end = at + super::records::RECORD_PREFIX + body.len();
+    }
+    end
+}

@@ -285,6 +285,12 @@ impl fmt::Display for Cut {
             Cut::RecordHeader { offset } => {
                 write!(f, "inside the opcode and length of a record starting at byte {offset}")
             }
+            Cut::Record { offset, opcode, declared_len: u64::MAX } => write!(
+                f,
+                "inside a {} record starting at byte {offset} (its length was never written: \
+                 the writer stopped inside it)",
+                opcode_name(*opcode)
+            ),
             Cut::Record { offset, opcode, declared_len } => write!(
                 f,
                 "inside a {} record starting at byte {offset} (declared length {declared_len})",

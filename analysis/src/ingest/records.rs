@@ -256,6 +256,21 @@ pub(crate) fn chunk(body: &[u8]) -> Result<(ChunkHeader, std::ops::Range<usize>)
     Ok((header, start..end))
 }
 
+/// A chunk's header from the start of a cut-off chunk body, and where its
+/// records start; `None` if the header itself is incomplete.
+pub(crate) fn chunk_header_prefix(body: &[u8]) -> Option<(ChunkHeader, usize)> {
+    let mut b = Bytes::new(body);
+    let header = ChunkHeader {
+        message_start_time: b.u64("").ok()?,
+        message_end_time: b.u64("").ok()?,
+        uncompressed_size: b.u64("").ok()?,
+        uncompressed_crc: b.u32("").ok()?,
+        compression: b.string("").ok()?,
+        compressed_size: b.u64("").ok()?,
+    };
+    Some((header, b.pos()))
+}
+
 /// A message index's channel and number of entries (the entries themselves
 /// are not needed: the readers index chunks themselves).
 pub(crate) fn message_index_count(body: &[u8]) -> Result<(u16, u64), ParseError> {

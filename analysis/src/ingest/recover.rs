@@ -4,9 +4,12 @@
 //! and attachments that survived.
 //!
 //! The input is scanned linearly ([`super::scan`]); every intact chunk and
-//! every message outside chunks is kept, in file order. The output is
-//! written to a temporary file beside it and renamed into place when
-//! complete; the input is never written to.
+//! every message outside chunks is kept, in file order. When the input is
+//! cut off inside a chunk (a writer that streams its chunks, killed), the
+//! complete records of what was written of that chunk are kept too
+//! ([`RecoverReport::salvaged_messages`]). A corrupt chunk is dropped
+//! whole. The output is written to a temporary file beside it and renamed
+//! into place when complete; the input is never written to.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{BufWriter, Seek, Write};
@@ -60,6 +63,10 @@ pub struct RecoverReport {
     pub messages: u64,
     /// Of which were outside chunks in the input.
     pub loose_messages: u64,
+    /// Of which were salvaged from the chunk the input is cut off in: the
+    /// complete records of what was written of it, unverified (the chunk's
+    /// CRC covers bytes that were never written).
+    pub salvaged_messages: u64,
     /// Schemas written.
     pub schemas: u64,
     /// Channels written.
@@ -226,6 +233,7 @@ fn recover_into<W: Write + Seek>(
         skip: Vec::new(),
         stop_at: None,
         messages_only: false,
+        salvage: true,
     };
     let mut scanner = Scanner::new(file, scan_opts);
     // Input schema id to output id and content (name, encoding, data).
@@ -234,6 +242,7 @@ fn recover_into<W: Write + Seek>(
     let mut dropped_channels = BTreeSet::new();
     let mut unknown: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
     let mut uncounted_bad = false;
+    let mut salvaging = false;
     let mut issues = Vec::new();
     while let Some(ev) = scanner.next_event() {
         let ev = ev?;
@@ -308,11 +317,18 @@ fn recover_into<W: Write + Seek>(
                     report.messages += 1;
                     if chunk.is_none() {
                         report.loose_messages += 1;
+                    } else if salvaging {
+                        report.salvaged_messages += 1;
                     }
                 }
                 None => unknown.entry(header.channel_id).or_insert((offset, 0)).1 += 1,
             },
-            Event::ChunkStart(_) => report.chunks_read += 1,
+            Event::ChunkStart(seen) => {
+                salvaging = seen.salvaged;
+                if !seen.salvaged {
+                    report.chunks_read += 1;
+                }
+            }
             Event::BadChunk { error, messages } => {
                 issues.push(error.to_string());
                 report.lost.chunks += 1;

@@ -35,6 +35,10 @@ pub(crate) struct ScanOptions {
     /// Report only messages outside chunks (and the end): other records
     /// are skipped unread.
     pub messages_only: bool,
+    /// When the file ends inside a chunk, decompress what is there and
+    /// report its complete records ([`ChunkSeen::salvaged`]): unverified,
+    /// since the chunk's CRC covers bytes that were never written.
+    pub salvage: bool,
 }
 
 /// A chunk whose records passed the checks.
@@ -44,6 +48,8 @@ pub(crate) struct ChunkSeen {
     /// Record length, prefix included.
     pub length: u64,
     pub header: ChunkHeader,
+    /// Read from a cut-off chunk: the complete records of what was written.
+    pub salvaged: bool,
 }
 
 /// How the scan ended.
@@ -137,6 +143,8 @@ pub(crate) struct Scanner {
     next: u64,
     /// Offset and length of the record just reported.
     span: (u64, u64),
+    /// How the scan ends after the salvaged chunk's records.
+    pending_end: Option<Finish>,
     body: Vec<u8>,
     chunk_buf: Vec<u8>,
     decompressor: Decompressor,
@@ -153,6 +161,7 @@ impl Scanner {
             skip_i: 0,
             next: mcap::MAGIC.len() as u64,
             span: (0, 0),
+            pending_end: None,
             body: Vec::new(),
             chunk_buf: Vec::new(),
             decompressor: Decompressor::new(),
@@ -281,6 +290,9 @@ impl Scanner {
     }
 
     fn next_record(&mut self) -> Result<Event<'_>> {
+        if let Some(end) = self.pending_end.take() {
+            return Ok(self.end(end));
+        }
         loop {
             let pos = self.next;
             if self.opts.stop_at.is_some_and(|s| pos >= s) {
@@ -302,7 +314,19 @@ impl Scanner {
             let (opcode, len) = match self.file.record_header_at(pos) {
                 Ok(h) => h,
                 Err(IngestError::Truncated { cut, .. }) => {
-                    return Ok(self.end(Finish::Truncated(cut)))
+                    if let Cut::Record {
+                        opcode: op::CHUNK, ..
+                    } = cut
+                    {
+                        if self.opts.salvage && self.opts.decode_chunks {
+                            let r = self.salvage(pos);
+                            if let Some(seen) = self.check(r)? {
+                                self.pending_end = Some(Finish::Truncated(cut));
+                                return Ok(Event::ChunkStart(seen));
+                            }
+                        }
+                    }
+                    return Ok(self.end(Finish::Truncated(cut)));
                 }
                 Err(e) => return self.check(Err(e)),
             };
@@ -526,6 +550,73 @@ impl Scanner {
             offset,
             length,
             header,
+            salvaged: false,
+        }))
+    }
+
+    /// The complete records of the chunk cut off at `offset`, if its header
+    /// was written and some records decompress.
+    fn salvage(&mut self, offset: u64) -> Result<Option<ChunkSeen>> {
+        let body_start = offset + RECORD_PREFIX as u64;
+        let avail = self
+            .file
+            .len()
+            .saturating_sub(body_start)
+            .min(self.opts.max_record_bytes);
+        self.file.seek(body_start)?;
+        self.file.read_vec(avail, &mut self.body)?;
+        let Some((header, data_start)) = records::chunk_header_prefix(&self.body) else {
+            return Ok(None);
+        };
+        let end = self
+            .body
+            .len()
+            .min(data_start.saturating_add(header.compressed_size as usize));
+        let limit = header.uncompressed_size.min(self.opts.max_record_bytes);
+        let in_buf = match chunk::decompress_prefix(
+            &header.compression,
+            &self.body[data_start..end],
+            limit,
+            &mut self.chunk_buf,
+        ) {
+            Some(b) => b,
+            None => return Ok(None),
+        };
+        let (start, data_end) = if in_buf {
+            (0, self.chunk_buf.len())
+        } else {
+            (data_start, end)
+        };
+        let data = if in_buf {
+            &self.chunk_buf[..]
+        } else {
+            &self.body[start..data_end]
+        };
+        let complete = chunk::complete_prefix(data);
+        if complete == 0 {
+            return Ok(None);
+        }
+        let (start, data_end) = if in_buf {
+            (0, complete)
+        } else {
+            (start, start + complete)
+        };
+        if in_buf {
+            self.chunk_buf.truncate(complete);
+        }
+        self.state = State::InChunk {
+            offset,
+            in_buf,
+            start,
+            end: data_end,
+            pos: 0,
+        };
+        let length = RECORD_PREFIX as u64 + avail;
+        Ok(Some(ChunkSeen {
+            offset,
+            length,
+            header,
+            salvaged: true,
         }))
     }
 }

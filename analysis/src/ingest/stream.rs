@@ -342,6 +342,7 @@ impl<'log> Messages<'log> {
                 skip: skip_ranges(&s.chunks, &s.bad_chunks),
                 stop_at: Some(s.data_end),
                 messages_only: true,
+                salvage: false,
             };
             Some(Loose::new(Scanner::new(McapFile::open(&s.path)?, opts)))
         };

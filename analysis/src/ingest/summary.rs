@@ -425,6 +425,7 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
         skip: Vec::new(),
         stop_at: None,
         messages_only: false,
+        salvage: false,
     };
     let mut scanner = Scanner::new(file, scan_opts);
     let mut loose = 0u64;
