@@ -383,3 +383,40 @@ fn set_overrides_work_as_the_recorder_documents() {
     assert_eq!(s.gains.kp, Vector3::new(800.0, 600.0, 200.0));
     assert_eq!(s.ticks(), 601);
 }
+
+fn max_err(s: &Scenario) -> f64 {
+    s.run().iter().map(|x| (x.reference.q - x.q).amax()).fold(0.0, f64::max)
+}
+
+#[test]
+fn set_point_controllers_pd_converges_and_p_alone_keeps_swinging() {
+    let sets = |c: &str| vec![format!("controller={c}"), "duration=3.0".into(), "initial.q=[0.2, 0.9, -0.3]".into(), "trajectory={kind = \"hold\", q = [0.0, 1.0, 0.0]}".into(), "gains.kp=[400, 300, 50]".into(), "gains.kv=[60, 40, 5]".into()];
+    let pd = Scenario::load("proj1", &sets("jgoto")).unwrap();
+    let last = *pd.run().last().unwrap();
+    assert!((last.q - Vector3::new(0.0, 1.0, 0.0)).amax() < 1e-3 && last.qd.amax() < 1e-2, "jgoto: {:?}", last.q);
+    let p = Scenario::load("proj1", &sets("njgoto")).unwrap();
+    let run = p.run();
+    let late = &run[run.len() / 2..];
+    let spread = late.iter().map(|x| (x.q - Vector3::new(0.0, 1.0, 0.0)).amax()).fold(0.0, f64::max);
+    assert!(spread > 0.05, "P + G alone has no damping: the error should persist, got {spread}");
+}
+
+#[test]
+fn computed_torque_tracks_better_than_pd_on_proj1() {
+    let pd = Scenario::load("proj1", &["duration=3.0".into(), "gains.kp=[400, 400, 400]".into(), "gains.kv=[40, 40, 40]".into()]).unwrap();
+    let ct = Scenario::load("proj1", &["duration=3.0".into(), "controller=jtrack".into(), "gains.kp=[400, 400, 400]".into(), "gains.kv=[40, 40, 40]".into()]).unwrap();
+    let (e_pd, e_ct) = (max_err(&pd), max_err(&ct));
+    // The torque is held over each 1 ms servo period, so even computed torque
+    // lags the accelerating reference a little.
+    assert!(e_ct < 2e-5 && e_pd > 100.0 * e_ct, "computed torque {e_ct} vs PD {e_pd}");
+}
+
+#[test]
+fn operational_controllers_follow_the_circle() {
+    for c in ["nxtrack", "xtrack"] {
+        let s = Scenario::load("proj3", &[format!("controller={c}"), "gains.kp=[2500, 2500, 2500]".into(), "gains.kv=[100, 100, 100]".into(), "duration=12.0".into()]).unwrap();
+        let worst = s.run().iter().map(|x| (x.reference.x.xy() - x.x.xy()).norm()).fold(0.0, f64::max);
+        let limit = if c == "xtrack" { 1e-4 } else { 0.05 };
+        assert!(worst < limit, "{c}: worst position error {worst} m");
+    }
+}
