@@ -71,6 +71,12 @@ pub enum Command {
     /// The main job: record the built-in runs (or take --runs), analyze, plot, write REPORT.md.
     #[command(after_help = EXIT_CODES_HELP)]
     Report(commands::report::ReportArgs),
+    /// Record every combination of a grid of scenario values (gains, ...), analyze them, pick the best.
+    #[command(after_help = EXIT_CODES_HELP, after_long_help = commands::sweep::GRID_HELP)]
+    Sweep(commands::sweep::SweepArgs),
+    /// Runs' metrics side by side with their differences; overlay figures with -o.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Compare(commands::compare::CompareArgs),
 }
 
 /// How a command that ran to its end went (errors are `Err`, status 1).
@@ -126,6 +132,8 @@ pub fn run(cli: &Cli) -> anyhow::Result<Status> {
         Command::Export(args) => commands::export::run(args, &ctx),
         Command::Figures(args) => commands::figures::run(args, &ctx),
         Command::Report(args) => commands::report::run(args, &ctx),
+        Command::Sweep(args) => commands::sweep::run(args, &ctx),
+        Command::Compare(args) => commands::compare::run(args, &ctx),
     }
 }
 

@@ -13,3 +13,4 @@ pub mod report;
 pub mod ros2msg;
 pub mod runlog;
 pub mod series;
+pub mod sweep;

@@ -4,11 +4,13 @@
 
 pub mod analyze;
 pub mod cat;
+pub mod compare;
 pub mod export;
 pub mod figures;
 pub mod info;
 pub mod recover;
 pub mod report;
+pub mod sweep;
 
 use std::fmt::Display;
 use std::io::Write;

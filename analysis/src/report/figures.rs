@@ -341,43 +341,83 @@ pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<
     Ok(Some(Rendered { file: f, caption: "t_f per joint by method: the cubic's velocity and acceleration bounds, the trapezoid, the jerk-limited profile, and the recorded move.".into(), report_figure: None }))
 }
 
+/// One run on an error-against-torque trade-off plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TradeoffPoint {
+    /// Written next to the point (may be empty).
+    pub label: String,
+    /// Peak |commanded torque| / limit, max over joints.
+    pub peak_torque_share: f64,
+    /// The error plotted (the unit of [`Tradeoff::y_label`]).
+    pub error: f64,
+    /// Drawn in colour when true, greyed out when it violates a limit.
+    pub within_limits: bool,
+}
+
+/// A trade-off figure: error against peak torque share, the Pareto front
+/// ([`crate::sweep::pareto_front`]) marked, violators greyed out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tradeoff {
+    /// File name without `.png`.
+    pub file_stem: String,
+    /// Figure title.
+    pub title: String,
+    /// y axis label with unit.
+    pub y_label: String,
+    /// Legend label of the points within their limits.
+    pub within_label: String,
+    /// Legend label of the greyed points.
+    pub other_label: String,
+    /// Text under the plot.
+    pub caption: String,
+    /// The runs.
+    pub points: Vec<TradeoffPoint>,
+}
+
+/// Renders a [`Tradeoff`] into `dir`; None when fewer than two points are finite.
+pub fn render_tradeoff(t: &Tradeoff, dir: &Path) -> Result<Option<Rendered>> {
+    let pts: Vec<ScatterPoint> = t.points.iter().map(|p| ScatterPoint { x: p.peak_torque_share, y: p.error, label: p.label.clone(), highlighted: p.within_limits }).collect();
+    if pts.iter().filter(|p| p.x.is_finite() && p.y.is_finite()).count() < 2 {
+        return Ok(None);
+    }
+    let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.x, p.y)).collect();
+    let front = crate::sweep::pareto_front(&xy).into_iter().map(|i| xy[i]).collect();
+    let plot = ScatterPlot {
+        title: t.title.clone(),
+        x_label: "peak |commanded torque| / limit (max over joints) [-]".into(),
+        y_label: t.y_label.clone(),
+        points: pts,
+        front: Some(Polyline { label: "Pareto front".into(), points: front }),
+        highlighted_label: t.within_label.clone(),
+        other_label: t.other_label.clone(),
+        caption: Some(t.caption.clone()),
+        ..ScatterPlot::default()
+    };
+    let f = format!("{}.png", t.file_stem);
+    render_scatter(&plot, &dir.join(&f))?;
+    Ok(Some(Rendered { file: f, caption: format!("{} against peak torque share per run; the line is the Pareto front, greyed points violate a limit.", t.y_label), report_figure: None }))
+}
+
 /// RMS position error against peak |torque|/limit for a set of runs.
 pub fn tradeoff_figure(file_stem: &str, title: &str, runs: &[(String, &Analysis)], dir: &Path) -> Result<Option<Rendered>> {
-    let pts: Vec<ScatterPoint> = runs
+    let points = runs
         .iter()
         .filter_map(|(name, a)| {
             let ex = a.tracking.operational.iter().find(|o| o.axis == "x")?.stats.rms;
             let ey = a.tracking.operational.iter().find(|o| o.axis == "y")?.stats.rms;
             let share = a.peaks.iter().filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque).map(|p| p.share).fold(0.0, f64::max);
             let violates = a.violations.iter().any(|v| v.kind == crate::metrics::limits::LimitKind::Torque);
-            Some(ScatterPoint { x: share, y: (ex * ex + ey * ey).sqrt(), label: name.clone(), highlighted: !violates })
+            Some(TradeoffPoint { label: name.clone(), peak_torque_share: share, error: (ex * ex + ey * ey).sqrt(), within_limits: !violates })
         })
         .collect();
-    if pts.len() < 2 {
-        return Ok(None);
-    }
-    let mut sorted: Vec<_> = pts.iter().map(|p| (p.x, p.y)).collect();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut front = Vec::new();
-    let mut best = f64::INFINITY;
-    for (x, y) in sorted {
-        if y < best {
-            best = y;
-            front.push((x, y));
-        }
-    }
-    let plot = ScatterPlot {
+    let t = Tradeoff {
+        file_stem: file_stem.into(),
         title: title.into(),
-        x_label: "peak |commanded torque| / limit (max over joints) [-]".into(),
         y_label: "RMS position error sqrt(rms_x^2 + rms_y^2) [m]".into(),
-        points: pts,
-        front: Some(Polyline { label: "Pareto front".into(), points: front }),
-        highlighted_label: "within torque limits".into(),
+        within_label: "within torque limits".into(),
         other_label: "violates a torque limit".into(),
-        caption: Some("Each point is one run; lower and further left is better.".into()),
-        ..ScatterPlot::default()
+        caption: "Each point is one run; lower and further left is better.".into(),
+        points,
     };
-    let f = format!("{file_stem}.png");
-    render_scatter(&plot, &dir.join(&f))?;
-    Ok(Some(Rendered { file: f, caption: "RMS tracking error against peak torque share per gain set; greyed points violate a torque limit.".into(), report_figure: None }))
+    Ok(render_tradeoff(&t, dir)?.map(|r| Rendered { caption: "RMS tracking error against peak torque share per gain set; greyed points violate a torque limit.".into(), ..r }))
 }
