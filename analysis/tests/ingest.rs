@@ -410,6 +410,10 @@ fn info_on_a_bag_reads_splits_in_metadata_order() {
         assert_eq!(got["count"], t["count"], "{topic}");
         assert_eq!(got["type"], t["type"], "{topic}");
     }
+    // Its metadata.yaml stands for the bag.
+    let (code, v2) = info_json(&split.join("metadata.yaml"));
+    assert_eq!(code, 0);
+    assert_eq!(v2["files"], v["files"]);
     // cat reads the splits in that order: log times never go back.
     let (r, lines) = cat_lines(&[], &split);
     assert_eq!(r.code, 0, "{}", r.stderr);
@@ -1197,6 +1201,17 @@ fn bad_inputs_give_clear_errors_with_the_documented_statuses() {
     let r = run_p(&["recover", "-o"], &[&dir.path().join("o.mcap"), &png]);
     assert_eq!(r.code, 1);
     assert!(r.stderr.contains("bad magic"), "{}", r.stderr);
+    let mut sqlite = b"SQLite format 3\0".to_vec();
+    sqlite.resize(4096, 0);
+    let db3 = write_file(dir.path(), "bag_0.db3", &sqlite);
+    let r = run_p(&["info"], &[&db3]);
+    assert_eq!(r.code, 1);
+    assert!(
+        r.stderr
+            .contains("a SQLite database (rosbag2's sqlite3 storage)"),
+        "{}",
+        r.stderr
+    );
     let nodata = dir.path().join("nodata");
     std::fs::create_dir(&nodata).unwrap();
     std::fs::write(nodata.join("notes.txt"), "x").unwrap();

@@ -31,12 +31,15 @@ pub enum IngestError {
         path: PathBuf,
     },
     /// The first bytes are not the MCAP magic.
-    #[error("{}: not an MCAP file: bad magic at byte 0 (found {found}, expected 89 4D 43 41 50 30 0D 0A)", path.display())]
+    #[error("{}: not an MCAP file: bad magic at byte 0 (found {found}, expected 89 4D 43 41 50 30 0D 0A){hint}", path.display())]
     BadMagic {
         /// The file.
         path: PathBuf,
         /// The first bytes, in hex.
         found: String,
+        /// What the file looks like instead, if recognized (`: a SQLite
+        /// database ...`), or empty.
+        hint: String,
     },
     /// The file ends before its footer: a recording cut off mid-write.
     #[error("{}: truncated at byte {at} {cut}", path.display())]

@@ -199,12 +199,7 @@ fn recover_into<W: Write + Seek>(
     let mut magic = vec![0u8; len.min(8) as usize];
     file.read_at(0, &mut magic)?;
     if magic[..] != mcap::MAGIC[..magic.len()] {
-        let found = magic
-            .iter()
-            .map(|b| format!("{b:02X}"))
-            .collect::<Vec<_>>()
-            .join(" ");
-        return Err(IngestError::BadMagic { path: input, found });
+        return Err(super::summary::bad_magic(&mut file, &magic));
     }
     let mut profile = String::new();
     let mut buf = Vec::new();

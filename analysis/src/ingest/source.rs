@@ -1,7 +1,7 @@
-//! What a path names: a bare `.mcap` file, or a rosbag2 bag directory
-//! (`metadata.yaml` and its `.mcap` splits, read in the order the metadata
+//! What a path names: a bare `.mcap` file, or a rosbag2 bag directory (or
+//! its `metadata.yaml`): the `.mcap` splits, read in the order the metadata
 //! lists them; without usable metadata, the `*.mcap` files in natural
-//! order, `bag_2` before `bag_10`).
+//! order, `bag_2` before `bag_10`.
 
 use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
@@ -64,10 +64,19 @@ impl Input {
 /// Resolve `path`; non-fatal problems (fallbacks) go to `issues`.
 pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Input> {
     let meta = std::fs::metadata(path).map_err(|e| IngestError::io(path, e))?;
-    if !meta.is_dir() {
+    let is_metadata_file = path.file_name().is_some_and(|n| n == "metadata.yaml");
+    if !meta.is_dir() && !is_metadata_file {
         return Ok(Input::File(path.to_owned()));
     }
-    let dir = path.to_owned();
+    // A bag's metadata.yaml stands for its directory, as for `ros2 bag info`.
+    let dir = if is_metadata_file {
+        match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+            _ => PathBuf::from("."),
+        }
+    } else {
+        path.to_owned()
+    };
     let mut found = mcap_files(&dir)?;
     found.sort_by(|a, b| natural_cmp(&a.to_string_lossy(), &b.to_string_lossy()));
     let meta_path = dir.join("metadata.yaml");

@@ -176,15 +176,7 @@ pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<Fi
     let mut magic = vec![0u8; len.min(MAGIC_LEN) as usize];
     file.read_at(0, &mut magic)?;
     if magic[..] != mcap::MAGIC[..magic.len()] {
-        let found = magic
-            .iter()
-            .map(|b| format!("{b:02X}"))
-            .collect::<Vec<_>>()
-            .join(" ");
-        return Err(IngestError::BadMagic {
-            path: path.to_owned(),
-            found,
-        });
+        return Err(bad_magic(&mut file, &magic));
     }
     if len < MAGIC_LEN {
         let mut s = FileSummary::empty(&file, SummarySource::Scan);
@@ -203,6 +195,31 @@ pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<Fi
         s.truncation = Some(Cut::Summary { offset: s.data_end });
     }
     Ok(s)
+}
+
+/// The error for a file that does not start with the MCAP magic, naming
+/// the formats a ROS user is likely to pass by mistake.
+pub(crate) fn bad_magic(file: &mut McapFile, first: &[u8]) -> IngestError {
+    let mut head = vec![0u8; file.len().min(16) as usize];
+    let known = if file.read_at(0, &mut head).is_ok() && head.starts_with(b"SQLite format 3\0") {
+        ": a SQLite database (rosbag2's sqlite3 storage); only MCAP is read"
+    } else if first.starts_with(b"#ROSBAG") {
+        ": a ROS 1 bag; only MCAP is read"
+    } else if first.starts_with(&[0x28, 0xB5, 0x2F, 0xFD]) {
+        ": zstd-compressed (a rosbag2 file-compressed split?); decompress it first"
+    } else {
+        ""
+    };
+    let found = first
+        .iter()
+        .map(|b| format!("{b:02X}"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    IngestError::BadMagic {
+        path: file.path().to_owned(),
+        found,
+        hint: known.to_owned(),
+    }
 }
 
 enum Indexed {
