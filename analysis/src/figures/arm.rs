@@ -1,16 +1,19 @@
 //! Arm drawings ([`ArmDrawing`], [`render_arm`]): a planar arm as thick
-//! links with joint circles on a hatched base, and arrows such as the tool
-//! velocity each joint produces at unit rate, on equal scales.
+//! links with joint circles on a hatched, labelled base, the tool point
+//! labelled, and arrows such as the tool velocity each joint produces at
+//! unit rate, on equal scales.
 
 use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::draw;
-use super::layout::Chart;
+use plotters::style::text_anchor::HPos;
+
+use super::draw::{self, Occupancy};
+use super::layout::{self, Chart};
 use super::legend::{LegendEntry, Swatch};
 use super::output::{render_png, Canvas, DrawResult};
-use super::style::{color, finite_bounds, Sizes, INK};
+use super::style::{color, finite_bounds, font, Sizes, INK, MUTED};
 use super::xy::{equal_aspect_chart, Frame};
 use super::{FigureError, Result, DEFAULT_HEIGHT, DEFAULT_WIDTH};
 
@@ -64,6 +67,9 @@ impl Default for ArmDrawing {
     }
 }
 
+/// A pixel position.
+type Px = (i32, i32);
+
 /// Link colour of arm drawings.
 const LINK: RGBColor = RGBColor(95, 105, 120);
 
@@ -106,7 +112,7 @@ pub fn render_arm(arm: &ArmDrawing, path: &Path) -> Result<()> {
             labels,
             caption: &arm.caption,
             entries: &entries,
-            pad_px: sizes.px(60),
+            pad_px: sizes.px(90),
         };
         equal_aspect_chart(root, &frame, (xb, yb), &sizes, |area, chart| {
             draw_arm(area, chart, arm, &sizes)
@@ -130,9 +136,9 @@ fn draw_arm(
         return Ok(());
     };
     // Base: a triangle under the first joint on a hatched ground line.
-    let (b, g) = (sizes.px(26.0) as i32, sizes.px(38.0) as i32);
+    let (b, g) = (sizes.px(30.0) as i32, sizes.px(44.0) as i32);
     let h = (b as f64 * 1.2) as i32;
-    let tri = Polygon::new(vec![(0, 0), (-b, h), (b, h)], LINK.mix(0.35).filled());
+    let tri = Polygon::new(vec![(0, 0), (-b, h), (b, h)], LINK.mix(0.6).filled());
     chart
         .plotting_area()
         .draw(&(EmptyElement::at(base) + tri))?;
@@ -140,8 +146,8 @@ fn draw_arm(
     chart
         .plotting_area()
         .draw(&(EmptyElement::at(base) + ground))?;
-    for k in 0..6 {
-        let x = -g + k * (2 * g) / 5;
+    for k in 0..7 {
+        let x = -g + k * (2 * g) / 6;
         let hatch = PathElement::new(
             vec![(x, h), (x - b / 2, h + b / 2)],
             LINK.stroke_width(sizes.px(2.0)),
@@ -156,30 +162,46 @@ fn draw_arm(
     ))?;
     let r = sizes.px(11.0);
     let n = joints.len();
-    for (i, &j) in joints.iter().enumerate() {
-        if i + 1 == n && n > 1 {
-            chart.draw_series(std::iter::once(Circle::new(j, sizes.px(8.0), INK.filled())))?;
-        } else {
-            chart.draw_series(std::iter::once(Circle::new(j, r, WHITE.filled())))?;
-            chart.draw_series(std::iter::once(Circle::new(
-                j,
-                r,
-                INK.stroke_width(sizes.px(3.0)),
-            )))?;
-        }
+    for &j in joints.iter().take(if n > 1 { n - 1 } else { n }) {
+        chart.draw_series(std::iter::once(Circle::new(j, r, WHITE.filled())))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            j,
+            r,
+            INK.stroke_width(sizes.px(3.0)),
+        )))?;
     }
+    // Arrows, longest first so collinear ones (a singular configuration)
+    // all show their heads.
     let head = f64::from(sizes.px(22.0));
-    for (i, a) in arm.arrows.iter().enumerate() {
-        let tip = (a.from[0] + a.vec[0], a.from[1] + a.vec[1]);
-        if ![a.from[0], a.from[1], tip.0, tip.1]
-            .iter()
-            .all(|v| v.is_finite())
-        {
-            continue;
-        }
-        let c = color(a.color.unwrap_or(i));
-        let p0 = draw::to_px(area, chart, (a.from[0], a.from[1]));
-        let p1 = draw::to_px(area, chart, tip);
+    let mut drawn = Occupancy::default();
+    let px_joints: Vec<(i32, i32)> = joints
+        .iter()
+        .map(|&j| draw::to_px(area, chart, j))
+        .collect();
+    drawn.add_polyline(&px_joints);
+    // (index, tail, tip) in pixels.
+    let mut arrows: Vec<(usize, Px, Px)> = arm
+        .arrows
+        .iter()
+        .enumerate()
+        .filter_map(|(i, a)| {
+            let tip = (a.from[0] + a.vec[0], a.from[1] + a.vec[1]);
+            [a.from[0], a.from[1], tip.0, tip.1]
+                .iter()
+                .all(|v| v.is_finite())
+                .then(|| {
+                    let p0 = draw::to_px(area, chart, (a.from[0], a.from[1]));
+                    (i, p0, draw::to_px(area, chart, tip))
+                })
+        })
+        .collect();
+    let len = |&(_, p, q): &(usize, Px, Px)| {
+        (i64::from(q.0 - p.0).pow(2) + i64::from(q.1 - p.1).pow(2)) as u64
+    };
+    arrows.sort_by_key(|a| std::cmp::Reverse(len(a)));
+    for &(i, p0, p1) in &arrows {
+        let c = color(arm.arrows[i].color.unwrap_or(i));
+        drawn.add_polyline(&[p0, p1]);
         if !draw::arrow(area, p0, p1, c, sizes.px(4.0), head)? {
             // A zero arrow (singular direction): a ring at its tail.
             area.draw(&Circle::new(
@@ -188,6 +210,44 @@ fn draw_arm(
                 c.stroke_width(sizes.px(3.0)),
             ))?;
         }
+    }
+    // The tool point on top of the arrows' tails.
+    if n > 1 {
+        let tool = px_joints[n - 1];
+        area.draw(&Circle::new(tool, sizes.px(9.0), INK.filled()))?;
+        area.draw(&Circle::new(
+            tool,
+            sizes.px(9.0),
+            WHITE.stroke_width(sizes.px(2.0)),
+        ))?;
+    }
+    // "base" under the hatching, "tool" next to the tool where it hides
+    // the least.
+    let style = font(sizes.caption, true).color(&MUTED);
+    let (bx, by) = px_joints[0];
+    let (_, th) = layout::text_size(area, "base", &style);
+    let below = by + h + b / 2 + sizes.px(6.0) as i32 + th as i32 / 2;
+    layout::text_at(area, "base", &style, (bx, below), HPos::Center)?;
+    if n > 1 {
+        let (tx, ty) = px_joints[n - 1];
+        let (tw, th) = layout::text_size(area, "tool", &style);
+        let (tw, th) = (tw as i32, th as i32);
+        let d = sizes.px(16.0) as i32;
+        let candidates = [
+            (tx - tw / 2, ty - d - th / 2),
+            (tx - d - tw, ty - d),
+            (tx - d - tw, ty + d),
+            (tx + d, ty - d),
+            (tx + d, ty + d),
+            (tx - tw / 2, ty + d + th / 2),
+        ];
+        let best = candidates
+            .into_iter()
+            .min_by_key(|&(x, cy)| {
+                drawn.hits((x - 4, cy - th / 2 - 4, x + tw + 4, cy + th / 2 + 4))
+            })
+            .unwrap_or(candidates[0]);
+        layout::text_at(area, "tool", &style, best, HPos::Left)?;
     }
     Ok(())
 }

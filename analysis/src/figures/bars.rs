@@ -126,9 +126,10 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
         y_area: 0,
         x_ticks: false,
         x_extra: 0,
+        y_log: false,
     };
     let cat_style = font(sizes.tick, false);
-    let val_style = font(sizes.tick * 0.9, false);
+    let val_style = font(sizes.tick, false);
     let labels: Vec<Vec<String>> = bc
         .groups
         .iter()
@@ -180,7 +181,7 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
         let span = (hi - lo) / (1.0 - ft - fb).max(0.2);
         ax.y = (lo - fb * span, hi + ft * span);
         let (_, ny) = layout::tick_counts(plot, &sizes);
-        ax.y_area = layout::y_area(&area, ax.y, ny, &sizes);
+        ax.y_area = layout::y_area(&area, ax.y, ny, ax.y_log, &sizes);
     }
     let mut chart = layout::draw_axes(&area, &ax, &sizes)?;
     if ax.y.0 < 0.0 {

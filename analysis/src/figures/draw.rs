@@ -79,11 +79,46 @@ impl Pens {
             SeriesStyle::Dashed => {
                 let (on, off) = self.dash;
                 let pen = c.stroke_width(self.dashed);
-                area.draw(&DashedPathElement::new(px, on, off, pen))?;
+                for part in first_pass(&px, self.dashed.max(2) as i32) {
+                    area.draw(&DashedPathElement::new(part, on, off, pen))?;
+                }
             }
         }
         Ok(())
     }
+}
+
+/// The parts of a pixel path that do not retrace where it has already
+/// been (cells of `cell` pixels, and their neighbours), so a dashed path
+/// that goes round twice (two laps of a circle) keeps its gaps instead of
+/// the second lap's dashes filling them. The last few points are not yet
+/// "visited", so a path never cuts itself off where it turns.
+fn first_pass(px: &[(i32, i32)], cell: i32) -> Vec<Vec<(i32, i32)>> {
+    const DELAY: usize = 12;
+    let key = |p: (i32, i32)| (p.0.div_euclid(cell), p.1.div_euclid(cell));
+    let mut visited = std::collections::HashSet::new();
+    let mut parts: Vec<Vec<(i32, i32)>> = Vec::new();
+    let mut current: Vec<(i32, i32)> = Vec::new();
+    for (i, &p) in px.iter().enumerate() {
+        if i >= DELAY {
+            visited.insert(key(px[i - DELAY]));
+        }
+        let (cx, cy) = key(p);
+        let seen = (-1..=1).any(|dx| (-1..=1).any(|dy| visited.contains(&(cx + dx, cy + dy))));
+        if seen {
+            if current.len() > 1 {
+                parts.push(std::mem::take(&mut current));
+            } else {
+                current.clear();
+            }
+        } else {
+            current.push(p);
+        }
+    }
+    if current.len() > 1 {
+        parts.push(current);
+    }
+    parts
 }
 
 /// Draws a polyline `width` pixels wide through pixel points without
@@ -203,4 +238,64 @@ pub(crate) fn label_box(
     ))?;
     layout::text_at(area, text, style, (x, cy), HPos::Left)?;
     Ok(b)
+}
+
+/// A box in pixels: (x0, y0, x1, y1).
+pub(crate) type PxBox = (i32, i32, i32, i32);
+
+/// Whether two pixel boxes overlap.
+pub(crate) fn boxes_overlap(a: PxBox, b: PxBox) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+}
+
+/// What is drawn where, in pixels, so annotations can be placed where they
+/// hide the least: line segments (a point is a zero-length one).
+#[derive(Default)]
+pub(crate) struct Occupancy {
+    segments: Vec<((i32, i32), (i32, i32))>,
+}
+
+impl Occupancy {
+    /// Records a polyline through pixel points.
+    pub fn add_polyline(&mut self, px: &[(i32, i32)]) {
+        match px {
+            [] => {}
+            [p] => self.segments.push((*p, *p)),
+            _ => self.segments.extend(px.windows(2).map(|w| (w[0], w[1]))),
+        }
+    }
+
+    /// Number of recorded segments that pass through box `b`.
+    pub fn hits(&self, b: PxBox) -> usize {
+        self.segments
+            .iter()
+            .filter(|(p, q)| segment_hits_box(*p, *q, b))
+            .count()
+    }
+}
+
+/// Whether the segment `p`-`q` passes through box `b` (Liang-Barsky clip).
+fn segment_hits_box(p: (i32, i32), q: (i32, i32), b: PxBox) -> bool {
+    let (x0, y0) = (f64::from(p.0), f64::from(p.1));
+    let (dx, dy) = (f64::from(q.0 - p.0), f64::from(q.1 - p.1));
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (d, lo, hi, v) in [
+        (dx, f64::from(b.0), f64::from(b.2), x0),
+        (dy, f64::from(b.1), f64::from(b.3), y0),
+    ] {
+        if d == 0.0 {
+            if v < lo || v > hi {
+                return false;
+            }
+            continue;
+        }
+        let (a, c) = ((lo - v) / d, (hi - v) / d);
+        let (a, c) = (a.min(c), a.max(c));
+        t0 = t0.max(a);
+        t1 = t1.min(c);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
 }

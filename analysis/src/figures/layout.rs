@@ -4,16 +4,48 @@
 //!
 //! Coordinates here are pixels; data ranges come from the figure kinds.
 
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::output::{Canvas, DrawResult};
-use super::style::{font, Sizes, TickFormat, AXIS, GRID, GRID_LIGHT, MUTED};
+use super::style::{axis_ticks, font, Sizes, AXIS, GRID, GRID_LIGHT, MUTED};
 
-/// A chart with f64 axes on the bitmap backend.
+/// A chart with f64 axes on the bitmap backend, ticked by [`ticks`].
 pub(crate) type Chart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<TickedAxis, TickedAxis>>;
+
+/// An f64 axis with given major ticks (labelled, bold grid lines) and
+/// minor ones (light grid lines). Labels are formatted by the mesh's
+/// formatter, so the default formatting is never used.
+#[derive(Clone)]
+pub(crate) struct TickedAxis {
+    coord: RangedCoordf64,
+    major: Vec<f64>,
+    minor: Vec<f64>,
+}
+
+impl Ranged for TickedAxis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.coord.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.minor.clone()
+        } else {
+            self.major.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.coord.range()
+    }
+}
 
 /// Size of `text` in `style`, or a generous guess if it cannot be measured.
 pub(crate) fn text_size(area: &Canvas<'_>, text: &str, style: &TextStyle<'_>) -> (u32, u32) {
@@ -178,6 +210,8 @@ pub(crate) struct Axes<'s> {
     pub x_ticks: bool,
     /// Extra height of the bottom label area (multi-line category labels).
     pub x_extra: u32,
+    /// The y range is log10 of the values; ticks are labelled with values.
+    pub y_log: bool,
 }
 
 /// Margins around the plot inside its area: top, right, bottom, left.
@@ -195,13 +229,14 @@ pub(crate) fn x_area(sizes: &Sizes, with_label: bool) -> u32 {
     }
 }
 
-/// Width of the left label area needed for the ticks of `y` and a label.
-pub(crate) fn y_area(area: &Canvas<'_>, y: (f64, f64), n: usize, sizes: &Sizes) -> u32 {
-    let fmt = TickFormat::new(y, n);
+/// Width of the left label area needed for the `n` ticks of `y` (log10
+/// units if `log`) and a label.
+pub(crate) fn y_area(area: &Canvas<'_>, y: (f64, f64), n: usize, log: bool, sizes: &Sizes) -> u32 {
     let style = font(sizes.tick, false);
-    let widest = super::style::ticks(y, n)
-        .into_iter()
-        .map(|v| text_size(area, &fmt.format(v), &style).0)
+    let widest = axis_ticks(y, n, log)
+        .labels
+        .iter()
+        .map(|l| text_size(area, l, &style).0)
         .max()
         .unwrap_or(0);
     widest + (sizes.label * 1.6).round() as u32 + sizes.px(20)
@@ -226,6 +261,10 @@ pub(crate) fn tick_counts(plot: (u32, u32), sizes: &Sizes) -> (usize, usize) {
 }
 
 /// Builds the chart for `ax` in `area` and draws grid, axes and labels.
+///
+/// Ticks come from [`ticks`](super::style::ticks), so every axis shows at
+/// least three labels; an axis whose labels are relative to an offset gets
+/// the offset written once, above the plot (y) or under its right end (x).
 pub(crate) fn draw_axes<'a, 'b>(
     area: &'a Canvas<'b>,
     ax: &Axes<'_>,
@@ -234,6 +273,36 @@ pub(crate) fn draw_axes<'a, 'b>(
     let (t, r, b, l) = margins(sizes);
     let plot = plot_size(area, ax, sizes);
     let (nx, ny) = tick_counts(plot, sizes);
+    let (xt, yt) = (axis_ticks(ax.x, nx, false), axis_ticks(ax.y, ny, ax.y_log));
+    let note_style = font(sizes.caption, false).color(&MUTED);
+    let (x_note, y_note) = (xt.note.clone(), yt.note.clone());
+    // Room above the plot for the y offset note.
+    let t = match &y_note {
+        Some(_) => t.max((sizes.caption * 1.5).round() as u32),
+        None => t,
+    };
+    let x_coord = TickedAxis {
+        coord: (ax.x.0..ax.x.1).into(),
+        minor: if ax.x_ticks {
+            midpoints(&xt.values)
+        } else {
+            Vec::new()
+        },
+        major: if ax.x_ticks {
+            xt.values.clone()
+        } else {
+            Vec::new()
+        },
+    };
+    let y_coord = TickedAxis {
+        coord: (ax.y.0..ax.y.1).into(),
+        minor: if ax.y_log {
+            Vec::new()
+        } else {
+            midpoints(&yt.values)
+        },
+        major: yt.values.clone(),
+    };
     let mut chart = ChartBuilder::on(area)
         .margin_top(t)
         .margin_right(r)
@@ -241,21 +310,17 @@ pub(crate) fn draw_axes<'a, 'b>(
         .margin_left(l)
         .x_label_area_size(x_area(sizes, !ax.x_label.is_empty()) + ax.x_extra)
         .y_label_area_size(ax.y_area)
-        .build_cartesian_2d(ax.x.0..ax.x.1, ax.y.0..ax.y.1)?;
-    let (xf, yf) = (TickFormat::new(ax.x, nx), TickFormat::new(ax.y, ny));
-    let x_fmt = move |v: &f64| xf.format(*v);
-    let y_fmt = move |v: &f64| yf.format(*v);
+        .build_cartesian_2d(x_coord, y_coord)?;
+    let x_fmt = move |v: &f64| xt.label(*v);
+    let y_fmt = move |v: &f64| yt.label(*v);
     let tick_style = font(sizes.tick, false);
     let mut mesh = chart.configure_mesh();
-    mesh.x_labels(if ax.x_ticks { nx } else { 0 })
-        .y_labels(ny)
-        .x_label_formatter(&x_fmt)
+    mesh.x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .label_style(tick_style)
         .axis_desc_style(font(sizes.label, false))
         .bold_line_style(GRID.stroke_width(1))
         .light_line_style(GRID_LIGHT.stroke_width(1))
-        .max_light_lines(1)
         .axis_style(AXIS.stroke_width(sizes.px(1.5)))
         .set_all_tick_mark_size(sizes.px(6))
         .y_label_offset((0.19 * sizes.tick).round() as i32);
@@ -266,5 +331,21 @@ pub(crate) fn draw_axes<'a, 'b>(
         mesh.y_desc(ax.y_label);
     }
     mesh.draw()?;
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let base = area.get_base_pixel();
+    if let Some(note) = y_note {
+        let y = py.start - base.1 - (sizes.caption * 0.75).round() as i32;
+        text_at(area, &note, &note_style, (px.start - base.0, y), HPos::Left)?;
+    }
+    if let Some(note) = x_note.filter(|_| ax.x_ticks && !ax.x_label.is_empty()) {
+        let (_, h) = area.dim_in_pixel();
+        let y = h as i32 - b as i32 - (sizes.label * 0.75).round() as i32;
+        text_at(area, &note, &note_style, (px.end - base.0, y), HPos::Right)?;
+    }
     Ok(chart)
+}
+
+/// Points halfway between consecutive ticks (minor grid lines).
+fn midpoints(ticks: &[f64]) -> Vec<f64> {
+    ticks.windows(2).map(|w| (w[0] + w[1]) / 2.0).collect()
 }

@@ -1,12 +1,12 @@
 //! Legends, drawn in a column to the right of the plot so they never cover
 //! data: one row per series (or limit, arrow, bar group) with a swatch in
-//! the style it is drawn in.
+//! the style it is drawn in. Labels longer than the column wrap.
 
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;
 
-use super::layout::{fit, text_at, text_size};
+use super::layout::{fit, text_at, text_size, wrap};
 use super::output::{Canvas, DrawResult};
 use super::style::{font, Sizes, AXIS, MUTED};
 
@@ -42,6 +42,7 @@ pub(crate) fn push_unique(entries: &mut Vec<LegendEntry>, entry: LegendEntry) {
 }
 
 /// Width of the legend column for `entries`, at most `max_w` (0 if none).
+/// Labels wider than that wrap onto more lines in [`draw_legend`].
 pub(crate) fn legend_width(
     area: &Canvas<'_>,
     entries: &[LegendEntry],
@@ -55,13 +56,38 @@ pub(crate) fn legend_width(
         .max();
     match text_w {
         None => 0,
-        // Mirrors draw_legend: gap, pad, swatch, pad, text, pad, frame.
-        Some(tw) => (tw + sizes.px(14) + 3 * sizes.px(12) + sizes.px(48) + 6).min(max_w),
+        Some(tw) => (tw + chrome(sizes)).min(max_w),
     }
 }
 
+/// Legend column width that is not label text. Mirrors draw_legend: gap,
+/// pad, swatch, pad, text, pad, frame.
+fn chrome(sizes: &Sizes) -> u32 {
+    sizes.px(14) + 3 * sizes.px(12) + sizes.px(48) + 6
+}
+
+/// The lines of each entry's label wrapped to `text_w`; a word wider than
+/// that is shortened with an ellipsis.
+fn label_lines(
+    area: &Canvas<'_>,
+    entries: &[LegendEntry],
+    style: &TextStyle<'_>,
+    text_w: u32,
+) -> Vec<Vec<String>> {
+    entries
+        .iter()
+        .map(|e| {
+            wrap(area, &e.label, style, text_w)
+                .iter()
+                .map(|l| fit(area, l, style, text_w))
+                .collect()
+        })
+        .collect()
+}
+
 /// Draws the legend box at the top of the legend column `area`, starting
-/// `top` pixels down. Rows that do not fit become a "+ n more" row.
+/// `top` pixels down. Long labels wrap onto several lines; entries that do
+/// not fit become a "+ n more" row.
 pub(crate) fn draw_legend(
     area: &Canvas<'_>,
     entries: &[LegendEntry],
@@ -79,32 +105,57 @@ pub(crate) fn draw_legend(
         sizes.px(48) as i32,
     );
     let row = (sizes.legend * 1.6).round() as i32;
-    let fits = ((h as i32 - top - 2 * pad) / row).max(1) as usize;
-    let shown = if entries.len() > fits {
-        fits - 1
-    } else {
-        entries.len()
-    };
-    let rows = if entries.len() > fits { fits } else { shown };
+    let line = (sizes.legend * 1.2).round() as i32;
     let (x0, x1) = (gap, w as i32 - 2);
-    let (y0, y1) = (top, top + rows as i32 * row + 2 * pad);
+    let text_x = x0 + 2 * pad + sw;
+    let text_w = (x1 - pad - text_x).max(0) as u32;
+    let lines = label_lines(area, entries, &style, text_w);
+    let height = |n: usize| row + (n.max(1) as i32 - 1) * line;
+    // As many entries as fit, keeping a row for "+ n more" if some do not.
+    let room = h as i32 - top - 2 * pad;
+    let mut shown = 0;
+    let mut used = 0;
+    for (i, l) in lines.iter().enumerate() {
+        let need = height(l.len());
+        let reserve = if i + 1 < lines.len() { row } else { 0 };
+        if used + need + reserve > room {
+            break;
+        }
+        used += need;
+        shown += 1;
+    }
+    let rest = entries.len() - shown;
+    let total = used + if rest > 0 { row } else { 0 };
+    let (y0, y1) = (top, top + total + 2 * pad);
     area.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.filled()))?;
     area.draw(&Rectangle::new(
         [(x0, y0), (x1, y1)],
         AXIS.mix(0.5).stroke_width(1),
     ))?;
-    let text_x = x0 + 2 * pad + sw;
-    let text_w = (x1 - pad - text_x).max(0) as u32;
-    for (i, e) in entries.iter().take(shown).enumerate() {
-        let cy = y0 + pad + i as i32 * row + row / 2;
+    let mut y = y0 + pad;
+    for (e, l) in entries.iter().zip(&lines).take(shown) {
+        let cy = y + row / 2;
         draw_swatch(area, &e.swatch, (x0 + pad, cy), sw, sizes)?;
-        let label = fit(area, &e.label, &style, text_w);
-        text_at(area, &label, &style, (text_x, cy), HPos::Left)?;
+        for (k, text) in l.iter().enumerate() {
+            text_at(
+                area,
+                text,
+                &style,
+                (text_x, cy + k as i32 * line),
+                HPos::Left,
+            )?;
+        }
+        y += height(l.len());
     }
-    if shown < entries.len() {
-        let cy = y0 + pad + shown as i32 * row + row / 2;
-        let more = format!("+ {} more", entries.len() - shown);
-        text_at(area, &more, &style.color(&MUTED), (text_x, cy), HPos::Left)?;
+    if rest > 0 {
+        let more = format!("+ {rest} more");
+        text_at(
+            area,
+            &more,
+            &style.color(&MUTED),
+            (text_x, y + row / 2),
+            HPos::Left,
+        )?;
     }
     Ok(())
 }

@@ -1,27 +1,27 @@
 //! One time-series panel inside its chart: limit and marker lines, the
-//! decimated series (references under actual values, markers on top),
-//! marker labels, the panel's legend entries and its data ranges.
+//! decimated series (references on top of actual values, markers on top
+//! of both), marker labels, the panel's legend entries and its data ranges.
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;
 
 use super::decimate::{decimate_minmax, finite_runs};
-use super::draw::{label_box, to_px, Pens};
+use super::draw::{boxes_overlap, label_box, to_px, Occupancy, Pens, PxBox};
 use super::layout::{self, Chart};
 use super::legend::{self, LegendEntry, Swatch};
 use super::output::{Canvas, DrawResult};
 use super::plot::{LinePlot, SeriesStyle};
-use super::style::{color, finite_bounds, font, union, Bounds, Sizes, LIMIT, MARK, MUTED};
+use super::style::{finite_bounds, font, series_colors, union, Bounds, Sizes, LIMIT, MARK, MUTED};
 
 /// Legend rows of a panel: every series when there is more than one or any
 /// limit, then each distinct limit label.
 pub(crate) fn legend_entries(p: &LinePlot, pens: &Pens) -> Vec<LegendEntry> {
     let mut entries = Vec::new();
     if p.series.len() > 1 || !p.hlines.is_empty() {
-        for (i, s) in p.series.iter().enumerate() {
+        for (s, c) in p.series.iter().zip(colors(p)) {
             entries.push(LegendEntry {
                 label: s.label.clone(),
-                swatch: pens.swatch(s.style, color(s.color.unwrap_or(i))),
+                swatch: pens.swatch(s.style, c),
             });
         }
     }
@@ -40,6 +40,17 @@ pub(crate) fn legend_entries(p: &LinePlot, pens: &Pens) -> Vec<LegendEntry> {
         );
     }
     entries
+}
+
+/// The colour each series of `p` is drawn in.
+fn colors(p: &LinePlot) -> Vec<RGBColor> {
+    let keys: Vec<_> = p
+        .series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (s.style, s.color.unwrap_or(i)))
+        .collect();
+    series_colors(&keys)
 }
 
 /// Range of the panel's finite times and marker lines.
@@ -101,40 +112,69 @@ pub(crate) fn draw_panel(
         ))?;
     }
     let columns = chart.plotting_area().dim_in_pixel().0.max(1) as usize;
+    // Actual values first, references (thinner, dashed) on top so they
+    // show where the two coincide, markers last.
     let mut order: Vec<usize> = (0..p.series.len()).collect();
     order.sort_by_key(|&i| match p.series[i].style {
-        SeriesStyle::Dashed => 0,
-        SeriesStyle::Solid => 1,
+        SeriesStyle::Solid => 0,
+        SeriesStyle::Dashed => 1,
         SeriesStyle::Markers => 2,
     });
+    let colors = colors(p);
     let mut any = false;
+    let mut drawn = Occupancy::default();
     for i in order {
         let s = &p.series[i];
-        let c = color(s.color.unwrap_or(i));
+        let c = colors[i];
         let (dt, dy) = decimate_minmax(&s.t, &s.y, (x0, x1), columns);
         for run in finite_runs(&dt, &dy) {
             any = true;
             pens.draw_run(area, chart, &run, s.style, c)?;
+            let px: Vec<(i32, i32)> = run.iter().map(|&q| to_px(area, chart, q)).collect();
+            drawn.add_polyline(&px);
         }
     }
+    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
+        drawn.add_polyline(&[
+            to_px(area, chart, (x0, hl.y)),
+            to_px(area, chart, (x1, hl.y)),
+        ]);
+    }
+    // Marker labels: at the top or bottom of their line, right or left of
+    // it, wherever they hide the fewest data and other labels.
     let style = font(sizes.caption, false);
+    let (left, top) = to_px(area, chart, (x0, yr.end));
+    let (right, bottom) = to_px(area, chart, (x1, yr.start));
+    let (gap, pad) = (sizes.px(8.0) as i32, sizes.px(4.0) as i32);
+    let mut labels: Vec<PxBox> = Vec::new();
     for vl in p
         .vlines
         .iter()
         .filter(|v| visible(v.x, x0, x1) && !v.label.is_empty())
     {
-        let (px, py) = to_px(area, chart, (vl.x, yr.end));
+        let (px, _) = to_px(area, chart, (vl.x, yr.end));
         let (tw, th) = layout::text_size(area, &vl.label, &style);
-        let gap = sizes.px(8.0) as i32;
-        let cy = py + th as i32 / 2 + gap;
-        // Flip to the left of the line near the right edge.
-        let right_edge = to_px(area, chart, (x1, yr.end)).0;
-        let x = if px + gap + tw as i32 + gap > right_edge {
-            px - gap - tw as i32
-        } else {
-            px + gap
+        let (tw, th) = (tw as i32, th as i32);
+        let (cy_top, cy_bottom) = (top + th / 2 + gap, bottom - th / 2 - gap);
+        let candidates = [
+            (px + gap, cy_top),
+            (px - gap - tw, cy_top),
+            (px + gap, cy_bottom),
+            (px - gap - tw, cy_bottom),
+        ];
+        let boxed =
+            |(x, cy): (i32, i32)| (x - pad, cy - th / 2 - pad, x + tw + pad, cy + th / 2 + pad);
+        let score = |at: (i32, i32)| {
+            let b = boxed(at);
+            let outside = b.0 < left || b.2 > right;
+            let clash = labels.iter().any(|&l| boxes_overlap(l, b));
+            usize::from(outside) * 100_000 + usize::from(clash) * 10_000 + drawn.hits(b)
         };
-        label_box(area, &vl.label, &style, (x, cy), sizes)?;
+        let best = candidates
+            .into_iter()
+            .min_by_key(|&at| score(at))
+            .unwrap_or(candidates[0]);
+        labels.push(label_box(area, &vl.label, &style, best, sizes)?);
     }
     if !any {
         let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.start + yr.end) / 2.0));

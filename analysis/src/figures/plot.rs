@@ -5,7 +5,9 @@
 //! Long series are reduced per pixel column with
 //! [`decimate_minmax`](super::decimate_minmax), so an
 //! hour of 1 kHz data renders quickly and keeps every peak. References
-//! (dashed) are drawn under actual values (solid), markers on top.
+//! (dashed, thinner) are drawn on top of actual values (solid), so both
+//! show where they coincide; a reference in the colour of a solid series
+//! is darkened. Markers go on top of both.
 
 use std::path::Path;
 
@@ -23,7 +25,8 @@ pub enum SeriesStyle {
     /// A solid line: measured or actual values.
     #[default]
     Solid,
-    /// A thinner dashed line, drawn under solid ones: references, commands.
+    /// A thinner dashed line, drawn on top of solid ones (darkened when it
+    /// shares a solid series' colour): references, commands.
     Dashed,
     /// Unconnected dots, drawn on top: sparse samples, events.
     Markers,
@@ -250,9 +253,10 @@ fn draw_figure(root: &Canvas<'_>, fig: &Figure) -> DrawResult {
                 y_area: 0,
                 x_ticks: true,
                 x_extra: 0,
+                y_log: false,
             };
             let (_, ny) = layout::tick_counts(layout::plot_size(area, &probe, &sizes), &sizes);
-            layout::y_area(area, *y, ny, &sizes)
+            layout::y_area(area, *y, ny, false, &sizes)
         })
         .max()
         .unwrap_or(0);
@@ -269,6 +273,7 @@ fn draw_figure(root: &Canvas<'_>, fig: &Figure) -> DrawResult {
             y_area,
             x_ticks: true,
             x_extra: 0,
+            y_log: false,
         };
         let mut chart = layout::draw_axes(chart_area, &ax, &sizes)?;
         draw_panel(chart_area, &mut chart, p, &pens, &sizes)?;

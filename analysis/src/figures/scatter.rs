@@ -1,18 +1,21 @@
 //! Labelled scatter plots ([`ScatterPlot`], [`render_scatter`]): points that
 //! are highlighted or greyed out, with an optional front polyline (e.g. a
-//! Pareto front). Point labels are placed greedily where they overlap
-//! neither other labels nor points; a greyed label that fits nowhere is left
+//! Pareto front), labelled vertical marker lines (e.g. a limit) and an
+//! optional logarithmic y axis. Point labels are placed greedily where they
+//! overlap neither other labels nor points, and cross the front and marker
+//! lines as little as possible; a greyed label that fits nowhere is left
 //! out, a highlighted one never is.
 
 use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::draw::{self, label_box};
+use super::draw::{self, boxes_overlap, label_box, Occupancy, PxBox};
 use super::layout::{self, Axes};
 use super::legend::{self, LegendEntry, Swatch};
 use super::output::{render_png, Canvas, DrawResult};
-use super::style::{color, finite_bounds, font, padded, union, Sizes, GREY, INK, MUTED};
+use super::plot::VLine;
+use super::style::{color, finite_bounds, font, padded, union, Sizes, GREY, INK, MARK, MUTED};
 use super::{Result, DEFAULT_HEIGHT, DEFAULT_WIDTH};
 
 /// One point of a scatter plot.
@@ -54,6 +57,11 @@ pub struct ScatterPlot {
     pub highlighted_label: String,
     /// Legend label of greyed points (empty: not in the legend).
     pub other_label: String,
+    /// Vertical marker lines, dashed and labelled (e.g. a limit at x = 1).
+    pub vlines: Vec<VLine>,
+    /// Logarithmic y axis (values spanning decades); points with y <= 0
+    /// are then skipped.
+    pub log_y: bool,
     /// Text written under the plot.
     pub caption: Option<String>,
     /// Width in pixels (default 1600).
@@ -72,6 +80,8 @@ impl Default for ScatterPlot {
             front: None,
             highlighted_label: String::new(),
             other_label: String::new(),
+            vlines: Vec::new(),
+            log_y: false,
             caption: None,
             width: DEFAULT_WIDTH,
             height: DEFAULT_HEIGHT,
@@ -94,30 +104,46 @@ fn draw_scatter(root: &Canvas<'_>, plot: &ScatterPlot) -> DrawResult {
     let (w, h) = root.dim_in_pixel();
     let sizes = Sizes::new(w, h);
     let (r_hi, r_lo) = (sizes.px(9.0), sizes.px(7.0));
-    let pts: Vec<&ScatterPoint> = plot
+    // Plotted coordinates: y is log10 of the value on a log axis.
+    let log = plot.log_y
+        && plot
+            .points
+            .iter()
+            .any(|p| p.x.is_finite() && p.y.is_finite() && p.y > 0.0);
+    let to_axis = |(x, y): (f64, f64)| -> Option<(f64, f64)> {
+        let y = if log {
+            (y > 0.0).then(|| y.log10())?
+        } else {
+            y
+        };
+        (x.is_finite() && y.is_finite()).then_some((x, y))
+    };
+    let pts: Vec<(&ScatterPoint, (f64, f64))> = plot
         .points
         .iter()
-        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .filter_map(|p| Some((p, to_axis((p.x, p.y))?)))
         .collect();
     let front: Vec<(f64, f64)> = plot
         .front
         .iter()
         .flat_map(|f| f.points.iter().copied())
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .filter_map(to_axis)
         .collect();
+    let vlines: Vec<&VLine> = plot.vlines.iter().filter(|v| v.x.is_finite()).collect();
+    let dash = (sizes.px(10.0), sizes.px(7.0));
 
     let mut entries = Vec::new();
     let marker = |c, r| Swatch::Marker {
         color: c,
         radius: r,
     };
-    if pts.iter().any(|p| p.highlighted) && !plot.highlighted_label.is_empty() {
+    if pts.iter().any(|p| p.0.highlighted) && !plot.highlighted_label.is_empty() {
         entries.push(LegendEntry {
             label: plot.highlighted_label.clone(),
             swatch: marker(color(HIGHLIGHT), r_hi),
         });
     }
-    if pts.iter().any(|p| !p.highlighted) && !plot.other_label.is_empty() {
+    if pts.iter().any(|p| !p.0.highlighted) && !plot.other_label.is_empty() {
         entries.push(LegendEntry {
             label: plot.other_label.clone(),
             swatch: marker(GREY, r_lo),
@@ -134,6 +160,20 @@ fn draw_scatter(root: &Canvas<'_>, plot: &ScatterPlot) -> DrawResult {
             swatch,
         });
     }
+    for v in &vlines {
+        let swatch = Swatch::Line {
+            color: MARK,
+            width: sizes.px(2.0),
+            dash: Some(dash),
+        };
+        legend::push_unique(
+            &mut entries,
+            LegendEntry {
+                label: v.label.clone(),
+                swatch,
+            },
+        );
+    }
 
     let body = layout::title_band(root, &plot.title, sizes.title, true)?;
     let caption: Vec<String> = plot.caption.iter().cloned().collect();
@@ -143,11 +183,14 @@ fn draw_scatter(root: &Canvas<'_>, plot: &ScatterPlot) -> DrawResult {
     let (area, legend_area) = body.split_horizontally(bw.saturating_sub(legend_w));
 
     let xb = union(
-        finite_bounds(pts.iter().map(|p| p.x)),
-        finite_bounds(front.iter().map(|p| p.0)),
+        union(
+            finite_bounds(pts.iter().map(|p| p.1 .0)),
+            finite_bounds(front.iter().map(|p| p.0)),
+        ),
+        finite_bounds(vlines.iter().map(|v| v.x)),
     );
     let yb = union(
-        finite_bounds(pts.iter().map(|p| p.y)),
+        finite_bounds(pts.iter().map(|p| p.1 .1)),
         finite_bounds(front.iter().map(|p| p.1)),
     );
     let mut ax = Axes {
@@ -158,39 +201,58 @@ fn draw_scatter(root: &Canvas<'_>, plot: &ScatterPlot) -> DrawResult {
         y_area: 0,
         x_ticks: true,
         x_extra: 0,
+        y_log: log,
     };
     let (_, ny) = layout::tick_counts(layout::plot_size(&area, &ax, &sizes), &sizes);
-    ax.y_area = layout::y_area(&area, ax.y, ny, &sizes);
+    ax.y_area = layout::y_area(&area, ax.y, ny, ax.y_log, &sizes);
     let mut chart = layout::draw_axes(&area, &ax, &sizes)?;
+    let yr = chart.y_range();
 
-    if front.len() > 1 {
-        chart.draw_series(LineSeries::new(
-            front.iter().map(|&q| draw::clamp_in(&chart, q)),
-            color(FRONT).stroke_width(sizes.px(3.0)),
+    // What labels should not cover: the front and the marker lines.
+    let mut drawn = Occupancy::default();
+    for v in &vlines {
+        let (p0, p1) = (
+            draw::to_px(&area, &chart, (v.x, yr.start)),
+            draw::to_px(&area, &chart, (v.x, yr.end)),
+        );
+        area.draw(&plotters::element::DashedPathElement::new(
+            vec![p0, p1],
+            dash.0,
+            dash.1,
+            MARK.stroke_width(sizes.px(2.0)),
         ))?;
+        drawn.add_polyline(&[p0, p1]);
     }
-    for p in pts.iter().filter(|p| !p.highlighted) {
+    if front.len() > 1 {
+        let mut px: Vec<(i32, i32)> = front
+            .iter()
+            .map(|&q| draw::to_px(&area, &chart, q))
+            .collect();
+        px.dedup();
+        draw::polyline(&area, &px, color(FRONT), sizes.px(3.0))?;
+        drawn.add_polyline(&px);
+    }
+    for (_, q) in pts.iter().filter(|p| !p.0.highlighted) {
         chart.draw_series(std::iter::once(Circle::new(
-            draw::clamp_in(&chart, (p.x, p.y)),
+            draw::clamp_in(&chart, *q),
             r_lo,
             GREY.filled(),
         )))?;
     }
-    for p in pts.iter().filter(|p| p.highlighted) {
+    for (_, q) in pts.iter().filter(|p| p.0.highlighted) {
+        let q = draw::clamp_in(&chart, *q);
         chart.draw_series(std::iter::once(Circle::new(
-            draw::clamp_in(&chart, (p.x, p.y)),
+            q,
             r_hi,
             color(HIGHLIGHT).filled(),
         )))?;
         chart.draw_series(std::iter::once(Circle::new(
-            draw::clamp_in(&chart, (p.x, p.y)),
+            q,
             r_hi,
             INK.stroke_width(sizes.px(1.5)),
         )))?;
     }
 
-    // Labels: highlighted first, each at the first free spot around its point.
-    let px = |p: &ScatterPoint| draw::to_px(&area, &chart, (p.x, p.y));
     let (pr_x, pr_y) = chart.plotting_area().get_pixel_range();
     let base = area.get_base_pixel();
     let bounds = (
@@ -199,35 +261,54 @@ fn draw_scatter(root: &Canvas<'_>, plot: &ScatterPlot) -> DrawResult {
         pr_x.end - base.0,
         pr_y.end - base.1,
     );
-    let mut taken: Vec<(i32, i32, i32, i32)> = pts
+    let mut taken: Vec<PxBox> = pts
         .iter()
-        .map(|p| {
-            let (x, y) = px(p);
+        .map(|(p, q)| {
+            let (x, y) = draw::to_px(&area, &chart, *q);
             let r = if p.highlighted { r_hi } else { r_lo } as i32;
             (x - r, y - r, x + r, y + r)
         })
         .collect();
-    let mut order: Vec<&&ScatterPoint> = pts.iter().filter(|p| !p.label.is_empty()).collect();
-    order.sort_by_key(|p| !p.highlighted);
-    for p in order {
+    // Marker line labels at the top of their line.
+    let note = font(sizes.caption, false);
+    for v in vlines.iter().filter(|v| !v.label.is_empty()) {
+        let (x, y) = draw::to_px(&area, &chart, (v.x, yr.end));
+        let (tw, th) = layout::text_size(&area, &v.label, &note);
+        let gap = sizes.px(8.0) as i32;
+        let cy = y + th as i32 / 2 + gap;
+        let spots = [(x + gap, cy), (x - gap - tw as i32, cy)];
+        let at = best_spot(&spots, &taken, &drawn, bounds, (tw as i32, th as i32))
+            .map_or(spots[0], |(at, _)| at);
+        taken.push(label_box(&area, &v.label, &note, at, &sizes)?);
+    }
+    // Point labels: highlighted first, each at the best spot around its point.
+    let mut order: Vec<&(&ScatterPoint, (f64, f64))> =
+        pts.iter().filter(|p| !p.0.label.is_empty()).collect();
+    order.sort_by_key(|p| !p.0.highlighted);
+    for (p, q) in order {
         let style = if p.highlighted {
             font(sizes.legend, true)
         } else {
             font(sizes.caption, false).color(&MUTED)
         };
         let (tw, th) = layout::text_size(&area, &p.label, &style);
-        let (x, y) = px(p);
-        let spot = place(
-            &taken,
-            bounds,
-            (x, y),
-            (tw as i32, th as i32),
-            r_hi as i32 + sizes.px(5.0) as i32,
-        );
-        let spot = match spot {
-            Some(s) => Some(s),
-            None if p.highlighted => Some((x + r_hi as i32 + sizes.px(5.0) as i32, y)),
-            None => None,
+        let (tw, th) = (tw as i32, th as i32);
+        let (x, y) = draw::to_px(&area, &chart, *q);
+        let gap = r_hi as i32 + sizes.px(5.0) as i32;
+        let spots = [
+            (x + gap, y),
+            (x + gap, y - th),
+            (x + gap, y + th),
+            (x - gap - tw, y),
+            (x - gap - tw, y - th),
+            (x - gap - tw, y + th),
+            (x - tw / 2, y - gap - th / 2),
+            (x - tw / 2, y + gap + th / 2),
+        ];
+        let spot = match best_spot(&spots, &taken, &drawn, bounds, (tw, th)) {
+            Some((at, clean)) if clean || p.highlighted => Some(at),
+            None if p.highlighted => Some(spots[0]),
+            _ => None,
         };
         if let Some(at) = spot {
             taken.push(label_box(&area, &p.label, &style, at, &sizes)?);
@@ -242,32 +323,26 @@ fn draw_scatter(root: &Canvas<'_>, plot: &ScatterPlot) -> DrawResult {
     Ok(())
 }
 
-/// The first of eight spots around `(x, y)` where a `size` label (left
-/// end, vertical centre) fits inside `bounds` without touching `taken`.
-fn place(
-    taken: &[(i32, i32, i32, i32)],
-    bounds: (i32, i32, i32, i32),
-    (x, y): (i32, i32),
+/// The spot (left end, vertical centre) among `spots` where a `size`
+/// label fits inside `bounds` without touching `taken`, crossing the
+/// fewest `drawn` lines; with whether it crosses none. `None` if every
+/// spot leaves the bounds or touches a taken box.
+fn best_spot(
+    spots: &[(i32, i32)],
+    taken: &[PxBox],
+    drawn: &Occupancy,
+    bounds: PxBox,
     (w, h): (i32, i32),
-    gap: i32,
-) -> Option<(i32, i32)> {
+) -> Option<((i32, i32), bool)> {
     let pad = 4;
-    let candidates = [
-        (x + gap, y),
-        (x + gap, y - h),
-        (x + gap, y + h),
-        (x - gap - w, y),
-        (x - gap - w, y - h),
-        (x - gap - w, y + h),
-        (x - w / 2, y - gap - h / 2),
-        (x - w / 2, y + gap + h / 2),
-    ];
-    candidates.into_iter().find(|&(lx, cy)| {
-        let b = (lx - pad, cy - h / 2 - pad, lx + w + pad, cy + h / 2 + pad);
-        let inside = b.0 >= bounds.0 && b.1 >= bounds.1 && b.2 <= bounds.2 && b.3 <= bounds.3;
-        inside
-            && !taken
-                .iter()
-                .any(|t| b.0 < t.2 && t.0 < b.2 && b.1 < t.3 && t.1 < b.3)
-    })
+    spots
+        .iter()
+        .filter_map(|&(lx, cy)| {
+            let b = (lx - pad, cy - h / 2 - pad, lx + w + pad, cy + h / 2 + pad);
+            let inside = b.0 >= bounds.0 && b.1 >= bounds.1 && b.2 <= bounds.2 && b.3 <= bounds.3;
+            (inside && !taken.iter().any(|&t| boxes_overlap(t, b)))
+                .then(|| ((lx, cy), drawn.hits(b)))
+        })
+        .min_by_key(|&(_, hits)| hits)
+        .map(|(at, hits)| (at, hits == 0))
 }

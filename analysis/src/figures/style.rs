@@ -4,9 +4,9 @@
 //! Layout (titles, legends, captions, axes) lives in `layout`; this module
 //! holds only the constants and pure helpers it and the figure kinds use.
 
-use plotters::coord::ranged1d::Ranged;
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+
+use super::plot::SeriesStyle;
 
 /// The Okabe-Ito colour-blind safe palette, reordered so the first colours
 /// contrast best on white (yellow last). A series' `color` indexes it,
@@ -25,6 +25,33 @@ pub const PALETTE: [RGBColor; 8] = [
 /// Palette colour `i` (wrapping).
 pub(crate) fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
+}
+
+/// `c` darkened towards black: a dashed reference drawn on top of a solid
+/// line of the same palette colour stays visible where the two coincide.
+pub(crate) fn darker(c: RGBColor) -> RGBColor {
+    let f = |v: u8| (f64::from(v) * 0.55).round() as u8;
+    RGBColor(f(c.0), f(c.1), f(c.2))
+}
+
+/// The colours series are drawn in, given each one's style and palette
+/// index: the palette colour, darkened (see [`darker`]) for a dashed
+/// series that shares its index with a solid one.
+pub(crate) fn series_colors(series: &[(SeriesStyle, usize)]) -> Vec<RGBColor> {
+    series
+        .iter()
+        .map(|&(style, i)| {
+            let shared = style == SeriesStyle::Dashed
+                && series.iter().any(|&(s, j)| {
+                    s == SeriesStyle::Solid && j % PALETTE.len() == i % PALETTE.len()
+                });
+            if shared {
+                darker(color(i))
+            } else {
+                color(i)
+            }
+        })
+        .collect()
 }
 
 /// Text colour.
@@ -99,58 +126,271 @@ pub(crate) fn font(size: f64, bold: bool) -> TextStyle<'static> {
     FontDesc::new(FontFamily::SansSerif, size, style).color(&INK)
 }
 
-/// The tick values plotters will label for `range` with at most `n` labels.
+/// Tick values for `range`: every multiple of a "nice" step (1, 2 or 5
+/// times a power of ten) inside it, at most about `n` of them and never
+/// fewer than 3, whatever the span (a span too small to tick gives its
+/// single start value).
 pub(crate) fn ticks(range: (f64, f64), n: usize) -> Vec<f64> {
-    RangedCoordf64::from(range.0..range.1).key_points(n)
+    tick_step(range, n)
+        .map(|(step, k0, k1)| (k0..=k1).map(|k| step.value(k)).collect())
+        .unwrap_or_else(|| vec![range.0])
 }
 
-/// Formats tick labels with the decimals the tick step needs, the same for
-/// every tick of an axis ("0.0 0.5 1.0", never "0.30000000000000004").
+/// A tick step `m * 10^e`, with the tick value for multiple `k` computed
+/// without accumulating rounding errors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Step {
+    m: f64,
+    e: i32,
+}
+
+impl Step {
+    fn size(self) -> f64 {
+        self.value(1)
+    }
+
+    fn value(self, k: i64) -> f64 {
+        let a = k as f64 * self.m;
+        if self.e >= 0 {
+            a * 10f64.powi(self.e)
+        } else {
+            a / 10f64.powi(-self.e)
+        }
+    }
+}
+
+/// The step and the first and last tick multiples for `range` and about
+/// `n` ticks (at least 3), or `None` if the range cannot be ticked.
+fn tick_step(range: (f64, f64), n: usize) -> Option<(Step, i64, i64)> {
+    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) || span <= lo.abs().max(hi.abs()) * 1e-12 {
+        return None;
+    }
+    let n = n.max(3);
+    let count = |s: Step| {
+        let size = s.size();
+        let k0 = (lo / size - 1e-9).ceil();
+        let k1 = (hi / size + 1e-9).floor();
+        (k0 as i64, k1 as i64, (k1 - k0 + 1.0).max(0.0) as usize)
+    };
+    let e0 = (span / n as f64).log10().floor() as i32 - 1;
+    let mut dense: Option<(Step, i64, i64)> = None;
+    for e in e0..=e0 + 3 {
+        for m in [1.0, 2.0, 5.0] {
+            let s = Step { m, e };
+            let (k0, k1, c) = count(s);
+            if c <= n {
+                // The coarsest step under the cap; if it leaves fewer than
+                // 3 ticks, the finer one before it (over the cap) wins.
+                return if c >= 3 {
+                    Some((s, k0, k1))
+                } else {
+                    dense.or(Some((s, k0, k1)))
+                };
+            }
+            dense = Some((s, k0, k1));
+        }
+    }
+    dense
+}
+
+/// How the tick labels of an axis are written: with the decimals the tick
+/// step needs, the same for every tick ("0.0 0.5 1.0", never
+/// "0.30000000000000004"); in scientific notation ("-2e-5 0 2e-5") when
+/// plain decimals would be too long; and relative to an offset, written
+/// once as a note ("value = label + 1.5708"), when the ticks differ only
+/// in far decimals. Every tick of an axis gets a distinct label.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct TickFormat {
-    decimals: usize,
+    /// Exponent of the tick step.
+    step_exp: i32,
+    /// Half the tick step: labels of smaller magnitude are "0".
+    half_step: f64,
     scientific: bool,
+    /// Subtracted from every tick before it is written.
+    offset: f64,
 }
 
 impl TickFormat {
-    /// The format for the ticks of `range` with at most `n` labels.
+    /// The format for the ticks of `range` with at most about `n` labels.
     pub fn new(range: (f64, f64), n: usize) -> Self {
-        let t = ticks(range, n);
-        let step = match t.as_slice() {
-            [a, b, ..] => (b - a).abs(),
-            _ => (range.1 - range.0).abs() / n.max(1) as f64,
-        };
-        let big = range.0.abs().max(range.1.abs());
-        if big >= 1e6 || (step > 0.0 && step < 1e-4) {
+        let Some((step, k0, k1)) = tick_step(range, n) else {
             return TickFormat {
-                decimals: 2,
-                scientific: true,
+                step_exp: 0,
+                half_step: 0.0,
+                scientific: range.0.abs().max(range.1.abs()) >= 1e6,
+                offset: 0.0,
             };
-        }
-        let mut decimals = 0;
-        if step > 0.0 && step.is_finite() {
-            while decimals < 6 {
-                let scaled = step * 10f64.powi(decimals as i32);
-                if (scaled - scaled.round()).abs() < 1e-6 * scaled.max(1.0) {
-                    break;
-                }
-                decimals += 1;
-            }
-        }
+        };
+        let size = step.size();
+        let big = step.value(k0).abs().max(step.value(k1).abs());
+        // Labels that would need more than 5 significant digits to tell
+        // neighbours apart are written relative to a tick near the middle.
+        let offset = if big / size >= 1e4 {
+            step.value((k0 + k1) / 2)
+        } else {
+            0.0
+        };
+        let rel_big = (step.value(k0) - offset)
+            .abs()
+            .max((step.value(k1) - offset).abs());
+        let decimals = (-step.e).max(0);
         TickFormat {
-            decimals,
-            scientific: false,
+            step_exp: step.e,
+            half_step: size / 2.0,
+            scientific: rel_big >= 1e6 || decimals > 4,
+            offset,
         }
     }
 
     /// The label for tick value `v`.
     pub fn format(&self, v: f64) -> String {
-        if self.scientific {
-            return format!("{:.*e}", self.decimals, v);
+        let v = v - self.offset;
+        let decimals = ((-self.step_exp).max(0)) as usize;
+        if v.abs() < self.half_step || v == 0.0 {
+            return if self.scientific {
+                "0".to_owned()
+            } else {
+                format!("{:.decimals$}", 0.0)
+            };
         }
-        let half_ulp = 0.5 * 10f64.powi(-(self.decimals as i32));
-        let v = if v.abs() < half_ulp { 0.0 } else { v };
-        format!("{:.*}", self.decimals, v)
+        if self.scientific {
+            let exp = (v.abs() * (1.0 + 1e-9)).log10().floor() as i32;
+            let decimals = ((exp - self.step_exp).max(0)) as usize;
+            let mantissa = format!("{:.decimals$}", v / 10f64.powi(exp));
+            return format!("{}e{exp}", trim_zeros(&mantissa));
+        }
+        format!("{v:.decimals$}")
+    }
+
+    /// The note that gives the offset the labels are relative to, if any:
+    /// "value = label + 1.5708".
+    pub fn offset_note(&self) -> Option<String> {
+        if self.offset == 0.0 {
+            return None;
+        }
+        let a = self.offset.abs();
+        let text = if !(1e-4..1e6).contains(&a) {
+            format!("{a:e}")
+        } else {
+            let decimals = ((-self.step_exp).max(0)) as usize;
+            trim_zeros(&format!("{a:.decimals$}")).to_owned()
+        };
+        let sign = if self.offset < 0.0 { '\u{2212}' } else { '+' };
+        Some(format!("value = label {sign} {text}"))
+    }
+}
+
+/// `s` without trailing zeros after its decimal point ("2.50" -> "2.5",
+/// "1.0" -> "1").
+fn trim_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
+/// The ticks of one axis: positions, their labels and the offset note the
+/// labels need, if any.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct AxisTicks {
+    /// Tick positions, in axis units (log10 of the value on a log axis).
+    pub values: Vec<f64>,
+    /// One label per position, all distinct.
+    pub labels: Vec<String>,
+    /// "value = label + 1.5708" when the labels are relative to an offset.
+    pub note: Option<String>,
+}
+
+impl AxisTicks {
+    /// The label of the tick at `v` (plotters hands back the positions).
+    pub fn label(&self, v: f64) -> String {
+        self.values
+            .iter()
+            .zip(&self.labels)
+            .min_by(|a, b| (a.0 - v).abs().total_cmp(&(b.0 - v).abs()))
+            .map(|(_, l)| l.clone())
+            .unwrap_or_default()
+    }
+}
+
+/// Ticks of `range` with about `n` labels (at least 3). On a `log` axis
+/// the range is in log10 units and the labels give the values: decades,
+/// then 2 and 5 within them, then every digit, when fewer than 3 decades
+/// fall in range.
+pub(crate) fn axis_ticks(range: (f64, f64), n: usize, log: bool) -> AxisTicks {
+    if log {
+        if let Some(t) = log_ticks(range, n) {
+            return t;
+        }
+        // Less than a factor of two or so: linear ticks of the values.
+        let lin = (10f64.powf(range.0), 10f64.powf(range.1));
+        let fmt = TickFormat::new(lin, n);
+        let values = ticks(lin, n);
+        return AxisTicks {
+            labels: values.iter().map(|&v| fmt.format(v)).collect(),
+            values: values.iter().map(|v| v.log10()).collect(),
+            note: fmt.offset_note(),
+        };
+    }
+    let fmt = TickFormat::new(range, n);
+    let values = ticks(range, n);
+    AxisTicks {
+        labels: values.iter().map(|&v| fmt.format(v)).collect(),
+        values,
+        note: fmt.offset_note(),
+    }
+}
+
+/// Decade ticks of a log10 `range`, `None` if fewer than 3 values of the
+/// form 1, 2, 5 or any digit times a power of ten fall in it.
+fn log_ticks(range: (f64, f64), n: usize) -> Option<AxisTicks> {
+    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+    if !(lo.is_finite() && hi.is_finite()) || hi - lo > 600.0 {
+        return None;
+    }
+    let n = n.max(3);
+    let (k0, k1) = (lo.floor() as i32, hi.ceil() as i32);
+    for mantissas in [&[1][..], &[1, 2, 5], &[1, 2, 3, 4, 5, 6, 7, 8, 9]] {
+        let mut pts: Vec<(i32, i32)> = (k0..=k1)
+            .flat_map(|k| mantissas.iter().map(move |&m| (m, k)))
+            .filter(|&(m, k)| {
+                let p = f64::from(m).log10() + f64::from(k);
+                p >= lo - 1e-9 && p <= hi + 1e-9
+            })
+            .collect();
+        if pts.len() < 3 {
+            continue;
+        }
+        if mantissas.len() == 1 && pts.len() > n {
+            let every = pts.len().div_ceil(n);
+            pts = pts.into_iter().step_by(every).collect();
+        }
+        return Some(AxisTicks {
+            values: pts
+                .iter()
+                .map(|&(m, k)| f64::from(m).log10() + f64::from(k))
+                .collect(),
+            labels: pts.iter().map(|&(m, k)| power_label(m, k)).collect(),
+            note: None,
+        });
+    }
+    None
+}
+
+/// `m * 10^k` written plainly ("0.0005", "20") or, far from 1, as "5e-7".
+fn power_label(m: i32, k: i32) -> String {
+    if (-4..=5).contains(&k) {
+        let v = Step {
+            m: f64::from(m),
+            e: k,
+        }
+        .value(1);
+        format!("{v:.*}", (-k).max(0) as usize)
+    } else {
+        format!("{m}e{k}")
     }
 }
 

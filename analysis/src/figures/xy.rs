@@ -12,7 +12,7 @@ use super::layout::{self, Axes, Chart};
 use super::legend::{self, LegendEntry};
 use super::output::{render_png, Canvas, DrawResult};
 use super::plot::SeriesStyle;
-use super::style::{color, finite_bounds, padded, Bounds, Sizes};
+use super::style::{finite_bounds, padded, series_colors, Bounds, Sizes};
 use super::{FigureError, Result, DEFAULT_HEIGHT, DEFAULT_WIDTH};
 
 /// One x-y curve; non-finite points break it.
@@ -24,7 +24,7 @@ pub struct XySeries {
     pub x: Vec<f64>,
     /// Ordinates, in the unit of the y label; same length as `x`.
     pub y: Vec<f64>,
-    /// Line style (dashed for references, drawn under solid ones).
+    /// Line style (dashed for references, drawn on top of solid ones).
     pub style: SeriesStyle,
     /// Index into [`PALETTE`](super::PALETTE); `None` uses the series' position.
     pub color: Option<usize>,
@@ -78,10 +78,17 @@ pub fn render_xy(plot: &XyPlot, path: &Path) -> Result<()> {
     render_png(path, plot.width, plot.height, |root| {
         let sizes = Sizes::new(plot.width, plot.height);
         let pens = Pens::new(&sizes);
+        let keys: Vec<_> = plot
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.style, s.color.unwrap_or(i)))
+            .collect();
+        let colors = series_colors(&keys);
         let mut entries = Vec::new();
         if plot.series.len() > 1 {
-            for (i, s) in plot.series.iter().enumerate() {
-                let swatch = pens.swatch(s.style, color(s.color.unwrap_or(i)));
+            for (s, &c) in plot.series.iter().zip(&colors) {
+                let swatch = pens.swatch(s.style, c);
                 entries.push(LegendEntry {
                     label: s.label.clone(),
                     swatch,
@@ -109,13 +116,18 @@ pub fn render_xy(plot: &XyPlot, path: &Path) -> Result<()> {
         };
         equal_aspect_chart(root, &frame, (xb, yb), &sizes, |area, chart| {
             let (ux, uy) = units_per_px(chart);
+            // Actual paths first, references (thinner, dashed) on top.
             let mut order: Vec<usize> = (0..plot.series.len()).collect();
-            order.sort_by_key(|&i| plot.series[i].style != SeriesStyle::Dashed);
+            order.sort_by_key(|&i| match plot.series[i].style {
+                SeriesStyle::Solid => 0,
+                SeriesStyle::Dashed => 1,
+                SeriesStyle::Markers => 2,
+            });
             for i in order {
                 let s = &plot.series[i];
                 let (tx, ty) = thin_polyline(&s.x, &s.y, ux, uy);
                 for run in finite_runs(&tx, &ty) {
-                    pens.draw_run(area, chart, &run, s.style, color(s.color.unwrap_or(i)))?;
+                    pens.draw_run(area, chart, &run, s.style, colors[i])?;
                 }
             }
             Ok(())
@@ -195,11 +207,12 @@ pub(crate) fn equal_aspect_chart(
         y_area: 0,
         x_ticks: true,
         x_extra: 0,
+        y_log: false,
     };
     // The y tick labels set the plot width, which sets the ranges: iterate.
     for _ in 0..3 {
         let (_, ny) = layout::tick_counts(layout::plot_size(&area, &ax, sizes), sizes);
-        ax.y_area = ax.y_area.max(layout::y_area(&area, ax.y, ny, sizes));
+        ax.y_area = ax.y_area.max(layout::y_area(&area, ax.y, ny, false, sizes));
         (ax.x, ax.y) = equal_aspect(x, y, layout::plot_size(&area, &ax, sizes), frame.pad_px);
     }
     let mut chart = layout::draw_axes(&area, &ax, sizes)?;

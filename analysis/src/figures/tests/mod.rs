@@ -5,6 +5,7 @@
 
 mod lines;
 mod shapes;
+mod ticks;
 
 use std::path::{Path, PathBuf};
 
