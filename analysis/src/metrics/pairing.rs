@@ -12,21 +12,36 @@ pub const MAX_PENDING: usize = 100_000;
 /// A matched sample: time, actual values, reference values.
 pub type Pair<'a> = (f64, &'a [f64], &'a [f64]);
 
-/// The pairing state for vectors of `n` values.
+/// The pairing state for vectors of `n` values. Buffers are reused: no
+/// allocation per sample once warmed up.
 #[derive(Debug, Clone)]
 pub struct Pairer {
     n: usize,
-    pending: VecDeque<(f64, Vec<f64>)>,
+    /// Waiting actual samples: times, and their values flattened.
+    pending_t: VecDeque<f64>,
+    pending_v: VecDeque<f64>,
     prev_ref: Option<(f64, Vec<f64>)>,
     last_ref: Option<(f64, Vec<f64>)>,
+    spare: Vec<f64>,
     scratch: Vec<f64>,
+    actual_buf: Vec<f64>,
     unpaired: u64,
 }
 
 impl Pairer {
     /// Pairs vectors of `n` values.
     pub fn new(n: usize) -> Self {
-        Pairer { n, pending: VecDeque::new(), prev_ref: None, last_ref: None, scratch: vec![0.0; n], unpaired: 0 }
+        Pairer {
+            n,
+            pending_t: VecDeque::new(),
+            pending_v: VecDeque::new(),
+            prev_ref: None,
+            last_ref: None,
+            spare: Vec::with_capacity(n),
+            scratch: vec![0.0; n],
+            actual_buf: vec![0.0; n],
+            unpaired: 0,
+        }
     }
 
     /// Actual samples that had no reference before them (dropped).
@@ -34,37 +49,61 @@ impl Pairer {
         self.unpaired
     }
 
+    fn copy_padded(dst: &mut Vec<f64>, src: &[f64], n: usize) {
+        dst.clear();
+        dst.extend(src.iter().take(n));
+        dst.resize(n, f64::NAN);
+    }
+
     /// Adds an actual sample; `emit` gets any pairs that became complete.
     pub fn actual(&mut self, t: f64, v: &[f64], emit: &mut impl FnMut(Pair)) {
         if let Some((tr, r)) = &self.last_ref {
-            if t <= *tr && self.pending.is_empty() {
+            if t <= *tr && self.pending_t.is_empty() {
                 // The reference is already past: interpolate now.
                 interpolate(self.prev_ref.as_ref(), (*tr, r), t, &mut self.scratch);
-                emit((t, v, &self.scratch));
+                Self::copy_padded(&mut self.actual_buf, v, self.n);
+                emit((t, &self.actual_buf, &self.scratch));
                 return;
             }
         }
-        if self.pending.len() >= MAX_PENDING {
+        if self.pending_t.len() >= MAX_PENDING {
             self.flush_one(emit);
         }
-        self.pending.push_back((t, v[..self.n.min(v.len())].to_vec()));
+        self.pending_t.push_back(t);
+        self.pending_v.extend(v.iter().take(self.n));
+        for _ in v.len()..self.n {
+            self.pending_v.push_back(f64::NAN);
+        }
+    }
+
+    fn pop_pending(&mut self) -> Option<f64> {
+        let t = self.pending_t.pop_front()?;
+        self.actual_buf.clear();
+        for _ in 0..self.n {
+            self.actual_buf.push(self.pending_v.pop_front().unwrap_or(f64::NAN));
+        }
+        Some(t)
     }
 
     /// Adds a reference sample.
     pub fn reference(&mut self, t: f64, r: &[f64], emit: &mut impl FnMut(Pair)) {
-        let r = r[..self.n.min(r.len())].to_vec();
+        let mut buf = std::mem::take(&mut self.spare);
+        Self::copy_padded(&mut buf, r, self.n);
+        if let Some((_, old)) = self.prev_ref.take() {
+            self.spare = old;
+        }
         self.prev_ref = self.last_ref.take();
-        self.last_ref = Some((t, r));
-        while let Some((ta, _)) = self.pending.front() {
-            if *ta > t {
+        self.last_ref = Some((t, buf));
+        while let Some(&ta) = self.pending_t.front() {
+            if ta > t {
                 break;
             }
-            let Some((ta, a)) = self.pending.pop_front() else { break };
+            let Some(ta) = self.pop_pending() else { break };
             match (&self.prev_ref, &self.last_ref) {
                 (None, Some((tr, _))) if ta < *tr => self.unpaired += 1,
                 (prev, Some((tr, rv))) => {
                     interpolate(prev.as_ref(), (*tr, rv), ta, &mut self.scratch);
-                    emit((ta, &a, &self.scratch));
+                    emit((ta, &self.actual_buf, &self.scratch));
                 }
                 _ => self.unpaired += 1,
             }
@@ -72,9 +111,9 @@ impl Pairer {
     }
 
     fn flush_one(&mut self, emit: &mut impl FnMut(Pair)) {
-        if let Some((ta, a)) = self.pending.pop_front() {
+        if let Some(ta) = self.pop_pending() {
             match &self.last_ref {
-                Some((_, r)) => emit((ta, &a, r)),
+                Some((_, r)) => emit((ta, &self.actual_buf, r)),
                 None => self.unpaired += 1,
             }
         }
@@ -82,7 +121,7 @@ impl Pairer {
 
     /// Pairs what is left with the last reference (held).
     pub fn finish(&mut self, emit: &mut impl FnMut(Pair)) {
-        while !self.pending.is_empty() {
+        while !self.pending_t.is_empty() {
             self.flush_one(emit);
         }
     }
