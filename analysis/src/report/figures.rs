@@ -79,6 +79,36 @@ fn limit_lines(label: &str, lim: Option<f64>, unit: &str) -> Vec<HLine> {
     }
 }
 
+/// `v` with 3 significant digits and no trailing zeros ("5", "0.0347",
+/// "1.26e-7"), for captions and labels; never "-0".
+fn short(v: f64) -> String {
+    if !v.is_finite() {
+        return super::tables::num(v);
+    }
+    let a = v.abs();
+    if a < 5e-13 {
+        return "0".into();
+    }
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.2e}");
+    }
+    let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// `v` with `decimals` decimals, never "-0.000".
+fn fixed(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { s.trim_start_matches('-').to_string() } else { s }
+}
+
+/// `signal` scaled by `factor` (metres to millimetres, ...).
+fn scaled(mut s: Series, factor: f64) -> Series {
+    s.y.iter_mut().for_each(|v| *v *= factor);
+    s
+}
+
 fn param_vec(run: &RunData, key: &str) -> Option<Vec<f64>> {
     run.parameters.get(key).and_then(|v| serde_json::from_str(v).ok())
 }
@@ -120,10 +150,11 @@ fn joint_panels(run: &RunData, actual: &str, reference: Option<&str>, sym: &str,
     for (j, name) in run.joints.iter().enumerate() {
         let k = j + 1;
         let mut s: Vec<Series> = Vec::new();
-        if let Some(r) = reference.and_then(|r| series(run, &format!("{r}{k}"), &format!("{sym}_d ({name}, reference)"), SeriesStyle::Dashed, 1)) {
+        if let Some(r) = reference.and_then(|r| series(run, &format!("{r}{k}"), &format!("{sym}{k}_d (reference)"), SeriesStyle::Dashed, 1)) {
             s.push(r);
         }
-        if let Some(a) = series(run, &format!("{actual}{k}"), &format!("{sym} ({name})"), SeriesStyle::Solid, 0) {
+        let label = if s.is_empty() { format!("{sym}{k}") } else { format!("{sym}{k} (actual)") };
+        if let Some(a) = series(run, &format!("{actual}{k}"), &label, SeriesStyle::Solid, 0) {
             s.push(a);
         }
         if s.is_empty() {
@@ -159,33 +190,38 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
         }
     }
     if !angles.is_empty() {
-        out.figure("joint_angles", Figure::new(format!("{}: joint angles q and references q_d", run.name), angles), format!("Joint angles and their references. {gains}."))?;
+        // Where q and q_d coincide to the pixel, the caption gives the error.
+        let err = analysis
+            .filter(|a| !a.tracking.joint.is_empty())
+            .map(|a| format!(" Peak tracking error abs(q_d - q): {}.", a.tracking.joint.iter().map(|e| format!("{} {} rad", e.name, short(e.max_abs))).collect::<Vec<_>>().join(", ")))
+            .unwrap_or_default();
+        out.figure("joint_angles", Figure::new(format!("{}: joint angles q and references q_d", run.name), angles), format!("Joint angles (solid) and their references (dashed, on top).{err} {gains}."))?;
     }
-    let torques = joint_panels(run, "tau_cmd", None, "tau_cmd", "N m", tau_max.as_deref(), "tau_max");
-    let torques = if torques.is_empty() { joint_panels(run, "tau", None, "tau", "N m", tau_max.as_deref(), "tau_max") } else { torques };
+    let torques = joint_panels(run, "tau_cmd", None, "tau_cmd", "N·m", tau_max.as_deref(), "tau_max");
+    let torques = if torques.is_empty() { joint_panels(run, "tau", None, "tau", "N·m", tau_max.as_deref(), "tau_max") } else { torques };
     if !torques.is_empty() {
         let peaks = analysis.map(|a| {
             a.peaks.iter().filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque).map(|p| format!("{} {:.0} %", p.joint, 100.0 * p.share)).collect::<Vec<_>>().join(", ")
         });
-        let cap = format!("Commanded joint torques with their limits (dashed). {gains}.{}", peaks.map(|p| format!(" Peak |tau|/limit: {p}.")).unwrap_or_default());
+        let cap = format!("Commanded joint torques with their limits (dashed). {gains}.{}", peaks.map(|p| format!(" Peak torque / limit: {p}.")).unwrap_or_default());
         out.figure("torques", Figure::new(format!("{}: commanded torques and limits", run.name), torques), cap)?;
     }
     let mut va = Vec::new();
-    for (sym, actual, reference, lim, unit, lsym) in [("qdot", "qd", "qd_d", &qd_max, "rad/s", "qd_max"), ("qddot", "qdd", "qdd_d", &qdd_max, "rad/s^2", "qdd_max")] {
+    for (what, sym, actual, reference, lim, unit, lsym) in [("velocities", "qdot", "qd", "qd_d", &qd_max, "rad/s", "qd_max"), ("accelerations", "qddot", "qdd", "qdd_d", &qdd_max, "rad/s²", "qdd_max")] {
         let mut s = Vec::new();
-        for (j, name) in run.joints.iter().enumerate() {
+        for j in 0..run.joints.len() {
             let k = j + 1;
-            s.extend(series(run, &format!("{actual}{k}"), &format!("{sym}{k} ({name})"), SeriesStyle::Solid, j));
+            s.extend(series(run, &format!("{actual}{k}"), &format!("{sym}{k}"), SeriesStyle::Solid, j));
             s.extend(series(run, &format!("{reference}{k}"), &format!("{sym}{k}_d"), SeriesStyle::Dashed, j));
         }
         if s.is_empty() {
             continue;
         }
         let same = lim.as_ref().filter(|l| l.windows(2).all(|w| (w[0] - w[1]).abs() < 1e-12)).and_then(|l| l.first().copied());
-        va.push(LinePlot { title: format!("joint {sym}"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, same, unit), ..LinePlot::default() });
+        va.push(LinePlot { title: format!("joint {what} {sym}"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, same, unit), ..LinePlot::default() });
     }
     if !va.is_empty() {
-        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual, dashed: reference) with the limits. {gains}."))?;
+        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual; dashed, darker, on top: reference) with the limits. {gains}."))?;
     }
 
     // Operational space.
@@ -193,26 +229,29 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
     let op: Vec<LinePlot> = axes
         .iter()
         .filter_map(|(k, sym, unit)| {
-            let a = series(run, k, sym, SeriesStyle::Solid, 0)?;
+            let a = series(run, k, &format!("{sym} (actual)"), SeriesStyle::Solid, 0)?;
             let mut s = Vec::new();
-            s.extend(series(run, &format!("{k}_d"), &format!("{sym}_d"), SeriesStyle::Dashed, 1));
+            s.extend(series(run, &format!("{k}_d"), &format!("{sym}_d (reference)"), SeriesStyle::Dashed, 1));
             s.push(a);
             Some(LinePlot { title: format!("{sym} and {sym}_d"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, ..LinePlot::default() })
         })
         .collect();
     if !op.is_empty() {
-        out.figure("operational", Figure::new(format!("{}: tool pose against its reference (display frame)", run.name), op), format!("Desired and reached tool pose x, y, alpha in the display frame (y up). {gains}."))?;
+        out.figure("operational", Figure::new(format!("{}: tool pose against its reference (display frame)", run.name), op), format!("Desired (dashed, on top) and reached (solid) tool pose x, y, alpha in the display frame (y up); the position_error figure shows their difference. {gains}."))?;
     }
+    // Errors in mm and mrad: tick labels stay short.
+    let milli = |unit: &str| if unit == "m" { "mm" } else { "mrad" };
     let errs: Vec<LinePlot> = axes
         .iter()
         .filter_map(|(k, sym, unit)| {
-            let s = series(run, &format!("e_{k}"), &format!("e_{sym} = {sym}_d - {sym}"), SeriesStyle::Solid, 2)?;
-            Some(LinePlot { title: format!("e_{sym}"), x_label: "t [s]".into(), y_label: format!("e_{sym} [{unit}]"), series: vec![s], ..LinePlot::default() })
+            let s = scaled(series(run, &format!("e_{k}"), &format!("e_{sym}"), SeriesStyle::Solid, 2)?, 1e3);
+            Some(LinePlot { title: format!("e_{sym} = {sym}_d - {sym}"), x_label: "t [s]".into(), y_label: format!("e_{sym} [{}]", milli(unit)), series: vec![s], ..LinePlot::default() })
         })
         .collect();
     if !errs.is_empty() {
-        let rms = analysis.map(|a| a.tracking.operational.iter().map(|o| format!("{} {:.3e}", o.axis, o.stats.rms)).collect::<Vec<_>>().join(", ")).unwrap_or_default();
-        out.figure("position_error", Figure::new(format!("{}: operational tracking error", run.name), errs), format!("Tracking error e = x_d - x per axis. RMS: {rms}. {gains}."))?;
+        let unit_of = |axis: &str| axes.iter().find(|a| a.0 == axis).map_or("", |a| milli(a.2));
+        let rms = analysis.map(|a| a.tracking.operational.iter().map(|o| format!("{} {} {}", o.axis, short(1e3 * o.stats.rms), unit_of(&o.axis))).collect::<Vec<_>>().join(", ")).unwrap_or_default();
+        out.figure("position_error", Figure::new(format!("{}: operational tracking error", run.name), errs), format!("Tracking error e = x_d - x per axis, in mm and mrad. RMS: {rms}. {gains}."))?;
     }
     if let Some((x, y)) = &run.path {
         let mut series = Vec::new();
@@ -223,7 +262,7 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
         let plot = XyPlot { title: format!("{}: tool path in the x-y plane (display frame)", run.name), x_label: "x [m]".into(), y_label: "y [m]".into(), series, caption: Some(gains.clone()), ..XyPlot::default() };
         let (f, p) = out.file("xy_path");
         render_xy(&plot, &p)?;
-        out.done.push(Rendered { file: f, caption: format!("The tool's path against the desired one. {gains}."), report_figure: report_figure(&run.name, "xy_path") });
+        out.done.push(Rendered { file: f, caption: format!("The tool's path (solid) against the desired one (dashed, on top). {gains}."), report_figure: report_figure(&run.name, "xy_path") });
     }
 
     // Scenario-specific figures.
@@ -246,7 +285,7 @@ fn cubic_profile(run: &RunData, out: &mut Out, qd_max: Option<&[f64]>, qdd_max: 
     let Some(k) = moving_joint(run) else { return Ok(()) };
     let name = run.joints.get(k - 1).cloned().unwrap_or_default();
     let mut panels = Vec::new();
-    for (sym, r, a, unit, lim, lsym) in [("q", "q_d", "q", "rad", None, ""), ("qdot", "qd_d", "qd", "rad/s", qd_max, "qd_max"), ("qddot", "qdd_d", "qdd", "rad/s^2", qdd_max, "qdd_max")] {
+    for (sym, r, a, unit, lim, lsym) in [("q", "q_d", "q", "rad", None, ""), ("qdot", "qd_d", "qd", "rad/s", qd_max, "qd_max"), ("qddot", "qdd_d", "qdd", "rad/s²", qdd_max, "qdd_max")] {
         let mut s = Vec::new();
         s.extend(series(run, &format!("{r}{k}"), &format!("{sym}_test (reference)"), SeriesStyle::Dashed, 1));
         s.extend(series(run, &format!("{a}{k}"), &format!("{sym} (actual)"), SeriesStyle::Solid, 0));
@@ -260,19 +299,20 @@ fn cubic_profile(run: &RunData, out: &mut Out, qd_max: Option<&[f64]>, qdd_max: 
 /// the log (the `beta_d` and `betadot_d` signals of [`RunData`]).
 fn timing_law(run: &RunData, out: &mut Out) -> Result<()> {
     let Some(beta) = series(run, "beta_d", "beta (from x_d, y_d)", SeriesStyle::Solid, 0) else { return Ok(()) };
-    let mut panels = vec![LinePlot { title: "beta(t)".into(), x_label: "t [s]".into(), y_label: "beta [rad]".into(), series: vec![beta], ..LinePlot::default() }];
+    // Single-series panels have no legend: the titles say what is plotted.
+    let mut panels = vec![LinePlot { title: "beta(t), the angle along the circle, from x_d and y_d".into(), x_label: "t [s]".into(), y_label: "beta [rad]".into(), series: vec![beta], ..LinePlot::default() }];
     if let Some(bd) = series(run, "betadot_d", "betadot = |xdot_d| / r", SeriesStyle::Solid, 1) {
-        panels.push(LinePlot { title: "betadot(t)".into(), x_label: "t [s]".into(), y_label: "betadot [rad/s]".into(), series: vec![bd], ..LinePlot::default() });
+        panels.push(LinePlot { title: "betadot(t) = |xdot_d| / r".into(), x_label: "t [s]".into(), y_label: "betadot [rad/s]".into(), series: vec![bd], ..LinePlot::default() });
     }
     let tb: Option<f64> = run.parameters.get("tf.tb_s").and_then(|v| v.parse().ok());
     let tf: Option<f64> = run.parameters.get("tf.tf_s").and_then(|v| v.parse().ok());
     for p in &mut panels {
         if let (Some(tb), Some(tf)) = (tb, tf) {
-            p.vlines = vec![VLine { label: format!("t_b = {} s", super::tables::num(tb)), x: tb }, VLine { label: format!("t_f - t_b = {} s", super::tables::num(tf - tb)), x: tf - tb }];
+            p.vlines = vec![VLine { label: format!("t_b = {} s", short(tb)), x: tb }, VLine { label: format!("t_f - t_b = {} s", short(tf - tb)), x: tf - tb }];
         }
     }
     let cap = match (tb, tf) {
-        (Some(tb), Some(tf)) => format!("The timing law along the circle, from the logged reference: t_b = {} s, t_f = {} s.", super::tables::num(tb), super::tables::num(tf)),
+        (Some(tb), Some(tf)) => format!("The timing law along the circle, from the logged reference: t_b = {} s, t_f = {} s.", short(tb), short(tf)),
         _ => "The timing law along the circle, from the logged reference (constant rate).".into(),
     };
     out.figure("timing_law", Figure::new(format!("{}: timing law beta(t), betadot(t)", run.name), panels), cap)
@@ -290,7 +330,7 @@ pub fn configuration_figures(model: &Model, dir: &Path) -> Result<Vec<Rendered>>
         let tool = pts[3];
         let v = kinematics::unit_rate_velocities(model, &q).map(|c| display_from_base(&c));
         let s = kinematics::singularity(model, &q);
-        let arrows = (0..3).map(|j| Arrow { from: [tool.x, tool.y], vec: [v[j].x * 0.5, v[j].y * 0.5], label: format!("joint {}: ({:.3}, {:.3}) m/s", j + 1, v[j].x, v[j].y), color: Some(j) }).collect();
+        let arrows = (0..3).map(|j| Arrow { from: [tool.x, tool.y], vec: [v[j].x * 0.5, v[j].y * 0.5], label: format!("joint {}: ({}, {}) m/s", j + 1, fixed(v[j].x, 3), fixed(v[j].y, 3)), color: Some(j) }).collect();
         let verdict = if s.rank < 3 { "singular (rank 2)" } else { "regular (rank 3)" };
         let caption = vec![
             format!("q = ({:.4}, {:.4}, {:.4}) rad: {verdict}", q[0], q[1], q[2]),
@@ -382,10 +422,17 @@ pub fn render_tradeoff(t: &Tradeoff, dir: &Path) -> Result<Option<Rendered>> {
     }
     let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.x, p.y)).collect();
     let front = crate::sweep::pareto_front(&xy).into_iter().map(|i| xy[i]).collect();
+    // Errors spanning more than a decade go on a log axis, or the small ones
+    // all sit on zero.
+    let ys: Vec<f64> = pts.iter().map(|p| p.y).filter(|y| y.is_finite()).collect();
+    let (lo, hi) = ys.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &y| (lo.min(y), hi.max(y)));
+    let log_y = lo > 0.0 && hi / lo > 10.0;
     let plot = ScatterPlot {
         title: t.title.clone(),
         x_label: "peak |commanded torque| / limit (max over joints) [-]".into(),
-        y_label: t.y_label.clone(),
+        y_label: if log_y { format!("{}, log scale", t.y_label) } else { t.y_label.clone() },
+        log_y,
+        vlines: vec![VLine { label: "torque limit".into(), x: 1.0 }],
         points: pts,
         front: Some(Polyline { label: "Pareto front".into(), points: front }),
         highlighted_label: t.within_label.clone(),
@@ -407,16 +454,16 @@ pub fn tradeoff_figure(file_stem: &str, title: &str, runs: &[(String, &Analysis)
             let ey = a.tracking.operational.iter().find(|o| o.axis == "y")?.stats.rms;
             let share = a.peaks.iter().filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque).map(|p| p.share).fold(0.0, f64::max);
             let violates = a.violations.iter().any(|v| v.kind == crate::metrics::limits::LimitKind::Torque);
-            Some(TradeoffPoint { label: name.clone(), peak_torque_share: share, error: (ex * ex + ey * ey).sqrt(), within_limits: !violates })
+            Some(TradeoffPoint { label: name.clone(), peak_torque_share: share, error: 1e3 * (ex * ex + ey * ey).sqrt(), within_limits: !violates })
         })
         .collect();
     let t = Tradeoff {
         file_stem: file_stem.into(),
         title: title.into(),
-        y_label: "RMS position error sqrt(rms_x^2 + rms_y^2) [m]".into(),
+        y_label: "RMS position error [mm]".into(),
         within_label: "within torque limits".into(),
         other_label: "violates a torque limit".into(),
-        caption: "Each point is one run; lower and further left is better.".into(),
+        caption: "Each point is one run; RMS position error = sqrt(rms_x² + rms_y²); lower and further left is better.".into(),
         points,
     };
     Ok(render_tradeoff(&t, dir)?.map(|r| Rendered { caption: "RMS tracking error against peak torque share per gain set; greyed points violate a torque limit.".into(), ..r }))
