@@ -492,16 +492,18 @@ pub fn run(args: &CompareArgs, ctx: &Context) -> Result<Status> {
     if let Some(dir) = &args.output {
         c.figures = overlay_figures(&runs, dir)?;
     }
+    let mut out = String::new();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&c)?);
+        let _ = writeln!(out, "{}", serde_json::to_string_pretty(&c)?);
     } else {
-        print!("{}", markdown(&c));
+        out.push_str(&markdown(&c));
         if let Some(dir) = &args.output {
-            println!();
+            out.push('\n');
             for f in &c.figures {
-                println!("{}", dir.join(&f.file).display());
+                let _ = writeln!(out, "{}", dir.join(&f.file).display());
             }
         }
     }
+    super::sweep::print_stdout(&out)?;
     Ok(Status::partial_if(partial))
 }

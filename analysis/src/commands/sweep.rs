@@ -6,6 +6,7 @@
 //! logic (expansion, best, Pareto front) is in [`crate::sweep`]; the table
 //! and the markdown in `table`.
 
+use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -224,6 +225,10 @@ fn run_one(
         Err(pumalab::error::Error::NonFinite(what)) => {
             row.status = "diverged".into();
             row.error = Some(format!("non-finite value in {what}"));
+            if force {
+                // An earlier sweep's recording would not be this run's.
+                let _ = std::fs::remove_file(&path);
+            }
             bar.inc(ticks);
             return Ok(row);
         }
@@ -252,8 +257,10 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
     }
     let jobs = jobs_of(&spec, &set, &grid)?;
     if args.dry_run {
+        let mut out = String::new();
         for (i, j) in jobs.iter().enumerate() {
-            println!(
+            let _ = writeln!(
+                out,
                 "{}\t{}\tkp {:?}\tkv {:?}",
                 j.file,
                 grid.label(i),
@@ -261,6 +268,7 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
                 j.scenario.gains.kv.as_slice()
             );
         }
+        print_stdout(&out)?;
         return Ok(Status::Success);
     }
     let threads = args
@@ -371,20 +379,20 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
         table::markdown(&summary, figure.as_deref()).as_bytes(),
     )?;
 
+    let mut out = String::new();
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&table::json(&summary, dir, figure.as_deref()))?
-        );
+        let doc = table::json(&summary, dir, figure.as_deref());
+        let _ = writeln!(out, "{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        println!("{}", summary.best_line());
+        let _ = writeln!(out, "{}", summary.best_line());
         for f in OUTPUTS
             .iter()
             .filter(|f| **f != "sweep_tradeoff.png" || figure.is_some())
         {
-            println!("{}", dir.join(f).display());
+            let _ = writeln!(out, "{}", dir.join(f).display());
         }
     }
+    print_stdout(&out)?;
     let diverged = summary.rows.iter().filter(|r| r.report.is_none()).count();
     if diverged > 0 {
         ctx.warn(format!(
@@ -400,6 +408,15 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
         dir.join("SWEEP.md").display()
     ));
     Ok(Status::Success)
+}
+
+/// Writes `text` to stdout; a closed pipe is an error the CLI ends quietly on.
+pub(crate) fn print_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes())?;
+    o.flush()?;
+    Ok(())
 }
 
 /// The trade-off figure: objective against peak torque share; returns its file name.
