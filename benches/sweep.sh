@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Sweep benchmark: a 100-run sweep (10 kp scales x 10 kv scales) of 10 s
+# proj2_tuned runs, recorded and analyzed by the release binary with
+# --jobs 1 and --jobs 2; prints the wall time of each and the speed-up.
+#
+#   bash benches/sweep.sh            # 100 runs of 10 s (about 2 x 1 min on 2 cores)
+#   RUNS_SIDE=4 DURATION=2 bash benches/sweep.sh   # a quick check: 16 runs of 2 s
+#
+# The outputs go to a temporary directory, removed at the end (KEEP=1 keeps it).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+SIDE="${RUNS_SIDE:-10}"
+DURATION="${DURATION:-10}"
+JOBS_LIST="${JOBS_LIST:-1 2}"
+
+cargo build --release --quiet -p puma-analyze
+BIN="$PWD/target/release/puma-analyze"
+
+# SIDE scales from 0.25 to 2 (geometric), for kp and for kv.
+scales=$(python3 -c "n=$SIDE; print(','.join(f'{0.25 * 8 ** (i / max(n - 1, 1)):.4g}' for i in range(n)))" 2>/dev/null \
+    || awk -v n="$SIDE" 'BEGIN { for (i = 0; i < n; i++) printf "%s%.4g", (i ? "," : ""), 0.25 * 8 ^ (i / (n > 1 ? n - 1 : 1)) }')
+
+out=$(mktemp -d "${TMPDIR:-/tmp}/pumalab-sweep-bench.XXXXXX")
+if [[ "${KEEP:-0}" != 1 ]]; then
+    trap 'rm -rf "$out"' EXIT
+fi
+
+runs=$((SIDE * SIDE))
+echo "sweep benchmark: $runs runs of proj2_tuned, $DURATION s each ($(nproc) cores, $(date -u +%Y-%m-%d))"
+echo "grid: kp_scale=$scales kv_scale=$scales"
+declare -A wall
+for jobs in $JOBS_LIST; do
+    start=$(date +%s.%N)
+    "$BIN" --quiet sweep proj2_tuned --set "duration=$DURATION" \
+        --grid "kp_scale=$scales" --grid "kv_scale=$scales" \
+        --jobs "$jobs" -o "$out/jobs$jobs" > "$out/jobs$jobs.txt"
+    end=$(date +%s.%N)
+    wall[$jobs]=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.2f", b - a }')
+    per_run=$(awk -v w="${wall[$jobs]}" -v n="$runs" 'BEGIN { printf "%.3f", w / n }')
+    echo "--jobs $jobs: ${wall[$jobs]} s wall ($per_run s per run); $(head -1 "$out/jobs$jobs.txt")"
+done
+first=$(echo "$JOBS_LIST" | awk '{ print $1 }')
+for jobs in $JOBS_LIST; do
+    [[ "$jobs" == "$first" ]] && continue
+    awk -v a="${wall[$first]}" -v b="${wall[$jobs]}" -v j="$jobs" -v f="$first" \
+        'BEGIN { printf "speed-up --jobs %s over --jobs %s: %.2fx\n", j, f, a / b }'
+done
+if cmp -s "$out/jobs$first/sweep.csv" "$out/jobs${JOBS_LIST##* }/sweep.csv"; then
+    echo "sweep.csv identical across --jobs"
+else
+    echo "warning: sweep.csv differs across --jobs" >&2
+fi
