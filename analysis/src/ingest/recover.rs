@@ -89,7 +89,10 @@ pub struct RecoverReport {
     pub issues: Vec<String>,
 }
 
-/// Recover `input` into `output` (see the [module docs](self)). Refuses
+/// Recover `input` into `output`: every intact chunk and loose message, the
+/// complete records of a cut-off last chunk, and the schemas, channels,
+/// metadata and attachments that survived, into a temporary file beside
+/// `output` renamed into place when complete. Refuses
 /// to write over the input, and over an existing output unless
 /// [`RecoverOptions::force`].
 pub fn recover(input: &Path, output: &Path, opts: &RecoverOptions) -> Result<RecoverReport> {
