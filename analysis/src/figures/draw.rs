@@ -32,7 +32,7 @@ impl Pens {
             limit: s.px(2.0),
             limit_dash: (s.px(18.0), s.px(8.0)),
             mark_dash: (s.px(5.0), s.px(6.0)),
-            marker: s.px(4.0),
+            marker: s.px(6.0),
         }
     }
 

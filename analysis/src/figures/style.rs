@@ -127,7 +127,7 @@ pub(crate) fn font(size: f64, bold: bool) -> TextStyle<'static> {
 }
 
 /// Tick values for `range`: every multiple of a "nice" step (1, 2 or 5
-/// times a power of ten) inside it, at most about `n` of them and never
+/// times a power of ten, 2.5 on short axes) inside it, at most about `n` of them and never
 /// fewer than 3, whatever the span (a span too small to tick gives its
 /// single start value).
 pub(crate) fn ticks(range: (f64, f64), n: usize) -> Vec<f64> {
@@ -147,6 +147,11 @@ struct Step {
 impl Step {
     fn size(self) -> f64 {
         self.value(1)
+    }
+
+    /// Decimals the mantissa needs beyond the exponent: 1 for 2.5, else 0.
+    fn extra(self) -> i32 {
+        i32::from(self.m == 2.5)
     }
 
     fn value(self, k: i64) -> f64 {
@@ -175,24 +180,27 @@ fn tick_step(range: (f64, f64), n: usize) -> Option<(Step, i64, i64)> {
         (k0 as i64, k1 as i64, (k1 - k0 + 1.0).max(0.0) as usize)
     };
     let e0 = (span / n as f64).log10().floor() as i32 - 1;
-    let mut dense: Option<(Step, i64, i64)> = None;
-    for e in e0..=e0 + 3 {
-        for m in [1.0, 2.0, 5.0] {
-            let s = Step { m, e };
+    let steps = (e0..=e0 + 3).flat_map(|e| [1.0, 2.0, 2.5, 5.0].map(|m| Step { m, e }));
+    let candidates: Vec<(Step, i64, i64, usize)> = steps
+        .map(|s| {
             let (k0, k1, c) = count(s);
-            if c <= n {
-                // The coarsest step under the cap; if it leaves fewer than
-                // 3 ticks, the finer one before it (over the cap) wins.
-                return if c >= 3 {
-                    Some((s, k0, k1))
-                } else {
-                    dense.or(Some((s, k0, k1)))
-                };
-            }
-            dense = Some((s, k0, k1));
-        }
-    }
-    dense
+            (s, k0, k1, c)
+        })
+        .filter(|c| c.3 >= 3)
+        .collect();
+    // The finest 1, 2 or 5 step within the cap; if every step within it
+    // leaves fewer than 3 ticks (a short panel), the one closest to the cap
+    // above it, where a 2.5 step counts as one tick more.
+    let within = candidates
+        .iter()
+        .filter(|c| c.3 <= n && c.0.m != 2.5)
+        .max_by_key(|c| c.3);
+    let over = || {
+        candidates
+            .iter()
+            .min_by_key(|c| c.3 - n + usize::from(c.0.m == 2.5))
+    };
+    within.or_else(over).map(|&(s, k0, k1, _)| (s, k0, k1))
 }
 
 /// How the tick labels of an axis are written: with the decimals the tick
@@ -205,6 +213,8 @@ fn tick_step(range: (f64, f64), n: usize) -> Option<(Step, i64, i64)> {
 pub(crate) struct TickFormat {
     /// Exponent of the tick step.
     step_exp: i32,
+    /// Extra mantissa decimals (a 2.5 step).
+    extra: i32,
     /// Half the tick step: labels of smaller magnitude are "0".
     half_step: f64,
     scientific: bool,
@@ -218,6 +228,7 @@ impl TickFormat {
         let Some((step, k0, k1)) = tick_step(range, n) else {
             return TickFormat {
                 step_exp: 0,
+                extra: 0,
                 half_step: 0.0,
                 scientific: range.0.abs().max(range.1.abs()) >= 1e6,
                 offset: 0.0,
@@ -235,9 +246,10 @@ impl TickFormat {
         let rel_big = (step.value(k0) - offset)
             .abs()
             .max((step.value(k1) - offset).abs());
-        let decimals = (-step.e).max(0);
+        let decimals = (-step.e).max(0) + step.extra();
         TickFormat {
             step_exp: step.e,
+            extra: step.extra(),
             half_step: size / 2.0,
             scientific: rel_big >= 1e6 || decimals > 4,
             offset,
@@ -247,7 +259,7 @@ impl TickFormat {
     /// The label for tick value `v`.
     pub fn format(&self, v: f64) -> String {
         let v = v - self.offset;
-        let decimals = ((-self.step_exp).max(0)) as usize;
+        let decimals = ((-self.step_exp).max(0) + self.extra) as usize;
         if v.abs() < self.half_step || v == 0.0 {
             return if self.scientific {
                 "0".to_owned()
@@ -257,7 +269,7 @@ impl TickFormat {
         }
         if self.scientific {
             let exp = (v.abs() * (1.0 + 1e-9)).log10().floor() as i32;
-            let decimals = ((exp - self.step_exp).max(0)) as usize;
+            let decimals = ((exp - self.step_exp).max(0) + self.extra) as usize;
             let mantissa = format!("{:.decimals$}", v / 10f64.powi(exp));
             return format!("{}e{exp}", trim_zeros(&mantissa));
         }
@@ -274,7 +286,7 @@ impl TickFormat {
         let text = if !(1e-4..1e6).contains(&a) {
             format!("{a:e}")
         } else {
-            let decimals = ((-self.step_exp).max(0)) as usize;
+            let decimals = ((-self.step_exp).max(0) + self.extra) as usize;
             trim_zeros(&format!("{a:.decimals$}")).to_owned()
         };
         let sign = if self.offset < 0.0 { '\u{2212}' } else { '+' };
