@@ -72,8 +72,8 @@ fn series(run: &RunData, name: &str, label: &str, style: SeriesStyle, color: usi
 fn limit_lines(label: &str, lim: Option<f64>, unit: &str) -> Vec<HLine> {
     match lim {
         Some(l) if l.is_finite() => vec![
-            HLine { label: format!("{label} = ±{} {unit}", super::tables::num(l)), y: l },
-            HLine { label: format!("{label} = ±{} {unit}", super::tables::num(l)), y: -l },
+            HLine { label: format!("{label} = ±{} {unit}", trimmed(&super::tables::num(l))), y: l },
+            HLine { label: format!("{label} = ±{} {unit}", trimmed(&super::tables::num(l))), y: -l },
         ],
         _ => Vec::new(),
     }
@@ -95,6 +95,11 @@ fn short(v: f64) -> String {
     let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
     let s = format!("{v:.decimals$}");
     if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// A plainly written number without trailing zeros ("89.40" -> "89.4").
+fn trimmed(s: &str) -> String {
+    if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s.to_string() }
 }
 
 /// `v` with `decimals` decimals, never "-0.000".
@@ -259,6 +264,15 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
             series.push(XySeries { label: "desired path".into(), x: xd.clone(), y: yd.clone(), style: SeriesStyle::Dashed, color: Some(1) });
         }
         series.push(XySeries { label: "tool path".into(), x: x.clone(), y: y.clone(), style: SeriesStyle::Solid, color: Some(0) });
+        // Where the tool starts and ends (one marker when they coincide, as on a closed circle).
+        let finite: Vec<(f64, f64)> = x.iter().zip(y).map(|(a, b)| (*a, *b)).filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
+        if let (Some(&s), Some(&e)) = (finite.first(), finite.last()) {
+            let closed = (s.0 - e.0).hypot(s.1 - e.1) < 2e-3;
+            series.push(XySeries { label: if closed { "start = end".into() } else { "start".into() }, x: vec![s.0], y: vec![s.1], style: SeriesStyle::Markers, color: Some(2) });
+            if !closed {
+                series.push(XySeries { label: "end".into(), x: vec![e.0], y: vec![e.1], style: SeriesStyle::Markers, color: Some(6) });
+            }
+        }
         let plot = XyPlot { title: format!("{}: tool path in the x-y plane (display frame)", run.name), x_label: "x [m]".into(), y_label: "y [m]".into(), series, caption: Some(gains.clone()), ..XyPlot::default() };
         let (f, p) = out.file("xy_path");
         render_xy(&plot, &p)?;
