@@ -27,19 +27,22 @@ if [[ "${KEEP:-0}" != 1 ]]; then
 fi
 
 runs=$((SIDE * SIDE))
+load_before=$(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null || echo '?')
 echo "sweep benchmark: $runs runs of proj2_tuned, $DURATION s each ($(nproc) cores, $(date -u +%Y-%m-%d))"
 echo "grid: kp_scale=$scales kv_scale=$scales"
 declare -A wall
+TIMEFORMAT='%R %U %S'
 for jobs in $JOBS_LIST; do
-    start=$(date +%s.%N)
-    "$BIN" --quiet sweep proj2_tuned --set "duration=$DURATION" \
+    t=$( { time "$BIN" --quiet sweep proj2_tuned --set "duration=$DURATION" \
         --grid "kp_scale=$scales" --grid "kv_scale=$scales" \
-        --jobs "$jobs" -o "$out/jobs$jobs" > "$out/jobs$jobs.txt"
-    end=$(date +%s.%N)
-    wall[$jobs]=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.2f", b - a }')
-    per_run=$(awk -v w="${wall[$jobs]}" -v n="$runs" 'BEGIN { printf "%.3f", w / n }')
-    echo "--jobs $jobs: ${wall[$jobs]} s wall ($per_run s per run); $(head -1 "$out/jobs$jobs.txt")"
+        --jobs "$jobs" -o "$out/jobs$jobs" > "$out/jobs$jobs.txt"; } 2>&1 )
+    read -r real user sys <<< "$t"
+    wall[$jobs]=$real
+    awk -v w="$real" -v u="$user" -v s="$sys" -v n="$runs" -v j="$jobs" \
+        'BEGIN { printf "--jobs %s: %.2f s wall (%.3f s per run), %.2f s CPU (user %.2f + sys %.2f)\n", j, w, w / n, u + s, u, s }'
 done
+echo "$(head -1 "$out/jobs${JOBS_LIST%% *}.txt")"
+echo "load average before: $load_before; after: $(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null || echo '?')"
 first=$(echo "$JOBS_LIST" | awk '{ print $1 }')
 for jobs in $JOBS_LIST; do
     [[ "$jobs" == "$first" ]] && continue

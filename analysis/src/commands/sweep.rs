@@ -92,7 +92,7 @@ pub struct SweepArgs {
     /// Values to sweep, KEY=V1,V2,... (repeatable; see below).
     #[arg(long, short = 'g', value_name = "KEY=VALUES")]
     pub grid: Vec<String>,
-    /// A sweep file (TOML: scenario, [set], [grid]; see below).
+    /// A sweep file in TOML (tables set and grid, key scenario; see below).
     #[arg(long, value_name = "FILE")]
     pub sweep: Option<PathBuf>,
     /// Fixed override of every run, KEY=VALUE as in puma-record --set (repeatable).
