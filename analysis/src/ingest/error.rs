@@ -142,6 +142,20 @@ pub enum IngestError {
         /// The schema id it names.
         schema: u16,
     },
+    /// Two channel records give one id different topics, schemas or
+    /// encodings (a writer that numbered channels wrong): the first is
+    /// kept, and the messages on that id may be either's.
+    #[error("{}: channel {channel} is defined twice, as {first} and as {second}: its messages are read as the first, though they may be the second's", path.display())]
+    ConflictingChannel {
+        /// The file.
+        path: PathBuf,
+        /// Channel id.
+        channel: u16,
+        /// The definition kept: topic, schema id, encoding.
+        first: String,
+        /// The one ignored.
+        second: String,
+    },
     /// Messages name a channel id that no channel record defines.
     #[error("{}: {count} message(s) reference unknown channel {channel} (first at offset {offset})", path.display())]
     UnknownChannel {

@@ -213,13 +213,13 @@ impl Log {
     }
 
     /// Whether only part of the log could be read: a file is truncated or
-    /// missing, or a chunk is corrupt.
+    /// missing, a chunk is corrupt, or a channel id is defined twice (its
+    /// messages can't be told apart).
     pub fn is_partial(&self) -> bool {
         self.files_missing
-            || self
-                .files
-                .iter()
-                .any(|f| f.truncation.is_some() || !f.lost.is_empty())
+            || self.files.iter().any(|f| {
+                f.truncation.is_some() || !f.lost.is_empty() || f.has_conflicting_channels()
+            })
     }
 
     /// Every issue: the input's, then each file's.

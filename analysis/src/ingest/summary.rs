@@ -150,6 +150,31 @@ impl FileSummary {
         })
     }
 
+    /// Adds a channel record. Another definition of a known id that
+    /// differs keeps the first, with an issue (once per id).
+    fn add_channel(&mut self, c: Channel) {
+        let Some(old) = self.channels.get(&c.id) else {
+            self.channels.insert(c.id, c);
+            return;
+        };
+        let same = old.topic == c.topic && old.schema_id == c.schema_id && old.message_encoding == c.message_encoding;
+        let reported = self.issues.iter().any(|e| matches!(e, IngestError::ConflictingChannel { channel, .. } if *channel == c.id));
+        if !same && !reported {
+            let describe = |c: &Channel| format!("`{}` (schema {}, {})", c.topic, c.schema_id, c.message_encoding);
+            self.issues.push(IngestError::ConflictingChannel {
+                path: self.path.clone(),
+                channel: c.id,
+                first: describe(old),
+                second: describe(&c),
+            });
+        }
+    }
+
+    /// Whether a channel id is defined twice, differently.
+    pub(crate) fn has_conflicting_channels(&self) -> bool {
+        self.issues.iter().any(|e| matches!(e, IngestError::ConflictingChannel { .. }))
+    }
+
     fn check_schemas(&mut self) {
         for c in self.channels.values() {
             if c.schema_id != 0 && !self.schemas.contains_key(&c.schema_id) {
@@ -324,9 +349,7 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
                 };
                 s.schemas.insert(h.id, Arc::new(schema));
             }),
-            op::CHANNEL => records::channel(body).map(|c| {
-                s.channels.insert(c.id, c);
-            }),
+            op::CHANNEL => records::channel(body).map(|c| s.add_channel(c)),
             op::CHUNK_INDEX => records::chunk_index(body).map(|c| s.chunks.push(c)),
             op::ATTACHMENT_INDEX => records::attachment_index(body).map(|a| s.attachments.push(a)),
             op::METADATA_INDEX => records::metadata_index(body).map(|m| metadata_indexes.push(m)),
@@ -471,6 +494,12 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
                 | Event::Schema { chunk: Some(_), .. }
                 | Event::Channel { chunk: Some(_), .. }
         );
+        // Cut off among the message indexes after a chunk: they name only
+        // some of its channels, so the chunk must not be skipped by them.
+        if let (Event::End(Finish::Truncated(_)), After::Chunk(i)) = (&ev, &after) {
+            s.chunks[*i].message_index_offsets.clear();
+            s.chunks[*i].message_index_length = 0;
+        }
         if !keeps_after {
             after = After::Nothing;
         }
@@ -493,7 +522,7 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
             }
             Event::Channel { channel, .. } => {
                 channel_ids.insert(channel.id);
-                s.channels.entry(channel.id).or_insert(channel);
+                s.add_channel(channel);
             }
             Event::Message {
                 header,
