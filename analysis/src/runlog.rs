@@ -13,7 +13,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde::Serialize;
 
 use crate::feed::{Role, Sink, TopicFeed};
-use crate::ingest::{Log, MessageFilter};
+use crate::ingest::{Channel, Log, MessageFilter};
 use crate::metrics::pairing::Pairer;
 use crate::metrics::{Analysis, Analyzer, Config, Limits};
 use crate::ros2msg::Schema;
@@ -112,14 +112,35 @@ fn json_vec(p: &BTreeMap<String, String>, key: &str) -> Option<Vec<f64>> {
     p.get(key).and_then(|v| serde_json::from_str(v).ok())
 }
 
-fn schema_of(log: &Log, topic: &str) -> Result<Schema> {
-    let ch = log.channels.iter().find(|c| c.topic == topic).ok_or_else(|| anyhow!("{}: no topic {topic}; the log has: {}", log.path.display(), log.topics().join(", ")))?;
-    let s = ch.schema.as_ref().ok_or_else(|| anyhow!("{}: topic {topic} has no schema", log.path.display()))?;
+fn schema_of(log: &Log, ch: &Channel) -> Result<Schema> {
+    let topic = &ch.topic;
+    let s = match &ch.schema {
+        Some(s) => s,
+        None if ch.schema_id != 0 => bail!("{}: topic {topic} names schema {}, which the file does not define", log.path.display(), ch.schema_id),
+        None => bail!("{}: topic {topic} has no schema", log.path.display()),
+    };
     if s.encoding != "ros2msg" {
         bail!("{}: topic {topic} has schema encoding {:?}; analyze reads ros2msg (CDR) topics", log.path.display(), s.encoding);
     }
     let text = String::from_utf8_lossy(&s.data);
     Schema::parse(&s.name, &text).map_err(|e| anyhow!("{}: topic {topic}: {e}", log.path.display()))
+}
+
+/// The feed of `topic` in `role` from the first of its channels whose type
+/// can serve it, and that channel (a topic name can be published with
+/// several types; messages of the others are not fed to it).
+fn feed_of<'a>(log: &'a Log, topic: &str, role: Role, joints: &[String]) -> Result<(TopicFeed, &'a Channel)> {
+    let mut first_err = None;
+    for ch in log.channels.iter().filter(|c| c.topic == topic) {
+        let feed = schema_of(log, ch).and_then(|schema| TopicFeed::new(topic, &schema, role, joints).map_err(|e| anyhow!("{}: {e}", log.path.display())));
+        match feed {
+            Ok(f) => return Ok((f, ch)),
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_err.unwrap_or_else(|| anyhow!("{}: no topic {topic}; the log has: {}", log.path.display(), log.topics().join(", "))))
 }
 
 fn topics_of_type<'a>(log: &'a Log, suffix: &str) -> Vec<&'a str> {
@@ -352,10 +373,11 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
 
     // Feeds, one per topic and role.
     let both = topics.reference.as_deref() == Some(actual_topic.as_str());
-    let mut feeds: Vec<TopicFeed> = Vec::new();
-    let add = |feeds: &mut Vec<TopicFeed>, topic: &str, role: Role| -> Result<()> {
-        let schema = schema_of(log, topic)?;
-        feeds.push(TopicFeed::new(topic, &schema, role, &joints).map_err(|e| anyhow!("{path}: {e}"))?);
+    // With the type each feed reads.
+    let mut feeds: Vec<(TopicFeed, Option<String>)> = Vec::new();
+    let add = |feeds: &mut Vec<(TopicFeed, Option<String>)>, topic: &str, role: Role| -> Result<()> {
+        let (feed, ch) = feed_of(log, topic, role, &joints)?;
+        feeds.push((feed, ch.type_name().map(str::to_string)));
         Ok(())
     };
     add(&mut feeds, &actual_topic, if both { Role::Both } else { Role::Actual })?;
@@ -379,41 +401,68 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         let circle = json_vec(&params, "circle.centre_m").filter(|c| c.len() == 2).zip(params.get("circle.radius_m").and_then(|r| r.parse::<f64>().ok())).map(|(c, r)| ([c[0], c[1]], r));
         SeriesSink { circle, last_beta: None, cols, dur: duration_s, sig: BTreeMap::new(), pose_pairs: Pairer::new(3), path: PathBuilder::new(expect(&topics.pose)), path_d: PathBuilder::new(expect(&topics.pose_reference)) }
     });
-    let mut wanted: Vec<String> = feeds.iter().map(|f| f.topic.clone()).collect();
+    let mut wanted: Vec<String> = feeds.iter().map(|(f, _)| f.topic.clone()).collect();
     wanted.dedup();
     let mut stream = log.messages(&MessageFilter::new().topics(wanted)).map_err(|e| anyhow!("{e}"))?;
     let mut messages = 0u64;
     let mut decode_errors: BTreeMap<String, (u64, String)> = BTreeMap::new();
+    // Messages on an analyzed topic of another type than the one analyzed:
+    // (topic, their type) -> (count, the type analyzed).
+    let mut other_types: BTreeMap<(String, String), (u64, String)> = BTreeMap::new();
     while let Some(m) = stream.next() {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
+                partial = true;
                 analyzer.warn(e.to_string());
                 continue;
             }
         };
-        messages += 1;
         let mut tee = Tee(&mut analyzer, series.as_mut());
-        for f in feeds.iter_mut().filter(|f| f.topic == m.channel.topic) {
+        let (mut fed, mut not_fed) = (false, None);
+        for (f, ty) in feeds.iter_mut().filter(|(f, _)| f.topic == m.channel.topic) {
+            if m.channel.type_name() != ty.as_deref() {
+                not_fed = ty.clone();
+                continue;
+            }
+            fed = true;
             if let Err(e) = f.feed(&mut tee, m.data, m.log_time_ns, start_ns) {
-                let entry = decode_errors.entry(f.topic.clone()).or_insert((0, e));
+                let entry = decode_errors.entry(f.topic.clone()).or_insert_with(|| (0, format!("(log time {} ns): {e}", m.log_time_ns)));
                 entry.0 += 1;
             }
+        }
+        if fed {
+            messages += 1;
+        } else {
+            let key = (m.channel.topic.clone(), m.channel.type_name().unwrap_or("(no schema)").to_string());
+            other_types.entry(key).or_insert((0, not_fed.unwrap_or_default())).0 += 1;
         }
     }
     for e in stream.take_issues() {
         analyzer.warn(e.to_string());
     }
+    // A corrupt chunk found while reading (the summary looked fine).
+    partial |= !stream.stats().lost.is_empty();
+    for ((topic, other), (count, ty)) in other_types {
+        analyzer.warn(format!("{count} messages on {topic} are {other}, not {ty}, and were skipped"));
+    }
     partial |= !decode_errors.is_empty();
     for (topic, (count, first)) in decode_errors {
-        analyzer.warn(format!("{count} messages on {topic} could not be decoded and were skipped; the first: {first}"));
+        analyzer.warn(format!("{count} messages on {topic} could not be decoded and were skipped; the first {first}"));
     }
-    for f in &feeds {
+    for (f, _) in &feeds {
         if f.unmatched > 0 {
             analyzer.warn(format!("{} messages on {} named none of the joints {}", f.unmatched, f.topic, joints.join(", ")));
         }
     }
     if log.is_partial() {
+        // Where each file stops and what the summaries found unreadable, as `cat` says it.
+        for e in log.all_issues() {
+            analyzer.warn(e.to_string());
+        }
+        for e in log.files.iter().filter_map(|f| f.truncation_error()) {
+            analyzer.warn(e.to_string());
+        }
         analyzer.warn("the log is incomplete (truncated or damaged): the results cover what could be read".into());
     }
     let name = params.get("scenario").cloned().unwrap_or_else(|| Path::new(&path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
@@ -440,10 +489,12 @@ fn json_names(p: &BTreeMap<String, String>) -> Option<Vec<String>> {
 }
 
 fn first_names(log: &Log, topic: &str) -> Result<Vec<String>> {
-    let schema = schema_of(log, topic)?;
+    let (_, ch) = feed_of(log, topic, Role::Actual, &[])?;
+    let schema = schema_of(log, ch)?;
     let mut stream = log.messages(&MessageFilter::new().topic(topic)).map_err(|e| anyhow!("{e}"))?;
     while let Some(m) = stream.next() {
-        if let Ok(m) = m {
+        let Ok(m) = m else { continue };
+        if m.channel.id == ch.id {
             if let Some(names) = TopicFeed::names_in(&schema, m.data) {
                 return Ok(names);
             }
