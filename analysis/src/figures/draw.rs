@@ -28,7 +28,7 @@ impl Pens {
         Pens {
             solid: s.px(3.0),
             dashed: s.px(2.0),
-            dash: (s.px(12.0), s.px(7.0)),
+            dash: (s.px(10.0), s.px(9.0)),
             limit: s.px(2.0),
             limit_dash: (s.px(18.0), s.px(8.0)),
             mark_dash: (s.px(5.0), s.px(6.0)),
@@ -57,7 +57,8 @@ impl Pens {
     }
 
     /// Draws one unbroken run of data points in `style`; a lone point of a
-    /// line becomes a dot. Drawn in pixel space on `area`, the chart's area.
+    /// line becomes a dot. Drawn in pixel space on `area`, the chart's area,
+    /// clipped to the plotting area (a fixed range may leave data outside).
     pub fn draw_run(
         &self,
         area: &Canvas<'_>,
@@ -68,24 +69,121 @@ impl Pens {
     ) -> DrawResult {
         let mut px: Vec<(i32, i32)> = run.iter().map(|&q| to_px(area, chart, q)).collect();
         px.dedup();
-        match style {
-            SeriesStyle::Markers => {
-                for &p in &px {
-                    area.draw(&Circle::new(p, self.marker, c.filled()))?;
-                }
+        let plot = plot_box(area, chart);
+        let inside =
+            |p: &(i32, i32)| p.0 >= plot.0 && p.0 <= plot.2 && p.1 >= plot.1 && p.1 <= plot.3;
+        if style == SeriesStyle::Markers {
+            for p in px.iter().filter(|p| inside(p)) {
+                area.draw(&Circle::new(*p, self.marker, c.filled()))?;
             }
-            _ if px.len() == 1 => area.draw(&Circle::new(px[0], self.solid, c.filled()))?,
-            SeriesStyle::Solid => polyline(area, &px, c, self.solid)?,
-            SeriesStyle::Dashed => {
-                let (on, off) = self.dash;
-                let pen = c.stroke_width(self.dashed);
-                for part in first_pass(&px, self.dashed.max(2) as i32) {
-                    area.draw(&DashedPathElement::new(part, on, off, pen))?;
+            return Ok(());
+        }
+        if px.len() == 1 {
+            if inside(&px[0]) {
+                area.draw(&Circle::new(px[0], self.solid, c.filled()))?;
+            }
+            return Ok(());
+        }
+        for part in clip_polyline(&px, plot) {
+            match style {
+                SeriesStyle::Dashed => {
+                    let (on, off) = self.dash;
+                    let pen = c.stroke_width(self.dashed);
+                    for part in first_pass(&part, self.dashed.max(2) as i32) {
+                        area.draw(&DashedPathElement::new(part, on, off, pen))?;
+                    }
                 }
+                _ => polyline(area, &part, c, self.solid)?,
             }
         }
         Ok(())
     }
+}
+
+/// The plotting area of `chart` as a box in pixels relative to `area`.
+pub(crate) fn plot_box(area: &Canvas<'_>, chart: &Chart<'_, '_>) -> PxBox {
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (bx, by) = area.get_base_pixel();
+    (xr.start - bx, yr.start - by, xr.end - bx, yr.end - by)
+}
+
+/// The parts of the polyline through `px` inside box `b`: each segment is
+/// clipped (Liang-Barsky), and the path breaks where it leaves the box.
+pub(crate) fn clip_polyline(px: &[(i32, i32)], b: PxBox) -> Vec<Vec<(i32, i32)>> {
+    let mut parts: Vec<Vec<(i32, i32)>> = Vec::new();
+    let mut current: Vec<(i32, i32)> = Vec::new();
+    for w in px.windows(2) {
+        match clip_segment(w[0], w[1], b) {
+            Some((p, q)) => {
+                if current.last() != Some(&p) {
+                    if current.len() > 1 {
+                        parts.push(std::mem::take(&mut current));
+                    }
+                    current.clear();
+                    current.push(p);
+                }
+                current.push(q);
+                if q != w[1] {
+                    // Leaves the box here.
+                    parts.push(std::mem::take(&mut current));
+                }
+            }
+            None => {
+                if current.len() > 1 {
+                    parts.push(std::mem::take(&mut current));
+                }
+                current.clear();
+            }
+        }
+    }
+    if current.len() > 1 {
+        parts.push(current);
+    }
+    for part in &mut parts {
+        part.dedup();
+    }
+    parts.retain(|p| !p.is_empty());
+    parts
+}
+
+/// The part of segment `p`-`q` inside box `b`, if any.
+fn clip_segment(p: (i32, i32), q: (i32, i32), b: PxBox) -> Option<((i32, i32), (i32, i32))> {
+    let (t0, t1) = clip_params(p, q, b)?;
+    let at = |t: f64| {
+        (
+            (f64::from(p.0) + t * f64::from(q.0 - p.0)).round() as i32,
+            (f64::from(p.1) + t * f64::from(q.1 - p.1)).round() as i32,
+        )
+    };
+    Some((
+        if t0 == 0.0 { p } else { at(t0) },
+        if t1 == 1.0 { q } else { at(t1) },
+    ))
+}
+
+/// The parameter interval of segment `p`-`q` inside box `b` (Liang-Barsky).
+fn clip_params(p: (i32, i32), q: (i32, i32), b: PxBox) -> Option<(f64, f64)> {
+    let (x0, y0) = (f64::from(p.0), f64::from(p.1));
+    let (dx, dy) = (f64::from(q.0 - p.0), f64::from(q.1 - p.1));
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (d, lo, hi, v) in [
+        (dx, f64::from(b.0), f64::from(b.2), x0),
+        (dy, f64::from(b.1), f64::from(b.3), y0),
+    ] {
+        if d == 0.0 {
+            if v < lo || v > hi {
+                return None;
+            }
+            continue;
+        }
+        let (a, c) = ((lo - v) / d, (hi - v) / d);
+        t0 = t0.max(a.min(c));
+        t1 = t1.min(a.max(c));
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some((t0, t1))
 }
 
 /// The parts of a pixel path that do not retrace where it has already
@@ -274,28 +372,7 @@ impl Occupancy {
     }
 }
 
-/// Whether the segment `p`-`q` passes through box `b` (Liang-Barsky clip).
+/// Whether the segment `p`-`q` passes through box `b`.
 fn segment_hits_box(p: (i32, i32), q: (i32, i32), b: PxBox) -> bool {
-    let (x0, y0) = (f64::from(p.0), f64::from(p.1));
-    let (dx, dy) = (f64::from(q.0 - p.0), f64::from(q.1 - p.1));
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (d, lo, hi, v) in [
-        (dx, f64::from(b.0), f64::from(b.2), x0),
-        (dy, f64::from(b.1), f64::from(b.3), y0),
-    ] {
-        if d == 0.0 {
-            if v < lo || v > hi {
-                return false;
-            }
-            continue;
-        }
-        let (a, c) = ((lo - v) / d, (hi - v) / d);
-        let (a, c) = (a.min(c), a.max(c));
-        t0 = t0.max(a);
-        t1 = t1.min(c);
-        if t0 > t1 {
-            return false;
-        }
-    }
-    true
+    clip_params(p, q, b).is_some()
 }

@@ -11,7 +11,9 @@ use super::layout::{self, Chart};
 use super::legend::{self, LegendEntry, Swatch};
 use super::output::{Canvas, DrawResult};
 use super::plot::{LinePlot, SeriesStyle};
-use super::style::{finite_bounds, font, series_colors, union, Bounds, Sizes, LIMIT, MARK, MUTED};
+use super::style::{
+    finite_bounds, font, format_value, series_colors, union, Bounds, Sizes, LIMIT, MARK, MUTED,
+};
 
 /// Legend rows of a panel: every series when there is more than one or any
 /// limit, then each distinct limit label.
@@ -51,6 +53,39 @@ fn colors(p: &LinePlot) -> Vec<RGBColor> {
         .map(|(i, s)| (s.style, s.color.unwrap_or(i)))
         .collect();
     series_colors(&keys)
+}
+
+/// "off scale: min -90.2, max 110" for the values of `p` (at times in `x`)
+/// outside the y range `y`, if any.
+fn off_scale_note(p: &LinePlot, x: (f64, f64), y: (f64, f64)) -> Option<String> {
+    p.y_range?;
+    let (lo, hi) = (y.0.min(y.1), y.0.max(y.1));
+    let (xlo, xhi) = (x.0.min(x.1), x.0.max(x.1));
+    let values = p.series.iter().flat_map(|s| {
+        s.t.iter()
+            .zip(&s.y)
+            .filter(|(t, y)| **t >= xlo && **t <= xhi && y.is_finite())
+            .map(|(_, &y)| y)
+    });
+    let (below, above) = values.fold((None::<f64>, None::<f64>), |(b, a), v| {
+        (
+            if v < lo {
+                Some(b.map_or(v, |b| b.min(v)))
+            } else {
+                b
+            },
+            if v > hi {
+                Some(a.map_or(v, |a| a.max(v)))
+            } else {
+                a
+            },
+        )
+    });
+    let parts: Vec<String> = [("min", below), ("max", above)]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| format!("{k} {}", format_value(v))))
+        .collect();
+    (!parts.is_empty()).then(|| format!("off scale: {}", parts.join(", ")))
 }
 
 /// Range of the panel's finite times and marker lines.
@@ -175,6 +210,24 @@ pub(crate) fn draw_panel(
             .min_by_key(|&at| score(at))
             .unwrap_or(candidates[0]);
         labels.push(label_box(area, &vl.label, &style, best, sizes)?);
+    }
+    // Values beyond a fixed range: their extremes, where they hide least.
+    if let Some(note) = off_scale_note(p, (x0, x1), (yr.start, yr.end)) {
+        let (tw, th) = layout::text_size(area, &note, &style);
+        let (tw, th) = (tw as i32, th as i32);
+        let (cy_top, cy_bottom) = (top + th / 2 + gap, bottom - th / 2 - gap);
+        let (xl, xr) = (left + gap, right - gap - tw);
+        let candidates = [(xr, cy_top), (xr, cy_bottom), (xl, cy_top), (xl, cy_bottom)];
+        let boxed =
+            |(x, cy): (i32, i32)| (x - pad, cy - th / 2 - pad, x + tw + pad, cy + th / 2 + pad);
+        let best = candidates
+            .into_iter()
+            .min_by_key(|&at| {
+                let b = boxed(at);
+                usize::from(labels.iter().any(|&l| boxes_overlap(l, b))) * 10_000 + drawn.hits(b)
+            })
+            .unwrap_or(candidates[0]);
+        label_box(area, &note, &style.color(&MUTED), best, sizes)?;
     }
     if !any {
         let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.start + yr.end) / 2.0));

@@ -110,6 +110,10 @@ pub struct LinePlot {
     pub vlines: Vec<VLine>,
     /// Text written under the panel.
     pub caption: Option<String>,
+    /// A fixed y range instead of one fitting all values (e.g. to keep a
+    /// start-up spike from flattening the rest). Values outside are cut at
+    /// the plot's edge and their extremes are written in the panel.
+    pub y_range: Option<(f64, f64)>,
 }
 
 /// A figure of [`LinePlot`] panels stacked vertically under one title.
@@ -238,7 +242,10 @@ fn draw_figure(root: &Canvas<'_>, fig: &Figure) -> DrawResult {
         let (aw, _) = a.dim_in_pixel();
         let (chart_area, legend_area) = a.split_horizontally(aw.saturating_sub(legend_w));
         let x = padded(if fig.share_x { shared_x } else { x_bounds(p) }, 0.0);
-        let y = padded(y_bounds(p), 0.06);
+        let y = match p.y_range {
+            Some((lo, hi)) if lo.is_finite() && hi.is_finite() && hi > lo => (lo, hi),
+            _ => padded(y_bounds(p), 0.06),
+        };
         slots.push((chart_area, legend_area, x, y, hidden[i]));
     }
     let y_area = slots

@@ -44,6 +44,7 @@ fn tracking_panel(name: &str, unit: &str, f: fn(f64) -> f64, limit: f64) -> Line
             },
         ],
         caption: None,
+        y_range: None,
     }
 }
 
@@ -92,6 +93,7 @@ fn hour_at_1khz_renders_with_spike_and_gap() {
         hlines: vec![],
         vlines: vec![],
         caption: Some("One-sample spike at t = 1800 s; 60 s of missing data at t = 2500 s.".into()),
+        y_range: None,
     };
     let fig = Figure::new(
         "Joint 2 torque, one hour at 1 kHz (3.6 M samples)",
@@ -226,6 +228,7 @@ fn extreme_input_renders_without_panicking() {
             x: -1e300,
         }],
         caption: Some(long.clone()),
+        y_range: Some((f64::NAN, 1.0)),
     };
     let fig = Figure {
         title: long,
@@ -237,4 +240,29 @@ fn extreme_input_renders_without_panicking() {
     render_figure(&fig, &path).expect("render");
     let img = super::Img::load(&path);
     assert_eq!((img.w, img.h), (200, 200));
+}
+
+#[test]
+fn fixed_range_clips_a_spike_and_notes_it() {
+    let out = Out::new();
+    let path = out.path("fixed_range.png");
+    let t = linspace(0.0, 10.0, 2001);
+    let mut y: Vec<f64> = t.iter().map(|&t| (t * 0.8).sin()).collect();
+    y[3] = 120.0;
+    y[5] = -90.0;
+    let panel = LinePlot {
+        title: "acceleration with a start-up spike".into(),
+        x_label: "t [s]".into(),
+        y_label: "qddot [rad/s²]".into(),
+        series: vec![Series::new("qddot", t, y).color(0)],
+        y_range: Some((-1.5, 1.5)),
+        ..LinePlot::default()
+    };
+    render_figure(&Figure::new("fixed y range", vec![panel]), &path).expect("render");
+    let img = check_png(&path, 1600, 1000);
+    // The curve stays inside the plot: nothing blue in the title band or
+    // the bottom label area.
+    let (n, bb) = img.color(PALETTE[0], 40);
+    assert!(n > 2000, "curve missing");
+    assert!(bb[1] > 80 && bb[3] < 940, "drawn outside the plot: {bb:?}");
 }
