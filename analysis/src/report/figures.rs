@@ -80,13 +80,13 @@ fn limit_lines(label: &str, lim: Option<f64>, unit: &str) -> Vec<HLine> {
 }
 
 /// `v` with 3 significant digits and no trailing zeros ("5", "0.0347",
-/// "1.26e-7"), for captions and labels; never "-0".
+/// "1.26e-7"), for captions and labels.
 fn short(v: f64) -> String {
     if !v.is_finite() {
         return super::tables::num(v);
     }
     let a = v.abs();
-    if a < 5e-13 {
+    if a == 0.0 {
         return "0".into();
     }
     if !(1e-3..1e5).contains(&a) {
@@ -112,6 +112,27 @@ fn fixed(v: f64, decimals: usize) -> String {
 fn scaled(mut s: Series, factor: f64) -> Series {
     s.y.iter_mut().for_each(|v| *v *= factor);
     s
+}
+
+/// A y range around the references (dashed series) and the limit of a
+/// panel, when the actual values (a start-up transient) reach more than
+/// twice as far beyond it as the range is wide; `None` otherwise.
+fn focus_range(series: &[Series], limit: Option<f64>) -> Option<(f64, f64)> {
+    let bounds = |dashed: bool| {
+        series
+            .iter()
+            .filter(|s| (s.style == SeriesStyle::Dashed) == dashed)
+            .flat_map(|s| s.y.iter().copied())
+            .filter(|v| v.is_finite())
+            .fold(None, |b: Option<(f64, f64)>, v| Some(b.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v)))))
+    };
+    let (mut lo, mut hi) = bounds(true)?;
+    if let Some(l) = limit.filter(|l| l.is_finite()) {
+        (lo, hi) = (lo.min(-l), hi.max(l));
+    }
+    let span = hi - lo;
+    let (alo, ahi) = bounds(false)?;
+    (span > 0.0 && (alo < lo - 2.0 * span || ahi > hi + 2.0 * span)).then(|| (lo - 0.25 * span, hi + 0.25 * span))
 }
 
 fn param_vec(run: &RunData, key: &str) -> Option<Vec<f64>> {
@@ -212,6 +233,7 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
         out.figure("torques", Figure::new(format!("{}: commanded torques and limits", run.name), torques), cap)?;
     }
     let mut va = Vec::new();
+    let mut clipped = false;
     for (what, sym, actual, reference, lim, unit, lsym) in [("velocities", "qdot", "qd", "qd_d", &qd_max, "rad/s", "qd_max"), ("accelerations", "qddot", "qdd", "qdd_d", &qdd_max, "rad/s²", "qdd_max")] {
         let mut s = Vec::new();
         for j in 0..run.joints.len() {
@@ -223,10 +245,12 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
             continue;
         }
         let same = lim.as_ref().filter(|l| l.windows(2).all(|w| (w[0] - w[1]).abs() < 1e-12)).and_then(|l| l.first().copied());
-        va.push(LinePlot { title: format!("joint {what} {sym}"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, same, unit), ..LinePlot::default() });
+        let y_range = focus_range(&s, same);
+        clipped |= y_range.is_some();
+        va.push(LinePlot { title: format!("joint {what} {sym}"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, same, unit), y_range, ..LinePlot::default() });
     }
     if !va.is_empty() {
-        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual; dashed, darker, on top: reference) with the limits. {gains}."))?;
+        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual; dashed, darker, on top: reference) with the limits.{} {gains}.", if clipped { " A start-up transient far beyond the references and limits runs off scale; its extremes are written in the panel." } else { "" }))?;
     }
 
     // Operational space.
@@ -348,7 +372,7 @@ pub fn configuration_figures(model: &Model, dir: &Path) -> Result<Vec<Rendered>>
         let verdict = if s.rank < 3 { "singular (rank 2)" } else { "regular (rank 3)" };
         let caption = vec![
             format!("q = ({:.4}, {:.4}, {:.4}) rad: {verdict}", q[0], q[1], q[2]),
-            format!("det J = {:.3e}, manipulability = {:.3e}, sigma_min = {:.3e}, condition = {}", s.det, s.manipulability, s.sigma_min, if s.condition.is_finite() { format!("{:.1}", s.condition) } else { "inf".into() }),
+            format!("det J = {}, manipulability = {}, sigma_min = {}, condition = {}", short(s.det), short(s.manipulability), short(s.sigma_min), if s.condition.is_finite() { format!("{:.1}", s.condition) } else { "inf".into() }),
             format!("arrows: J(q) e_j, the tool velocity of joint j alone at 1 rad/s, drawn as 0.5 s of travel; alphadot = {:.0}, {:.0}, {:.0} rad/s", v[0].z, v[1].z, v[2].z),
         ];
         let drawing = ArmDrawing {
