@@ -234,16 +234,19 @@ pub(crate) fn polyline(
     width: u32,
 ) -> DrawResult {
     let pen = c.stroke_width(1);
-    if width <= 1 {
-        area.draw(&PathElement::new(px.to_vec(), pen))?;
-        return Ok(());
-    }
-    let w = width as i32;
+    let w = width.max(1) as i32;
     let (lo, hi) = (-(w - 1) / 2, w / 2);
     let steep = |a: (i32, i32), b: (i32, i32)| (b.1 - a.1).abs() > (b.0 - a.0).abs();
     let mut prev: Option<bool> = None;
     for (i, seg) in px.windows(2).enumerate() {
-        let (a, b) = (seg[0], seg[1]);
+        // Left to right: the bitmap backend's fast path for horizontal
+        // 1 px lines draws nothing for a one-pixel step to the left, which
+        // turned right-to-left paths (the top of a circle) into dots.
+        let (a, b) = if seg[0].0 > seg[1].0 {
+            (seg[1], seg[0])
+        } else {
+            (seg[0], seg[1])
+        };
         let s = steep(a, b);
         for k in lo..=hi {
             let (dx, dy) = if s { (k, 0) } else { (0, k) };
@@ -252,7 +255,7 @@ pub(crate) fn polyline(
                 pen,
             ))?;
         }
-        if prev.is_some_and(|p| p != s) {
+        if w > 1 && prev.is_some_and(|p| p != s) {
             area.draw(&Circle::new(px[i], (width / 2).max(1), c.filled()))?;
         }
         prev = Some(s);

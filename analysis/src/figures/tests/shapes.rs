@@ -40,6 +40,26 @@ fn xy_circle_is_round() {
         (f64::from(w) / f64::from(h) - 1.0).abs() < 0.03,
         "circle {w} x {h} px"
     );
+    // Counter-clockwise, the top half runs right to left: it must be as
+    // solid as the bottom half (it used to come out dotted).
+    let mid = (bb[1] + bb[3]) / 2;
+    let count = |rows: std::ops::Range<u32>| {
+        rows.flat_map(|y| (0..1300).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let p = img.px(x, y);
+                let c = PALETTE[0];
+                [c.0, c.1, c.2]
+                    .iter()
+                    .zip(p)
+                    .all(|(&a, b)| (i32::from(a) - i32::from(b)).abs() <= 30)
+            })
+            .count()
+    };
+    let (top, bottom) = (count(bb[1]..mid), count(mid..bb[3] + 1));
+    assert!(
+        top as f64 > 0.85 * bottom as f64,
+        "top half {top} px, bottom half {bottom} px"
+    );
 }
 
 #[test]
