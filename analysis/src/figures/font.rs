@@ -9,9 +9,9 @@ use std::sync::OnceLock;
 use plotters::style::{register_font, FontStyle};
 
 /// DejaVu Sans regular (Bitstream Vera licence, `data/fonts/LICENSE-DejaVu.txt`).
-static REGULAR: &[u8] = include_bytes!("../../../data/fonts/DejaVuSans.ttf");
+pub(crate) static REGULAR: &[u8] = include_bytes!("../../../data/fonts/DejaVuSans.ttf");
 /// DejaVu Sans bold.
-static BOLD: &[u8] = include_bytes!("../../../data/fonts/DejaVuSans-Bold.ttf");
+pub(crate) static BOLD: &[u8] = include_bytes!("../../../data/fonts/DejaVuSans-Bold.ttf");
 
 /// Registers both faces on first call; later calls return the first result.
 ///

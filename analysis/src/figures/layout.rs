@@ -7,7 +7,7 @@
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::text_anchor::HPos;
 
 use super::output::{Canvas, DrawResult};
 use super::style::{axis_ticks, font, Sizes, AXIS, GRID, GRID_LIGHT, MUTED};
@@ -50,10 +50,11 @@ impl Ranged for TickedAxis {
 /// Size of `text` in `style`, or a generous guess if it cannot be measured.
 pub(crate) fn text_size(area: &Canvas<'_>, text: &str, style: &TextStyle<'_>) -> (u32, u32) {
     let size = style.font.get_size();
-    area.estimate_text_size(text, style).unwrap_or((
+    let (w, h) = area.estimate_text_size(text, style).unwrap_or((
         (text.chars().count() as f64 * size * 0.62) as u32,
         size as u32,
-    ))
+    ));
+    (super::text::width(text, style).unwrap_or(w), h)
 }
 
 /// Draws `text` with its capital letters centred vertically on `y`.
@@ -69,8 +70,7 @@ pub(crate) fn text_at(
 ) -> DrawResult {
     let size = style.font.get_size();
     let top = y - (0.19 * size).round() as i32;
-    area.draw_text(text, &style.pos(Pos::new(h, VPos::Top)), (x, top))?;
-    Ok(())
+    super::text::draw(area, text, style, (x, top), h)
 }
 
 /// Shortens `text` with an ellipsis until it fits in `max_w` pixels.
@@ -311,19 +311,19 @@ pub(crate) fn draw_axes<'a, 'b>(
         .x_label_area_size(x_area(sizes, !ax.x_label.is_empty()) + ax.x_extra)
         .y_label_area_size(ax.y_area)
         .build_cartesian_2d(x_coord, y_coord)?;
-    let x_fmt = move |v: &f64| xt.label(*v);
-    let y_fmt = move |v: &f64| yt.label(*v);
+    // Tick labels are drawn below with correct glyph spacing (`text`);
+    // plotters draws grid, axes, tick marks and the axis descriptions.
+    let blank = |_: &f64| String::new();
     let tick_style = font(sizes.tick, false);
     let mut mesh = chart.configure_mesh();
-    mesh.x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .label_style(tick_style)
+    mesh.x_label_formatter(&blank)
+        .y_label_formatter(&blank)
+        .label_style(tick_style.clone())
         .axis_desc_style(font(sizes.label, false))
         .bold_line_style(GRID.stroke_width(1))
         .light_line_style(GRID_LIGHT.stroke_width(1))
         .axis_style(AXIS.stroke_width(sizes.px(1.5)))
-        .set_all_tick_mark_size(sizes.px(6))
-        .y_label_offset((0.19 * sizes.tick).round() as i32);
+        .set_all_tick_mark_size(sizes.px(6));
     if !ax.x_label.is_empty() {
         mesh.x_desc(ax.x_label);
     }
@@ -333,6 +333,20 @@ pub(crate) fn draw_axes<'a, 'b>(
     mesh.draw()?;
     let (px, py) = chart.plotting_area().get_pixel_range();
     let base = area.get_base_pixel();
+    let tick_len = sizes.px(6) as i32;
+    let (x_axis, y_axis) = (py.end - base.1, px.start - base.0);
+    if ax.x_ticks {
+        let cy = x_axis + tick_len + sizes.px(6) as i32 + (sizes.tick * 0.5).round() as i32;
+        for (&v, l) in xt.values.iter().zip(&xt.labels) {
+            let (x, _) = super::draw::to_px(area, &chart, (v, ax.y.0));
+            text_at(area, l, &tick_style, (x, cy), HPos::Center)?;
+        }
+    }
+    let right = y_axis - tick_len - sizes.px(6) as i32;
+    for (&v, l) in yt.values.iter().zip(&yt.labels) {
+        let (_, y) = super::draw::to_px(area, &chart, (ax.x.0, v));
+        text_at(area, l, &tick_style, (right, y), HPos::Right)?;
+    }
     if let Some(note) = y_note {
         let y = py.start - base.1 - (sizes.caption * 0.75).round() as i32;
         text_at(area, &note, &note_style, (px.start - base.0, y), HPos::Left)?;

@@ -24,6 +24,7 @@ mod panel;
 mod plot;
 mod scatter;
 mod style;
+mod text;
 mod xy;
 
 #[cfg(test)]

@@ -316,18 +316,6 @@ pub(crate) struct AxisTicks {
     pub note: Option<String>,
 }
 
-impl AxisTicks {
-    /// The label of the tick at `v` (plotters hands back the positions).
-    pub fn label(&self, v: f64) -> String {
-        self.values
-            .iter()
-            .zip(&self.labels)
-            .min_by(|a, b| (a.0 - v).abs().total_cmp(&(b.0 - v).abs()))
-            .map(|(_, l)| l.clone())
-            .unwrap_or_default()
-    }
-}
-
 /// Ticks of `range` with about `n` labels (at least 3). On a `log` axis
 /// the range is in log10 units and the labels give the values: decades,
 /// then 2 and 5 within them, then every digit, when fewer than 3 decades
