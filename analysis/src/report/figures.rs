@@ -132,7 +132,7 @@ fn focus_range(series: &[Series], limit: Option<f64>) -> Option<(f64, f64)> {
     }
     let span = hi - lo;
     let (alo, ahi) = bounds(false)?;
-    (span > 0.0 && (alo < lo - 2.0 * span || ahi > hi + 2.0 * span)).then(|| (lo - 0.25 * span, hi + 0.25 * span))
+    (span > 0.0 && (alo < lo - 2.0 * span || ahi > hi + 2.0 * span)).then_some((lo - 0.25 * span, hi + 0.25 * span))
 }
 
 fn param_vec(run: &RunData, key: &str) -> Option<Vec<f64>> {
