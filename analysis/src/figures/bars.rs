@@ -222,7 +222,7 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
                 // Rotated 270°: the anchor is the text's left end, reading upwards.
                 let y = if up { py - gap } else { py + gap + tw as i32 };
                 let x = px - (0.38 * sizes.tick) as i32;
-                area.draw_text(text, &style, (x, y))?;
+                super::text::draw(&area, text, &style, (x, y), HPos::Left)?;
             } else {
                 let cy = if up {
                     py - gap - th as i32 / 2

@@ -8,6 +8,7 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;
+use plotters::style::FontTransform;
 
 use super::output::{Canvas, DrawResult};
 use super::style::{axis_ticks, font, Sizes, AXIS, GRID, GRID_LIGHT, MUTED};
@@ -324,12 +325,6 @@ pub(crate) fn draw_axes<'a, 'b>(
         .light_line_style(GRID_LIGHT.stroke_width(1))
         .axis_style(AXIS.stroke_width(sizes.px(1.5)))
         .set_all_tick_mark_size(sizes.px(6));
-    if !ax.x_label.is_empty() {
-        mesh.x_desc(ax.x_label);
-    }
-    if !ax.y_label.is_empty() {
-        mesh.y_desc(ax.y_label);
-    }
     mesh.draw()?;
     let (px, py) = chart.plotting_area().get_pixel_range();
     let base = area.get_base_pixel();
@@ -347,12 +342,36 @@ pub(crate) fn draw_axes<'a, 'b>(
         let (_, y) = super::draw::to_px(area, &chart, (ax.x.0, v));
         text_at(area, l, &tick_style, (right, y), HPos::Right)?;
     }
+    // Axis descriptions: x centred under the tick labels, y reading
+    // upwards at the left edge, centred on the plot.
+    let desc = font(sizes.label, false);
+    let (_, h) = area.dim_in_pixel();
+    if !ax.x_label.is_empty() {
+        let cy = h as i32 - b as i32 - (sizes.label * 0.75).round() as i32;
+        text_at(
+            area,
+            ax.x_label,
+            &desc,
+            ((px.start + px.end) / 2 - base.0, cy),
+            HPos::Center,
+        )?;
+    }
+    if !ax.y_label.is_empty() {
+        let up = desc.transform(FontTransform::Rotate270);
+        let cy = (py.start + py.end) / 2 - base.1;
+        super::text::draw(
+            area,
+            ax.y_label,
+            &up,
+            (l as i32 + sizes.px(4) as i32, cy),
+            HPos::Center,
+        )?;
+    }
     if let Some(note) = y_note {
         let y = py.start - base.1 - (sizes.caption * 0.75).round() as i32;
         text_at(area, &note, &note_style, (px.start - base.0, y), HPos::Left)?;
     }
     if let Some(note) = x_note.filter(|_| ax.x_ticks && !ax.x_label.is_empty()) {
-        let (_, h) = area.dim_in_pixel();
         let y = h as i32 - b as i32 - (sizes.label * 0.75).round() as i32;
         text_at(area, &note, &note_style, (px.end - base.0, y), HPos::Right)?;
     }

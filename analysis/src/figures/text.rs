@@ -79,7 +79,11 @@ pub(crate) fn metrics(bold: bool) -> Option<&'static Metrics> {
 /// Draws `text` in `style` with the top of its layout box at `y` and its
 /// left end, centre or right end (per `h`) at `x`, like plotters'
 /// `draw_text` with `VPos::Top`, but with every glyph at its bearing.
-/// Rotated text goes to plotters unchanged.
+///
+/// Text rotated by 270° (reading upwards) starts at `(x, y)` and runs up
+/// from there (`h` then places its start, centre or end at `y`), the top
+/// of its layout box to the left at `x`. Other rotations go to plotters
+/// unchanged.
 pub(crate) fn draw(
     area: &Canvas<'_>,
     text: &str,
@@ -88,16 +92,23 @@ pub(crate) fn draw(
     h: HPos,
 ) -> DrawResult {
     let bold = matches!(style.font.get_style(), FontStyle::Bold);
-    let rotated = !matches!(style.font.get_transform(), FontTransform::None);
-    let Some(m) = metrics(bold).filter(|_| !rotated) else {
+    let up = match style.font.get_transform() {
+        FontTransform::None => false,
+        FontTransform::Rotate270 => true,
+        _ => {
+            area.draw_text(text, &style.pos(Pos::new(h, VPos::Top)), (x, y))?;
+            return Ok(());
+        }
+    };
+    let Some(m) = metrics(bold) else {
         area.draw_text(text, &style.pos(Pos::new(h, VPos::Top)), (x, y))?;
         return Ok(());
     };
     let (glyphs, width) = m.layout(text, style.font.get_size());
-    let x0 = match h {
-        HPos::Left => x,
-        HPos::Center => x - (width / 2.0).round() as i32,
-        HPos::Right => x - width.round() as i32,
+    let shift = match h {
+        HPos::Left => 0,
+        HPos::Center => (width / 2.0).round() as i32,
+        HPos::Right => width.round() as i32,
     };
     let glyph_style = style.pos(Pos::new(HPos::Left, VPos::Top));
     let mut buf = [0u8; 4];
@@ -105,7 +116,12 @@ pub(crate) fn draw(
         if c.is_whitespace() {
             continue;
         }
-        area.draw_text(c.encode_utf8(&mut buf), &glyph_style, (x0 + dx, y))?;
+        let at = if up {
+            (x, y + shift - dx)
+        } else {
+            (x - shift + dx, y)
+        };
+        area.draw_text(c.encode_utf8(&mut buf), &glyph_style, at)?;
     }
     Ok(())
 }
