@@ -185,20 +185,43 @@ struct SeriesSink {
     last_beta: Option<f64>,
     cols: usize,
     dur: f64,
-    sig: BTreeMap<String, SignalBuilder>,
+    sig: Vec<(&'static str, SignalBuilder)>,
+    jsig: Vec<(&'static str, Vec<SignalBuilder>)>,
     pose_pairs: Pairer,
     path: PathBuilder,
     path_d: PathBuilder,
 }
 
 impl SeriesSink {
-    fn push(&mut self, name: String, t: f64, y: f64) {
+    /// A named signal (linear lookup: a handful of static names, no
+    /// allocation per sample).
+    fn push(&mut self, name: &'static str, t: f64, y: f64) {
         let (cols, dur) = (self.cols, self.dur);
-        self.sig.entry(name).or_insert_with(|| SignalBuilder::new(0.0, dur, cols)).push(t, y);
+        let i = match self.sig.iter().position(|(n, _)| *n == name) {
+            Some(i) => i,
+            None => {
+                self.sig.push((name, SignalBuilder::new(0.0, dur, cols)));
+                self.sig.len() - 1
+            }
+        };
+        self.sig[i].1.push(t, y);
     }
-    fn joints(&mut self, prefix: &str, t: f64, v: &[f64]) {
-        for (j, x) in v.iter().enumerate() {
-            self.push(format!("{prefix}{}", j + 1), t, *x);
+    /// Per-joint signals `{prefix}{j + 1}`.
+    fn joints(&mut self, prefix: &'static str, t: f64, v: &[f64]) {
+        let (cols, dur) = (self.cols, self.dur);
+        let i = match self.jsig.iter().position(|(n, _)| *n == prefix) {
+            Some(i) => i,
+            None => {
+                self.jsig.push((prefix, Vec::new()));
+                self.jsig.len() - 1
+            }
+        };
+        let builders = &mut self.jsig[i].1;
+        while builders.len() < v.len() {
+            builders.push(SignalBuilder::new(0.0, dur, cols));
+        }
+        for (b, x) in builders.iter_mut().zip(v) {
+            b.push(t, *x);
         }
     }
 }
@@ -220,7 +243,7 @@ impl Sink for SeriesSink {
     }
     fn pose(&mut self, t: f64, x: &[f64; 3]) {
         for (k, v) in ["x", "y", "alpha"].iter().zip(x) {
-            self.push(k.to_string(), t, *v);
+            self.push(k, t, *v);
         }
         self.path.push(x[0], x[1]);
         let mut errs = Vec::new();
@@ -229,7 +252,7 @@ impl Sink for SeriesSink {
     }
     fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
         for (k, v) in ["x_d", "y_d", "alpha_d"].iter().zip(x) {
-            self.push(k.to_string(), t, *v);
+            self.push(k, t, *v);
         }
         self.path_d.push(x[0], x[1]);
         if let Some((c, _)) = self.circle {
@@ -238,17 +261,17 @@ impl Sink for SeriesSink {
                 b = p + (b - p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             }
             self.last_beta = Some(b);
-            self.push("beta_d".into(), t, b);
+            self.push("beta_d", t, b);
         }
         let mut errs = Vec::new();
         self.pose_pairs.reference(t, x, &mut |(t, a, r)| errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]])));
         self.errors(errs);
     }
     fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
-        self.push("xd_d".into(), t, v[0]);
-        self.push("yd_d".into(), t, v[1]);
+        self.push("xd_d", t, v[0]);
+        self.push("yd_d", t, v[1]);
         if let Some((_, r)) = self.circle {
-            self.push("betadot_d".into(), t, (v[0] * v[0] + v[1] * v[1]).sqrt() / r);
+            self.push("betadot_d", t, (v[0] * v[0] + v[1] * v[1]).sqrt() / r);
         }
     }
 }
@@ -257,9 +280,9 @@ impl SeriesSink {
     fn errors(&mut self, errs: Vec<(f64, [f64; 3])>) {
         for (t, e) in errs {
             let alpha = (e[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-            self.push("e_x".into(), t, e[0]);
-            self.push("e_y".into(), t, e[1]);
-            self.push("e_alpha".into(), t, alpha);
+            self.push("e_x", t, e[0]);
+            self.push("e_y", t, e[1]);
+            self.push("e_alpha", t, alpha);
         }
     }
 }
@@ -399,7 +422,7 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     let mut series = opts.series_columns.map(|cols| {
         let expect = |t: &Option<String>| t.as_ref().and_then(|t| log.channels.iter().find(|c| &c.topic == t)).map_or(0, |c| c.message_count);
         let circle = json_vec(&params, "circle.centre_m").filter(|c| c.len() == 2).zip(params.get("circle.radius_m").and_then(|r| r.parse::<f64>().ok())).map(|(c, r)| ([c[0], c[1]], r));
-        SeriesSink { circle, last_beta: None, cols, dur: duration_s, sig: BTreeMap::new(), pose_pairs: Pairer::new(3), path: PathBuilder::new(expect(&topics.pose)), path_d: PathBuilder::new(expect(&topics.pose_reference)) }
+        SeriesSink { circle, last_beta: None, cols, dur: duration_s, sig: Vec::new(), jsig: Vec::new(), pose_pairs: Pairer::new(3), path: PathBuilder::new(expect(&topics.pose)), path_d: PathBuilder::new(expect(&topics.pose_reference)) }
     });
     let mut wanted: Vec<String> = feeds.iter().map(|(f, _)| f.topic.clone()).collect();
     wanted.dedup();
@@ -468,7 +491,12 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     let name = params.get("scenario").cloned().unwrap_or_else(|| Path::new(&path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
     let analysis = analyzer.finish();
     let run = series.map(|s| {
-        let signals: BTreeMap<String, Signal> = s.sig.into_iter().map(|(k, b)| (k, b.finish())).collect();
+        let mut signals: BTreeMap<String, Signal> = s.sig.into_iter().map(|(k, b)| (k.to_string(), b.finish())).collect();
+        for (prefix, builders) in s.jsig {
+            for (j, b) in builders.into_iter().enumerate() {
+                signals.insert(format!("{prefix}{}", j + 1), b.finish());
+            }
+        }
         RunData {
             name: name.clone(),
             parameters: params.clone(),
