@@ -37,10 +37,12 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import subprocess
 import sys
 import tomllib
 from collections import Counter, defaultdict, deque
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 try:
@@ -81,15 +83,16 @@ class Report:
             self.fail(check, what() if callable(what) else what)
         return ok
 
-    def print(self) -> bool:
+    def text(self) -> str:
+        """The failures, then a line with the verdict and what was checked."""
+        lines = []
         for check, items in self.failures.items():
-            for what in items:
-                print(f"FAIL {self.path.name}: {check}: {what}")
+            lines += [f"FAIL {self.path.name}: {check}: {what}" for what in items]
             if self.counts[check] > len(items):
-                print(f"FAIL {self.path.name}: {check}: ... {self.counts[check] - len(items)} more")
+                lines.append(f"FAIL {self.path.name}: {check}: ... {self.counts[check] - len(items)} more")
         status = "FAILED" if self.failures else "ok"
-        print(f"{self.path.name}: {status} ({'; '.join(self.notes)})")
-        return not self.failures
+        lines.append(f"{self.path.name}: {status} ({'; '.join(self.notes)})")
+        return "\n".join(lines)
 
 
 # ------------------------------------------------------------ value helpers
@@ -271,6 +274,9 @@ class PumalabValues:
         self.flush()
         self.rep.notes.append(f"{self.ticks} ticks recomputed")
 
+    def abort(self) -> None:
+        pass
+
     def flush(self) -> None:
         if not self.group:
             return
@@ -421,6 +427,11 @@ class CatComparison:
             d = diff_json("message", decoded, rec.get("message"))
             self.rep.check(self.name, d is None, lambda: f"{where}: {d}")
 
+    def abort(self) -> None:
+        """Stops `cat` when the messages cannot all be compared."""
+        self.proc.kill()
+        self.proc.communicate()
+
     def finish(self) -> None:
         if not self.broken:
             while self._read_line():
@@ -464,6 +475,8 @@ def check_mcap_ros2(rep: Report, path: Path, consumers) -> None:
         reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         if not rep.check(name, summary is not None and summary.statistics is not None, "no summary statistics"):
+            for c in consumers:
+                c.abort()
             return
         try:
             for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
@@ -478,6 +491,8 @@ def check_mcap_ros2(rep: Report, path: Path, consumers) -> None:
                         c.feed(channel.topic, message, decoded)
         except Exception as exc:  # noqa: BLE001 - any decoder failure is a finding
             rep.fail(name, f"decoding failed after {sum(counts.values())} messages: {type(exc).__name__}: {exc}")
+            for c in consumers:
+                c.abort()
             return
     stats = summary.statistics
     want = {k: v for k, v in stats.channel_message_counts.items() if v}
@@ -510,7 +525,9 @@ def check_rosbags(rep: Report, path: Path, jazzy) -> None:
     rep.notes.append(f"rosbags read {sum(counts.values())}")
 
 
-def check_file(path: Path, analyze: Path | None, jazzy) -> bool:
+def check_file(path: Path, analyze: Path | None) -> tuple[bool, str]:
+    """All checks of one file: (passed, report text)."""
+    jazzy = get_typestore(Stores.ROS2_JAZZY)
     rep = Report(path)
     # 3. structure
     problems = Doctor(path).run()
@@ -531,7 +548,7 @@ def check_file(path: Path, analyze: Path | None, jazzy) -> bool:
     if analyze is not None:
         consumers.append(CatComparison(rep, analyze, path))
     check_mcap_ros2(rep, path, consumers)
-    return rep.print()
+    return not rep.failures, rep.text()
 
 
 def main() -> int:
@@ -550,8 +567,13 @@ def main() -> int:
         analyze = None
     elif analyze is None:
         print("note: no --puma-analyze given: the comparison with puma-analyze cat is skipped")
-    jazzy = get_typestore(Stores.ROS2_JAZZY)
-    ok = [check_file(p, analyze, jazzy) for p in files]
+    # One process per file, as many at once as there are CPUs, largest first.
+    with ProcessPoolExecutor(max_workers=min(len(files), os.cpu_count() or 1)) as pool:
+        jobs = {p: pool.submit(check_file, p, analyze) for p in sorted(files, key=lambda p: -p.stat().st_size)}
+        results = [jobs[p].result() for p in files]
+    for _, text in results:
+        print(text)
+    ok = [passed for passed, _ in results]
     print(f"checked {len(files)} recordings: {sum(ok)} ok, {len(ok) - sum(ok)} failed"
           f"{'' if analyze else ' (puma-analyze cat not compared)'}")
     return 0 if all(ok) else 1
