@@ -298,7 +298,7 @@ pub(crate) fn draw_axes<'a, 'b>(
     let y_coord = TickedAxis {
         coord: (ax.y.0..ax.y.1).into(),
         minor: if ax.y_log {
-            Vec::new()
+            log_minor(ax.y, &yt.values)
         } else {
             midpoints(&yt.values)
         },
@@ -376,6 +376,22 @@ pub(crate) fn draw_axes<'a, 'b>(
         text_at(area, &note, &note_style, (px.end - base.0, y), HPos::Right)?;
     }
     Ok(chart)
+}
+
+/// Minor grid lines of a log10 axis `range`: every digit times a power of
+/// ten that is not a major tick, when the majors are whole decades.
+fn log_minor(range: (f64, f64), major: &[f64]) -> Vec<f64> {
+    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+    if !(lo.is_finite() && hi.is_finite()) || hi - lo > 12.0 {
+        return Vec::new();
+    }
+    if major.iter().any(|v| (v - v.round()).abs() > 1e-9) {
+        return Vec::new();
+    }
+    (lo.floor() as i32..=hi.ceil() as i32)
+        .flat_map(|k| (2..=9).map(move |m| f64::from(m).log10() + f64::from(k)))
+        .filter(|p| *p >= lo && *p <= hi)
+        .collect()
 }
 
 /// Points halfway between consecutive ticks (minor grid lines).
