@@ -108,10 +108,7 @@ impl Model {
 
     /// Loads and validates a model file.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|error| Error::Io { path: path.to_path_buf(), error })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 

@@ -440,8 +440,8 @@ pub fn record_to_path(
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let io = |source: std::io::Error| Error::Io { path: path.to_path_buf(), source };
-    std::fs::create_dir_all(&dir).map_err(|source| Error::Io { path: dir.clone(), source })?;
+    let io = |source: std::io::Error| Error::Io { path: path.to_path_buf(), error: source };
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Io { path: dir.clone(), error: source })?;
     let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run.mcap".into());
     let tmp = tempfile::Builder::new().prefix(&format!("{file_name}.")).suffix(".partial").tempfile_in(&dir).map_err(io)?;
     #[cfg(unix)]

@@ -85,16 +85,35 @@ pub struct InitialFile {
     pub elbow: Option<Elbow>,
 }
 
-/// `[gains]`: kp and kv, one value for all or one per joint/axis.
+/// `[gains]`: kp and kv, one value for all (`kp = 800` or `kp = [800]`)
+/// or one per joint/axis.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GainsFile {
     /// Proportional gains.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "one_or_many")]
     pub kp: Vec<f64>,
     /// Derivative gains.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "one_or_many")]
     pub kv: Vec<f64>,
+}
+
+fn some_one_or_many<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Option<Vec<f64>>, D::Error> {
+    one_or_many(d).map(Some)
+}
+
+/// A number or a list of numbers, as a list.
+fn one_or_many<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Vec<f64>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum OneOrMany {
+        One(f64),
+        Many(Vec<f64>),
+    }
+    Ok(match OneOrMany::deserialize(d).map_err(|_| serde::de::Error::custom("expected a number or a list of numbers"))? {
+        OneOrMany::One(v) => vec![v],
+        OneOrMany::Many(v) => v,
+    })
 }
 
 /// `[limits]`: overrides of the model's velocity and acceleration limits.
@@ -102,8 +121,10 @@ pub struct GainsFile {
 #[serde(deny_unknown_fields)]
 pub struct LimitsFile {
     /// deg/s, one or per joint.
+    #[serde(default, deserialize_with = "some_one_or_many")]
     pub qd_max_deg: Option<Vec<f64>>,
     /// deg/s^2, one or per joint.
+    #[serde(default, deserialize_with = "some_one_or_many")]
     pub qdd_max_deg: Option<Vec<f64>>,
 }
 
@@ -242,7 +263,7 @@ impl Scenario {
                     let names: Vec<_> = BUILTIN_SCENARIOS.iter().map(|(n, _)| *n).collect();
                     return Err(Error::invalid(spec, "scenario", format!("no such file and no built-in scenario `{spec}` (built-in: {})", names.join(", "))));
                 }
-                let text = std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.clone(), source })?;
+                let text = std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.clone(), error: source })?;
                 (text, path.display().to_string(), path.parent().map(Path::to_path_buf))
             }
         };

@@ -382,6 +382,13 @@ fn set_overrides_work_as_the_recorder_documents() {
     assert_eq!(s.q0, Vector3::new(0.0, 0.0, -1.57));
     assert_eq!(s.gains.kp, Vector3::new(800.0, 600.0, 200.0));
     assert_eq!(s.ticks(), 601);
+    // One value for all joints, bare or in a list.
+    for v in ["gains.kp=1e3", "gains.kp=[1e3]"] {
+        let s = Scenario::load("proj2_tuned", &[v.into()]).unwrap();
+        assert_eq!(s.gains.kp, Vector3::repeat(1e3), "{v}");
+    }
+    let e = Scenario::load("proj2_tuned", &["gains.kp=\"high\"".into()]).unwrap_err().to_string();
+    assert!(e.contains("kp") && e.contains("number"), "{e}");
 }
 
 fn max_err(s: &Scenario) -> f64 {

@@ -137,10 +137,13 @@ pub fn run(cli: &Cli) -> anyhow::Result<Status> {
     }
 }
 
-/// Whether `err` comes from writing to a closed pipe.
+/// Whether `err` comes from writing to a closed pipe (directly, or
+/// through serde_json's writer).
 pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
     err.chain().any(|c| {
         c.downcast_ref::<std::io::Error>()
             .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+            || c.downcast_ref::<serde_json::Error>()
+                .is_some_and(|e| e.io_error_kind() == Some(std::io::ErrorKind::BrokenPipe))
     })
 }

@@ -359,7 +359,6 @@ fn missing_scenario_file_is_refused_naming_it() {
 /// ("x.toml: No such file or directory (os error 2): No such file or
 /// directory (os error 2)").
 #[test]
-#[ignore = "bug in src/error.rs (Error::Io prints its source twice under anyhow's {:#}); reported, not fixed here"]
 fn missing_scenario_file_error_says_why_once() {
     let err = assert_refused(&["no/such/dir/scenario.toml"], &["No such file"]);
     assert_eq!(err.matches("No such file").count(), 1, "{err}");
