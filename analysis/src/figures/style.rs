@@ -246,7 +246,7 @@ impl TickFormat {
         let rel_big = (step.value(k0) - offset)
             .abs()
             .max((step.value(k1) - offset).abs());
-        let decimals = (-step.e).max(0) + step.extra();
+        let decimals = (step.extra() - step.e).max(0);
         TickFormat {
             step_exp: step.e,
             extra: step.extra(),
@@ -259,7 +259,7 @@ impl TickFormat {
     /// The label for tick value `v`.
     pub fn format(&self, v: f64) -> String {
         let v = v - self.offset;
-        let decimals = ((-self.step_exp).max(0) + self.extra) as usize;
+        let decimals = (self.extra - self.step_exp).max(0) as usize;
         if v.abs() < self.half_step || v == 0.0 {
             return if self.scientific {
                 "0".to_owned()
@@ -286,7 +286,7 @@ impl TickFormat {
         let text = if !(1e-4..1e6).contains(&a) {
             format!("{a:e}")
         } else {
-            let decimals = ((-self.step_exp).max(0) + self.extra) as usize;
+            let decimals = (self.extra - self.step_exp).max(0) as usize;
             trim_zeros(&format!("{a:.decimals$}")).to_owned()
         };
         let sign = if self.offset < 0.0 { '\u{2212}' } else { '+' };

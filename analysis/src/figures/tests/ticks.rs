@@ -46,6 +46,9 @@ fn small_panels_never_get_fewer_than_three_labels() {
     // A 3-panel figure asks for 3 ticks; [-1.66, 0.09] used to give 2.
     assert_eq!(labels((-1.66, 0.09), 3), ["-1.5", "-1.0", "-0.5", "0.0"]);
     assert_eq!(labels((-0.00033, 0.00031), 3).len(), 3);
+    // A 2.5 step needs a decimal only below its power of ten.
+    assert_eq!(labels((-42.0, 45.0), 3), ["-25", "0", "25"]);
+    assert_eq!(labels((-0.42, 0.45), 3), ["-0.25", "0.00", "0.25"]);
     assert_eq!(
         labels((0.0, 1.0), 10),
         ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]
