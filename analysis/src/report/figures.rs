@@ -115,8 +115,9 @@ fn scaled(mut s: Series, factor: f64) -> Series {
 }
 
 /// A y range around the references (dashed series) and the limit of a
-/// panel, when the actual values (a start-up transient) reach more than
-/// twice as far beyond it as the range is wide; `None` otherwise.
+/// panel, when the actual values reach more than twice as far beyond it as
+/// the range is wide, but only briefly (a start-up transient: under 3 % of
+/// the samples outside the range); `None` otherwise.
 fn focus_range(series: &[Series], limit: Option<f64>) -> Option<(f64, f64)> {
     let bounds = |dashed: bool| {
         series
@@ -132,7 +133,11 @@ fn focus_range(series: &[Series], limit: Option<f64>) -> Option<(f64, f64)> {
     }
     let span = hi - lo;
     let (alo, ahi) = bounds(false)?;
-    (span > 0.0 && (alo < lo - 2.0 * span || ahi > hi + 2.0 * span)).then_some((lo - 0.25 * span, hi + 0.25 * span))
+    let range = (lo - 0.25 * span, hi + 0.25 * span);
+    let actual = || series.iter().filter(|s| s.style != SeriesStyle::Dashed).flat_map(|s| s.y.iter().copied()).filter(|v| v.is_finite());
+    let outside = actual().filter(|v| *v < range.0 || *v > range.1).count();
+    let brief = (outside as f64) < 0.03 * actual().count() as f64;
+    (span > 0.0 && brief && (alo < lo - 2.0 * span || ahi > hi + 2.0 * span)).then_some(range)
 }
 
 fn param_vec(run: &RunData, key: &str) -> Option<Vec<f64>> {
