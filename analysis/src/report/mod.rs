@@ -94,7 +94,7 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
 pub fn captions_markdown(figs: &[Rendered]) -> String {
     let mut s = String::from("# Figures\n\n| file | lab report | caption |\n|---|---|---|\n");
     for f in figs {
-        let _ = writeln!(s, "| {} | {} | {} |", f.file, f.report_figure.as_deref().unwrap_or("-"), f.caption.replace('|', "/"));
+        let _ = writeln!(s, "| {} | {} | {} |", f.file, f.report_figure.as_deref().unwrap_or("-"), f.caption.replace('|', "\\|"));
     }
     s
 }
