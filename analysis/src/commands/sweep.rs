@@ -421,6 +421,15 @@ pub(crate) fn print_stdout(text: &str) -> Result<()> {
 
 /// The trade-off figure: objective against peak torque share; returns its file name.
 fn tradeoff(s: &Summary, dir: &Path) -> Result<Option<String>> {
+    // Errors in mm and mrad, as the report's figures show them.
+    let label = s.objective_label();
+    let (scale, y_label) = if let Some(l) = label.strip_suffix("[m]") {
+        (1e3, format!("{l}[mm]"))
+    } else if let Some(l) = label.strip_suffix("[rad]") {
+        (1e3, format!("{l}[mrad]"))
+    } else {
+        (1.0, label)
+    };
     let points = s
         .rows
         .iter()
@@ -435,7 +444,7 @@ fn tradeoff(s: &Summary, dir: &Path) -> Result<Option<String>> {
                 String::new()
             },
             peak_torque_share: o.peak_torque_share,
-            error: o.objective,
+            error: scale * o.objective,
             within_limits: o.within_limits,
         })
         .collect();
@@ -448,7 +457,7 @@ fn tradeoff(s: &Summary, dir: &Path) -> Result<Option<String>> {
     let t = Tradeoff {
         file_stem: "sweep_tradeoff".into(),
         title: format!("Sweep of {}: {} against peak torque share, {} runs", s.scenario, s.objective, s.rows.len()),
-        y_label: s.objective_label(),
+        y_label,
         within_label: format!("within the {limits} limits"),
         other_label: format!("violates a {limits} limit"),
         caption: format!("Each point is one run (labels: the Pareto front, by run number); lower and further left is better. Swept: {}.", s.grid.axes.iter().map(|a| a.name.as_str()).collect::<Vec<_>>().join(", ")),
