@@ -7,8 +7,14 @@ use std::time::Instant;
 use pumalab::scenario::{Scenario, BUILTIN_SCENARIOS};
 
 fn main() {
-    let reps: usize = std::env::var("PUMALAB_BENCH_REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(10);
-    println!("{:<16} {:>10} {:>12} {:>14} {:>12}", "scenario", "sim s", "best ms", "x real time", "ns / tick");
+    let reps: usize = std::env::var("PUMALAB_BENCH_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10);
+    println!(
+        "{:<16} {:>10} {:>12} {:>14} {:>12}",
+        "scenario", "sim s", "best ms", "x real time", "ns / tick"
+    );
     for (name, _) in BUILTIN_SCENARIOS {
         let s = match Scenario::load(name, &[]) {
             Ok(s) => s,

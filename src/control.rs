@@ -10,7 +10,10 @@ use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{dynamics, gravity_of};
-use crate::kinematics::{display_from_base, display_from_base_matrix, forward_of, jacobian_dot_qd_of, jacobian_of, OpVector, PlanarChain};
+use crate::kinematics::{
+    display_from_base, display_from_base_matrix, forward_of, jacobian_dot_qd_of, jacobian_of,
+    OpVector, PlanarChain,
+};
 use crate::model::{JointVector, Model};
 
 /// Controller names of the lab simulator.
@@ -84,7 +87,14 @@ pub struct Reference {
 }
 
 /// The commanded torque of `kind` at state (q, qdot) for `reference`.
-pub fn command(kind: ControllerKind, model: &Model, gains: &Gains, q: &JointVector, qd: &JointVector, r: &Reference) -> JointVector {
+pub fn command(
+    kind: ControllerKind,
+    model: &Model,
+    gains: &Gains,
+    q: &JointVector,
+    qd: &JointVector,
+    r: &Reference,
+) -> JointVector {
     let e = r.q - q;
     let edot = r.qd - qd;
     let chain = PlanarChain::new(model, q);
@@ -97,7 +107,10 @@ pub fn command(kind: ControllerKind, model: &Model, gains: &Gains, q: &JointVect
         ControllerKind::Njtrack => gains.kp.component_mul(&e) + gains.kv.component_mul(&edot) + g(),
         ControllerKind::Jtrack => {
             let d = dynamics(model, q, qd);
-            d.mass * (r.qdd + gains.kv.component_mul(&edot) + gains.kp.component_mul(&e)) + d.coriolis + d.gravity + d.friction
+            d.mass * (r.qdd + gains.kv.component_mul(&edot) + gains.kp.component_mul(&e))
+                + d.coriolis
+                + d.gravity
+                + d.friction
         }
         ControllerKind::Nxtrack => {
             let (j, x, xd) = display_state(&chain, qd);
@@ -108,10 +121,13 @@ pub fn command(kind: ControllerKind, model: &Model, gains: &Gains, q: &JointVect
             let d = dynamics(model, q, qd);
             let (j, x, xd) = display_state(&chain, qd);
             let jdot_qd = display_from_base(&jacobian_dot_qd_of(model, &chain, qd));
-            let f_star = r.xdd - gains.kp.component_mul(&(x - r.x)) - gains.kv.component_mul(&(xd - r.xd));
+            let f_star =
+                r.xdd - gains.kp.component_mul(&(x - r.x)) - gains.kv.component_mul(&(xd - r.xd));
             // M qdd = J^T Lambda (f* - Jdot qd) gives Jqdd = f* - Jdot qd exactly.
             let m_inv = d.mass.try_inverse().unwrap_or_else(Matrix3::zeros);
-            let lambda = (j * m_inv * j.transpose()).try_inverse().unwrap_or_else(Matrix3::zeros);
+            let lambda = (j * m_inv * j.transpose())
+                .try_inverse()
+                .unwrap_or_else(Matrix3::zeros);
             j.transpose() * (lambda * (f_star - jdot_qd)) + d.coriolis + d.gravity + d.friction
         }
     }

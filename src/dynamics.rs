@@ -29,8 +29,12 @@ pub struct Dynamics {
 }
 
 /// Centre-of-mass positions (base frame, m) and their Jacobians.
-fn com_jacobians(model: &Model, c: &PlanarChain) -> ([Vector2<f64>; N_JOINTS], [Matrix2x3<f64>; N_JOINTS]) {
-    let pc: [Vector2<f64>; N_JOINTS] = std::array::from_fn(|i| c.origin[i] + c.x_axis[i] * model.links[i].com);
+fn com_jacobians(
+    model: &Model,
+    c: &PlanarChain,
+) -> ([Vector2<f64>; N_JOINTS], [Matrix2x3<f64>; N_JOINTS]) {
+    let pc: [Vector2<f64>; N_JOINTS] =
+        std::array::from_fn(|i| c.origin[i] + c.x_axis[i] * model.links[i].com);
     let jv = std::array::from_fn(|i| c.point_jacobian(i, &pc[i]));
     (pc, jv)
 }
@@ -60,7 +64,12 @@ pub fn dynamics(model: &Model, q_rad: &JointVector, qd_radps: &JointVector) -> D
         mass[(i, i)] += model.links[i].rotor_inertia;
     }
     let friction = JointVector::from_fn(|i, _| model.links[i].viscous_friction * qd_radps[i]);
-    Dynamics { mass, coriolis, gravity, friction }
+    Dynamics {
+        mass,
+        coriolis,
+        gravity,
+        friction,
+    }
 }
 
 /// Gravity torques G(q) alone, N m.
@@ -72,13 +81,20 @@ pub fn gravity(model: &Model, q_rad: &JointVector) -> JointVector {
 pub fn gravity_of(model: &Model, c: &PlanarChain) -> JointVector {
     let (_, jv) = com_jacobians(model, c);
     let g = model.gravity();
-    (0..N_JOINTS).fold(JointVector::zeros(), |acc, i| acc - jv[i].transpose() * (g * model.links[i].mass))
+    (0..N_JOINTS).fold(JointVector::zeros(), |acc, i| {
+        acc - jv[i].transpose() * (g * model.links[i].mass)
+    })
 }
 
 /// Forward dynamics qddot = M^-1 (tau - C qdot - G - B qdot), rad/s^2.
 /// M is symmetric positive definite for any physical model; a model with
 /// zero inertia somewhere falls back to LU and then to zeros.
-pub fn forward_dynamics(model: &Model, q_rad: &JointVector, qd_radps: &JointVector, tau_nm: &JointVector) -> JointVector {
+pub fn forward_dynamics(
+    model: &Model,
+    q_rad: &JointVector,
+    qd_radps: &JointVector,
+    tau_nm: &JointVector,
+) -> JointVector {
     let d = dynamics(model, q_rad, qd_radps);
     let rhs = tau_nm - d.coriolis - d.gravity - d.friction;
     match d.mass.cholesky() {
@@ -96,5 +112,7 @@ pub fn kinetic_energy(model: &Model, q_rad: &JointVector, qd_radps: &JointVector
 pub fn potential_energy(model: &Model, q_rad: &JointVector) -> f64 {
     let (pc, _) = com_jacobians(model, &PlanarChain::new(model, q_rad));
     let g = model.gravity();
-    (0..N_JOINTS).map(|i| -model.links[i].mass * g.dot(&pc[i])).sum()
+    (0..N_JOINTS)
+        .map(|i| -model.links[i].mass * g.dot(&pc[i]))
+        .sum()
 }

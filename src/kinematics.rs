@@ -42,7 +42,10 @@ fn dh_transform(row: &DhRow, theta: f64) -> Isometry3<f64> {
     let rx = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), row.alpha);
     let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta);
     Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.0), rx)
-        * Isometry3::from_parts(Translation3::new(row.a, 0.0, 0.0), UnitQuaternion::identity())
+        * Isometry3::from_parts(
+            Translation3::new(row.a, 0.0, 0.0),
+            UnitQuaternion::identity(),
+        )
         * Isometry3::from_parts(Translation3::new(0.0, 0.0, row.d), rz)
 }
 
@@ -116,7 +119,12 @@ impl PlanarChain {
         phi[N_JOINTS] = ph_e;
         x_axis[N_JOINTS] = Vector2::new(ph_e.cos(), ph_e.sin());
         origin[N_JOINTS] = p + u * model.tool.a;
-        PlanarChain { phi, x_axis, origin, sign }
+        PlanarChain {
+            phi,
+            x_axis,
+            origin,
+            sign,
+        }
     }
 
     /// Translational Jacobian (2x3) of point `p` attached to link `link`
@@ -145,11 +153,19 @@ impl PlanarChain {
     /// Velocity-product accelerations (Jdot qdot: the acceleration at zero
     /// joint acceleration) of the frame origins 1..3 and E, recursively:
     /// a_{i+1} = a_i - a_i_len phidot_i^2 x_i.
-    pub fn origin_velocity_products(&self, model: &Model, qd: &JointVector) -> [Vector2<f64>; N_JOINTS + 1] {
+    pub fn origin_velocity_products(
+        &self,
+        model: &Model,
+        qd: &JointVector,
+    ) -> [Vector2<f64>; N_JOINTS + 1] {
         let w = self.rates(qd);
         let mut out = [Vector2::zeros(); N_JOINTS + 1];
         for i in 1..=N_JOINTS {
-            let len = if i < N_JOINTS { model.dh[i].a } else { model.tool.a };
+            let len = if i < N_JOINTS {
+                model.dh[i].a
+            } else {
+                model.tool.a
+            };
             out[i] = out[i - 1] - self.x_axis[i - 1] * (len * w[i - 1] * w[i - 1]);
         }
         out
@@ -222,7 +238,9 @@ pub enum Elbow {
 /// they are not checked against the range: see [`within_range`].
 pub fn inverse(model: &Model, target: &OpVector, elbow: Elbow) -> Result<JointVector> {
     if !target.iter().all(|v| v.is_finite()) {
-        return Err(Error::NonFinite(format!("inverse-kinematics target {target:?}")));
+        return Err(Error::NonFinite(format!(
+            "inverse-kinematics target {target:?}"
+        )));
     }
     let (s, s_tool) = axis_signs(model);
     let u = |phi: f64| Vector2::new(phi.cos(), phi.sin());
@@ -235,7 +253,11 @@ pub fn inverse(model: &Model, target: &OpVector, elbow: Elbow) -> Result<JointVe
     let r = d.norm();
     let (r_min, r_max) = ((l1 - l2).abs(), l1 + l2);
     if r > r_max || r < r_min {
-        let (short, by) = if r > r_max { ("beyond", r - r_max) } else { ("inside", r_min - r) };
+        let (short, by) = if r > r_max {
+            ("beyond", r - r_max)
+        } else {
+            ("inside", r_min - r)
+        };
         let disp = display_from_base(target);
         return Err(Error::Unreachable(format!(
             "target (x, y, alpha) = ({:.4} m, {:.4} m, {:.4} rad) in the display frame is unreachable: its wrist point is {:.4} m from the shoulder, {short} the reachable annulus [{r_min:.4}, {r_max:.4}] m by {by:.4} m",
@@ -252,7 +274,7 @@ pub fn inverse(model: &Model, target: &OpVector, elbow: Elbow) -> Result<JointVe
     };
     let phi1 = d.y.atan2(d.x) - (l2 * gamma.sin()).atan2(l1 + l2 * gamma.cos());
     let phi2 = phi1 + gamma;
-    let thetas = [s[0] * phi1, s[1] * (phi2 - phi1) , s[2] * (phi3 - phi2)];
+    let thetas = [s[0] * phi1, s[1] * (phi2 - phi1), s[2] * (phi3 - phi2)];
     let mut q = JointVector::zeros();
     for i in 0..N_JOINTS {
         q[i] = wrap_into_range(thetas[i] - model.dh[i].theta_offset, model.links[i].range);
@@ -262,7 +284,10 @@ pub fn inverse(model: &Model, target: &OpVector, elbow: Elbow) -> Result<JointVe
 
 /// Both elbow branches that exist for `target` (base frame), up first.
 pub fn inverse_all(model: &Model, target: &OpVector) -> Result<Vec<(Elbow, JointVector)>> {
-    Ok(vec![(Elbow::Up, inverse(model, target, Elbow::Up)?), (Elbow::Down, inverse(model, target, Elbow::Down)?)])
+    Ok(vec![
+        (Elbow::Up, inverse(model, target, Elbow::Up)?),
+        (Elbow::Down, inverse(model, target, Elbow::Down)?),
+    ])
 }
 
 fn wrap_into_range(q: f64, range: [f64; 2]) -> f64 {
@@ -280,7 +305,9 @@ fn wrap_into_range(q: f64, range: [f64; 2]) -> f64 {
 
 /// The first joint outside its range at `q_rad`, as (joint index, value).
 pub fn within_range(model: &Model, q_rad: &JointVector) -> Option<(usize, f64)> {
-    (0..N_JOINTS).find(|&i| q_rad[i] < model.links[i].range[0] || q_rad[i] > model.links[i].range[1]).map(|i| (i, q_rad[i]))
+    (0..N_JOINTS)
+        .find(|&i| q_rad[i] < model.links[i].range[0] || q_rad[i] > model.links[i].range[1])
+        .map(|i| (i, q_rad[i]))
 }
 
 /// How close a configuration is to a singularity, from the SVD of J.
@@ -316,9 +343,20 @@ pub fn singularity_of(j: &Matrix3<f64>) -> Singularity {
     let sigma_min = sv.min();
     let tol = RANK_TOLERANCE * sigma_max.max(f64::MIN_POSITIVE);
     let rank = sv.iter().filter(|&&s| s > tol).count();
-    let condition = if rank < N_JOINTS { f64::INFINITY } else { sigma_max / sigma_min };
+    let condition = if rank < N_JOINTS {
+        f64::INFINITY
+    } else {
+        sigma_max / sigma_min
+    };
     let det = j.determinant();
-    Singularity { det, rank, manipulability: det.abs(), condition, sigma_min, sigma_max }
+    Singularity {
+        det,
+        rank,
+        manipulability: det.abs(),
+        condition,
+        sigma_min,
+        sigma_max,
+    }
 }
 
 /// The operational velocity (base frame) that each joint produces alone at

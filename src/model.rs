@@ -23,7 +23,10 @@ pub type JointVector = Vector3<f64>;
 
 /// The built-in models, by name, with their TOML text (from `data/models/`).
 pub const BUILTIN_MODELS: &[(&str, &str)] = &[
-    ("puma560_planar", include_str!("../data/models/puma560_planar.toml")),
+    (
+        "puma560_planar",
+        include_str!("../data/models/puma560_planar.toml"),
+    ),
     (
         "puma560_planar_no_gripper",
         include_str!("../data/models/puma560_planar_no_gripper.toml"),
@@ -108,16 +111,29 @@ impl Model {
 
     /// Loads and validates a model file.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|error| Error::Io { path: path.to_path_buf(), error })?;
+        let text = std::fs::read_to_string(path).map_err(|error| Error::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
     /// A built-in model by name (see [`BUILTIN_MODELS`]).
     pub fn builtin(name: &str) -> Result<Self> {
-        let (_, text) = BUILTIN_MODELS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
-            let names: Vec<_> = BUILTIN_MODELS.iter().map(|(n, _)| *n).collect();
-            Error::invalid(name, "model", format!("no built-in model `{name}` (built-in: {})", names.join(", ")))
-        })?;
+        let (_, text) = BUILTIN_MODELS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = BUILTIN_MODELS.iter().map(|(n, _)| *n).collect();
+                Error::invalid(
+                    name,
+                    "model",
+                    format!(
+                        "no built-in model `{name}` (built-in: {})",
+                        names.join(", ")
+                    ),
+                )
+            })?;
         Self::from_toml_str(text, &format!("built-in model {name}"))
     }
 
@@ -135,29 +151,55 @@ impl Model {
             if v.is_finite() {
                 Ok(())
             } else {
-                Err(Error::invalid(file, key, format!("must be a finite number, got {v}")))
+                Err(Error::invalid(
+                    file,
+                    key,
+                    format!("must be a finite number, got {v}"),
+                ))
             }
         };
         finite("gravity_mps2".into(), self.gravity_mps2)?;
         if self.gravity_mps2 < 0.0 {
-            return bad("gravity_mps2".into(), format!("must be >= 0, got {}", self.gravity_mps2));
+            return bad(
+                "gravity_mps2".into(),
+                format!("must be >= 0, got {}", self.gravity_mps2),
+            );
         }
         let gd = Vector2::from(self.gravity_direction);
         if !((gd.norm() - 1.0).abs() < 1e-9) {
-            return bad("gravity_direction".into(), format!("must be a unit vector, has norm {}", gd.norm()));
+            return bad(
+                "gravity_direction".into(),
+                format!("must be a unit vector, has norm {}", gd.norm()),
+            );
         }
-        let rows = self.dh.iter().enumerate().map(|(i, r)| (format!("dh[{i}]"), r));
+        let rows = self
+            .dh
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (format!("dh[{i}]"), r));
         for (key, row) in rows.chain(std::iter::once(("tool".to_string(), &self.tool))) {
-            for (k, v) in [("alpha", row.alpha), ("a", row.a), ("d", row.d), ("theta_offset", row.theta_offset)] {
+            for (k, v) in [
+                ("alpha", row.alpha),
+                ("a", row.a),
+                ("d", row.d),
+                ("theta_offset", row.theta_offset),
+            ] {
                 finite(format!("{key}.{k}"), v)?;
             }
             let s = row.alpha.cos();
             if (s.abs() - 1.0).abs() > 1e-9 {
-                return bad(format!("{key}.alpha"), format!("must be 0 or +-pi for a planar chain, got {}", row.alpha));
+                return bad(
+                    format!("{key}.alpha"),
+                    format!("must be 0 or +-pi for a planar chain, got {}", row.alpha),
+                );
             }
         }
         // Link lengths are the a of the next row: dh[1].a, dh[2].a, tool.a.
-        for (key, a) in [("dh[1].a", self.dh[1].a), ("dh[2].a", self.dh[2].a), ("tool.a", self.tool.a)] {
+        for (key, a) in [
+            ("dh[1].a", self.dh[1].a),
+            ("dh[2].a", self.dh[2].a),
+            ("tool.a", self.tool.a),
+        ] {
             if a <= 0.0 {
                 return bad(key.into(), format!("link length must be > 0 m, got {a}"));
             }
@@ -181,18 +223,33 @@ impl Model {
             if l.name.trim().is_empty() {
                 return bad(k("name"), "must not be empty".into());
             }
-            for (f, v) in [("mass", l.mass), ("torque_limit", l.torque_limit), ("qd_max_deg", l.qd_max_deg), ("qdd_max_deg", l.qdd_max_deg)] {
+            for (f, v) in [
+                ("mass", l.mass),
+                ("torque_limit", l.torque_limit),
+                ("qd_max_deg", l.qd_max_deg),
+                ("qdd_max_deg", l.qdd_max_deg),
+            ] {
                 if v <= 0.0 {
                     return bad(k(f), format!("must be > 0, got {v}"));
                 }
             }
-            for (f, v) in [("inertia", l.inertia), ("rotor_inertia", l.rotor_inertia), ("viscous_friction", l.viscous_friction)] {
+            for (f, v) in [
+                ("inertia", l.inertia),
+                ("rotor_inertia", l.rotor_inertia),
+                ("viscous_friction", l.viscous_friction),
+            ] {
                 if v < 0.0 {
                     return bad(k(f), format!("must be >= 0, got {v}"));
                 }
             }
             if l.range[0] >= l.range[1] {
-                return bad(k("range"), format!("inverted or empty range [{}, {}]: min must be < max", l.range[0], l.range[1]));
+                return bad(
+                    k("range"),
+                    format!(
+                        "inverted or empty range [{}, {}]: min must be < max",
+                        l.range[0], l.range[1]
+                    ),
+                );
             }
         }
         Ok(())
@@ -235,7 +292,11 @@ impl Model {
 
     /// Joint names, in order.
     pub fn joint_names(&self) -> [String; N_JOINTS] {
-        [self.links[0].name.clone(), self.links[1].name.clone(), self.links[2].name.clone()]
+        [
+            self.links[0].name.clone(),
+            self.links[1].name.clone(),
+            self.links[2].name.clone(),
+        ]
     }
 
     /// The model as TOML text (for recording it in a log).
@@ -278,7 +339,10 @@ mod tests {
     #[test]
     fn missing_key_is_named() {
         let e = with(|t| {
-            t["links"].as_array_mut().unwrap()[1].as_table_mut().unwrap().remove("mass");
+            t["links"].as_array_mut().unwrap()[1]
+                .as_table_mut()
+                .unwrap()
+                .remove("mass");
         })
         .unwrap_err()
         .to_string();
@@ -288,24 +352,36 @@ mod tests {
     #[test]
     fn bad_values_name_their_key() {
         let e = with(|t| {
-            t["links"].as_array_mut().unwrap()[2].as_table_mut().unwrap().insert("mass".into(), (-1.0).into());
+            t["links"].as_array_mut().unwrap()[2]
+                .as_table_mut()
+                .unwrap()
+                .insert("mass".into(), (-1.0).into());
         })
         .unwrap_err()
         .to_string();
         assert!(e.contains("links[2].mass"), "{e}");
         let e = with(|t| {
-            t["dh"].as_array_mut().unwrap()[1].as_table_mut().unwrap().insert("a".into(), 0.0.into());
+            t["dh"].as_array_mut().unwrap()[1]
+                .as_table_mut()
+                .unwrap()
+                .insert("a".into(), 0.0.into());
         })
         .unwrap_err()
         .to_string();
         assert!(e.contains("dh[1].a"), "{e}");
         let e = with(|t| {
             let r = toml::Value::Array(vec![1.0.into(), (-1.0).into()]);
-            t["links"].as_array_mut().unwrap()[0].as_table_mut().unwrap().insert("range".into(), r);
+            t["links"].as_array_mut().unwrap()[0]
+                .as_table_mut()
+                .unwrap()
+                .insert("range".into(), r);
         })
         .unwrap_err()
         .to_string();
-        assert!(e.contains("links[0].range") && e.contains("inverted"), "{e}");
+        assert!(
+            e.contains("links[0].range") && e.contains("inverted"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -36,7 +36,9 @@ use nalgebra::{Isometry3, UnitQuaternion};
 use crate::error::{Error, Result};
 use crate::kinematics::link_transforms;
 use crate::ros2::builtin_interfaces::{Duration, Time};
-use crate::ros2::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Twist, TwistStamped, Vector3};
+use crate::ros2::geometry_msgs::{
+    Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Twist, TwistStamped, Vector3,
+};
 use crate::ros2::rosgraph_msgs::Clock;
 use crate::ros2::sensor_msgs::JointState;
 use crate::ros2::std_msgs::Header;
@@ -103,7 +105,13 @@ pub struct RecordOptions {
 
 impl Default for RecordOptions {
     fn default() -> Self {
-        RecordOptions { start_time_ns: 0, tf_rate_hz: 50.0, clock_rate_hz: 100.0, chunk_size: 1 << 20, zstd_level: 1 }
+        RecordOptions {
+            start_time_ns: 0,
+            tf_rate_hz: 50.0,
+            clock_rate_hz: 100.0,
+            chunk_size: 1 << 20,
+            zstd_level: 1,
+        }
     }
 }
 
@@ -117,7 +125,11 @@ impl RecordOptions {
 
 /// The QoS profile rosbag2 records, in the integer form Humble parses.
 fn qos_yaml(transient_local: bool) -> String {
-    let (history, depth, durability) = if transient_local { (1, 1, 1) } else { (3, 0, 2) };
+    let (history, depth, durability) = if transient_local {
+        (1, 1, 1)
+    } else {
+        (3, 0, 2)
+    };
     let inf = "\n    sec: 9223372036\n    nsec: 854775807";
     format!(
         "- history: {history}\n  depth: {depth}\n  reliability: 1\n  durability: {durability}\n  deadline:{inf}\n  lifespan:{inf}\n  liveliness: 1\n  liveliness_lease_duration:{inf}\n  avoid_ros_namespace_conventions: false"
@@ -195,7 +207,15 @@ pub fn run_parameters(s: &Scenario, opts: &RecordOptions) -> BTreeMap<String, St
     put("scenario_source", s.source.clone());
     put("overrides", json(&s.overrides));
     put("controller", s.controller.name().into());
-    put("gain_space", if s.controller.is_operational() { "operational (x, y, alpha; display frame)" } else { "joint" }.into());
+    put(
+        "gain_space",
+        if s.controller.is_operational() {
+            "operational (x, y, alpha; display frame)"
+        } else {
+            "joint"
+        }
+        .into(),
+    );
     put("gains.kp", v3(&s.gains.kp));
     put("gains.kv", v3(&s.gains.kv));
     put("model", m.name.clone());
@@ -228,7 +248,14 @@ pub fn run_parameters(s: &Scenario, opts: &RecordOptions) -> BTreeMap<String, St
             put("tf.binding", mt.binding.to_string());
             put("tf.joints", json(&mt.joints));
         }
-        Some(TimingInfo::Blend { beta_total, beta_dd_max, tf_min, tf, tb, cruise_rate }) => {
+        Some(TimingInfo::Blend {
+            beta_total,
+            beta_dd_max,
+            tf_min,
+            tf,
+            tb,
+            cruise_rate,
+        }) => {
             put("tf.method", "parabolic blend".into());
             put("tf.tf_s", tf.to_string());
             put("tf.tf_min_s", tf_min.to_string());
@@ -247,23 +274,59 @@ pub fn run_parameters(s: &Scenario, opts: &RecordOptions) -> BTreeMap<String, St
     put(
         "topics",
         json(&BTreeMap::from([
-            ("actual", t(topics::JOINT_STATES, "sensor_msgs/msg/JointState")),
-            ("actual_full", t(topics::JOINT_ACTUAL, "trajectory_msgs/msg/JointTrajectory")),
-            ("reference", t(topics::JOINT_REFERENCE, "trajectory_msgs/msg/JointTrajectory")),
+            (
+                "actual",
+                t(topics::JOINT_STATES, "sensor_msgs/msg/JointState"),
+            ),
+            (
+                "actual_full",
+                t(topics::JOINT_ACTUAL, "trajectory_msgs/msg/JointTrajectory"),
+            ),
+            (
+                "reference",
+                t(
+                    topics::JOINT_REFERENCE,
+                    "trajectory_msgs/msg/JointTrajectory",
+                ),
+            ),
             ("pose", t(topics::EE_POSE, "geometry_msgs/msg/PoseStamped")),
-            ("pose_desired", t(topics::EE_POSE_DESIRED, "geometry_msgs/msg/PoseStamped")),
-            ("twist", t(topics::EE_TWIST, "geometry_msgs/msg/TwistStamped")),
-            ("twist_desired", t(topics::EE_TWIST_DESIRED, "geometry_msgs/msg/TwistStamped")),
+            (
+                "pose_desired",
+                t(topics::EE_POSE_DESIRED, "geometry_msgs/msg/PoseStamped"),
+            ),
+            (
+                "twist",
+                t(topics::EE_TWIST, "geometry_msgs/msg/TwistStamped"),
+            ),
+            (
+                "twist_desired",
+                t(topics::EE_TWIST_DESIRED, "geometry_msgs/msg/TwistStamped"),
+            ),
         ])),
     );
-    put("frames", "operational values in the display frame `world` (y up); joint values in rad".into());
+    put(
+        "frames",
+        "operational values in the display frame `world` (y up); joint values in rad".into(),
+    );
     p
 }
 
 fn transform_of(iso: &Isometry3<f64>) -> Transform {
     let t = iso.translation.vector;
     let q: &UnitQuaternion<f64> = &iso.rotation;
-    Transform { translation: Vector3 { x: t.x, y: t.y, z: t.z }, rotation: Quaternion { x: q.i, y: q.j, z: q.k, w: q.w } }
+    Transform {
+        translation: Vector3 {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        },
+        rotation: Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        },
+    }
 }
 
 impl<W: Write + Seek> Recorder<W> {
@@ -280,34 +343,110 @@ impl<W: Write + Seek> Recorder<W> {
             .create(w)
             .map_err(rec_err)?;
         let mut add = |topic: &str, ty: &str, schema: &str, tl: bool| -> Result<u16> {
-            let sid = writer.add_schema(ty, SCHEMA_ENCODING, schema.as_bytes()).map_err(rec_err)?;
+            let sid = writer
+                .add_schema(ty, SCHEMA_ENCODING, schema.as_bytes())
+                .map_err(rec_err)?;
             let md = BTreeMap::from([("offered_qos_profiles".to_string(), qos_yaml(tl))]);
-            writer.add_channel(sid, topic, MESSAGE_ENCODING, &md).map_err(rec_err)
+            writer
+                .add_channel(sid, topic, MESSAGE_ENCODING, &md)
+                .map_err(rec_err)
         };
         let ch = Channels {
-            joint_states: add(topics::JOINT_STATES, JointState::TYPE_NAME, JointState::schema_text(), false)?,
-            joint_reference: add(topics::JOINT_REFERENCE, JointTrajectory::TYPE_NAME, JointTrajectory::schema_text(), false)?,
-            joint_actual: add(topics::JOINT_ACTUAL, JointTrajectory::TYPE_NAME, JointTrajectory::schema_text(), false)?,
-            ee_pose: add(topics::EE_POSE, PoseStamped::TYPE_NAME, PoseStamped::schema_text(), false)?,
-            ee_pose_desired: add(topics::EE_POSE_DESIRED, PoseStamped::TYPE_NAME, PoseStamped::schema_text(), false)?,
-            ee_twist: add(topics::EE_TWIST, TwistStamped::TYPE_NAME, TwistStamped::schema_text(), false)?,
-            ee_twist_desired: add(topics::EE_TWIST_DESIRED, TwistStamped::TYPE_NAME, TwistStamped::schema_text(), false)?,
-            tf: add(topics::TF, TFMessage::TYPE_NAME, TFMessage::schema_text(), false)?,
-            tf_static: add(topics::TF_STATIC, TFMessage::TYPE_NAME, TFMessage::schema_text(), true)?,
+            joint_states: add(
+                topics::JOINT_STATES,
+                JointState::TYPE_NAME,
+                JointState::schema_text(),
+                false,
+            )?,
+            joint_reference: add(
+                topics::JOINT_REFERENCE,
+                JointTrajectory::TYPE_NAME,
+                JointTrajectory::schema_text(),
+                false,
+            )?,
+            joint_actual: add(
+                topics::JOINT_ACTUAL,
+                JointTrajectory::TYPE_NAME,
+                JointTrajectory::schema_text(),
+                false,
+            )?,
+            ee_pose: add(
+                topics::EE_POSE,
+                PoseStamped::TYPE_NAME,
+                PoseStamped::schema_text(),
+                false,
+            )?,
+            ee_pose_desired: add(
+                topics::EE_POSE_DESIRED,
+                PoseStamped::TYPE_NAME,
+                PoseStamped::schema_text(),
+                false,
+            )?,
+            ee_twist: add(
+                topics::EE_TWIST,
+                TwistStamped::TYPE_NAME,
+                TwistStamped::schema_text(),
+                false,
+            )?,
+            ee_twist_desired: add(
+                topics::EE_TWIST_DESIRED,
+                TwistStamped::TYPE_NAME,
+                TwistStamped::schema_text(),
+                false,
+            )?,
+            tf: add(
+                topics::TF,
+                TFMessage::TYPE_NAME,
+                TFMessage::schema_text(),
+                false,
+            )?,
+            tf_static: add(
+                topics::TF_STATIC,
+                TFMessage::TYPE_NAME,
+                TFMessage::schema_text(),
+                true,
+            )?,
             clock: add(topics::CLOCK, Clock::TYPE_NAME, Clock::schema_text(), false)?,
         };
         let t0 = opts.start_time_ns;
         writer
-            .write_metadata(&mcap::records::Metadata { name: "rosbag2".into(), metadata: BTreeMap::from([("ROS_DISTRO".to_string(), "jazzy".to_string())]) })
+            .write_metadata(&mcap::records::Metadata {
+                name: "rosbag2".into(),
+                metadata: BTreeMap::from([("ROS_DISTRO".to_string(), "jazzy".to_string())]),
+            })
             .map_err(rec_err)?;
-        writer.write_metadata(&mcap::records::Metadata { name: METADATA_NAME.into(), metadata: run_parameters(scenario, &opts) }).map_err(rec_err)?;
-        for (name, text) in [("scenario.toml", &scenario.scenario_toml), ("model.toml", &scenario.model_toml)] {
-            let a = Attachment { log_time: t0, create_time: t0, name: name.into(), media_type: "application/toml".into(), data: std::borrow::Cow::Borrowed(text.as_bytes()) };
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: METADATA_NAME.into(),
+                metadata: run_parameters(scenario, &opts),
+            })
+            .map_err(rec_err)?;
+        for (name, text) in [
+            ("scenario.toml", &scenario.scenario_toml),
+            ("model.toml", &scenario.model_toml),
+        ] {
+            let a = Attachment {
+                log_time: t0,
+                create_time: t0,
+                name: name.into(),
+                media_type: "application/toml".into(),
+                data: std::borrow::Cow::Borrowed(text.as_bytes()),
+            };
             writer.attach(&a).map_err(rec_err)?;
         }
         let names: Vec<String> = scenario.model.joint_names().to_vec();
-        let point = JointTrajectoryPoint { positions: vec![0.0; 3], velocities: vec![0.0; 3], accelerations: vec![0.0; 3], effort: vec![0.0; 3], time_from_start: Duration::default() };
-        let traj = JointTrajectory { header: Header::new(t0, ""), joint_names: names.clone(), points: vec![point] };
+        let point = JointTrajectoryPoint {
+            positions: vec![0.0; 3],
+            velocities: vec![0.0; 3],
+            accelerations: vec![0.0; 3],
+            effort: vec![0.0; 3],
+            time_from_start: Duration::default(),
+        };
+        let traj = JointTrajectory {
+            header: Header::new(t0, ""),
+            joint_names: names.clone(),
+            points: vec![point],
+        };
         let rate = scenario.options.servo_rate_hz;
         let every = |hz: f64| ((rate / hz).round() as u64).max(1);
         let mut rec = Recorder {
@@ -322,13 +461,28 @@ impl<W: Write + Seek> Recorder<W> {
             tick: 0,
             messages: 0,
             model: scenario.model.clone(),
-            js: JointState { header: Header::new(t0, ""), name: names, position: vec![0.0; 3], velocity: vec![0.0; 3], effort: vec![0.0; 3] },
+            js: JointState {
+                header: Header::new(t0, ""),
+                name: names,
+                position: vec![0.0; 3],
+                velocity: vec![0.0; 3],
+                effort: vec![0.0; 3],
+            },
             reference: traj.clone(),
             actual: traj,
         };
         // world (display, y up) -> base_link (Table 1, y down): a half turn about x.
-        let base = Isometry3::from_parts(nalgebra::Translation3::identity(), UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI));
-        let stat = TFMessage { transforms: vec![TransformStamped { header: Header::new(t0, frames::WORLD), child_frame_id: frames::BASE.into(), transform: transform_of(&base) }] };
+        let base = Isometry3::from_parts(
+            nalgebra::Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI),
+        );
+        let stat = TFMessage {
+            transforms: vec![TransformStamped {
+                header: Header::new(t0, frames::WORLD),
+                child_frame_id: frames::BASE.into(),
+                transform: transform_of(&base),
+            }],
+        };
         let ch_static = rec.ch.tf_static;
         rec.put(ch_static, t0, &stat)?;
         Ok(rec)
@@ -337,9 +491,16 @@ impl<W: Write + Seek> Recorder<W> {
     fn put<M: RosMessage>(&mut self, channel: u16, stamp_ns: u64, msg: &M) -> Result<()> {
         let seq = self.seq.entry(channel).or_insert(0);
         *seq += 1;
-        let header = MessageHeader { channel_id: channel, sequence: *seq, log_time: stamp_ns, publish_time: stamp_ns };
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: *seq,
+            log_time: stamp_ns,
+            publish_time: stamp_ns,
+        };
         let data = self.cdr.encode(msg).map_err(rec_err)?;
-        self.writer.write_to_known_channel(&header, data).map_err(rec_err)?;
+        self.writer
+            .write_to_known_channel(&header, data)
+            .map_err(rec_err)?;
         self.messages += 1;
         Ok(())
     }
@@ -360,34 +521,99 @@ impl<W: Write + Seek> Recorder<W> {
         let r = self.put(self.ch.joint_states, ns, &js);
         self.js = js;
         r?;
-        for (which, q, qd, qdd, tau) in [(0, &s.reference.q, &s.reference.qd, &s.reference.qdd, &s.tau_cmd), (1, &s.q, &s.qd, &s.qdd, &s.tau)] {
-            let mut m = std::mem::take(if which == 0 { &mut self.reference } else { &mut self.actual });
+        for (which, q, qd, qdd, tau) in [
+            (
+                0,
+                &s.reference.q,
+                &s.reference.qd,
+                &s.reference.qdd,
+                &s.tau_cmd,
+            ),
+            (1, &s.q, &s.qd, &s.qdd, &s.tau),
+        ] {
+            let mut m = std::mem::take(if which == 0 {
+                &mut self.reference
+            } else {
+                &mut self.actual
+            });
             m.header.stamp = stamp;
             let p = &mut m.points[0];
             set(&mut p.positions, q);
             set(&mut p.velocities, qd);
             set(&mut p.accelerations, qdd);
             set(&mut p.effort, tau);
-            let ch = if which == 0 { self.ch.joint_reference } else { self.ch.joint_actual };
+            let ch = if which == 0 {
+                self.ch.joint_reference
+            } else {
+                self.ch.joint_actual
+            };
             let r = self.put(ch, ns, &m);
-            *(if which == 0 { &mut self.reference } else { &mut self.actual }) = m;
+            *(if which == 0 {
+                &mut self.reference
+            } else {
+                &mut self.actual
+            }) = m;
             r?;
         }
-        let header = Header { stamp, frame_id: frames::WORLD.into() };
-        for (ch, x) in [(self.ch.ee_pose, &s.x), (self.ch.ee_pose_desired, &s.reference.x)] {
-            let pose = PoseStamped { header: header.clone(), pose: Pose { position: Point { x: x[0], y: x[1], z: 0.0 }, orientation: Quaternion::from_yaw(x[2]) } };
+        let header = Header {
+            stamp,
+            frame_id: frames::WORLD.into(),
+        };
+        for (ch, x) in [
+            (self.ch.ee_pose, &s.x),
+            (self.ch.ee_pose_desired, &s.reference.x),
+        ] {
+            let pose = PoseStamped {
+                header: header.clone(),
+                pose: Pose {
+                    position: Point {
+                        x: x[0],
+                        y: x[1],
+                        z: 0.0,
+                    },
+                    orientation: Quaternion::from_yaw(x[2]),
+                },
+            };
             self.put(ch, ns, &pose)?;
         }
-        for (ch, v) in [(self.ch.ee_twist, &s.xd), (self.ch.ee_twist_desired, &s.reference.xd)] {
-            let tw = TwistStamped { header: header.clone(), twist: Twist { linear: Vector3 { x: v[0], y: v[1], z: 0.0 }, angular: Vector3 { x: 0.0, y: 0.0, z: v[2] } } };
+        for (ch, v) in [
+            (self.ch.ee_twist, &s.xd),
+            (self.ch.ee_twist_desired, &s.reference.xd),
+        ] {
+            let tw = TwistStamped {
+                header: header.clone(),
+                twist: Twist {
+                    linear: Vector3 {
+                        x: v[0],
+                        y: v[1],
+                        z: 0.0,
+                    },
+                    angular: Vector3 {
+                        x: 0.0,
+                        y: 0.0,
+                        z: v[2],
+                    },
+                },
+            };
             self.put(ch, ns, &tw)?;
         }
         if self.tick % self.tf_every == 0 {
             let rel = link_transforms(&self.model, &s.q);
             let mut transforms = Vec::with_capacity(rel.len());
             for (i, t) in rel.iter().enumerate() {
-                let parent = if i == 0 { frames::BASE } else { frames::LINKS[i - 1] };
-                transforms.push(TransformStamped { header: Header { stamp, frame_id: parent.into() }, child_frame_id: frames::LINKS[i].into(), transform: transform_of(t) });
+                let parent = if i == 0 {
+                    frames::BASE
+                } else {
+                    frames::LINKS[i - 1]
+                };
+                transforms.push(TransformStamped {
+                    header: Header {
+                        stamp,
+                        frame_id: parent.into(),
+                    },
+                    child_frame_id: frames::LINKS[i].into(),
+                    transform: transform_of(t),
+                });
             }
             self.put(self.ch.tf, ns, &TFMessage { transforms })?;
         }
@@ -431,19 +657,38 @@ pub fn record_to_path(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RecordSummary> {
     if path.is_dir() {
-        return Err(Error::Record(format!("{}: is a directory; give a file name ending in .mcap", path.display())));
+        return Err(Error::Record(format!(
+            "{}: is a directory; give a file name ending in .mcap",
+            path.display()
+        )));
     }
     if path.exists() && !force {
-        return Err(Error::Record(format!("{}: exists; pass --force to overwrite it", path.display())));
+        return Err(Error::Record(format!(
+            "{}: exists; pass --force to overwrite it",
+            path.display()
+        )));
     }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let io = |source: std::io::Error| Error::Io { path: path.to_path_buf(), error: source };
-    std::fs::create_dir_all(&dir).map_err(|source| Error::Io { path: dir.clone(), error: source })?;
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run.mcap".into());
-    let tmp = tempfile::Builder::new().prefix(&format!("{file_name}.")).suffix(".partial").tempfile_in(&dir).map_err(io)?;
+    let io = |source: std::io::Error| Error::Io {
+        path: path.to_path_buf(),
+        error: source,
+    };
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
+        path: dir.clone(),
+        error: source,
+    })?;
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run.mcap".into());
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!("{file_name}."))
+        .suffix(".partial")
+        .tempfile_in(&dir)
+        .map_err(io)?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;

@@ -14,16 +14,34 @@ use crate::error::{Error, Result};
 use crate::kinematics::{self, base_from_display, Elbow};
 use crate::model::{JointVector, Model, BUILTIN_MODELS};
 use crate::sim::{SimOptions, Simulator, Trajectory};
-use crate::trajectory::{blend_min_time, blend_time, cubic_min_time, CirclePath, Direction, MinTime, TimingLaw, ViaSpline};
+use crate::trajectory::{
+    blend_min_time, blend_time, cubic_min_time, CirclePath, Direction, MinTime, TimingLaw,
+    ViaSpline,
+};
 
 /// The built-in scenarios, by name, with their TOML text (from `data/scenarios/`).
 pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
-    ("b1_via_spline", include_str!("../data/scenarios/b1_via_spline.toml")),
-    ("cubic_test", include_str!("../data/scenarios/cubic_test.toml")),
+    (
+        "b1_via_spline",
+        include_str!("../data/scenarios/b1_via_spline.toml"),
+    ),
+    (
+        "cubic_test",
+        include_str!("../data/scenarios/cubic_test.toml"),
+    ),
     ("proj1", include_str!("../data/scenarios/proj1.toml")),
-    ("proj2_tuned", include_str!("../data/scenarios/proj2_tuned.toml")),
-    ("proj2_low", include_str!("../data/scenarios/proj2_low.toml")),
-    ("proj2_high", include_str!("../data/scenarios/proj2_high.toml")),
+    (
+        "proj2_tuned",
+        include_str!("../data/scenarios/proj2_tuned.toml"),
+    ),
+    (
+        "proj2_low",
+        include_str!("../data/scenarios/proj2_low.toml"),
+    ),
+    (
+        "proj2_high",
+        include_str!("../data/scenarios/proj2_high.toml"),
+    ),
     ("proj3", include_str!("../data/scenarios/proj3.toml")),
 ];
 
@@ -98,7 +116,9 @@ pub struct GainsFile {
     pub kv: Vec<f64>,
 }
 
-fn some_one_or_many<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Option<Vec<f64>>, D::Error> {
+fn some_one_or_many<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Option<Vec<f64>>, D::Error> {
     one_or_many(d).map(Some)
 }
 
@@ -110,10 +130,14 @@ fn one_or_many<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Ve
         One(f64),
         Many(Vec<f64>),
     }
-    Ok(match OneOrMany::deserialize(d).map_err(|_| serde::de::Error::custom("expected a number or a list of numbers"))? {
-        OneOrMany::One(v) => vec![v],
-        OneOrMany::Many(v) => v,
-    })
+    Ok(
+        match OneOrMany::deserialize(d)
+            .map_err(|_| serde::de::Error::custom("expected a number or a list of numbers"))?
+        {
+            OneOrMany::One(v) => vec![v],
+            OneOrMany::Many(v) => v,
+        },
+    )
 }
 
 /// `[limits]`: overrides of the model's velocity and acceleration limits.
@@ -256,15 +280,31 @@ impl Scenario {
     /// (`KEY=VALUE`, KEY dotted, VALUE TOML or a bare string).
     pub fn load(spec: &str, overrides: &[String]) -> Result<Self> {
         let (text, source, dir) = match BUILTIN_SCENARIOS.iter().find(|(n, _)| *n == spec) {
-            Some((name, text)) if !Path::new(spec).exists() => (text.to_string(), format!("built-in scenario {name}"), None),
+            Some((name, text)) if !Path::new(spec).exists() => {
+                (text.to_string(), format!("built-in scenario {name}"), None)
+            }
             _ => {
                 let path = PathBuf::from(spec);
                 if !path.exists() && !spec.contains('/') && !spec.ends_with(".toml") {
                     let names: Vec<_> = BUILTIN_SCENARIOS.iter().map(|(n, _)| *n).collect();
-                    return Err(Error::invalid(spec, "scenario", format!("no such file and no built-in scenario `{spec}` (built-in: {})", names.join(", "))));
+                    return Err(Error::invalid(
+                        spec,
+                        "scenario",
+                        format!(
+                            "no such file and no built-in scenario `{spec}` (built-in: {})",
+                            names.join(", ")
+                        ),
+                    ));
                 }
-                let text = std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.clone(), error: source })?;
-                (text, path.display().to_string(), path.parent().map(Path::to_path_buf))
+                let text = std::fs::read_to_string(&path).map_err(|source| Error::Io {
+                    path: path.clone(),
+                    error: source,
+                })?;
+                (
+                    text,
+                    path.display().to_string(),
+                    path.parent().map(Path::to_path_buf),
+                )
             }
         };
         Self::from_toml_str(&text, &source, dir.as_deref(), overrides)
@@ -272,16 +312,35 @@ impl Scenario {
 
     /// Parses scenario text; `source` names it in errors, `dir` resolves a
     /// relative model path.
-    pub fn from_toml_str(text: &str, source: &str, dir: Option<&Path>, overrides: &[String]) -> Result<Self> {
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| Error::Parse { file: source.into(), message: e.to_string() })?;
-        for o in overrides {
-            apply_override(&mut table, o).map_err(|m| Error::invalid(source, format!("--set {o}"), m))?;
-        }
-        let scenario_toml = if overrides.is_empty() { text.to_string() } else { toml::to_string(&table).unwrap_or_default() };
-        let file: ScenarioFile = table.try_into().map_err(|e: toml::de::Error| Error::Parse {
-            file: if overrides.is_empty() { source.into() } else { format!("{source} (with --set {})", overrides.join(", --set ")) },
+    pub fn from_toml_str(
+        text: &str,
+        source: &str,
+        dir: Option<&Path>,
+        overrides: &[String],
+    ) -> Result<Self> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| Error::Parse {
+            file: source.into(),
             message: e.to_string(),
         })?;
+        for o in overrides {
+            apply_override(&mut table, o)
+                .map_err(|m| Error::invalid(source, format!("--set {o}"), m))?;
+        }
+        let scenario_toml = if overrides.is_empty() {
+            text.to_string()
+        } else {
+            toml::to_string(&table).unwrap_or_default()
+        };
+        let file: ScenarioFile = table
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::Parse {
+                file: if overrides.is_empty() {
+                    source.into()
+                } else {
+                    format!("{source} (with --set {})", overrides.join(", --set "))
+                },
+                message: e.to_string(),
+            })?;
         build(file, source, dir, scenario_toml, overrides.to_vec())
     }
 
@@ -292,7 +351,15 @@ impl Scenario {
 
     /// A simulator at the scenario's initial state.
     pub fn simulator(&self) -> Simulator {
-        Simulator::new(self.model.clone(), self.controller, self.gains, self.trajectory.clone(), self.options, self.q0, self.qd0)
+        Simulator::new(
+            self.model.clone(),
+            self.controller,
+            self.gains,
+            self.trajectory.clone(),
+            self.options,
+            self.q0,
+            self.qd0,
+        )
     }
 
     /// Runs the whole scenario in memory.
@@ -317,8 +384,12 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
     }
     let mut t = table;
     for (i, p) in parts[..parts.len() - 1].iter().enumerate() {
-        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(Default::default()));
-        t = entry.as_table_mut().ok_or_else(|| format!("`{}` is not a table", parts[..=i].join(".")))?;
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{}` is not a table", parts[..=i].join(".")))?;
     }
     t.insert(parts[parts.len() - 1].to_string(), parsed);
     Ok(())
@@ -328,10 +399,23 @@ fn vec3(source: &str, key: &str, v: &[f64], allow_scalar: bool) -> Result<JointV
     let out = match v.len() {
         3 => JointVector::new(v[0], v[1], v[2]),
         1 if allow_scalar => JointVector::repeat(v[0]),
-        n => return Err(Error::invalid(source, key, format!("expected {} 3 values, got {n}", if allow_scalar { "1 or" } else { "" }))),
+        n => {
+            return Err(Error::invalid(
+                source,
+                key,
+                format!(
+                    "expected {} 3 values, got {n}",
+                    if allow_scalar { "1 or" } else { "" }
+                ),
+            ))
+        }
     };
     if let Some(i) = (0..3).find(|&i| !out[i].is_finite()) {
-        return Err(Error::invalid(source, format!("{key}[{i}]"), format!("must be finite, got {}", out[i])));
+        return Err(Error::invalid(
+            source,
+            format!("{key}[{i}]"),
+            format!("must be finite, got {}", out[i]),
+        ));
     }
     Ok(out)
 }
@@ -340,31 +424,69 @@ fn positive(source: &str, key: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(Error::invalid(source, key, format!("must be a positive number, got {v}")))
+        Err(Error::invalid(
+            source,
+            key,
+            format!("must be a positive number, got {v}"),
+        ))
     }
 }
 
 fn load_model(name: &str, source: &str, dir: Option<&Path>) -> Result<(Model, String)> {
     if let Some((n, text)) = BUILTIN_MODELS.iter().find(|(n, _)| *n == name) {
-        return Ok((Model::from_toml_str(text, &format!("built-in model {n}"))?, text.to_string()));
+        return Ok((
+            Model::from_toml_str(text, &format!("built-in model {n}"))?,
+            text.to_string(),
+        ));
     }
     let path = match dir {
         Some(d) if Path::new(name).is_relative() => d.join(name),
         _ => PathBuf::from(name),
     };
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::invalid(source, "model", format!("cannot read model `{}`: {e} (built-in models: {})", path.display(), BUILTIN_MODELS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "))))?;
-    Ok((Model::from_toml_str(&text, &path.display().to_string())?, text))
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        Error::invalid(
+            source,
+            "model",
+            format!(
+                "cannot read model `{}`: {e} (built-in models: {})",
+                path.display(),
+                BUILTIN_MODELS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    })?;
+    Ok((
+        Model::from_toml_str(&text, &path.display().to_string())?,
+        text,
+    ))
 }
 
-fn build(f: ScenarioFile, source: &str, dir: Option<&Path>, scenario_toml: String, overrides: Vec<String>) -> Result<Scenario> {
+fn build(
+    f: ScenarioFile,
+    source: &str,
+    dir: Option<&Path>,
+    scenario_toml: String,
+    overrides: Vec<String>,
+) -> Result<Scenario> {
     let (mut model, model_toml) = load_model(&f.model, source, dir)?;
     let duration_s = positive(source, "duration", f.duration)?;
     if duration_s > MAX_DURATION_S {
-        return Err(Error::invalid(source, "duration", format!("{duration_s} s is longer than the maximum {MAX_DURATION_S} s")));
+        return Err(Error::invalid(
+            source,
+            "duration",
+            format!("{duration_s} s is longer than the maximum {MAX_DURATION_S} s"),
+        ));
     }
     let servo_rate_hz = positive(source, "servo_rate", f.servo_rate)?;
     if !(1..=1000).contains(&f.substeps) {
-        return Err(Error::invalid(source, "substeps", format!("must be 1..=1000, got {}", f.substeps)));
+        return Err(Error::invalid(
+            source,
+            "substeps",
+            format!("must be 1..=1000, got {}", f.substeps),
+        ));
     }
     if let Some(v) = &f.limits.qd_max_deg {
         let v = vec3(source, "limits.qd_max_deg", v, true)?;
@@ -375,7 +497,8 @@ fn build(f: ScenarioFile, source: &str, dir: Option<&Path>, scenario_toml: Strin
     if let Some(v) = &f.limits.qdd_max_deg {
         let v = vec3(source, "limits.qdd_max_deg", v, true)?;
         for i in 0..3 {
-            model.links[i].qdd_max_deg = positive(source, &format!("limits.qdd_max_deg[{i}]"), v[i])?;
+            model.links[i].qdd_max_deg =
+                positive(source, &format!("limits.qdd_max_deg[{i}]"), v[i])?;
         }
     }
     let needs_gains = !matches!(f.controller, ControllerKind::None | ControllerKind::Float);
@@ -385,13 +508,25 @@ fn build(f: ScenarioFile, source: &str, dir: Option<&Path>, scenario_toml: Strin
         }
         let g = vec3(source, key, v, true)?;
         if let Some(i) = (0..3).find(|&i| g[i] < 0.0) {
-            return Err(Error::invalid(source, format!("{key}[{i}]"), format!("gains must be >= 0, got {}", g[i])));
+            return Err(Error::invalid(
+                source,
+                format!("{key}[{i}]"),
+                format!("gains must be >= 0, got {}", g[i]),
+            ));
         }
         Ok(g)
     };
-    let gains = Gains { kp: gain("gains.kp", &f.gains.kp)?, kv: gain("gains.kv", &f.gains.kv)? };
+    let gains = Gains {
+        kp: gain("gains.kp", &f.gains.kp)?,
+        kv: gain("gains.kv", &f.gains.kv)?,
+    };
     let elbow = f.initial.elbow.unwrap_or(Elbow::Up);
-    let q_init = f.initial.q.as_deref().map(|q| vec3(source, "initial.q", q, false)).transpose()?;
+    let q_init = f
+        .initial
+        .q
+        .as_deref()
+        .map(|q| vec3(source, "initial.q", q, false))
+        .transpose()?;
     let (trajectory, timing) = build_trajectory(&f.trajectory, &model, source, q_init, elbow)?;
     let q0 = match q_init {
         Some(q) => q,
@@ -399,7 +534,14 @@ fn build(f: ScenarioFile, source: &str, dir: Option<&Path>, scenario_toml: Strin
     };
     if let Some((i, v)) = kinematics::within_range(&model, &q0) {
         let r = model.links[i].range;
-        return Err(Error::invalid(source, format!("initial.q[{i}]"), format!("{v} rad is outside joint {}'s range [{}, {}] rad", model.links[i].name, r[0], r[1])));
+        return Err(Error::invalid(
+            source,
+            format!("initial.q[{i}]"),
+            format!(
+                "{v} rad is outside joint {}'s range [{}, {}] rad",
+                model.links[i].name, r[0], r[1]
+            ),
+        ));
     }
     let qd0 = match f.initial.qd.as_deref() {
         Some(v) => vec3(source, "initial.qd", v, false)?,
@@ -414,7 +556,10 @@ fn build(f: ScenarioFile, source: &str, dir: Option<&Path>, scenario_toml: Strin
         model,
         controller: f.controller,
         gains,
-        options: SimOptions { servo_rate_hz, substeps: f.substeps as usize },
+        options: SimOptions {
+            servo_rate_hz,
+            substeps: f.substeps as usize,
+        },
         duration_s,
         q0,
         qd0,
@@ -424,10 +569,23 @@ fn build(f: ScenarioFile, source: &str, dir: Option<&Path>, scenario_toml: Strin
     })
 }
 
-fn build_trajectory(t: &TrajectoryFile, model: &Model, src: &str, q_init: Option<JointVector>, elbow: Elbow) -> Result<(Trajectory, Option<TimingInfo>)> {
+fn build_trajectory(
+    t: &TrajectoryFile,
+    model: &Model,
+    src: &str,
+    q_init: Option<JointVector>,
+    elbow: Elbow,
+) -> Result<(Trajectory, Option<TimingInfo>)> {
     let in_range = |key: String, q: &JointVector| -> Result<()> {
         match kinematics::within_range(model, q) {
-            Some((i, v)) => Err(Error::invalid(src, format!("{key}[{i}]"), format!("{v} rad is outside joint {}'s range {:?} rad", model.links[i].name, model.links[i].range))),
+            Some((i, v)) => Err(Error::invalid(
+                src,
+                format!("{key}[{i}]"),
+                format!(
+                    "{v} rad is outside joint {}'s range {:?} rad",
+                    model.links[i].name, model.links[i].range
+                ),
+            )),
             None => Ok(()),
         }
     };
@@ -440,9 +598,19 @@ fn build_trajectory(t: &TrajectoryFile, model: &Model, src: &str, q_init: Option
         TrajectoryFile::Cubic { goal, tf, margin } => {
             let goal = vec3(src, "trajectory.goal", goal, false)?;
             in_range("trajectory.goal".into(), &goal)?;
-            let start = q_init.ok_or_else(|| Error::invalid(src, "initial.q", "a cubic trajectory starts at initial.q, which is missing"))?;
+            let start = q_init.ok_or_else(|| {
+                Error::invalid(
+                    src,
+                    "initial.q",
+                    "a cubic trajectory starts at initial.q, which is missing",
+                )
+            })?;
             if !(margin.is_finite() && *margin >= 0.0) {
-                return Err(Error::invalid(src, "trajectory.margin", format!("must be >= 0, got {margin}")));
+                return Err(Error::invalid(
+                    src,
+                    "trajectory.margin",
+                    format!("must be >= 0, got {margin}"),
+                ));
             }
             let mt = cubic_min_time(&(goal - start), &model.qd_max(), &model.qdd_max(), *margin);
             let tf = match tf {
@@ -456,14 +624,29 @@ fn build_trajectory(t: &TrajectoryFile, model: &Model, src: &str, q_init: Option
                 None => mt.tf,
             };
             let tf = if tf > 0.0 { tf } else { f64::MIN_POSITIVE };
-            Ok((Trajectory::Spline(ViaSpline::rest_to_rest(&start, &goal, tf)), Some(TimingInfo::Cubic(MinTime { tf, ..mt }))))
+            Ok((
+                Trajectory::Spline(ViaSpline::rest_to_rest(&start, &goal, tf)),
+                Some(TimingInfo::Cubic(MinTime { tf, ..mt })),
+            ))
         }
         TrajectoryFile::ViaSpline { times, points } => {
             if times.len() < 2 || times.len() != points.len() {
-                return Err(Error::invalid(src, "trajectory.times", format!("need at least 2 times and as many points: got {} times, {} points", times.len(), points.len())));
+                return Err(Error::invalid(
+                    src,
+                    "trajectory.times",
+                    format!(
+                        "need at least 2 times and as many points: got {} times, {} points",
+                        times.len(),
+                        points.len()
+                    ),
+                ));
             }
             if let Some(k) = (1..times.len()).find(|&k| !(times[k] > times[k - 1])) {
-                return Err(Error::invalid(src, format!("trajectory.times[{k}]"), "times must be strictly increasing"));
+                return Err(Error::invalid(
+                    src,
+                    format!("trajectory.times[{k}]"),
+                    "times must be strictly increasing",
+                ));
             }
             let pts = points.iter().enumerate().map(|(k, p)| {
                 let q = vec3(src, &format!("trajectory.points[{k}]"), p, false)?;
@@ -472,20 +655,42 @@ fn build_trajectory(t: &TrajectoryFile, model: &Model, src: &str, q_init: Option
             let pts: Vec<JointVector> = pts.collect::<Result<_>>()?;
             Ok((Trajectory::Spline(ViaSpline::new(times, &pts)), None))
         }
-        TrajectoryFile::Circle { centre, radius, start_angle, direction, revolutions, alpha, timing } => {
+        TrajectoryFile::Circle {
+            centre,
+            radius,
+            start_angle,
+            direction,
+            revolutions,
+            alpha,
+            timing,
+        } => {
             if centre.len() != 2 || !centre.iter().all(|c| c.is_finite()) {
-                return Err(Error::invalid(src, "trajectory.centre", format!("expected [x, y] in m, got {centre:?}")));
+                return Err(Error::invalid(
+                    src,
+                    "trajectory.centre",
+                    format!("expected [x, y] in m, got {centre:?}"),
+                ));
             }
             let radius = positive(src, "trajectory.radius", *radius)?;
             let revolutions = positive(src, "trajectory.revolutions", *revolutions)?;
             if !start_angle.is_finite() || !alpha.is_finite() {
-                return Err(Error::invalid(src, "trajectory.start_angle", "start_angle and alpha must be finite"));
+                return Err(Error::invalid(
+                    src,
+                    "trajectory.start_angle",
+                    "start_angle and alpha must be finite",
+                ));
             }
             let total = std::f64::consts::TAU * revolutions;
             let (law, info) = match timing {
                 TimingFile::Constant { period } => {
                     let period = positive(src, "trajectory.timing.period", *period)?;
-                    (TimingLaw::Constant { rate: std::f64::consts::TAU / period, total }, None)
+                    (
+                        TimingLaw::Constant {
+                            rate: std::f64::consts::TAU / period,
+                            total,
+                        },
+                        None,
+                    )
                 }
                 TimingFile::Blend { beta_dd_max, tf } => {
                     let a = positive(src, "trajectory.timing.beta_dd_max", *beta_dd_max)?;
@@ -493,10 +698,32 @@ fn build_trajectory(t: &TrajectoryFile, model: &Model, src: &str, q_init: Option
                     let tb = blend_time(total, a, tf).map_err(|_| {
                         Error::invalid(src, "trajectory.timing.tf", format!("t_f = {tf} s is below the blend law's minimum t_f,min = sqrt(4 beta_total/beta_dd_max) = {:.4} s", blend_min_time(total, a)))
                     })?;
-                    (TimingLaw::ParabolicBlend { total, beta_dd_max: a, tf, tb }, Some(TimingInfo::Blend { beta_total: total, beta_dd_max: a, tf_min: blend_min_time(total, a), tf, tb, cruise_rate: a * tb }))
+                    (
+                        TimingLaw::ParabolicBlend {
+                            total,
+                            beta_dd_max: a,
+                            tf,
+                            tb,
+                        },
+                        Some(TimingInfo::Blend {
+                            beta_total: total,
+                            beta_dd_max: a,
+                            tf_min: blend_min_time(total, a),
+                            tf,
+                            tb,
+                            cruise_rate: a * tb,
+                        }),
+                    )
                 }
             };
-            let path = CirclePath { centre: nalgebra::Vector2::new(centre[0], centre[1]), radius, start_angle: *start_angle, direction: *direction, alpha: *alpha, timing: law };
+            let path = CirclePath {
+                centre: nalgebra::Vector2::new(centre[0], centre[1]),
+                radius,
+                start_angle: *start_angle,
+                direction: *direction,
+                alpha: *alpha,
+                timing: law,
+            };
             check_reachable(model, &path, elbow, src)?;
             Ok((Trajectory::Circle { path, elbow }, info))
         }
@@ -507,8 +734,13 @@ fn build_trajectory(t: &TrajectoryFile, model: &Model, src: &str, q_init: Option
 /// the first point (display frame) that does.
 fn check_reachable(model: &Model, path: &CirclePath, elbow: Elbow, src: &str) -> Result<()> {
     for p in path.sample_points(720) {
-        let q = kinematics::inverse(model, &base_from_display(&p), elbow)
-            .map_err(|e| Error::invalid(src, "trajectory", format!("the circle leaves the workspace: {e}")))?;
+        let q = kinematics::inverse(model, &base_from_display(&p), elbow).map_err(|e| {
+            Error::invalid(
+                src,
+                "trajectory",
+                format!("the circle leaves the workspace: {e}"),
+            )
+        })?;
         if let Some((i, v)) = kinematics::within_range(model, &q) {
             return Err(Error::invalid(src, "trajectory", format!(
                 "the circle leaves joint {}'s range {:?} rad at (x, y) = ({:.4}, {:.4}) m (display frame), where q{} = {v:.4} rad on the {elbow:?} elbow branch",

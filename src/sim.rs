@@ -8,7 +8,10 @@ use serde::Serialize;
 
 use crate::control::{command, saturate, ControllerKind, Gains, Reference};
 use crate::dynamics::forward_dynamics;
-use crate::kinematics::{self, base_from_display, display_from_base, display_from_base_matrix, Elbow, OpVector, PlanarChain};
+use crate::kinematics::{
+    self, base_from_display, display_from_base, display_from_base_matrix, Elbow, OpVector,
+    PlanarChain,
+};
 use crate::model::{JointVector, Model};
 use crate::trajectory::{CirclePath, ViaSpline};
 
@@ -33,7 +36,9 @@ impl Trajectory {
     /// The full reference (joint and display frame) at time t, s.
     pub fn reference(&self, model: &Model, t: f64) -> Reference {
         match self {
-            Trajectory::Hold(q) => joint_reference(model, *q, JointVector::zeros(), JointVector::zeros()),
+            Trajectory::Hold(q) => {
+                joint_reference(model, *q, JointVector::zeros(), JointVector::zeros())
+            }
             Trajectory::Spline(s) => {
                 let (q, qd, qdd) = s.eval(t);
                 joint_reference(model, q, qd, qdd)
@@ -43,10 +48,21 @@ impl Trajectory {
                 let xb = base_from_display(&x);
                 let q = kinematics::inverse(model, &xb, *elbow).unwrap_or_default();
                 let chain = PlanarChain::new(model, &q);
-                let j_inv = kinematics::jacobian_of(&chain).try_inverse().unwrap_or_else(Matrix3::zeros);
+                let j_inv = kinematics::jacobian_of(&chain)
+                    .try_inverse()
+                    .unwrap_or_else(Matrix3::zeros);
                 let qd = j_inv * base_from_display(&xd);
-                let qdd = j_inv * (base_from_display(&xdd) - kinematics::jacobian_dot_qd_of(model, &chain, &qd));
-                Reference { q, qd, qdd, x, xd, xdd }
+                let qdd = j_inv
+                    * (base_from_display(&xdd)
+                        - kinematics::jacobian_dot_qd_of(model, &chain, &qd));
+                Reference {
+                    q,
+                    qd,
+                    qdd,
+                    x,
+                    xd,
+                    xdd,
+                }
             }
         }
     }
@@ -57,7 +73,14 @@ fn joint_reference(model: &Model, q: JointVector, qd: JointVector, qdd: JointVec
     let j = display_from_base_matrix() * kinematics::jacobian_of(&chain);
     let x = display_from_base(&kinematics::forward_of(&chain));
     let xdd = j * qdd + display_from_base(&kinematics::jacobian_dot_qd_of(model, &chain, &qd));
-    Reference { q, qd, qdd, x, xd: j * qd, xdd }
+    Reference {
+        q,
+        qd,
+        qdd,
+        x,
+        xd: j * qd,
+        xdd,
+    }
 }
 
 /// One servo tick of a run: the state at time t and what was done there.
@@ -94,7 +117,10 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { servo_rate_hz: 1000.0, substeps: 1 }
+        SimOptions {
+            servo_rate_hz: 1000.0,
+            substeps: 1,
+        }
     }
 }
 
@@ -113,8 +139,25 @@ pub struct Simulator {
 
 impl Simulator {
     /// A simulator at rest-or-moving initial state (q0, qdot0).
-    pub fn new(model: Model, controller: ControllerKind, gains: Gains, trajectory: Trajectory, options: SimOptions, q0: JointVector, qd0: JointVector) -> Self {
-        Simulator { model, controller, gains, trajectory, options, q: q0, qd: qd0, tick: 0 }
+    pub fn new(
+        model: Model,
+        controller: ControllerKind,
+        gains: Gains,
+        trajectory: Trajectory,
+        options: SimOptions,
+        q0: JointVector,
+        qd0: JointVector,
+    ) -> Self {
+        Simulator {
+            model,
+            controller,
+            gains,
+            trajectory,
+            options,
+            q: q0,
+            qd: qd0,
+            tick: 0,
+        }
     }
 
     /// The model simulated.
@@ -132,7 +175,14 @@ impl Simulator {
         let t = self.time();
         let m = &self.model;
         let reference = self.trajectory.reference(m, t);
-        let tau_cmd = command(self.controller, m, &self.gains, &self.q, &self.qd, &reference);
+        let tau_cmd = command(
+            self.controller,
+            m,
+            &self.gains,
+            &self.q,
+            &self.qd,
+            &reference,
+        );
         let tau = saturate(m, &tau_cmd);
         let qdd = forward_dynamics(m, &self.q, &self.qd, &tau);
         let chain = PlanarChain::new(m, &self.q);
@@ -160,7 +210,14 @@ impl Simulator {
 
 /// One RK4 step of (q, qdot) under a constant torque; `k1_qdd` reuses an
 /// acceleration already computed at the start point.
-pub fn rk4(model: &Model, q: &JointVector, qd: &JointVector, tau: &JointVector, h: f64, k1_qdd: Option<JointVector>) -> (JointVector, JointVector) {
+pub fn rk4(
+    model: &Model,
+    q: &JointVector,
+    qd: &JointVector,
+    tau: &JointVector,
+    h: f64,
+    k1_qdd: Option<JointVector>,
+) -> (JointVector, JointVector) {
     let f = |q: &JointVector, qd: &JointVector| forward_dynamics(model, q, qd, tau);
     let a1 = k1_qdd.unwrap_or_else(|| f(q, qd));
     let (q2, v2) = (q + qd * (h / 2.0), qd + a1 * (h / 2.0));
@@ -169,5 +226,8 @@ pub fn rk4(model: &Model, q: &JointVector, qd: &JointVector, tau: &JointVector, 
     let a3 = f(&q3, &v3);
     let (q4, v4) = (q + v3 * h, qd + a3 * h);
     let a4 = f(&q4, &v4);
-    (q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0), qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0))
+    (
+        q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0),
+        qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0),
+    )
 }

@@ -34,7 +34,8 @@ fn python() -> String {
 /// Whether the Python checks can run; panics with what is missing under CI
 /// or `PUMALAB_REQUIRE_PY=1`, and otherwise says so and returns false.
 fn python_ready() -> bool {
-    let required = std::env::var_os("CI").is_some() || std::env::var_os("PUMALAB_REQUIRE_PY").is_some();
+    let required =
+        std::env::var_os("CI").is_some() || std::env::var_os("PUMALAB_REQUIRE_PY").is_some();
     let skip = std::env::var("PUMALAB_SKIP_PY").is_ok_and(|v| v == "1") || !required;
     let probe = Command::new(python()).args(["-c", PY_MODULES]).output();
     let problem = match probe {

@@ -93,7 +93,13 @@ fn names_of(s: &crate::cdr::Struct) -> Option<Vec<String>> {
 }
 
 fn flatten(prefix: &str, v: &Value, names: Option<&[String]>, out: &mut Vec<(String, Cell)>) {
-    let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+    let key = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
     match v {
         Value::Bool(b) => out.push((prefix.to_string(), Cell::B(*b))),
         Value::I64(i) => out.push((prefix.to_string(), Cell::I(*i))),
@@ -105,7 +111,12 @@ fn flatten(prefix: &str, v: &Value, names: Option<&[String]>, out: &mut Vec<(Str
             out.push((key("len"), Cell::U(b.len() as u64)));
         }
         Value::Array(items) => {
-            let named = names.filter(|n| n.len() == items.len() && items.iter().all(|i| !matches!(i, Value::Struct(_) | Value::String(_))));
+            let named = names.filter(|n| {
+                n.len() == items.len()
+                    && items
+                        .iter()
+                        .all(|i| !matches!(i, Value::Struct(_) | Value::String(_)))
+            });
             for (i, item) in items.iter().enumerate() {
                 let k = match named {
                     Some(n) => key(&n[i]),
@@ -118,20 +129,43 @@ fn flatten(prefix: &str, v: &Value, names: Option<&[String]>, out: &mut Vec<(Str
             let n = names_of(s);
             for (k, item) in s.iter() {
                 let is_name_field = matches!(k, "name" | "joint_names");
-                flatten(&key(k), item, if is_name_field { None } else { n.as_deref() }, out);
+                flatten(
+                    &key(k),
+                    item,
+                    if is_name_field { None } else { n.as_deref() },
+                    out,
+                );
             }
         }
     }
 }
 
 fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, Cell)>) {
-    let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+    let key = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
     match v {
         serde_json::Value::Null => {}
         serde_json::Value::Bool(b) => out.push((prefix.to_string(), Cell::B(*b))),
-        serde_json::Value::Number(n) => out.push((prefix.to_string(), if let Some(u) = n.as_u64() { Cell::U(u) } else if let Some(i) = n.as_i64() { Cell::I(i) } else { Cell::F(n.as_f64().unwrap_or(f64::NAN)) })),
+        serde_json::Value::Number(n) => out.push((
+            prefix.to_string(),
+            if let Some(u) = n.as_u64() {
+                Cell::U(u)
+            } else if let Some(i) = n.as_i64() {
+                Cell::I(i)
+            } else {
+                Cell::F(n.as_f64().unwrap_or(f64::NAN))
+            },
+        )),
         serde_json::Value::String(s) => out.push((prefix.to_string(), Cell::S(s.clone()))),
-        serde_json::Value::Array(a) => a.iter().enumerate().for_each(|(i, x)| flatten_json(&key(&i.to_string()), x, out)),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| flatten_json(&key(&i.to_string()), x, out)),
         serde_json::Value::Object(o) => o.iter().for_each(|(k, x)| flatten_json(&key(k), x, out)),
     }
 }
@@ -139,7 +173,10 @@ fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, Cell
 impl TableBuilder {
     /// Adds one JSON-encoded message as a row.
     pub fn push_json(&mut self, log_time_ns: u64, t_s: f64, message: &serde_json::Value) {
-        let mut row = vec![("log_time_ns".to_string(), Cell::U(log_time_ns)), ("t_s".to_string(), Cell::F(t_s))];
+        let mut row = vec![
+            ("log_time_ns".to_string(), Cell::U(log_time_ns)),
+            ("t_s".to_string(), Cell::F(t_s)),
+        ];
         flatten_json("", message, &mut row);
         self.push_row(row);
     }
@@ -209,7 +246,9 @@ impl TableBuilder {
     pub fn into_frame(mut self) -> PolarsResult<DataFrame> {
         let mut columns = Vec::with_capacity(self.order.len());
         for name in &self.order {
-            let Some(c) = self.cols.remove(name) else { continue };
+            let Some(c) = self.cols.remove(name) else {
+                continue;
+            };
             let n = PlSmallStr::from(name.as_str());
             let s = match c {
                 Col::F64(v) => Series::new(n, v),
@@ -252,9 +291,24 @@ impl TopicWriter {
     /// A writer of `path` (through a temporary file beside it).
     pub fn create(path: &Path, format: Format) -> anyhow::Result<Self> {
         use anyhow::Context as _;
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let tmp = tempfile::Builder::new().prefix(".export.").suffix(".partial").tempfile_in(dir).with_context(|| format!("creating a temporary file in {}", dir.display()))?;
-        Ok(TopicWriter { path: path.to_path_buf(), tmp, format, table: TableBuilder::new(), writer: None, dropped: Default::default(), rows: 0 })
+        let dir = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let tmp = tempfile::Builder::new()
+            .prefix(".export.")
+            .suffix(".partial")
+            .tempfile_in(dir)
+            .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+        Ok(TopicWriter {
+            path: path.to_path_buf(),
+            tmp,
+            format,
+            table: TableBuilder::new(),
+            writer: None,
+            dropped: Default::default(),
+            rows: 0,
+        })
     }
 
     /// Writes a batch when enough rows are buffered.
@@ -276,12 +330,26 @@ impl TopicWriter {
             let schema = df.schema().as_ref().clone();
             let file = self.tmp.as_file().try_clone().with_context(what)?;
             let w = match self.format {
-                Format::Parquet => Batched::Parquet(ParquetWriter::new(file).with_compression(ParquetCompression::Zstd(None)).batched(&schema).map_err(anyhow::Error::from).with_context(what)?),
-                Format::Csv => Batched::Csv(CsvWriter::new(file).include_header(true).batched(&schema).map_err(anyhow::Error::from).with_context(what)?),
+                Format::Parquet => Batched::Parquet(
+                    ParquetWriter::new(file)
+                        .with_compression(ParquetCompression::Zstd(None))
+                        .batched(&schema)
+                        .map_err(anyhow::Error::from)
+                        .with_context(what)?,
+                ),
+                Format::Csv => Batched::Csv(
+                    CsvWriter::new(file)
+                        .include_header(true)
+                        .batched(&schema)
+                        .map_err(anyhow::Error::from)
+                        .with_context(what)?,
+                ),
             };
             self.writer = Some((w, schema));
         }
-        let Some((w, schema)) = &mut self.writer else { return Ok(()) };
+        let Some((w, schema)) = &mut self.writer else {
+            return Ok(());
+        };
         let height = df.height();
         for name in df.get_column_names() {
             if schema.get(name.as_str()).is_none() {
@@ -291,15 +359,23 @@ impl TopicWriter {
         let mut cols = Vec::with_capacity(schema.len());
         for (name, dtype) in schema.iter() {
             let c = match df.column(name.as_str()) {
-                Ok(c) => c.cast(dtype).unwrap_or_else(|_| Column::full_null(name.clone(), height, dtype)),
+                Ok(c) => c
+                    .cast(dtype)
+                    .unwrap_or_else(|_| Column::full_null(name.clone(), height, dtype)),
                 Err(_) => Column::full_null(name.clone(), height, dtype),
             };
             cols.push(c);
         }
         let aligned = DataFrame::new(height, cols)?;
         match w {
-            Batched::Parquet(p) => p.write_batch(&aligned).map_err(anyhow::Error::from).with_context(what)?,
-            Batched::Csv(c) => c.write_batch(&aligned).map_err(anyhow::Error::from).with_context(what)?,
+            Batched::Parquet(p) => p
+                .write_batch(&aligned)
+                .map_err(anyhow::Error::from)
+                .with_context(what)?,
+            Batched::Csv(c) => c
+                .write_batch(&aligned)
+                .map_err(anyhow::Error::from)
+                .with_context(what)?,
         }
         self.rows += height as u64;
         Ok(())
@@ -314,12 +390,17 @@ impl TopicWriter {
             Some((Batched::Parquet(p), _)) => {
                 p.finish().map_err(anyhow::Error::from).with_context(what)?;
             }
-            Some((Batched::Csv(c), _)) => c.finish().map_err(anyhow::Error::from).with_context(what)?,
+            Some((Batched::Csv(c), _)) => {
+                c.finish().map_err(anyhow::Error::from).with_context(what)?
+            }
             None => {}
         }
         self.writer = None;
         self.tmp.as_file().sync_all().with_context(what)?;
-        self.tmp.persist(&self.path).map_err(|e| e.error).with_context(|| format!("renaming into {}", self.path.display()))?;
+        self.tmp
+            .persist(&self.path)
+            .map_err(|e| e.error)
+            .with_context(|| format!("renaming into {}", self.path.display()))?;
         Ok(self.rows)
     }
 }
@@ -328,18 +409,37 @@ impl TopicWriter {
 /// directory, renamed into place when complete.
 pub fn write_frame(df: &mut DataFrame, path: &Path, format: Format) -> anyhow::Result<()> {
     use anyhow::Context as _;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new().prefix(".export.").suffix(".partial").tempfile_in(dir).with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".export.")
+        .suffix(".partial")
+        .tempfile_in(dir)
+        .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
     match format {
         Format::Parquet => {
-            ParquetWriter::new(tmp.as_file_mut()).with_compression(ParquetCompression::Zstd(None)).finish(df).map_err(anyhow::Error::from).with_context(|| format!("writing {}", path.display()))?;
+            ParquetWriter::new(tmp.as_file_mut())
+                .with_compression(ParquetCompression::Zstd(None))
+                .finish(df)
+                .map_err(anyhow::Error::from)
+                .with_context(|| format!("writing {}", path.display()))?;
         }
         Format::Csv => {
-            CsvWriter::new(tmp.as_file_mut()).include_header(true).finish(df).map_err(anyhow::Error::from).with_context(|| format!("writing {}", path.display()))?;
+            CsvWriter::new(tmp.as_file_mut())
+                .include_header(true)
+                .finish(df)
+                .map_err(anyhow::Error::from)
+                .with_context(|| format!("writing {}", path.display()))?;
         }
     }
-    tmp.as_file().sync_all().with_context(|| format!("writing {}", path.display()))?;
-    tmp.persist(path).map_err(|e| e.error).with_context(|| format!("renaming into {}", path.display()))?;
+    tmp.as_file()
+        .sync_all()
+        .with_context(|| format!("writing {}", path.display()))?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(|| format!("renaming into {}", path.display()))?;
     Ok(())
 }
 
@@ -364,8 +464,21 @@ mod tests {
         t.push(7, 0.5, &v);
         t.push(8, 0.6, &v);
         let df = t.into_frame().unwrap();
-        let names: Vec<String> = df.get_column_names().iter().map(|s| s.to_string()).collect();
-        for c in ["log_time_ns", "t_s", "header.stamp.sec", "header.frame_id", "name.0", "position.q1", "position.q2", "effort.q2"] {
+        let names: Vec<String> = df
+            .get_column_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for c in [
+            "log_time_ns",
+            "t_s",
+            "header.stamp.sec",
+            "header.frame_id",
+            "name.0",
+            "position.q1",
+            "position.q2",
+            "effort.q2",
+        ] {
             assert!(names.contains(&c.to_string()), "{c} not in {names:?}");
         }
         assert_eq!(df.height(), 2);

@@ -118,39 +118,95 @@ fn kind_of(type_name: &str) -> Option<Kind> {
 impl TopicFeed {
     /// A feed of `topic` (schema `schema`) in `role` for `joints`. Fails,
     /// naming the topic, when the type can't serve the role.
-    pub fn new(topic: &str, schema: &Schema, role: Role, joints: &[String]) -> Result<Self, String> {
-        let kind = kind_of(schema.name()).ok_or_else(|| format!("topic {topic} has type {}, which analyze does not understand (it reads {})", schema.name(), SUPPORTED.join(", ")))?;
+    pub fn new(
+        topic: &str,
+        schema: &Schema,
+        role: Role,
+        joints: &[String],
+    ) -> Result<Self, String> {
+        let kind = kind_of(schema.name()).ok_or_else(|| {
+            format!(
+                "topic {topic} has type {}, which analyze does not understand (it reads {})",
+                schema.name(),
+                SUPPORTED.join(", ")
+            )
+        })?;
         let ok = match role {
             Role::Pose | Role::PoseReference => kind == Kind::Pose,
             Role::TwistReference => kind == Kind::Twist,
-            Role::Actual | Role::Reference => matches!(kind, Kind::JointState | Kind::JointTrajectory | Kind::ControllerState),
+            Role::Actual | Role::Reference => matches!(
+                kind,
+                Kind::JointState | Kind::JointTrajectory | Kind::ControllerState
+            ),
             Role::Both => kind == Kind::ControllerState,
         };
         if !ok {
-            return Err(format!("topic {topic} has type {}, which can't serve as the {role:?} topic", schema.name()));
+            return Err(format!(
+                "topic {topic} has type {}, which can't serve as the {role:?} topic",
+                schema.name()
+            ));
         }
         let has = |f: &str| schema.top().field(f).is_some();
         let paths: Vec<String> = match kind {
-            Kind::JointState => ["name", "position", "velocity", "effort"].map(String::from).to_vec(),
-            Kind::JointTrajectory => ["joint_names", "points[*].positions", "points[*].velocities", "points[*].accelerations", "points[*].effort"].map(String::from).to_vec(),
+            Kind::JointState => ["name", "position", "velocity", "effort"]
+                .map(String::from)
+                .to_vec(),
+            Kind::JointTrajectory => [
+                "joint_names",
+                "points[*].positions",
+                "points[*].velocities",
+                "points[*].accelerations",
+                "points[*].effort",
+            ]
+            .map(String::from)
+            .to_vec(),
             Kind::ControllerState => {
-                let (r, a) = if has("reference") { ("reference", "feedback") } else { ("desired", "actual") };
+                let (r, a) = if has("reference") {
+                    ("reference", "feedback")
+                } else {
+                    ("desired", "actual")
+                };
                 let out = if has("output") { "output" } else { r };
                 let p = if role == Role::Reference { r } else { a };
-                let mut v = vec!["joint_names".to_string(), format!("{p}.positions"), format!("{p}.velocities"), format!("{p}.accelerations"), format!("{out}.effort")];
+                let mut v = vec![
+                    "joint_names".to_string(),
+                    format!("{p}.positions"),
+                    format!("{p}.velocities"),
+                    format!("{p}.accelerations"),
+                    format!("{out}.effort"),
+                ];
                 if role == Role::Both {
-                    v.extend([format!("{r}.positions"), format!("{r}.velocities"), format!("{r}.accelerations")]);
+                    v.extend([
+                        format!("{r}.positions"),
+                        format!("{r}.velocities"),
+                        format!("{r}.accelerations"),
+                    ]);
                 }
                 v
             }
-            Kind::Pose => ["pose.position.x", "pose.position.y", "pose.orientation.x", "pose.orientation.y", "pose.orientation.z", "pose.orientation.w"].map(String::from).to_vec(),
-            Kind::Twist => ["twist.linear.x", "twist.linear.y", "twist.angular.z"].map(String::from).to_vec(),
+            Kind::Pose => [
+                "pose.position.x",
+                "pose.position.y",
+                "pose.orientation.x",
+                "pose.orientation.y",
+                "pose.orientation.z",
+                "pose.orientation.w",
+            ]
+            .map(String::from)
+            .to_vec(),
+            Kind::Twist => ["twist.linear.x", "twist.linear.y", "twist.angular.z"]
+                .map(String::from)
+                .to_vec(),
         };
-        let mut all = vec!["header.stamp.sec".to_string(), "header.stamp.nanosec".to_string()];
+        let mut all = vec![
+            "header.stamp.sec".to_string(),
+            "header.stamp.nanosec".to_string(),
+        ];
         all.extend(paths);
         let ex = Extractor::new(schema, &all).map_err(|e| format!("topic {topic}: {e}"))?;
         let gives_torque = match (kind, role) {
-            (Kind::JointTrajectory, Role::Reference) | (Kind::ControllerState, Role::Reference | Role::Both) => true,
+            (Kind::JointTrajectory, Role::Reference)
+            | (Kind::ControllerState, Role::Reference | Role::Both) => true,
             _ => false,
         };
         Ok(TopicFeed {
@@ -173,7 +229,11 @@ impl TopicFeed {
     /// Joint names in the first message of an actual-state topic, to use
     /// when nothing else names the joints.
     pub fn names_in(schema: &Schema, data: &[u8]) -> Option<Vec<String>> {
-        let field = if schema.top().field("name").is_some() { "name" } else { "joint_names" };
+        let field = if schema.top().field("name").is_some() {
+            "name"
+        } else {
+            "joint_names"
+        };
         let ex = Extractor::new(schema, &[field]).ok()?;
         let mut out = Extracted::new();
         ex.extract(data, &mut out).ok()?;
@@ -182,33 +242,61 @@ impl TopicFeed {
 
     fn update_map(&mut self, data: &[u8]) {
         let names: Vec<_> = self.out.strings(2, data).collect();
-        if names.len() == self.names_cache.len() && names.iter().zip(&self.names_cache).all(|(a, b)| a == b) && !self.map.is_empty() {
+        if names.len() == self.names_cache.len()
+            && names.iter().zip(&self.names_cache).all(|(a, b)| a == b)
+            && !self.map.is_empty()
+        {
             return;
         }
         self.names_cache = names.iter().map(|s| s.to_string()).collect();
         self.map = if self.names_cache.is_empty() {
             (0..self.joints.len()).map(Some).collect()
         } else {
-            self.joints.iter().map(|j| self.names_cache.iter().position(|n| n == j)).collect()
+            self.joints
+                .iter()
+                .map(|j| self.names_cache.iter().position(|n| n == j))
+                .collect()
         };
     }
 
     /// Feeds one message. Errors name the topic and what failed.
-    pub fn feed(&mut self, a: &mut dyn Sink, data: &[u8], log_time_ns: u64, t0_ns: u64) -> Result<(), String> {
-        self.ex.extract(data, &mut self.out).map_err(|e| format!("topic {}: {e}", self.topic))?;
+    pub fn feed(
+        &mut self,
+        a: &mut dyn Sink,
+        data: &[u8],
+        log_time_ns: u64,
+        t0_ns: u64,
+    ) -> Result<(), String> {
+        self.ex
+            .extract(data, &mut self.out)
+            .map_err(|e| format!("topic {}: {e}", self.topic))?;
         self.messages += 1;
         let (sec, nsec) = (self.out.scalar(0), self.out.scalar(1));
-        let stamp_ns = if sec.is_finite() && nsec.is_finite() && (sec != 0.0 || nsec != 0.0) { sec as i64 as i128 * 1_000_000_000 + nsec as i128 } else { log_time_ns as i128 };
+        let stamp_ns = if sec.is_finite() && nsec.is_finite() && (sec != 0.0 || nsec != 0.0) {
+            sec as i64 as i128 * 1_000_000_000 + nsec as i128
+        } else {
+            log_time_ns as i128
+        };
         let t = (stamp_ns - t0_ns as i128) as f64 * 1e-9;
         if self.kind == Kind::Twist {
-            a.twist_reference(t, &[self.out.scalar(2), self.out.scalar(3), self.out.scalar(4)]);
+            a.twist_reference(
+                t,
+                &[self.out.scalar(2), self.out.scalar(3), self.out.scalar(4)],
+            );
             return Ok(());
         }
         if self.kind == Kind::Pose {
-            let (qx, qy, qz, qw) = (self.out.scalar(4), self.out.scalar(5), self.out.scalar(6), self.out.scalar(7));
+            let (qx, qy, qz, qw) = (
+                self.out.scalar(4),
+                self.out.scalar(5),
+                self.out.scalar(6),
+                self.out.scalar(7),
+            );
             let mut alpha = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
             if let Some(prev) = self.last_alpha {
-                alpha = prev + (alpha - prev + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+                alpha = prev
+                    + (alpha - prev + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
             }
             if alpha.is_finite() {
                 self.last_alpha = Some(alpha);
@@ -228,19 +316,38 @@ impl TopicFeed {
         let n = self.joints.len();
         let width = self.names_cache.len().max(n);
         // Multi-point trajectories: each point holds `width` values per field.
-        let points = if self.kind == Kind::JointTrajectory { (self.out.numbers(3).len() / width.max(1)).max(1) } else { 1 };
+        let points = if self.kind == Kind::JointTrajectory {
+            (self.out.numbers(3).len() / width.max(1)).max(1)
+        } else {
+            1
+        };
         for p in 0..points {
             let pick = |buf: &mut Vec<f64>, src: &[f64], map: &[Option<usize>]| {
                 buf.clear();
                 if src.len() >= width * (p + 1) {
-                    buf.extend(map.iter().map(|m| m.map_or(f64::NAN, |i| src[p * width + i])));
+                    buf.extend(
+                        map.iter()
+                            .map(|m| m.map_or(f64::NAN, |i| src[p * width + i])),
+                    );
                 }
             };
             let [q, qd, qdd, tau] = &mut self.buf;
             pick(q, self.out.numbers(3), &self.map);
             pick(qd, self.out.numbers(4), &self.map);
-            let (qdd_slot, tau_slot) = if self.kind == Kind::JointState { (usize::MAX, 5) } else { (5, 6) };
-            pick(qdd, if qdd_slot == usize::MAX { &[] } else { self.out.numbers(qdd_slot) }, &self.map);
+            let (qdd_slot, tau_slot) = if self.kind == Kind::JointState {
+                (usize::MAX, 5)
+            } else {
+                (5, 6)
+            };
+            pick(
+                qdd,
+                if qdd_slot == usize::MAX {
+                    &[]
+                } else {
+                    self.out.numbers(qdd_slot)
+                },
+                &self.map,
+            );
             pick(tau, self.out.numbers(tau_slot), &self.map);
             if q.len() < n {
                 continue;

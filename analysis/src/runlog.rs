@@ -87,22 +87,49 @@ pub struct RunReport {
 
 /// The `pumalab` metadata record, if the log has one.
 pub fn parameters(log: &Log) -> BTreeMap<String, String> {
-    log.files.iter().flat_map(|f| f.metadata.iter()).find(|m| m.name == pumalab::record::METADATA_NAME).map(|m| m.metadata.clone()).unwrap_or_default()
+    log.files
+        .iter()
+        .flat_map(|f| f.metadata.iter())
+        .find(|m| m.name == pumalab::record::METADATA_NAME)
+        .map(|m| m.metadata.clone())
+        .unwrap_or_default()
 }
 
 /// The data of attachment `name` (the first file that has it).
 pub fn attachment(log: &Log, name: &str) -> Result<Option<Vec<u8>>> {
     for f in &log.files {
-        let Some(idx) = f.attachments.iter().find(|a| a.name == name) else { continue };
-        if idx.offset.checked_add(idx.length).is_none_or(|end| end > f.size_bytes) {
-            bail!("{}: attachment {name} at offset {} runs past the end of the file", f.path.display(), idx.offset);
+        let Some(idx) = f.attachments.iter().find(|a| a.name == name) else {
+            continue;
+        };
+        if idx
+            .offset
+            .checked_add(idx.length)
+            .is_none_or(|end| end > f.size_bytes)
+        {
+            bail!(
+                "{}: attachment {name} at offset {} runs past the end of the file",
+                f.path.display(),
+                idx.offset
+            );
         }
-        let mut file = std::fs::File::open(&f.path).with_context(|| f.path.display().to_string())?;
-        file.seek(SeekFrom::Start(idx.offset)).with_context(|| f.path.display().to_string())?;
+        let mut file =
+            std::fs::File::open(&f.path).with_context(|| f.path.display().to_string())?;
+        file.seek(SeekFrom::Start(idx.offset))
+            .with_context(|| f.path.display().to_string())?;
         let mut buf = vec![0u8; idx.length as usize];
-        file.read_exact(&mut buf).with_context(|| format!("{}: reading attachment {name}", f.path.display()))?;
-        let local = mcap::records::AttachmentIndex { offset: 0, ..idx.clone() };
-        let a = mcap::read::attachment(&buf, &local).map_err(|e| anyhow!("{}: attachment {name} at offset {}: {e}", f.path.display(), idx.offset))?;
+        file.read_exact(&mut buf)
+            .with_context(|| format!("{}: reading attachment {name}", f.path.display()))?;
+        let local = mcap::records::AttachmentIndex {
+            offset: 0,
+            ..idx.clone()
+        };
+        let a = mcap::read::attachment(&buf, &local).map_err(|e| {
+            anyhow!(
+                "{}: attachment {name} at offset {}: {e}",
+                f.path.display(),
+                idx.offset
+            )
+        })?;
         return Ok(Some(a.data.into_owned()));
     }
     Ok(None)
@@ -116,11 +143,19 @@ fn schema_of(log: &Log, ch: &Channel) -> Result<Schema> {
     let topic = &ch.topic;
     let s = match &ch.schema {
         Some(s) => s,
-        None if ch.schema_id != 0 => bail!("{}: topic {topic} names schema {}, which the file does not define", log.path.display(), ch.schema_id),
+        None if ch.schema_id != 0 => bail!(
+            "{}: topic {topic} names schema {}, which the file does not define",
+            log.path.display(),
+            ch.schema_id
+        ),
         None => bail!("{}: topic {topic} has no schema", log.path.display()),
     };
     if s.encoding != "ros2msg" {
-        bail!("{}: topic {topic} has schema encoding {:?}; analyze reads ros2msg (CDR) topics", log.path.display(), s.encoding);
+        bail!(
+            "{}: topic {topic} has schema encoding {:?}; analyze reads ros2msg (CDR) topics",
+            log.path.display(),
+            s.encoding
+        );
     }
     let text = String::from_utf8_lossy(&s.data);
     Schema::parse(&s.name, &text).map_err(|e| anyhow!("{}: topic {topic}: {e}", log.path.display()))
@@ -129,10 +164,18 @@ fn schema_of(log: &Log, ch: &Channel) -> Result<Schema> {
 /// The feed of `topic` in `role` from the first of its channels whose type
 /// can serve it, and that channel (a topic name can be published with
 /// several types; messages of the others are not fed to it).
-fn feed_of<'a>(log: &'a Log, topic: &str, role: Role, joints: &[String]) -> Result<(TopicFeed, &'a Channel)> {
+fn feed_of<'a>(
+    log: &'a Log,
+    topic: &str,
+    role: Role,
+    joints: &[String],
+) -> Result<(TopicFeed, &'a Channel)> {
     let mut first_err = None;
     for ch in log.channels.iter().filter(|c| c.topic == topic) {
-        let feed = schema_of(log, ch).and_then(|schema| TopicFeed::new(topic, &schema, role, joints).map_err(|e| anyhow!("{}: {e}", log.path.display())));
+        let feed = schema_of(log, ch).and_then(|schema| {
+            TopicFeed::new(topic, &schema, role, joints)
+                .map_err(|e| anyhow!("{}: {e}", log.path.display()))
+        });
         match feed {
             Ok(f) => return Ok((f, ch)),
             Err(e) => {
@@ -140,40 +183,121 @@ fn feed_of<'a>(log: &'a Log, topic: &str, role: Role, joints: &[String]) -> Resu
             }
         }
     }
-    Err(first_err.unwrap_or_else(|| anyhow!("{}: no topic {topic}; the log has: {}", log.path.display(), log.topics().join(", "))))
+    Err(first_err.unwrap_or_else(|| {
+        anyhow!(
+            "{}: no topic {topic}; the log has: {}",
+            log.path.display(),
+            log.topics().join(", ")
+        )
+    }))
 }
 
 fn topics_of_type<'a>(log: &'a Log, suffix: &str) -> Vec<&'a str> {
-    log.channels.iter().filter(|c| c.type_name().is_some_and(|t| t.replace("/msg/", "/") == suffix)).map(|c| c.topic.as_str()).collect()
+    log.channels
+        .iter()
+        .filter(|c| {
+            c.type_name()
+                .is_some_and(|t| t.replace("/msg/", "/") == suffix)
+        })
+        .map(|c| c.topic.as_str())
+        .collect()
 }
 
 fn pick<'a>(cands: &[&'a str], prefer: &[&str], avoid: &[&str]) -> Option<&'a str> {
-    cands.iter().find(|t| prefer.iter().any(|p| t.contains(p))).or_else(|| cands.iter().find(|t| !avoid.iter().any(|p| t.contains(p)))).copied()
+    cands
+        .iter()
+        .find(|t| prefer.iter().any(|p| t.contains(p)))
+        .or_else(|| cands.iter().find(|t| !avoid.iter().any(|p| t.contains(p))))
+        .copied()
 }
 
 /// Chooses the topics: flags, then pumalab's metadata, then message types.
-pub fn choose_topics(log: &Log, opts: &AnalyzeOptions, params: &BTreeMap<String, String>) -> TopicChoice {
-    let meta: BTreeMap<String, String> = params.get("topics").and_then(|t| serde_json::from_str(t).ok()).unwrap_or_default();
-    let meta_topic = |k: &str| meta.get(k).and_then(|v| v.split('|').next()).map(str::to_string).filter(|t| log.channels.iter().any(|c| &c.topic == t));
-    let desired = ["desired", "reference", "target", "goal", "command", "setpoint"];
+pub fn choose_topics(
+    log: &Log,
+    opts: &AnalyzeOptions,
+    params: &BTreeMap<String, String>,
+) -> TopicChoice {
+    let meta: BTreeMap<String, String> = params
+        .get("topics")
+        .and_then(|t| serde_json::from_str(t).ok())
+        .unwrap_or_default();
+    let meta_topic = |k: &str| {
+        meta.get(k)
+            .and_then(|v| v.split('|').next())
+            .map(str::to_string)
+            .filter(|t| log.channels.iter().any(|c| &c.topic == t))
+    };
+    let desired = [
+        "desired",
+        "reference",
+        "target",
+        "goal",
+        "command",
+        "setpoint",
+    ];
     let states = topics_of_type(log, "sensor_msgs/JointState");
     let trajs = topics_of_type(log, "trajectory_msgs/JointTrajectory");
     let ctrl = topics_of_type(log, "control_msgs/JointTrajectoryControllerState");
     let poses = topics_of_type(log, "geometry_msgs/PoseStamped");
-    let actual = opts.actual.clone().or_else(|| meta_topic("actual_full")).or_else(|| meta_topic("actual")).or_else(|| ctrl.first().map(|s| s.to_string())).or_else(|| pick(&states, &["joint_states"], &desired).map(str::to_string));
-    let reference = opts.reference.clone().or_else(|| meta_topic("reference")).or_else(|| ctrl.first().map(|s| s.to_string())).or_else(|| pick(&trajs, &desired, &[]).map(str::to_string)).or_else(|| {
-        states.iter().find(|t| desired.iter().any(|d| t.contains(d))).map(|s| s.to_string())
-    });
-    let pose = opts.pose.clone().or_else(|| meta_topic("pose")).or_else(|| pick(&poses, &["ee_pose", "tool", "tcp"], &desired).filter(|t| !desired.iter().any(|d| t.contains(d))).map(str::to_string));
-    let pose_reference = opts.pose_reference.clone().or_else(|| meta_topic("pose_desired")).or_else(|| poses.iter().find(|t| desired.iter().any(|d| t.contains(d))).map(|s| s.to_string()));
-    TopicChoice { actual, reference, pose, pose_reference }
+    let actual = opts
+        .actual
+        .clone()
+        .or_else(|| meta_topic("actual_full"))
+        .or_else(|| meta_topic("actual"))
+        .or_else(|| ctrl.first().map(|s| s.to_string()))
+        .or_else(|| pick(&states, &["joint_states"], &desired).map(str::to_string));
+    let reference = opts
+        .reference
+        .clone()
+        .or_else(|| meta_topic("reference"))
+        .or_else(|| ctrl.first().map(|s| s.to_string()))
+        .or_else(|| pick(&trajs, &desired, &[]).map(str::to_string))
+        .or_else(|| {
+            states
+                .iter()
+                .find(|t| desired.iter().any(|d| t.contains(d)))
+                .map(|s| s.to_string())
+        });
+    let pose = opts
+        .pose
+        .clone()
+        .or_else(|| meta_topic("pose"))
+        .or_else(|| {
+            pick(&poses, &["ee_pose", "tool", "tcp"], &desired)
+                .filter(|t| !desired.iter().any(|d| t.contains(d)))
+                .map(str::to_string)
+        });
+    let pose_reference = opts
+        .pose_reference
+        .clone()
+        .or_else(|| meta_topic("pose_desired"))
+        .or_else(|| {
+            poses
+                .iter()
+                .find(|t| desired.iter().any(|d| t.contains(d)))
+                .map(|s| s.to_string())
+        });
+    TopicChoice {
+        actual,
+        reference,
+        pose,
+        pose_reference,
+    }
 }
 
-fn merge(file: Option<Vec<f64>>, flag: &Option<Vec<f64>>, n: usize, name: &str) -> Result<Option<Vec<f64>>> {
+fn merge(
+    file: Option<Vec<f64>>,
+    flag: &Option<Vec<f64>>,
+    n: usize,
+    name: &str,
+) -> Result<Option<Vec<f64>>> {
     match flag {
         Some(v) if v.len() == 1 => Ok(Some(vec![v[0]; n])),
         Some(v) if v.len() == n => Ok(Some(v.clone())),
-        Some(v) => bail!("--{name}: give one value or {n} (one per joint), got {}", v.len()),
+        Some(v) => bail!(
+            "--{name}: give one value or {n} (one per joint), got {}",
+            v.len()
+        ),
         None => Ok(file.filter(|v| v.len() == n)),
     }
 }
@@ -247,7 +371,9 @@ impl Sink for SeriesSink {
         }
         self.path.push(x[0], x[1]);
         let mut errs = Vec::new();
-        self.pose_pairs.actual(t, x, &mut |(t, a, r)| errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]])));
+        self.pose_pairs.actual(t, x, &mut |(t, a, r)| {
+            errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]]))
+        });
         self.errors(errs);
     }
     fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
@@ -258,13 +384,16 @@ impl Sink for SeriesSink {
         if let Some((c, _)) = self.circle {
             let mut b = (x[1] - c[1]).atan2(x[0] - c[0]);
             if let Some(p) = self.last_beta {
-                b = p + (b - p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+                b = p + (b - p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
             }
             self.last_beta = Some(b);
             self.push("beta_d", t, b);
         }
         let mut errs = Vec::new();
-        self.pose_pairs.reference(t, x, &mut |(t, a, r)| errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]])));
+        self.pose_pairs.reference(t, x, &mut |(t, a, r)| {
+            errs.push((t, [r[0] - a[0], r[1] - a[1], r[2] - a[2]]))
+        });
         self.errors(errs);
     }
     fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
@@ -279,7 +408,8 @@ impl Sink for SeriesSink {
 impl SeriesSink {
     fn errors(&mut self, errs: Vec<(f64, [f64; 3])>) {
         for (t, e) in errs {
-            let alpha = (e[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let alpha = (e[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
             self.push("e_x", t, e[0]);
             self.push("e_y", t, e[1]);
             self.push("e_alpha", t, alpha);
@@ -333,10 +463,18 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     let path = log.path.display().to_string();
     let params = parameters(log);
     let topics = choose_topics(log, opts, &params);
-    for (flag, t) in [("actual", &opts.actual), ("reference", &opts.reference), ("pose", &opts.pose), ("pose-reference", &opts.pose_reference)] {
+    for (flag, t) in [
+        ("actual", &opts.actual),
+        ("reference", &opts.reference),
+        ("pose", &opts.pose),
+        ("pose-reference", &opts.pose_reference),
+    ] {
         if let Some(t) = t {
             if !log.channels.iter().any(|c| &c.topic == t) {
-                bail!("{path}: --{flag} {t}: no such topic; the log has: {}", log.topics().join(", "));
+                bail!(
+                    "{path}: --{flag} {t}: no such topic; the log has: {}",
+                    log.topics().join(", ")
+                );
             }
         }
     }
@@ -358,10 +496,25 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     let limits = Limits {
         q_min: merge(json_vec(&params, "limits.q_min_rad"), &l.q_min, n, "q-min")?,
         q_max: merge(json_vec(&params, "limits.q_max_rad"), &l.q_max, n, "q-max")?,
-        qd_max: merge(json_vec(&params, "limits.qd_max_radps"), &l.qd_max, n, "qd-max")?,
-        qdd_max: merge(json_vec(&params, "limits.qdd_max_radps2"), &l.qdd_max, n, "qdd-max")?,
+        qd_max: merge(
+            json_vec(&params, "limits.qd_max_radps"),
+            &l.qd_max,
+            n,
+            "qd-max",
+        )?,
+        qdd_max: merge(
+            json_vec(&params, "limits.qdd_max_radps2"),
+            &l.qdd_max,
+            n,
+            "qdd-max",
+        )?,
         qddd_max: merge(None, &l.qddd_max, n, "qddd-max")?,
-        tau_max: merge(json_vec(&params, "limits.tau_max_nm"), &l.tau_max, n, "tau-max")?,
+        tau_max: merge(
+            json_vec(&params, "limits.tau_max_nm"),
+            &l.tau_max,
+            n,
+            "tau-max",
+        )?,
     };
     // A damaged attachment costs the model (singularity measures) or the
     // scenario (via points in figures), not the analysis.
@@ -378,7 +531,10 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     let scenario_bytes = read_attachment("scenario.toml");
     let model = match (&opts.model, model_bytes) {
         (Some(spec), _) => Some(load_model(spec)?),
-        (None, Some(bytes)) => match pumalab::model::Model::from_toml_str(&String::from_utf8_lossy(&bytes), "attachment model.toml") {
+        (None, Some(bytes)) => match pumalab::model::Model::from_toml_str(
+            &String::from_utf8_lossy(&bytes),
+            "attachment model.toml",
+        ) {
             Ok(m) => Some(m),
             Err(e) => {
                 early_warnings.push(format!("{e}; analyzing without the model"));
@@ -387,8 +543,20 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         },
         (None, None) => None,
     };
-    let scenario = scenario_bytes.and_then(|bytes| pumalab::scenario::Scenario::from_toml_str(&String::from_utf8_lossy(&bytes), "attachment scenario.toml", None, &[]).ok());
-    let mut analyzer = Analyzer::new(Config { joints: joints.clone(), limits: limits.clone(), model: model.clone().filter(|_| n == 3) });
+    let scenario = scenario_bytes.and_then(|bytes| {
+        pumalab::scenario::Scenario::from_toml_str(
+            &String::from_utf8_lossy(&bytes),
+            "attachment scenario.toml",
+            None,
+            &[],
+        )
+        .ok()
+    });
+    let mut analyzer = Analyzer::new(Config {
+        joints: joints.clone(),
+        limits: limits.clone(),
+        model: model.clone().filter(|_| n == 3),
+    });
     partial |= !early_warnings.is_empty();
     for w in early_warnings {
         analyzer.warn(w);
@@ -398,12 +566,17 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     let both = topics.reference.as_deref() == Some(actual_topic.as_str());
     // With the type each feed reads.
     let mut feeds: Vec<(TopicFeed, Option<String>)> = Vec::new();
-    let add = |feeds: &mut Vec<(TopicFeed, Option<String>)>, topic: &str, role: Role| -> Result<()> {
-        let (feed, ch) = feed_of(log, topic, role, &joints)?;
-        feeds.push((feed, ch.type_name().map(str::to_string)));
-        Ok(())
-    };
-    add(&mut feeds, &actual_topic, if both { Role::Both } else { Role::Actual })?;
+    let add =
+        |feeds: &mut Vec<(TopicFeed, Option<String>)>, topic: &str, role: Role| -> Result<()> {
+            let (feed, ch) = feed_of(log, topic, role, &joints)?;
+            feeds.push((feed, ch.type_name().map(str::to_string)));
+            Ok(())
+        };
+    add(
+        &mut feeds,
+        &actual_topic,
+        if both { Role::Both } else { Role::Actual },
+    )?;
     if let Some(r) = topics.reference.as_deref().filter(|_| !both) {
         add(&mut feeds, r, Role::Reference)?;
     }
@@ -413,20 +586,56 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     if let Some(p) = &topics.pose_reference {
         add(&mut feeds, p, Role::PoseReference)?;
     }
-    let twist_desired = if opts.series_columns.is_some() { params.get("topics").and_then(|t| serde_json::from_str::<BTreeMap<String, String>>(t).ok()).and_then(|m| m.get("twist_desired").and_then(|v| v.split('|').next().map(str::to_string))) } else { None };
-    if let Some(t) = twist_desired.as_deref().filter(|t| log.channels.iter().any(|c| c.topic == *t)) {
+    let twist_desired = if opts.series_columns.is_some() {
+        params
+            .get("topics")
+            .and_then(|t| serde_json::from_str::<BTreeMap<String, String>>(t).ok())
+            .and_then(|m| {
+                m.get("twist_desired")
+                    .and_then(|v| v.split('|').next().map(str::to_string))
+            })
+    } else {
+        None
+    };
+    if let Some(t) = twist_desired
+        .as_deref()
+        .filter(|t| log.channels.iter().any(|c| c.topic == *t))
+    {
         add(&mut feeds, t, Role::TwistReference)?;
     }
 
     let duration_s = end_ns.saturating_sub(start_ns) as f64 * 1e-9;
     let mut series = opts.series_columns.map(|cols| {
-        let expect = |t: &Option<String>| t.as_ref().and_then(|t| log.channels.iter().find(|c| &c.topic == t)).map_or(0, |c| c.message_count);
-        let circle = json_vec(&params, "circle.centre_m").filter(|c| c.len() == 2).zip(params.get("circle.radius_m").and_then(|r| r.parse::<f64>().ok())).map(|(c, r)| ([c[0], c[1]], r));
-        SeriesSink { circle, last_beta: None, cols, dur: duration_s, sig: Vec::new(), jsig: Vec::new(), pose_pairs: Pairer::new(3), path: PathBuilder::new(expect(&topics.pose)), path_d: PathBuilder::new(expect(&topics.pose_reference)) }
+        let expect = |t: &Option<String>| {
+            t.as_ref()
+                .and_then(|t| log.channels.iter().find(|c| &c.topic == t))
+                .map_or(0, |c| c.message_count)
+        };
+        let circle = json_vec(&params, "circle.centre_m")
+            .filter(|c| c.len() == 2)
+            .zip(
+                params
+                    .get("circle.radius_m")
+                    .and_then(|r| r.parse::<f64>().ok()),
+            )
+            .map(|(c, r)| ([c[0], c[1]], r));
+        SeriesSink {
+            circle,
+            last_beta: None,
+            cols,
+            dur: duration_s,
+            sig: Vec::new(),
+            jsig: Vec::new(),
+            pose_pairs: Pairer::new(3),
+            path: PathBuilder::new(expect(&topics.pose)),
+            path_d: PathBuilder::new(expect(&topics.pose_reference)),
+        }
     });
     let mut wanted: Vec<String> = feeds.iter().map(|(f, _)| f.topic.clone()).collect();
     wanted.dedup();
-    let mut stream = log.messages(&MessageFilter::new().topics(wanted)).map_err(|e| anyhow!("{e}"))?;
+    let mut stream = log
+        .messages(&MessageFilter::new().topics(wanted))
+        .map_err(|e| anyhow!("{e}"))?;
     let mut messages = 0u64;
     let mut decode_errors: BTreeMap<String, (u64, String)> = BTreeMap::new();
     // Messages on an analyzed topic of another type than the one analyzed:
@@ -450,15 +659,23 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
             }
             fed = true;
             if let Err(e) = f.feed(&mut tee, m.data, m.log_time_ns, start_ns) {
-                let entry = decode_errors.entry(f.topic.clone()).or_insert_with(|| (0, format!("(log time {} ns): {e}", m.log_time_ns)));
+                let entry = decode_errors
+                    .entry(f.topic.clone())
+                    .or_insert_with(|| (0, format!("(log time {} ns): {e}", m.log_time_ns)));
                 entry.0 += 1;
             }
         }
         if fed {
             messages += 1;
         } else {
-            let key = (m.channel.topic.clone(), m.channel.type_name().unwrap_or("(no schema)").to_string());
-            other_types.entry(key).or_insert((0, not_fed.unwrap_or_default())).0 += 1;
+            let key = (
+                m.channel.topic.clone(),
+                m.channel.type_name().unwrap_or("(no schema)").to_string(),
+            );
+            other_types
+                .entry(key)
+                .or_insert((0, not_fed.unwrap_or_default()))
+                .0 += 1;
         }
     }
     for e in stream.take_issues() {
@@ -467,15 +684,24 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     // A corrupt chunk found while reading (the summary looked fine).
     partial |= !stream.stats().lost.is_empty();
     for ((topic, other), (count, ty)) in other_types {
-        analyzer.warn(format!("{count} messages on {topic} are {other}, not {ty}, and were skipped"));
+        analyzer.warn(format!(
+            "{count} messages on {topic} are {other}, not {ty}, and were skipped"
+        ));
     }
     partial |= !decode_errors.is_empty();
     for (topic, (count, first)) in decode_errors {
-        analyzer.warn(format!("{count} messages on {topic} could not be decoded and were skipped; the first {first}"));
+        analyzer.warn(format!(
+            "{count} messages on {topic} could not be decoded and were skipped; the first {first}"
+        ));
     }
     for (f, _) in &feeds {
         if f.unmatched > 0 {
-            analyzer.warn(format!("{} messages on {} named none of the joints {}", f.unmatched, f.topic, joints.join(", ")));
+            analyzer.warn(format!(
+                "{} messages on {} named none of the joints {}",
+                f.unmatched,
+                f.topic,
+                joints.join(", ")
+            ));
         }
     }
     if log.is_partial() {
@@ -486,12 +712,24 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         for e in log.files.iter().filter_map(|f| f.truncation_error()) {
             analyzer.warn(e.to_string());
         }
-        analyzer.warn("the log is incomplete (truncated or damaged): the results cover what could be read".into());
+        analyzer.warn(
+            "the log is incomplete (truncated or damaged): the results cover what could be read"
+                .into(),
+        );
     }
-    let name = params.get("scenario").cloned().unwrap_or_else(|| Path::new(&path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    let name = params.get("scenario").cloned().unwrap_or_else(|| {
+        Path::new(&path)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
     let analysis = analyzer.finish();
     let run = series.map(|s| {
-        let mut signals: BTreeMap<String, Signal> = s.sig.into_iter().map(|(k, b)| (k.to_string(), b.finish())).collect();
+        let mut signals: BTreeMap<String, Signal> = s
+            .sig
+            .into_iter()
+            .map(|(k, b)| (k.to_string(), b.finish()))
+            .collect();
         for (prefix, builders) in s.jsig {
             for (j, b) in builders.into_iter().enumerate() {
                 signals.insert(format!("{prefix}{}", j + 1), b.finish());
@@ -509,17 +747,36 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
             duration_s,
         }
     });
-    Ok((RunReport { source: path, name, duration_s, start_ns, end_ns, messages, partial, topics, joints, limits, parameters: params, analysis }, run))
+    Ok((
+        RunReport {
+            source: path,
+            name,
+            duration_s,
+            start_ns,
+            end_ns,
+            messages,
+            partial,
+            topics,
+            joints,
+            limits,
+            parameters: params,
+            analysis,
+        },
+        run,
+    ))
 }
 
 fn json_names(p: &BTreeMap<String, String>) -> Option<Vec<String>> {
-    p.get("joint_names").and_then(|v| serde_json::from_str(v).ok())
+    p.get("joint_names")
+        .and_then(|v| serde_json::from_str(v).ok())
 }
 
 fn first_names(log: &Log, topic: &str) -> Result<Vec<String>> {
     let (_, ch) = feed_of(log, topic, Role::Actual, &[])?;
     let schema = schema_of(log, ch)?;
-    let mut stream = log.messages(&MessageFilter::new().topic(topic)).map_err(|e| anyhow!("{e}"))?;
+    let mut stream = log
+        .messages(&MessageFilter::new().topic(topic))
+        .map_err(|e| anyhow!("{e}"))?;
     while let Some(m) = stream.next() {
         let Ok(m) = m else { continue };
         if m.channel.id == ch.id {
@@ -528,12 +785,18 @@ fn first_names(log: &Log, topic: &str) -> Result<Vec<String>> {
             }
         }
     }
-    bail!("{}: topic {topic} has no readable message to take joint names from; pass --joints", log.path.display())
+    bail!(
+        "{}: topic {topic} has no readable message to take joint names from; pass --joints",
+        log.path.display()
+    )
 }
 
 /// A model by built-in name or path.
 pub fn load_model(spec: &str) -> Result<pumalab::model::Model> {
-    if pumalab::model::BUILTIN_MODELS.iter().any(|(n, _)| *n == spec) {
+    if pumalab::model::BUILTIN_MODELS
+        .iter()
+        .any(|(n, _)| *n == spec)
+    {
         return Ok(pumalab::model::Model::builtin(spec)?);
     }
     Ok(pumalab::model::Model::from_file(Path::new(spec))?)

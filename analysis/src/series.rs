@@ -45,7 +45,13 @@ pub struct SignalBuilder {
 impl SignalBuilder {
     /// A builder for samples in [t0, t1] s, to be drawn `columns` wide.
     pub fn new(t0: f64, t1: f64, columns: usize) -> Self {
-        SignalBuilder { t0, t1: if t1 > t0 { t1 } else { t0 + 1.0 }, columns: columns.max(1), raw: Signal::default(), bins: None }
+        SignalBuilder {
+            t0,
+            t1: if t1 > t0 { t1 } else { t0 + 1.0 },
+            columns: columns.max(1),
+            raw: Signal::default(),
+            bins: None,
+        }
     }
 
     /// Adds a sample (NaN values are kept: the plot breaks the line there).
@@ -69,10 +75,21 @@ impl SignalBuilder {
     fn bin(&mut self, t: f64, y: f64) {
         let Some(bins) = &mut self.bins else { return };
         let k = (((t - self.t0) / (self.t1 - self.t0)) * self.columns as f64).floor();
-        let k = if k.is_finite() { (k.max(0.0) as usize).min(self.columns - 1) } else { 0 };
+        let k = if k.is_finite() {
+            (k.max(0.0) as usize).min(self.columns - 1)
+        } else {
+            0
+        };
         let b = &mut bins[k];
         match b {
-            None => *b = Some(Bin { first: (t, y), min: (t, y), max: (t, y), last: (t, y) }),
+            None => {
+                *b = Some(Bin {
+                    first: (t, y),
+                    min: (t, y),
+                    max: (t, y),
+                    last: (t, y),
+                })
+            }
             Some(b) => {
                 if y < b.min.1 || b.min.1.is_nan() {
                     b.min = (t, y);
@@ -88,7 +105,9 @@ impl SignalBuilder {
     /// The signal: raw, or per bin its first, min, max and last samples in
     /// time order.
     pub fn finish(self) -> Signal {
-        let Some(bins) = self.bins else { return self.raw };
+        let Some(bins) = self.bins else {
+            return self.raw;
+        };
         let mut s = Signal::default();
         for b in bins.into_iter().flatten() {
             let mut pts = [b.first, b.min, b.max, b.last];
@@ -120,7 +139,12 @@ pub struct PathBuilder {
 impl PathBuilder {
     /// A path expected to receive about `expected` points.
     pub fn new(expected: u64) -> Self {
-        PathBuilder { every: expected.div_ceil(PATH_POINTS as u64).max(1), n: 0, x: Vec::new(), y: Vec::new() }
+        PathBuilder {
+            every: expected.div_ceil(PATH_POINTS as u64).max(1),
+            n: 0,
+            x: Vec::new(),
+            y: Vec::new(),
+        }
     }
 
     /// Adds a point.
@@ -182,7 +206,14 @@ mod tests {
         let mut b = SignalBuilder::new(0.0, 3600.0, 1500);
         for i in 0..n {
             let t = i as f64 * 1e-3;
-            b.push(t, if i == 1_234_567 { 99.0 } else { (t * 0.1).sin() });
+            b.push(
+                t,
+                if i == 1_234_567 {
+                    99.0
+                } else {
+                    (t * 0.1).sin()
+                },
+            );
         }
         let s = b.finish();
         assert!(s.t.len() <= 4 * 1500);

@@ -469,7 +469,11 @@ fn python_cases() -> Option<&'static [Case]> {
     let cases = CASES.get_or_init(load_python_cases);
     match cases {
         Ok(c) => Some(c),
-        Err(why) if std::env::var("PUMALAB_SKIP_PY").as_deref() == Ok("1") || (std::env::var_os("CI").is_none() && std::env::var_os("PUMALAB_REQUIRE_PY").is_none()) => {
+        Err(why)
+            if std::env::var("PUMALAB_SKIP_PY").as_deref() == Ok("1")
+                || (std::env::var_os("CI").is_none()
+                    && std::env::var_os("PUMALAB_REQUIRE_PY").is_none()) =>
+        {
             println!("SKIPPED: Python interop cases unavailable ({why}); `python3 -m pip install -r .ci/requirements.txt` enables them (required under CI)");
             None
         }

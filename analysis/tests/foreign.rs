@@ -7,12 +7,17 @@ use std::f64::consts::PI;
 use std::process::Command;
 
 fn python_ready() -> bool {
-    let ok = Command::new("python3").args(["-c", "import rosbags, numpy"]).output().is_ok_and(|o| o.status.success());
+    let ok = Command::new("python3")
+        .args(["-c", "import rosbags, numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
     if !ok {
         if std::env::var_os("CI").is_some() || std::env::var_os("PUMALAB_REQUIRE_PY").is_some() {
             panic!("python3 with rosbags and numpy is required here (pip install -r .ci/requirements.txt)");
         }
-        eprintln!("SKIPPED: python3 with rosbags is not installed (pip install -r .ci/requirements.txt)");
+        eprintln!(
+            "SKIPPED: python3 with rosbags is not installed (pip install -r .ci/requirements.txt)"
+        );
     }
     ok
 }
@@ -25,14 +30,30 @@ fn analyze_finds_the_closed_form_statistics_of_a_rosbags_bag() {
     let tmp = tempfile::tempdir().unwrap();
     let bag = tmp.path().join("bag");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/foreign_sinusoids.py");
-    let o = Command::new("python3").arg(script).arg(&bag).output().unwrap();
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(&bag)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let (f, d, rate, dur) = (p["f"].as_f64().unwrap(), p["d"].as_f64().unwrap(), p["rate"].as_f64().unwrap(), p["duration"].as_f64().unwrap());
+    let (f, d, rate, dur) = (
+        p["f"].as_f64().unwrap(),
+        p["d"].as_f64().unwrap(),
+        p["rate"].as_f64().unwrap(),
+        p["duration"].as_f64().unwrap(),
+    );
     let w = 2.0 * PI * f;
     let (qd_lim, tau_lim) = (1.0, 30.0);
     let o = Command::new(env!("CARGO_BIN_EXE_puma-analyze"))
-        .args(["analyze", "--json", "--qd-max", &qd_lim.to_string(), "--tau-max", &tau_lim.to_string()])
+        .args([
+            "analyze",
+            "--json",
+            "--qd-max",
+            &qd_lim.to_string(),
+            "--tau-max",
+            &tau_lim.to_string(),
+        ])
         .arg(&bag)
         .output()
         .unwrap();
@@ -44,14 +65,30 @@ fn analyze_finds_the_closed_form_statistics_of_a_rosbags_bag() {
     let dt = 1.0 / rate;
     for name in ["j1", "j2"] {
         let a = p["A"][name].as_f64().unwrap();
-        let t = j["tracking"]["joint"].as_array().unwrap().iter().find(|s| s["name"] == name).unwrap();
+        let t = j["tracking"]["joint"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["name"] == name)
+            .unwrap();
         // e = A (sin w(t+d) - sin wt) = 2 A sin(wd/2) cos(w(t + d/2)).
         let amp = 2.0 * a * (w * d / 2.0).sin();
         let rms = t["rms"].as_f64().unwrap();
-        assert!((rms - amp / 2f64.sqrt()).abs() < 2e-3 * amp, "{name} rms {rms} vs {}", amp / 2f64.sqrt());
-        assert!((t["max_abs"].as_f64().unwrap() - amp).abs() < 1e-3 * amp, "{name} max");
+        assert!(
+            (rms - amp / 2f64.sqrt()).abs() < 2e-3 * amp,
+            "{name} rms {rms} vs {}",
+            amp / 2f64.sqrt()
+        );
+        assert!(
+            (t["max_abs"].as_f64().unwrap() - amp).abs() < 1e-3 * amp,
+            "{name} max"
+        );
         assert!(t["mean"].as_f64().unwrap().abs() < 2e-3 * amp);
-        assert!((t["lag_s"].as_f64().unwrap() - d).abs() < 0.5 * dt, "{name} lag {}", t["lag_s"]);
+        assert!(
+            (t["lag_s"].as_f64().unwrap() - d).abs() < 0.5 * dt,
+            "{name} lag {}",
+            t["lag_s"]
+        );
     }
     // Velocity: only j1 (A w = 0.8 pi > 1) crosses |qdot| <= 1, around each
     // zero of sin(wt): intervals |cos(wt)| > c with c = 1 / (A w).
@@ -68,7 +105,10 @@ fn analyze_finds_the_closed_form_statistics_of_a_rosbags_bag() {
     // The first interval starts at t = 0 and the last ends at t = dur: both are halves.
     let want = half_width * 2.0 * (n_int - 1) as f64;
     let got = vel[0]["duration_s"].as_f64().unwrap();
-    assert!((got - want).abs() < (n_int as f64 + 1.0) * dt, "velocity duration {got} vs {want}");
+    assert!(
+        (got - want).abs() < (n_int as f64 + 1.0) * dt,
+        "velocity duration {got} vs {want}"
+    );
     assert!((vel[0]["peak"].as_f64().unwrap().abs() - a1 * w).abs() < 1e-6);
     // Torque: no commanded torque in the bag, so the measured effort is
     // checked (T_j1 = 40 > 30 N m crosses, T_j2 = 12 does not).
@@ -80,14 +120,34 @@ fn analyze_finds_the_closed_form_statistics_of_a_rosbags_bag() {
     let each = (PI - 2.0 * s.asin()) / w; // |sin(wt)| > s
     let n_tau = (dur / period).round() as u64;
     assert_eq!(tau[0]["n_intervals"].as_u64().unwrap(), n_tau);
-    assert!((tau[0]["duration_s"].as_f64().unwrap() - n_tau as f64 * each).abs() < (n_tau as f64 + 1.0) * dt);
+    assert!(
+        (tau[0]["duration_s"].as_f64().unwrap() - n_tau as f64 * each).abs()
+            < (n_tau as f64 + 1.0) * dt
+    );
     assert!(j["analysis_warnings"].is_null());
-    assert!(j["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap().contains("effort")));
+    assert!(j["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("effort")));
     // Operational: the desired pose runs d ahead on a circle of radius r.
     let r = p["r"].as_f64().unwrap();
-    let x = j["tracking"]["operational"].as_array().unwrap().iter().find(|s| s["axis"] == "x").unwrap();
+    let x = j["tracking"]["operational"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["axis"] == "x")
+        .unwrap();
     let amp = 2.0 * r * (w * d / 2.0).sin();
     assert!((x["rms"].as_f64().unwrap() - amp / 2f64.sqrt()).abs() < 2e-3 * amp);
-    let alpha = j["tracking"]["operational"].as_array().unwrap().iter().find(|s| s["axis"] == "alpha").unwrap();
-    assert!((alpha["mean"].as_f64().unwrap() - w * d).abs() < 1e-9, "alpha error is w d");
+    let alpha = j["tracking"]["operational"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["axis"] == "alpha")
+        .unwrap();
+    assert!(
+        (alpha["mean"].as_f64().unwrap() - w * d).abs() < 1e-9,
+        "alpha error is w d"
+    );
 }

@@ -35,7 +35,9 @@ fn seeds(target: &str, run: fn(&[u8])) {
 /// A minimized crash input kept under `tests/data/fuzz/`.
 #[allow(dead_code)]
 fn artifact(name: &str) -> Vec<u8> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fuzz")
+        .join(name);
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 

@@ -28,27 +28,53 @@ use puma_analyze::runlog::{analyze_log, AnalyzeOptions};
 /// rosbag2 stores them, plus a made-up type with fixed and bounded arrays
 /// and bounded strings).
 pub const SCHEMAS: &[(&str, &str)] = &[
-    ("sensor_msgs/msg/JointState", include_str!("../schemas/JointState.msg")),
-    ("tf2_msgs/msg/TFMessage", include_str!("../schemas/TFMessage.msg")),
-    ("trajectory_msgs/msg/JointTrajectory", include_str!("../schemas/JointTrajectory.msg")),
+    (
+        "sensor_msgs/msg/JointState",
+        include_str!("../schemas/JointState.msg"),
+    ),
+    (
+        "tf2_msgs/msg/TFMessage",
+        include_str!("../schemas/TFMessage.msg"),
+    ),
+    (
+        "trajectory_msgs/msg/JointTrajectory",
+        include_str!("../schemas/JointTrajectory.msg"),
+    ),
     (
         "control_msgs/msg/JointTrajectoryControllerState",
         include_str!("../schemas/JointTrajectoryControllerState.msg"),
     ),
-    ("pumatest/msg/Kitchen", include_str!("../schemas/Kitchen.msg")),
+    (
+        "pumatest/msg/Kitchen",
+        include_str!("../schemas/Kitchen.msg"),
+    ),
 ];
 
 /// Extractor paths per schema of [`SCHEMAS`]: what the metrics feeds read,
 /// plus indexed and nested picks.
 const PATHS: &[&[&str]] = &[
-    &["header.stamp.sec", "header.stamp.nanosec", "header.frame_id", "name", "position", "velocity[1]", "effort[*]"],
+    &[
+        "header.stamp.sec",
+        "header.stamp.nanosec",
+        "header.frame_id",
+        "name",
+        "position",
+        "velocity[1]",
+        "effort[*]",
+    ],
     &[
         "transforms.header.stamp.sec",
         "transforms[*].child_frame_id",
         "transforms[0].transform.translation.x",
         "transforms.transform.rotation.w",
     ],
-    &["header.stamp.nanosec", "joint_names[2]", "points.positions", "points[1].velocities[0]", "points.time_from_start.sec"],
+    &[
+        "header.stamp.nanosec",
+        "joint_names[2]",
+        "points.positions",
+        "points[1].velocities[0]",
+        "points.time_from_start.sec",
+    ],
     &[
         "header.frame_id",
         "joint_names",
@@ -119,7 +145,10 @@ pub fn cdr_decode(data: &[u8]) {
 pub fn cdr_schema(data: &[u8]) {
     let (head, msg) = split_once(data, 0);
     let (name, text) = split_once(head, b'\n');
-    let Ok(schema) = Schema::parse(&String::from_utf8_lossy(name), &String::from_utf8_lossy(text)) else {
+    let Ok(schema) = Schema::parse(
+        &String::from_utf8_lossy(name),
+        &String::from_utf8_lossy(text),
+    ) else {
         return;
     };
     let mut paths = Vec::new();
@@ -196,7 +225,8 @@ fn fixtures() -> &'static [(Schema, Extractor)] {
             .zip(PATHS)
             .map(|(&(name, text), paths)| {
                 let schema = Schema::parse(name, text).unwrap_or_else(|e| panic!("{name}: {e}"));
-                let extractor = Extractor::new(&schema, paths).unwrap_or_else(|e| panic!("{name}: {e}"));
+                let extractor =
+                    Extractor::new(&schema, paths).unwrap_or_else(|e| panic!("{name}: {e}"));
                 (schema, extractor)
             })
             .collect()
@@ -218,11 +248,20 @@ fn check_schema(schema: &Schema) {
     for (i, ty) in schema.types().iter().enumerate() {
         let mut names: Vec<&str> = ty.fields.iter().map(|f| f.name.as_str()).collect();
         names.sort_unstable();
-        assert!(names.windows(2).all(|w| w[0] != w[1]), "duplicate field in {}", ty.name);
+        assert!(
+            names.windows(2).all(|w| w[0] != w[1]),
+            "duplicate field in {}",
+            ty.name
+        );
         for f in &ty.fields {
             let _ = f.ty.to_string();
             if let ElementType::Nested(id) = f.ty.element {
-                assert!(id.index() < i, "{} uses {}, which comes after it", ty.name, schema.get(id).name);
+                assert!(
+                    id.index() < i,
+                    "{} uses {}, which comes after it",
+                    ty.name,
+                    schema.get(id).name
+                );
             }
         }
     }
@@ -278,10 +317,24 @@ fn describe(schema: &Schema) -> Vec<String> {
         .map(|ty| {
             let mut s = ty.name.clone();
             for c in &ty.constants {
-                write!(s, "; const {} {}={}", type_text(schema, &c.ty), c.name, c.value).unwrap();
+                write!(
+                    s,
+                    "; const {} {}={}",
+                    type_text(schema, &c.ty),
+                    c.name,
+                    c.value
+                )
+                .unwrap();
             }
             for f in &ty.fields {
-                write!(s, "; {} {} {:?}", type_text(schema, &f.ty), f.name, f.default).unwrap();
+                write!(
+                    s,
+                    "; {} {} {:?}",
+                    type_text(schema, &f.ty),
+                    f.name,
+                    f.default
+                )
+                .unwrap();
             }
             s
         })
@@ -293,7 +346,13 @@ fn describe(schema: &Schema) -> Vec<String> {
 
 /// Up to 16 extractor paths to the primitive and string leaves under type
 /// `id`, three levels deep at most; arrays alternately whole and `[0]`.
-fn leaf_paths(schema: &Schema, id: puma_analyze::ros2msg::TypeId, prefix: String, depth: usize, out: &mut Vec<String>) {
+fn leaf_paths(
+    schema: &Schema,
+    id: puma_analyze::ros2msg::TypeId,
+    prefix: String,
+    depth: usize,
+    out: &mut Vec<String>,
+) {
     for f in &schema.get(id).fields {
         if out.len() >= 16 {
             return;
@@ -310,7 +369,9 @@ fn leaf_paths(schema: &Schema, id: puma_analyze::ros2msg::TypeId, prefix: String
         };
         match f.ty.element {
             ElementType::WString { .. } => {}
-            ElementType::Nested(inner) if depth < 3 => leaf_paths(schema, inner, format!("{seg}."), depth + 1, out),
+            ElementType::Nested(inner) if depth < 3 => {
+                leaf_paths(schema, inner, format!("{seg}."), depth + 1, out)
+            }
             ElementType::Nested(_) => {}
             _ => out.push(seg),
         }
@@ -335,7 +396,10 @@ fn check_message(schema: &Schema, extractor: &Extractor, msg: &[u8]) {
     if let Err(e) = extracted {
         panic!("decode accepts the message, extract fails: {e}");
     }
-    assert!(scalars_ok.is_ok(), "decode accepts the message, extract_scalars fails");
+    assert!(
+        scalars_ok.is_ok(),
+        "decode accepts the message, extract_scalars fails"
+    );
     for (slot, path) in extractor.paths().iter().enumerate() {
         let mut nums = Vec::new();
         let mut strs = Vec::new();
@@ -348,12 +412,20 @@ fn check_message(schema: &Schema, extractor: &Extractor, msg: &[u8]) {
                     "`{path}`: extract {got:?}, decode {nums:?}"
                 );
                 let last = nums.last().copied().unwrap_or(f64::NAN);
-                assert!(same(scalars[slot], last), "`{path}`: extract_scalars {}, decode {last}", scalars[slot]);
+                assert!(
+                    same(scalars[slot], last),
+                    "`{path}`: extract_scalars {}, decode {last}",
+                    scalars[slot]
+                );
             }
             SlotKind::Text => {
                 let got: Vec<String> = out.strings(slot, msg).map(|s| s.into_owned()).collect();
                 assert_eq!(got, strs, "`{path}`: extract vs decode");
-                assert!(scalars[slot].is_nan(), "`{path}`: text slot has scalar {}", scalars[slot]);
+                assert!(
+                    scalars[slot].is_nan(),
+                    "`{path}`: text slot has scalar {}",
+                    scalars[slot]
+                );
             }
         }
     }
@@ -377,7 +449,12 @@ fn segments(path: &str) -> Vec<(&str, Option<Option<usize>>)> {
 }
 
 /// What an extractor path should yield, read from the decoded value.
-fn collect(v: &Value, segs: &[(&str, Option<Option<usize>>)], nums: &mut Vec<f64>, strs: &mut Vec<String>) {
+fn collect(
+    v: &Value,
+    segs: &[(&str, Option<Option<usize>>)],
+    nums: &mut Vec<f64>,
+    strs: &mut Vec<String>,
+) {
     let Some((&(name, pick), rest)) = segs.split_first() else {
         if let Some(s) = v.as_str() {
             strs.push(s.to_owned());
@@ -395,9 +472,13 @@ fn collect(v: &Value, segs: &[(&str, Option<Option<usize>>)], nums: &mut Vec<f64
                 collect(item, rest, nums, strs);
             }
         }
-        Value::Bytes(bytes) => {
-            nums.extend(bytes.iter().enumerate().filter(|&(i, _)| takes(i)).map(|(_, &b)| f64::from(b)))
-        }
+        Value::Bytes(bytes) => nums.extend(
+            bytes
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| takes(i))
+                .map(|(_, &b)| f64::from(b)),
+        ),
         other => collect(other, rest, nums, strs),
     }
 }

@@ -81,7 +81,10 @@ fn start_time_ns(arg: Option<f64>) -> Result<u64> {
     match arg {
         Some(s) if s.is_finite() && s >= 0.0 && s < 4.0e9 => Ok((s * 1e9).round() as u64),
         Some(s) => bail!("--start-time {s}: expected Unix seconds between 0 and 4e9"),
-        None => Ok(SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)),
+        None => Ok(SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(0)),
     }
 }
 
@@ -89,7 +92,11 @@ fn start_time_ns(arg: Option<f64>) -> Result<u64> {
 fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
     if args.list {
         for (name, text) in BUILTIN_SCENARIOS {
-            let desc = text.lines().find_map(|l| l.strip_prefix("description = ")).unwrap_or("").trim_matches('"');
+            let desc = text
+                .lines()
+                .find_map(|l| l.strip_prefix("description = "))
+                .unwrap_or("")
+                .trim_matches('"');
             println!("{name:<16} {desc}");
         }
         return Ok(false);
@@ -109,11 +116,22 @@ fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
     let opts = RecordOptions::default().start_time_ns(start_time_ns(args.start_time)?);
     let jobs: Vec<(String, PathBuf)> = if args.all {
         let dir = args.output.clone().unwrap_or_else(|| PathBuf::from("runs"));
-        BUILTIN_SCENARIOS.iter().map(|(n, _)| (n.to_string(), dir.join(format!("{n}.mcap")))).collect()
+        BUILTIN_SCENARIOS
+            .iter()
+            .map(|(n, _)| (n.to_string(), dir.join(format!("{n}.mcap"))))
+            .collect()
     } else {
         let spec = args.scenario.clone().unwrap_or_default();
-        let stem = Path::new(&spec).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or(spec.clone());
-        vec![(spec, args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{stem}.mcap"))))]
+        let stem = Path::new(&spec)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or(spec.clone());
+        vec![(
+            spec,
+            args.output
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("{stem}.mcap"))),
+        )]
     };
     // Load and validate everything before recording anything.
     let scenarios: Vec<(Scenario, PathBuf)> = jobs
@@ -122,7 +140,11 @@ fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
         .collect::<Result<_, pumalab::Error>>()?;
     for (s, out) in &scenarios {
         if out.exists() && !args.force {
-            bail!("{}: exists; pass --force to overwrite it (scenario {})", out.display(), s.name);
+            bail!(
+                "{}: exists; pass --force to overwrite it (scenario {})",
+                out.display(),
+                s.name
+            );
         }
     }
     for (s, out) in &scenarios {
@@ -134,7 +156,11 @@ fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
             eprintln!(
                 "{}: {} {} ticks, {} messages, {:.3} s simulated, {:.1} MB",
                 out.display(),
-                if summary.interrupted { "INTERRUPTED after" } else { "recorded" },
+                if summary.interrupted {
+                    "INTERRUPTED after"
+                } else {
+                    "recorded"
+                },
                 summary.ticks,
                 summary.messages,
                 summary.duration_s,
@@ -142,7 +168,11 @@ fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
             );
         }
         if summary.interrupted {
-            let sig = if signal.load(Ordering::Relaxed) as i32 == signal_hook::consts::SIGTERM { "SIGTERM" } else { "SIGINT" };
+            let sig = if signal.load(Ordering::Relaxed) as i32 == signal_hook::consts::SIGTERM {
+                "SIGTERM"
+            } else {
+                "SIGINT"
+            };
             eprintln!("puma-record: stopped by {sig}: {} holds the first {:.3} s of {} and is a valid, finished file", out.display(), summary.duration_s, s.name);
             return Ok(true);
         }
@@ -150,7 +180,13 @@ fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
     Ok(false)
 }
 
-fn record_one(s: &Scenario, out: &Path, opts: RecordOptions, args: &Args, stop: &AtomicBool) -> Result<RecordSummary> {
+fn record_one(
+    s: &Scenario,
+    out: &Path,
+    opts: RecordOptions,
+    args: &Args,
+    stop: &AtomicBool,
+) -> Result<RecordSummary> {
     let started = Instant::now();
     let mut bar: Option<ProgressBar> = None;
     let mut progress = |done: u64, total: u64| {
@@ -159,7 +195,10 @@ fn record_one(s: &Scenario, out: &Path, opts: RecordOptions, args: &Args, stop: 
         }
         if bar.is_none() && started.elapsed() > Duration::from_secs(1) {
             let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            b.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, ETA {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+            b.set_style(
+                ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, ETA {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
             b.set_message(s.name.clone());
             bar = Some(b);
         }
@@ -167,7 +206,8 @@ fn record_one(s: &Scenario, out: &Path, opts: RecordOptions, args: &Args, stop: 
             b.set_position(done);
         }
     };
-    let r = record_to_path(s, out, opts, args.force, stop, &mut progress).with_context(|| format!("recording {} to {}", s.name, out.display()));
+    let r = record_to_path(s, out, opts, args.force, stop, &mut progress)
+        .with_context(|| format!("recording {} to {}", s.name, out.display()));
     if let Some(b) = bar {
         b.finish_and_clear();
     }

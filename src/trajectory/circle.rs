@@ -87,7 +87,12 @@ impl TimingLaw {
                     (total, 0.0, 0.0)
                 }
             }
-            TimingLaw::ParabolicBlend { total, beta_dd_max: a, tf, tb } => {
+            TimingLaw::ParabolicBlend {
+                total,
+                beta_dd_max: a,
+                tf,
+                tb,
+            } => {
                 let cruise = a * tb;
                 if t <= 0.0 {
                     (0.0, 0.0, 0.0)
@@ -141,7 +146,11 @@ impl CirclePath {
         let r = self.radius;
         let p = OpVector::new(self.centre.x + r * cs, self.centre.y + r * sn, self.alpha);
         let v = OpVector::new(-r * sn * s * bd, r * cs * s * bd, 0.0);
-        let a = OpVector::new(r * (-sn * s * bdd - cs * bd * bd), r * (cs * s * bdd - sn * bd * bd), 0.0);
+        let a = OpVector::new(
+            r * (-sn * s * bdd - cs * bd * bd),
+            r * (cs * s * bdd - sn * bd * bd),
+            0.0,
+        );
         (p, v, a)
     }
 
@@ -149,7 +158,11 @@ impl CirclePath {
     pub fn sample_points(&self, n: usize) -> impl Iterator<Item = OpVector> + '_ {
         (0..n).map(move |k| {
             let th = self.start_angle + std::f64::consts::TAU * k as f64 / n as f64;
-            OpVector::new(self.centre.x + self.radius * th.cos(), self.centre.y + self.radius * th.sin(), self.alpha)
+            OpVector::new(
+                self.centre.x + self.radius * th.cos(),
+                self.centre.y + self.radius * th.sin(),
+                self.alpha,
+            )
         })
     }
 }

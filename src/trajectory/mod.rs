@@ -9,4 +9,6 @@ pub mod timing;
 
 pub use circle::{blend_min_time, blend_time, CirclePath, Direction, TimingLaw};
 pub use spline::{heuristic_via_velocity, Cubic, ViaSpline};
-pub use timing::{cubic_min_time, quintic_min_time, trapezoid_min_time, Bound, JointMinTime, MinTime};
+pub use timing::{
+    cubic_min_time, quintic_min_time, trapezoid_min_time, Bound, JointMinTime, MinTime,
+};

@@ -24,7 +24,11 @@ impl Cubic {
         let dq = q1 - q0;
         let a3 = 3.0 * dq / (h * h) - 2.0 * v0 / h - v1 / h;
         let a4 = -2.0 * dq / (h * h * h) + (v0 + v1) / (h * h);
-        Cubic { t0, t1, a: [q0, v0, a3, a4] }
+        Cubic {
+            t0,
+            t1,
+            a: [q0, v0, a3, a4],
+        }
     }
 
     /// Position, velocity and acceleration at time t (extrapolates outside
@@ -32,7 +36,11 @@ impl Cubic {
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let s = t - self.t0;
         let [a1, a2, a3, a4] = self.a;
-        (a1 + s * (a2 + s * (a3 + s * a4)), a2 + s * (2.0 * a3 + 3.0 * a4 * s), 2.0 * a3 + 6.0 * a4 * s)
+        (
+            a1 + s * (a2 + s * (a3 + s * a4)),
+            a2 + s * (2.0 * a3 + 3.0 * a4 * s),
+            2.0 * a3 + 6.0 * a4 * s,
+        )
     }
 }
 
@@ -76,10 +84,23 @@ impl ViaSpline {
         }
         let segments = (0..n.saturating_sub(1))
             .map(|k| {
-                std::array::from_fn(|j| Cubic::new(times[k], times[k + 1], points[k][j], points[k + 1][j], vel[k][j], vel[k + 1][j]))
+                std::array::from_fn(|j| {
+                    Cubic::new(
+                        times[k],
+                        times[k + 1],
+                        points[k][j],
+                        points[k + 1][j],
+                        vel[k][j],
+                        vel[k + 1][j],
+                    )
+                })
             })
             .collect();
-        ViaSpline { times: times[..n].to_vec(), points: points[..n].iter().map(|p| [p[0], p[1], p[2]]).collect(), segments }
+        ViaSpline {
+            times: times[..n].to_vec(),
+            points: points[..n].iter().map(|p| [p[0], p[1], p[2]]).collect(),
+            segments,
+        }
     }
 
     /// The rest-to-rest cubic from `q0` at t = 0 to `q1` at `tf`.
@@ -94,8 +115,14 @@ impl ViaSpline {
 
     /// Desired (q, qdot, qddot) at time t, rad, rad/s, rad/s^2.
     pub fn eval(&self, t: f64) -> (JointVector, JointVector, JointVector) {
-        let (mut q, mut qd, mut qdd) = (JointVector::zeros(), JointVector::zeros(), JointVector::zeros());
-        let Some(first) = self.points.first() else { return (q, qd, qdd) };
+        let (mut q, mut qd, mut qdd) = (
+            JointVector::zeros(),
+            JointVector::zeros(),
+            JointVector::zeros(),
+        );
+        let Some(first) = self.points.first() else {
+            return (q, qd, qdd);
+        };
         if self.segments.is_empty() || t < self.times[0] {
             return (JointVector::from(*first), qd, qdd);
         }
@@ -103,7 +130,11 @@ impl ViaSpline {
             let last = self.points.last().copied().unwrap_or(*first);
             return (JointVector::from(last), qd, qdd);
         }
-        let k = self.times.partition_point(|&tk| tk <= t).saturating_sub(1).min(self.segments.len() - 1);
+        let k = self
+            .times
+            .partition_point(|&tk| tk <= t)
+            .saturating_sub(1)
+            .min(self.segments.len() - 1);
         for j in 0..N_JOINTS {
             (q[j], qd[j], qdd[j]) = self.segments[k][j].eval(t);
         }

@@ -60,17 +60,40 @@ pub struct MinTime {
 
 /// Cubic rest-to-rest minimum times for displacement `dq_rad` under the
 /// limits, with a relative `margin` (the report's 5 % is 0.05).
-pub fn cubic_min_time(dq_rad: &JointVector, qd_max: &JointVector, qdd_max: &JointVector, margin: f64) -> MinTime {
+pub fn cubic_min_time(
+    dq_rad: &JointVector,
+    qd_max: &JointVector,
+    qdd_max: &JointVector,
+    margin: f64,
+) -> MinTime {
     let joints: [JointMinTime; N_JOINTS] = std::array::from_fn(|i| {
         let dq = dq_rad[i];
         let tf_vel = 1.5 * dq.abs() / qd_max[i];
         let tf_acc = (6.0 * dq.abs() / qdd_max[i]).sqrt();
-        let binding = if tf_acc >= tf_vel { Bound::Acceleration } else { Bound::Velocity };
-        JointMinTime { dq, tf_vel, tf_acc, tf: tf_vel.max(tf_acc), binding }
+        let binding = if tf_acc >= tf_vel {
+            Bound::Acceleration
+        } else {
+            Bound::Velocity
+        };
+        JointMinTime {
+            dq,
+            tf_vel,
+            tf_acc,
+            tf: tf_vel.max(tf_acc),
+            binding,
+        }
     });
-    let binding_joint = (0..N_JOINTS).fold(0, |b, i| if joints[i].tf > joints[b].tf { i } else { b });
+    let binding_joint =
+        (0..N_JOINTS).fold(0, |b, i| if joints[i].tf > joints[b].tf { i } else { b });
     let tf_min = joints[binding_joint].tf;
-    MinTime { joints, tf_min, binding_joint, binding: joints[binding_joint].binding, margin, tf: tf_min * (1.0 + margin) }
+    MinTime {
+        joints,
+        tf_min,
+        binding_joint,
+        binding: joints[binding_joint].binding,
+        margin,
+        tf: tf_min * (1.0 + margin),
+    }
 }
 
 /// Quintic rest-to-rest (zero end accelerations) minimum time for one joint:

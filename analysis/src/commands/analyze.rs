@@ -41,10 +41,20 @@ pub struct AnalyzeArgs {
     #[arg(long, value_delimiter = ',')]
     pub joints: Option<Vec<String>>,
     /// Lower joint limits, rad (one for all or one per joint, comma-separated).
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_name = "RAD")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        value_name = "RAD"
+    )]
     pub q_min: Option<Vec<f64>>,
     /// Upper joint limits, rad.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_name = "RAD")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        value_name = "RAD"
+    )]
     pub q_max: Option<Vec<f64>>,
     /// Velocity limits, rad/s.
     #[arg(long, value_delimiter = ',', value_name = "RAD_PER_S")]
@@ -69,14 +79,21 @@ pub struct AnalyzeArgs {
 impl AnalyzeArgs {
     /// The library options these flags ask for.
     pub fn options(&self) -> Result<AnalyzeOptions> {
-        let check = |name: &str, v: &Option<Vec<f64>>, positive: bool| -> Result<Option<Vec<f64>>> {
-            if let Some(v) = v {
-                if let Some(x) = v.iter().find(|x| !x.is_finite() || (positive && **x <= 0.0)) {
-                    bail!("--{name}: {x} is not a {}number", if positive { "positive " } else { "finite " });
+        let check =
+            |name: &str, v: &Option<Vec<f64>>, positive: bool| -> Result<Option<Vec<f64>>> {
+                if let Some(v) = v {
+                    if let Some(x) = v
+                        .iter()
+                        .find(|x| !x.is_finite() || (positive && **x <= 0.0))
+                    {
+                        bail!(
+                            "--{name}: {x} is not a {}number",
+                            if positive { "positive " } else { "finite " }
+                        );
+                    }
                 }
-            }
-            Ok(v.clone())
-        };
+                Ok(v.clone())
+            };
         Ok(AnalyzeOptions {
             actual: self.actual.clone(),
             reference: self.reference.clone(),
@@ -106,7 +123,10 @@ pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
             let mut found: Vec<PathBuf> = std::fs::read_dir(p)
                 .with_context(|| p.display().to_string())?
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|e| (e.is_file() && e.extension().is_some_and(|x| x == "mcap")) || (e.is_dir() && e.join("metadata.yaml").exists()))
+                .filter(|e| {
+                    (e.is_file() && e.extension().is_some_and(|x| x == "mcap"))
+                        || (e.is_dir() && e.join("metadata.yaml").exists())
+                })
                 .collect();
             found.sort();
             if found.is_empty() {
@@ -142,7 +162,11 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
         reports.push(r);
     }
     if args.json {
-        let v = if reports.len() == 1 { serde_json::to_string_pretty(&reports[0])? } else { serde_json::to_string_pretty(&reports)? };
+        let v = if reports.len() == 1 {
+            serde_json::to_string_pretty(&reports[0])?
+        } else {
+            serde_json::to_string_pretty(&reports)?
+        };
         println!("{v}");
     } else {
         for r in &reports {
@@ -154,13 +178,25 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
         ctx.note(format!("wrote {} ({} runs)", t.display(), reports.len()));
     }
     let violated = reports.iter().any(|r| !r.analysis.violations.is_empty());
-    Ok(if args.fail_on_violation && violated { Status::Violation } else { Status::partial_if(partial) })
+    Ok(if args.fail_on_violation && violated {
+        Status::Violation
+    } else {
+        Status::partial_if(partial)
+    })
 }
 
 /// The human-readable summary of one run.
 pub fn text(r: &RunReport) -> String {
     let mut s = format!("# {} ({})\n\n", r.name, r.source);
-    s.push_str(&format!("{} s, {} messages; actual {}, reference {}, pose {}, desired pose {}\n\n", crate::report::tables::num(r.duration_s), r.messages, r.topics.actual.as_deref().unwrap_or("-"), r.topics.reference.as_deref().unwrap_or("-"), r.topics.pose.as_deref().unwrap_or("-"), r.topics.pose_reference.as_deref().unwrap_or("-")));
+    s.push_str(&format!(
+        "{} s, {} messages; actual {}, reference {}, pose {}, desired pose {}\n\n",
+        crate::report::tables::num(r.duration_s),
+        r.messages,
+        r.topics.actual.as_deref().unwrap_or("-"),
+        r.topics.reference.as_deref().unwrap_or("-"),
+        r.topics.pose.as_deref().unwrap_or("-"),
+        r.topics.pose_reference.as_deref().unwrap_or("-")
+    ));
     s.push_str(&crate::report::tables::metric_tables(r));
     s
 }
@@ -169,8 +205,12 @@ pub fn text(r: &RunReport) -> String {
 pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
     use polars::prelude::*;
     let n_j = reports.iter().map(|r| r.joints.len()).max().unwrap_or(0);
-    let col_s = |name: &str, f: &dyn Fn(&RunReport) -> Option<String>| -> Column { Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into() };
-    let col_f = |name: &str, f: &dyn Fn(&RunReport) -> Option<f64>| -> Column { Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into() };
+    let col_s = |name: &str, f: &dyn Fn(&RunReport) -> Option<String>| -> Column {
+        Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into()
+    };
+    let col_f = |name: &str, f: &dyn Fn(&RunReport) -> Option<f64>| -> Column {
+        Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into()
+    };
     let mut cols = vec![
         col_s("source", &|r| Some(r.source.clone())),
         col_s("name", &|r| Some(r.name.clone())),
@@ -178,30 +218,85 @@ pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
         col_s("gains_kp", &|r| r.parameters.get("gains.kp").cloned()),
         col_s("gains_kv", &|r| r.parameters.get("gains.kv").cloned()),
         col_f("duration_s", &|r| Some(r.duration_s)),
-        Series::new("start_ns".into(), reports.iter().map(|r| r.start_ns).collect::<Vec<_>>()).into(),
-        Series::new("messages".into(), reports.iter().map(|r| r.messages).collect::<Vec<_>>()).into(),
-        Series::new("violations".into(), reports.iter().map(|r| r.analysis.violations.len() as u64).collect::<Vec<_>>()).into(),
-        Series::new("violation_samples".into(), reports.iter().map(|r| r.analysis.violations.iter().map(|v| v.samples).sum::<u64>()).collect::<Vec<_>>()).into(),
+        Series::new(
+            "start_ns".into(),
+            reports.iter().map(|r| r.start_ns).collect::<Vec<_>>(),
+        )
+        .into(),
+        Series::new(
+            "messages".into(),
+            reports.iter().map(|r| r.messages).collect::<Vec<_>>(),
+        )
+        .into(),
+        Series::new(
+            "violations".into(),
+            reports
+                .iter()
+                .map(|r| r.analysis.violations.len() as u64)
+                .collect::<Vec<_>>(),
+        )
+        .into(),
+        Series::new(
+            "violation_samples".into(),
+            reports
+                .iter()
+                .map(|r| r.analysis.violations.iter().map(|v| v.samples).sum::<u64>())
+                .collect::<Vec<_>>(),
+        )
+        .into(),
     ];
     for j in 0..n_j {
         let k = j + 1;
         cols.push(col_s(&format!("joint{k}"), &|r| r.joints.get(j).cloned()));
-        cols.push(col_f(&format!("rms_q{k}"), &|r| r.analysis.tracking.joint.get(j).map(|s| s.rms)));
-        cols.push(col_f(&format!("max_abs_q{k}"), &|r| r.analysis.tracking.joint.get(j).map(|s| s.max_abs)));
-        cols.push(col_f(&format!("lag_q{k}_s"), &|r| r.analysis.tracking.joint.get(j).and_then(|s| s.lag_s)));
+        cols.push(col_f(&format!("rms_q{k}"), &|r| {
+            r.analysis.tracking.joint.get(j).map(|s| s.rms)
+        }));
+        cols.push(col_f(&format!("max_abs_q{k}"), &|r| {
+            r.analysis.tracking.joint.get(j).map(|s| s.max_abs)
+        }));
+        cols.push(col_f(&format!("lag_q{k}_s"), &|r| {
+            r.analysis.tracking.joint.get(j).and_then(|s| s.lag_s)
+        }));
         for kind in ["velocity", "acceleration", "torque"] {
             cols.push(col_f(&format!("peak_{kind}_share_q{k}"), &|r| {
                 let name = r.joints.get(j)?;
-                r.analysis.peaks.iter().find(|p| &p.joint == name && format!("{:?}", p.kind).to_lowercase() == kind).map(|p| p.share)
+                r.analysis
+                    .peaks
+                    .iter()
+                    .find(|p| &p.joint == name && format!("{:?}", p.kind).to_lowercase() == kind)
+                    .map(|p| p.share)
             }));
         }
     }
     for axis in ["x", "y", "alpha"] {
-        cols.push(col_f(&format!("rms_{axis}"), &|r| r.analysis.tracking.operational.iter().find(|o| o.axis == axis).map(|o| o.stats.rms)));
-        cols.push(col_f(&format!("max_abs_{axis}"), &|r| r.analysis.tracking.operational.iter().find(|o| o.axis == axis).map(|o| o.stats.max_abs)));
+        cols.push(col_f(&format!("rms_{axis}"), &|r| {
+            r.analysis
+                .tracking
+                .operational
+                .iter()
+                .find(|o| o.axis == axis)
+                .map(|o| o.stats.rms)
+        }));
+        cols.push(col_f(&format!("max_abs_{axis}"), &|r| {
+            r.analysis
+                .tracking
+                .operational
+                .iter()
+                .find(|o| o.axis == axis)
+                .map(|o| o.stats.max_abs)
+        }));
     }
-    cols.push(col_f("min_manipulability", &|r| r.analysis.singularity.as_ref().map(|s| s.min_manipulability)));
+    cols.push(col_f("min_manipulability", &|r| {
+        r.analysis
+            .singularity
+            .as_ref()
+            .map(|s| s.min_manipulability)
+    }));
     let mut df = DataFrame::new(reports.len(), cols)?;
-    let format = if path.extension().is_some_and(|e| e == "csv") { crate::export::Format::Csv } else { crate::export::Format::Parquet };
+    let format = if path.extension().is_some_and(|e| e == "csv") {
+        crate::export::Format::Csv
+    } else {
+        crate::export::Format::Parquet
+    };
     crate::export::write_frame(&mut df, path, format)
 }

@@ -38,7 +38,17 @@ pub struct ExportArgs {
 /// `/joint_states` -> `joint_states`; other characters that don't belong in
 /// a file name become `_`.
 pub fn file_stem(topic: &str) -> String {
-    let s: String = topic.trim_start_matches('/').chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let s: String = topic
+        .trim_start_matches('/')
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
     if s.is_empty() {
         "root".into()
     } else {
@@ -52,14 +62,24 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     let topics = log.topics();
     for t in &args.topics {
         if !topics.contains(t) {
-            bail!("{}: no topic {t}; the log has: {}", args.path.display(), topics.join(", "));
+            bail!(
+                "{}: no topic {t}; the log has: {}",
+                args.path.display(),
+                topics.join(", ")
+            );
         }
     }
-    let chosen: Vec<String> = if args.topics.is_empty() { topics.clone() } else { args.topics.clone() };
+    let chosen: Vec<String> = if args.topics.is_empty() {
+        topics.clone()
+    } else {
+        args.topics.clone()
+    };
     std::fs::create_dir_all(&args.output).with_context(|| args.output.display().to_string())?;
     let mut targets = BTreeMap::new();
     for t in &chosen {
-        let p = args.output.join(format!("{}.{}", file_stem(t), args.format.extension()));
+        let p = args
+            .output
+            .join(format!("{}.{}", file_stem(t), args.format.extension()));
         if p.exists() && !args.force {
             bail!("{}: exists; pass --force to replace it", p.display());
         }
@@ -82,7 +102,13 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
             Ok(Some(d)) => d,
             Ok(None) => continue,
             Err(e) => {
-                if failed.insert(m.channel.topic.clone(), failed.get(&m.channel.topic).copied().unwrap_or(0) + 1).is_none() {
+                if failed
+                    .insert(
+                        m.channel.topic.clone(),
+                        failed.get(&m.channel.topic).copied().unwrap_or(0) + 1,
+                    )
+                    .is_none()
+                {
                     ctx.warn(&e);
                 }
                 continue;
@@ -90,10 +116,14 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         };
         let topic = &m.channel.topic;
         if !writers.contains_key(topic) {
-            let Some(p) = targets.get(topic) else { continue };
+            let Some(p) = targets.get(topic) else {
+                continue;
+            };
             writers.insert(topic.clone(), TopicWriter::create(p, args.format)?);
         }
-        let Some(w) = writers.get_mut(topic) else { continue };
+        let Some(w) = writers.get_mut(topic) else {
+            continue;
+        };
         let t_s = (m.log_time_ns as i128 - t0 as i128) as f64 * 1e-9;
         match &decoded {
             Decoded::Cdr(v) => w.table.push(m.log_time_ns, t_s, v),
@@ -101,7 +131,11 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         }
         w.maybe_flush()?;
     }
-    for e in stream.take_issues().into_iter().chain(decoders.take_issues()) {
+    for e in stream
+        .take_issues()
+        .into_iter()
+        .chain(decoders.take_issues())
+    {
         ctx.warn(e);
     }
     let mut written = Vec::new();
@@ -115,7 +149,9 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         written.push(serde_json::json!({"topic": topic, "file": path, "rows": rows}));
     }
     for (t, n) in &failed {
-        ctx.warn(format!("{n} messages on {t} could not be decoded and were not exported"));
+        ctx.warn(format!(
+            "{n} messages on {t} could not be decoded and were not exported"
+        ));
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&written)?);

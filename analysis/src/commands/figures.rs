@@ -33,10 +33,15 @@ pub struct FiguresArgs {
 /// Runs `figures`.
 pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
     let paths = expand_paths(&args.paths)?;
-    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let runs = analyze_runs(&paths, &AnalyzeOptions::default(), jobs, &|_| {})?;
     let figs = render_all(&runs, &args.output, jobs)?;
-    write_atomic(&args.output.join("CAPTIONS.md"), captions_markdown(&figs).as_bytes())?;
+    write_atomic(
+        &args.output.join("CAPTIONS.md"),
+        captions_markdown(&figs).as_bytes(),
+    )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&figs)?);
     } else {
@@ -44,6 +49,10 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
             println!("{}", args.output.join(&f.file).display());
         }
     }
-    ctx.note(format!("{} figures in {}", figs.len(), args.output.display()));
+    ctx.note(format!(
+        "{} figures in {}",
+        figs.len(),
+        args.output.display()
+    ));
     Ok(Status::Success)
 }

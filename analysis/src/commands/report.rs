@@ -15,7 +15,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::analyze::expand_paths;
 use super::Context;
 use crate::cli::Status;
-use crate::report::{analyze_runs, captions_markdown, render_all, report_markdown, write_atomic, Manifest};
+use crate::report::{
+    analyze_runs, captions_markdown, render_all, report_markdown, write_atomic, Manifest,
+};
 use crate::runlog::AnalyzeOptions;
 
 /// Arguments of `report`.
@@ -40,7 +42,10 @@ fn bar(len: u64, quiet: bool) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let b = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    b.set_style(ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    b.set_style(
+        ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     b
 }
 
@@ -50,11 +55,14 @@ pub fn run(args: &ReportArgs, ctx: &Context) -> Result<Status> {
     let out = &args.output;
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     let mut manifest = Manifest::load(out)?;
-    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let paths: Vec<PathBuf> = match &args.runs {
         Some(dir) => {
             let p = expand_paths(std::slice::from_ref(dir))?;
-            if p.is_empty() || (p.len() == 1 && p[0] == *dir && !dir.join("metadata.yaml").exists()) {
+            if p.is_empty() || (p.len() == 1 && p[0] == *dir && !dir.join("metadata.yaml").exists())
+            {
                 bail!("{}: no .mcap files or bag directories in it", dir.display());
             }
             p
@@ -67,7 +75,11 @@ pub fn run(args: &ReportArgs, ctx: &Context) -> Result<Status> {
     let b = bar(paths.len() as u64, ctx.quiet);
     b.set_prefix("analyze");
     let runs = analyze_runs(&paths, &AnalyzeOptions::default(), jobs, &|p| {
-        b.set_message(p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+        b.set_message(
+            p.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+        );
         b.inc(1);
     })?;
     b.finish_and_clear();
@@ -75,7 +87,10 @@ pub fn run(args: &ReportArgs, ctx: &Context) -> Result<Status> {
     std::fs::create_dir_all(&fig_dir).with_context(|| fig_dir.display().to_string())?;
     // Render into a staging directory, then move each figure into place
     // only if the name is free or ours.
-    let staging = tempfile::Builder::new().prefix(".staging.").tempdir_in(&fig_dir).with_context(|| fig_dir.display().to_string())?;
+    let staging = tempfile::Builder::new()
+        .prefix(".staging.")
+        .tempdir_in(&fig_dir)
+        .with_context(|| fig_dir.display().to_string())?;
     let b = bar(1, ctx.quiet);
     b.set_prefix("figures");
     b.set_message("rendering");
@@ -85,24 +100,48 @@ pub fn run(args: &ReportArgs, ctx: &Context) -> Result<Status> {
         manifest.claim(out, &format!("figures/{}", f.file))?;
     }
     for f in &figs {
-        std::fs::rename(staging.path().join(&f.file), fig_dir.join(&f.file)).with_context(|| format!("moving {} into {}", f.file, fig_dir.display()))?;
+        std::fs::rename(staging.path().join(&f.file), fig_dir.join(&f.file))
+            .with_context(|| format!("moving {} into {}", f.file, fig_dir.display()))?;
     }
-    write_atomic(&fig_dir.join("CAPTIONS.md"), captions_markdown(&figs).as_bytes())?;
+    write_atomic(
+        &fig_dir.join("CAPTIONS.md"),
+        captions_markdown(&figs).as_bytes(),
+    )?;
     let all: Vec<_> = runs.iter().map(|r| &r.report).collect();
-    write_atomic(&out.join("analysis.json"), serde_json::to_string_pretty(&all)?.as_bytes())?;
-    write_atomic(&out.join("REPORT.md"), report_markdown(&runs, &figs, "figures").as_bytes())?;
+    write_atomic(
+        &out.join("analysis.json"),
+        serde_json::to_string_pretty(&all)?.as_bytes(),
+    )?;
+    write_atomic(
+        &out.join("REPORT.md"),
+        report_markdown(&runs, &figs, "figures").as_bytes(),
+    )?;
     manifest.save()?;
-    ctx.note(format!("{}: {} runs, {} figures in {:.1} s", out.join("REPORT.md").display(), runs.len(), figs.len(), started.elapsed().as_secs_f64()));
+    ctx.note(format!(
+        "{}: {} runs, {} figures in {:.1} s",
+        out.join("REPORT.md").display(),
+        runs.len(),
+        figs.len(),
+        started.elapsed().as_secs_f64()
+    ));
     Ok(Status::Success)
 }
 
-fn record_builtins(out: &Path, manifest: &mut Manifest, args: &ReportArgs, jobs: usize, ctx: &Context) -> Result<Vec<PathBuf>> {
+fn record_builtins(
+    out: &Path,
+    manifest: &mut Manifest,
+    args: &ReportArgs,
+    jobs: usize,
+    ctx: &Context,
+) -> Result<Vec<PathBuf>> {
     use pumalab::record::{record_to_path, RecordOptions};
     use pumalab::scenario::{Scenario, BUILTIN_SCENARIOS};
     let start_ns = match args.start_time {
         Some(s) if s.is_finite() && (0.0..4.0e9).contains(&s) => (s * 1e9).round() as u64,
         Some(s) => bail!("--start-time {s}: expected Unix seconds between 0 and 4e9"),
-        None => SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64),
+        None => SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64),
     };
     let runs_dir = out.join("runs");
     std::fs::create_dir_all(&runs_dir).with_context(|| runs_dir.display().to_string())?;
@@ -121,9 +160,18 @@ fn record_builtins(out: &Path, manifest: &mut Manifest, args: &ReportArgs, jobs:
         for _ in 0..jobs.clamp(1, jobs_list.len()) {
             s.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some((sc, path)) = jobs_list.get(i) else { break };
+                let Some((sc, path)) = jobs_list.get(i) else {
+                    break;
+                };
                 // The manifest says these are ours: replace them.
-                let r = record_to_path(sc, path, RecordOptions::default().start_time_ns(start_ns), true, &stop, &mut |_, _| {});
+                let r = record_to_path(
+                    sc,
+                    path,
+                    RecordOptions::default().start_time_ns(start_ns),
+                    true,
+                    &stop,
+                    &mut |_, _| {},
+                );
                 if let Err(e) = r {
                     if let Ok(mut v) = errors.lock() {
                         v.push(format!("{}: {e}", sc.name));

@@ -157,10 +157,19 @@ impl FileSummary {
             self.channels.insert(c.id, c);
             return;
         };
-        let same = old.topic == c.topic && old.schema_id == c.schema_id && old.message_encoding == c.message_encoding;
-        let reported = self.issues.iter().any(|e| matches!(e, IngestError::ConflictingChannel { channel, .. } if *channel == c.id));
+        let same = old.topic == c.topic
+            && old.schema_id == c.schema_id
+            && old.message_encoding == c.message_encoding;
+        let reported = self.issues.iter().any(
+            |e| matches!(e, IngestError::ConflictingChannel { channel, .. } if *channel == c.id),
+        );
         if !same && !reported {
-            let describe = |c: &Channel| format!("`{}` (schema {}, {})", c.topic, c.schema_id, c.message_encoding);
+            let describe = |c: &Channel| {
+                format!(
+                    "`{}` (schema {}, {})",
+                    c.topic, c.schema_id, c.message_encoding
+                )
+            };
             self.issues.push(IngestError::ConflictingChannel {
                 path: self.path.clone(),
                 channel: c.id,
@@ -172,7 +181,9 @@ impl FileSummary {
 
     /// Whether a channel id is defined twice, differently.
     pub(crate) fn has_conflicting_channels(&self) -> bool {
-        self.issues.iter().any(|e| matches!(e, IngestError::ConflictingChannel { .. }))
+        self.issues
+            .iter()
+            .any(|e| matches!(e, IngestError::ConflictingChannel { .. }))
     }
 
     fn check_schemas(&mut self) {

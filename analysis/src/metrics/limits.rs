@@ -98,7 +98,12 @@ impl LimitMonitor {
     /// (joint, kind, max |v|, the limit) for the peak table; for position
     /// the limit is max(|lo|, |hi|).
     pub fn summary(&self) -> (String, LimitKind, f64, f64) {
-        (self.joint.clone(), self.kind, self.max_abs, self.hi.abs().max(self.lo.abs()))
+        (
+            self.joint.clone(),
+            self.kind,
+            self.max_abs,
+            self.hi.abs().max(self.lo.abs()),
+        )
     }
 
     /// Largest |v| seen (for peak-share tables).
@@ -112,7 +117,13 @@ impl LimitMonitor {
             return;
         }
         self.max_abs = self.max_abs.max(v.abs());
-        let excess = if v > self.hi { v - self.hi } else if v < self.lo { self.lo - v } else { 0.0 };
+        let excess = if v > self.hi {
+            v - self.hi
+        } else if v < self.lo {
+            self.lo - v
+        } else {
+            0.0
+        };
         if excess > 0.0 {
             self.samples += 1;
             if self.open_since.is_none() {
@@ -147,13 +158,21 @@ impl LimitMonitor {
         if self.samples == 0 {
             return None;
         }
-        let limit = if self.peak > self.hi { self.hi } else { self.lo };
+        let limit = if self.peak > self.hi {
+            self.hi
+        } else {
+            self.lo
+        };
         Some(Violation {
             joint: self.joint,
             kind: self.kind,
             limit,
             peak: self.peak,
-            peak_ratio: if limit != 0.0 { (self.peak / limit).abs() } else { f64::INFINITY },
+            peak_ratio: if limit != 0.0 {
+                (self.peak / limit).abs()
+            } else {
+                f64::INFINITY
+            },
             t_peak: self.t_peak,
             samples: self.samples,
             duration_s: self.duration,
@@ -180,7 +199,11 @@ mod tests {
         let v = m.finish().unwrap();
         assert_eq!(v.n_intervals, 20);
         let each = 0.5 - (1.0f64 / 1.5).asin() / std::f64::consts::PI;
-        assert!((v.duration_s - 20.0 * each).abs() < 20.0 * 2e-3, "{}", v.duration_s);
+        assert!(
+            (v.duration_s - 20.0 * each).abs() < 20.0 * 2e-3,
+            "{}",
+            v.duration_s
+        );
         assert!((v.peak.abs() - 1.5).abs() < 1e-6 && (v.peak_ratio - 1.5).abs() < 1e-6);
         assert!((v.first_s - (1.0f64 / 1.5).asin() / std::f64::consts::TAU).abs() < 1.5e-3);
     }
@@ -192,7 +215,10 @@ mod tests {
             m.push(t, v);
         }
         let v = m.finish().unwrap();
-        assert_eq!((v.limit, v.peak, v.n_intervals, v.samples), (-1.0, -1.5, 2, 2));
+        assert_eq!(
+            (v.limit, v.peak, v.n_intervals, v.samples),
+            (-1.0, -1.5, 2, 2)
+        );
         assert_eq!(v.intervals, vec![[1.0, 2.0], [3.0, 4.0]]);
     }
 }

@@ -137,11 +137,23 @@ struct Channel {
 
 impl Channel {
     fn new(n: usize, wrap: Vec<bool>) -> Self {
-        Channel { pairer: Pairer::new(n), err: vec![ErrorAccumulator::default(); n], series: vec![PairSeries::default(); n], wrap }
+        Channel {
+            pairer: Pairer::new(n),
+            err: vec![ErrorAccumulator::default(); n],
+            series: vec![PairSeries::default(); n],
+            wrap,
+        }
     }
 }
 
-fn record_pair(err: &mut [ErrorAccumulator], series: &mut [PairSeries], wrap: &[bool], t: f64, a: &[f64], r: &[f64]) {
+fn record_pair(
+    err: &mut [ErrorAccumulator],
+    series: &mut [PairSeries],
+    wrap: &[bool],
+    t: f64,
+    a: &[f64],
+    r: &[f64],
+) {
     for i in 0..err.len().min(a.len()).min(r.len()) {
         let mut e = r[i] - a[i];
         if wrap[i] {
@@ -185,19 +197,57 @@ impl Analyzer {
         let mut monitors = Vec::new();
         let l = &cfg.limits;
         for (j, name) in cfg.joints.iter().enumerate() {
-            if let (Some(lo), Some(hi)) = (l.q_min.as_ref().and_then(|v| v.get(j)), l.q_max.as_ref().and_then(|v| v.get(j))) {
+            if let (Some(lo), Some(hi)) = (
+                l.q_min.as_ref().and_then(|v| v.get(j)),
+                l.q_max.as_ref().and_then(|v| v.get(j)),
+            ) {
                 monitors.push(LimitMonitor::range(name, LimitKind::Position, *lo, *hi));
             } else {
-                monitors.push(LimitMonitor::range(name, LimitKind::Position, f64::NEG_INFINITY, f64::INFINITY));
+                monitors.push(LimitMonitor::range(
+                    name,
+                    LimitKind::Position,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                ));
             }
-            for (kind, lim) in [(LimitKind::Velocity, &l.qd_max), (LimitKind::Acceleration, &l.qdd_max), (LimitKind::Torque, &l.tau_max)] {
-                let v = lim.as_ref().and_then(|v| v.get(j)).copied().unwrap_or(f64::INFINITY);
+            for (kind, lim) in [
+                (LimitKind::Velocity, &l.qd_max),
+                (LimitKind::Acceleration, &l.qdd_max),
+                (LimitKind::Torque, &l.tau_max),
+            ] {
+                let v = lim
+                    .as_ref()
+                    .and_then(|v| v.get(j))
+                    .copied()
+                    .unwrap_or(f64::INFINITY);
                 monitors.push(LimitMonitor::symmetric(name, kind, v));
             }
         }
-        let effort_monitors = cfg.joints.iter().enumerate().map(|(j, name)| LimitMonitor::symmetric(name, LimitKind::Torque, l.tau_max.as_ref().and_then(|v| v.get(j)).copied().unwrap_or(f64::INFINITY))).collect();
-        let moves = l.qd_max.as_ref().map(|v| MoveDetector::new(v.iter().map(|m| 1e-6 * m).collect()));
-        let sing = (cfg.model.is_some() && n == 3).then_some(SingState { n: 0, min_det: (f64::INFINITY, f64::NAN, JointVector::zeros()), min_sigma: (f64::INFINITY, f64::NAN) });
+        let effort_monitors = cfg
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(j, name)| {
+                LimitMonitor::symmetric(
+                    name,
+                    LimitKind::Torque,
+                    l.tau_max
+                        .as_ref()
+                        .and_then(|v| v.get(j))
+                        .copied()
+                        .unwrap_or(f64::INFINITY),
+                )
+            })
+            .collect();
+        let moves = l
+            .qd_max
+            .as_ref()
+            .map(|v| MoveDetector::new(v.iter().map(|m| 1e-6 * m).collect()));
+        let sing = (cfg.model.is_some() && n == 3).then_some(SingState {
+            n: 0,
+            min_det: (f64::INFINITY, f64::NAN, JointVector::zeros()),
+            min_sigma: (f64::INFINITY, f64::NAN),
+        });
         Analyzer {
             joints: Channel::new(n, vec![false; n]),
             ops: Channel::new(3, vec![false, false, true]),
@@ -242,8 +292,15 @@ impl Analyzer {
         if q.iter().chain(qd).chain(qdd).any(|v| !v.is_finite()) {
             self.nonfinite += 1;
         }
-        let Channel { pairer, err, series, wrap } = &mut self.joints;
-        pairer.actual(t, q, &mut |(t, a, r)| record_pair(err, series, wrap, t, a, r));
+        let Channel {
+            pairer,
+            err,
+            series,
+            wrap,
+        } = &mut self.joints;
+        pairer.actual(t, q, &mut |(t, a, r)| {
+            record_pair(err, series, wrap, t, a, r)
+        });
         for j in 0..n.min(q.len()) {
             self.monitor(j, LimitKind::Position).push(t, q[j]);
         }
@@ -319,8 +376,15 @@ impl Analyzer {
     /// A reference sample: q_d (rad), qdot_d (rad/s; empty if absent),
     /// qddot_d (rad/s^2; empty if absent).
     pub fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
-        let Channel { pairer, err, series, wrap } = &mut self.joints;
-        pairer.reference(t, q, &mut |(t, a, r)| record_pair(err, series, wrap, t, a, r));
+        let Channel {
+            pairer,
+            err,
+            series,
+            wrap,
+        } = &mut self.joints;
+        pairer.reference(t, q, &mut |(t, a, r)| {
+            record_pair(err, series, wrap, t, a, r)
+        });
         if let Some(m) = &mut self.moves {
             if qd.len() >= q.len() {
                 m.reference(t, q, qd, qdd);
@@ -330,14 +394,28 @@ impl Analyzer {
 
     /// An actual operational sample (x, y, alpha).
     pub fn pose(&mut self, t: f64, x: &[f64; 3]) {
-        let Channel { pairer, err, series, wrap } = &mut self.ops;
-        pairer.actual(t, x, &mut |(t, a, r)| record_pair(err, series, wrap, t, a, r));
+        let Channel {
+            pairer,
+            err,
+            series,
+            wrap,
+        } = &mut self.ops;
+        pairer.actual(t, x, &mut |(t, a, r)| {
+            record_pair(err, series, wrap, t, a, r)
+        });
     }
 
     /// A desired operational sample (x, y, alpha).
     pub fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
-        let Channel { pairer, err, series, wrap } = &mut self.ops;
-        pairer.reference(t, x, &mut |(t, a, r)| record_pair(err, series, wrap, t, a, r));
+        let Channel {
+            pairer,
+            err,
+            series,
+            wrap,
+        } = &mut self.ops;
+        pairer.reference(t, x, &mut |(t, a, r)| {
+            record_pair(err, series, wrap, t, a, r)
+        });
     }
 
     /// Adds a warning to the report.
@@ -348,7 +426,12 @@ impl Analyzer {
     /// The report.
     pub fn finish(mut self) -> Analysis {
         for ch in [&mut self.joints, &mut self.ops] {
-            let Channel { pairer, err, series, wrap } = ch;
+            let Channel {
+                pairer,
+                err,
+                series,
+                wrap,
+            } = ch;
             pairer.finish(&mut |(t, a, r)| record_pair(err, series, wrap, t, a, r));
         }
         let names = &self.cfg.joints;
@@ -360,7 +443,10 @@ impl Analyzer {
             .iter()
             .enumerate()
             .filter(|(i, _)| self.ops.err[*i].stats("", None).samples > 0)
-            .map(|(i, a)| AxisStats { axis: a.to_string(), stats: self.ops.err[i].stats(a, self.ops.series[i].lag_s()) })
+            .map(|(i, a)| AxisStats {
+                axis: a.to_string(),
+                stats: self.ops.err[i].stats(a, self.ops.series[i].lag_s()),
+            })
             .collect();
         let mut peaks = Vec::new();
         let mut violations = Vec::new();
@@ -376,7 +462,13 @@ impl Analyzer {
         for m in monitors {
             let (joint, kind, max_abs, lim) = m.describe();
             if lim.is_finite() && max_abs > 0.0 {
-                peaks.push(Peak { joint, kind, peak: max_abs, limit: lim, share: max_abs / lim });
+                peaks.push(Peak {
+                    joint,
+                    kind,
+                    peak: max_abs,
+                    limit: lim,
+                    share: max_abs / lim,
+                });
             }
             if let Some(v) = m.finish() {
                 violations.push(v);
@@ -385,7 +477,10 @@ impl Analyzer {
         let l = &self.cfg.limits;
         let tf = match (self.moves, &l.qd_max, &l.qdd_max) {
             (Some(d), Some(v), Some(a)) => {
-                let jerk = l.qddd_max.clone().unwrap_or_else(|| a.iter().map(|x| 10.0 * x).collect());
+                let jerk = l
+                    .qddd_max
+                    .clone()
+                    .unwrap_or_else(|| a.iter().map(|x| 10.0 * x).collect());
                 moves::tf_table(&d.finish(), names, v, a, &jerk)
             }
             _ => Vec::new(),
@@ -408,15 +503,31 @@ impl Analyzer {
         });
         let mut warnings = self.warnings;
         if self.backwards > 0 {
-            warnings.push(format!("time went backwards {} times on the actual topic", self.backwards));
+            warnings.push(format!(
+                "time went backwards {} times on the actual topic",
+                self.backwards
+            ));
         }
         if self.nonfinite > 0 {
-            warnings.push(format!("{} actual samples had NaN or infinite values (skipped in the statistics)", self.nonfinite));
+            warnings.push(format!(
+                "{} actual samples had NaN or infinite values (skipped in the statistics)",
+                self.nonfinite
+            ));
         }
         if self.joints.pairer.unpaired() > 0 {
-            warnings.push(format!("{} actual samples came before the first reference and were not paired", self.joints.pairer.unpaired()));
+            warnings.push(format!(
+                "{} actual samples came before the first reference and were not paired",
+                self.joints.pairer.unpaired()
+            ));
         }
-        Analysis { tracking: Tracking { joint, operational }, violations, peaks, tf, singularity, warnings }
+        Analysis {
+            tracking: Tracking { joint, operational },
+            violations,
+            peaks,
+            tf,
+            singularity,
+            warnings,
+        }
     }
 }
 

@@ -45,13 +45,21 @@ pub struct MoveDetector {
 impl MoveDetector {
     /// A detector with per-joint rest tolerances on |qdot_d|, rad/s.
     pub fn new(rest_tol: Vec<f64>) -> Self {
-        MoveDetector { rest_tol, last_rest: None, current: None, moves: Vec::new() }
+        MoveDetector {
+            rest_tol,
+            last_rest: None,
+            current: None,
+            moves: Vec::new(),
+        }
     }
 
     /// Adds a reference sample.
     pub fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
         let n = self.rest_tol.len();
-        if q.len() < n || qd.len() < n || !q.iter().chain(qd.iter()).take(2 * n).all(|v| v.is_finite()) {
+        if q.len() < n
+            || qd.len() < n
+            || !q.iter().chain(qd.iter()).take(2 * n).all(|v| v.is_finite())
+        {
             return;
         }
         let rest = (0..n).all(|j| qd[j].abs() <= self.rest_tol[j]);
@@ -61,7 +69,15 @@ impl MoveDetector {
                 m.q_end = q[..n].to_vec();
                 self.moves.push(m);
             }
-            let a = (0..n).map(|j| qdd.get(j).copied().filter(|a| a.is_finite()).unwrap_or(0.0).abs()).collect();
+            let a = (0..n)
+                .map(|j| {
+                    qdd.get(j)
+                        .copied()
+                        .filter(|a| a.is_finite())
+                        .unwrap_or(0.0)
+                        .abs()
+                })
+                .collect();
             self.last_rest = Some((t, q[..n].to_vec(), a));
             return;
         }
@@ -175,7 +191,13 @@ pub fn jerk_limited_min_time(dq: f64, qd_max: f64, qdd_max: f64, qddd_max: f64) 
 }
 
 /// The t_f table of `moves` for joints `names` under the limits (per joint).
-pub fn tf_table(moves: &[Move], names: &[String], qd_max: &[f64], qdd_max: &[f64], qddd_max: &[f64]) -> Vec<TfRow> {
+pub fn tf_table(
+    moves: &[Move],
+    names: &[String],
+    qd_max: &[f64],
+    qdd_max: &[f64],
+    qddd_max: &[f64],
+) -> Vec<TfRow> {
     let n = names.len().min(qd_max.len()).min(qdd_max.len());
     let mut rows = Vec::new();
     for (k, m) in moves.iter().enumerate() {
@@ -183,12 +205,23 @@ pub fn tf_table(moves: &[Move], names: &[String], qd_max: &[f64], qdd_max: &[f64
         let per_joint: Vec<(f64, f64)> = (0..n)
             .map(|j| {
                 let dq = m.q_end[j] - m.q_start[j];
-                let mt = cubic_min_time(&nalgebra::Vector3::new(dq, 0.0, 0.0), &nalgebra::Vector3::repeat(qd_max[j]), &nalgebra::Vector3::repeat(qdd_max[j]), 0.0);
+                let mt = cubic_min_time(
+                    &nalgebra::Vector3::new(dq, 0.0, 0.0),
+                    &nalgebra::Vector3::repeat(qd_max[j]),
+                    &nalgebra::Vector3::repeat(qdd_max[j]),
+                    0.0,
+                );
                 (mt.joints[0].tf_vel, mt.joints[0].tf_acc)
             })
             .collect();
         let tf_min = per_joint.iter().fold(0.0f64, |a, (v, c)| a.max(v.max(*c)));
-        let binder = (0..n).fold(0, |b, j| if per_joint[j].0.max(per_joint[j].1) > per_joint[b].0.max(per_joint[b].1) { j } else { b });
+        let binder = (0..n).fold(0, |b, j| {
+            if per_joint[j].0.max(per_joint[j].1) > per_joint[b].0.max(per_joint[b].1) {
+                j
+            } else {
+                b
+            }
+        });
         let tf_rec = m.t_end - m.t_start;
         for j in 0..n {
             let dq = m.q_end[j] - m.q_start[j];
@@ -201,14 +234,27 @@ pub fn tf_table(moves: &[Move], names: &[String], qd_max: &[f64], qdd_max: &[f64
                 dq,
                 tf_vel: tv,
                 tf_acc: ta,
-                binding: if ta >= tv { Bound::Acceleration } else { Bound::Velocity },
+                binding: if ta >= tv {
+                    Bound::Acceleration
+                } else {
+                    Bound::Velocity
+                },
                 binding_joint: j == binder,
                 tf_min,
                 tf_recorded: tf_rec,
-                margin: if tf_min > 0.0 { tf_rec / tf_min - 1.0 } else { f64::NAN },
+                margin: if tf_min > 0.0 {
+                    tf_rec / tf_min - 1.0
+                } else {
+                    f64::NAN
+                },
                 tf_quintic: quintic_min_time(dq, qd_max[j], qdd_max[j]),
                 tf_trapezoid: trapezoid_min_time(dq, qd_max[j], qdd_max[j]),
-                tf_jerk_limited: jerk_limited_min_time(dq, qd_max[j], qdd_max[j], qddd_max.get(j).copied().unwrap_or(f64::NAN)),
+                tf_jerk_limited: jerk_limited_min_time(
+                    dq,
+                    qd_max[j],
+                    qdd_max[j],
+                    qddd_max.get(j).copied().unwrap_or(f64::NAN),
+                ),
                 peak_qd_share: m.peak_qd[j] / qd_max[j],
                 peak_qdd_share: m.peak_qdd[j] / qdd_max[j],
                 peak_qd_ref_share: m.peak_qd_ref[j] / qd_max[j],

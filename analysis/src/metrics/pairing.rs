@@ -80,7 +80,8 @@ impl Pairer {
         let t = self.pending_t.pop_front()?;
         self.actual_buf.clear();
         for _ in 0..self.n {
-            self.actual_buf.push(self.pending_v.pop_front().unwrap_or(f64::NAN));
+            self.actual_buf
+                .push(self.pending_v.pop_front().unwrap_or(f64::NAN));
         }
         Some(t)
     }
@@ -127,7 +128,12 @@ impl Pairer {
     }
 }
 
-fn interpolate(prev: Option<&(f64, Vec<f64>)>, (t1, r1): (f64, &Vec<f64>), t: f64, out: &mut [f64]) {
+fn interpolate(
+    prev: Option<&(f64, Vec<f64>)>,
+    (t1, r1): (f64, &Vec<f64>),
+    t: f64,
+    out: &mut [f64],
+) {
     match prev {
         Some((t0, r0)) if t1 > *t0 && t < t1 && t >= *t0 => {
             let w = (t - t0) / (t1 - t0);
@@ -164,7 +170,13 @@ mod tests {
                 }
             }
             p.finish(&mut emit);
-            assert_eq!(got, (0..5).map(|k| (k as f64, 10.0 * k as f64, k as f64)).collect::<Vec<_>>(), "{actual_first}");
+            assert_eq!(
+                got,
+                (0..5)
+                    .map(|k| (k as f64, 10.0 * k as f64, k as f64))
+                    .collect::<Vec<_>>(),
+                "{actual_first}"
+            );
         }
     }
 

@@ -68,9 +68,17 @@ impl ErrorAccumulator {
         let nan = f64::NAN;
         ErrorStats {
             name: name.to_string(),
-            rms: if self.n > 0 { (self.sumsq / n).sqrt() } else { nan },
+            rms: if self.n > 0 {
+                (self.sumsq / n).sqrt()
+            } else {
+                nan
+            },
             mean: if self.n > 0 { self.mean } else { nan },
-            std: if self.n > 0 { (self.m2 / n).max(0.0).sqrt() } else { nan },
+            std: if self.n > 0 {
+                (self.m2 / n).max(0.0).sqrt()
+            } else {
+                nan
+            },
             max_abs: if self.n > 0 { self.max_abs } else { nan },
             t_max_abs: if self.n > 0 { self.t_max_abs } else { nan },
             r#final: if self.n > 0 { self.last } else { nan },
@@ -164,7 +172,11 @@ impl PairSeries {
         let k_max = ((max_lag_s / dt).floor() as i64).min(n as i64 / 4).max(1);
         let corr = |k: i64| -> f64 {
             // Pearson correlation of a[i] and r[i - k] over their overlap.
-            let (lo, hi) = if k >= 0 { (k as usize, n) } else { (0, (n as i64 + k) as usize) };
+            let (lo, hi) = if k >= 0 {
+                (k as usize, n)
+            } else {
+                (0, (n as i64 + k) as usize)
+            };
             let (mut ar, mut aa, mut rr) = (0.0, 0.0, 0.0);
             for i in lo..hi {
                 let (x, y) = (a[i], r[(i as i64 - k) as usize]);
@@ -172,10 +184,18 @@ impl PairSeries {
                 aa += x * x;
                 rr += y * y;
             }
-            if aa > 0.0 && rr > 0.0 { ar / (aa * rr).sqrt() } else { f64::NEG_INFINITY }
+            if aa > 0.0 && rr > 0.0 {
+                ar / (aa * rr).sqrt()
+            } else {
+                f64::NEG_INFINITY
+            }
         };
         let cs: Vec<f64> = (-k_max..=k_max).map(corr).collect();
-        let (best, _) = cs.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (i, &c)| if c > b.1 { (i, c) } else { b });
+        let (best, _) =
+            cs.iter().enumerate().fold(
+                (0, f64::NEG_INFINITY),
+                |b, (i, &c)| if c > b.1 { (i, c) } else { b },
+            );
         let mut k = best as f64 - k_max as f64;
         if best > 0 && best + 1 < cs.len() {
             let (y0, y1, y2) = (cs[best - 1], cs[best], cs[best + 1]);
@@ -225,7 +245,10 @@ mod tests {
                 p.push(t, f(t - delay), f(t));
             }
             let lag = p.lag_s().unwrap();
-            assert!((lag - delay).abs() < 2e-3 + 1e-3 * (n as f64 / 10_000.0), "n {n}: {lag} vs {delay}");
+            assert!(
+                (lag - delay).abs() < 2e-3 + 1e-3 * (n as f64 / 10_000.0),
+                "n {n}: {lag} vs {delay}"
+            );
         }
         let mut flat = PairSeries::default();
         for i in 0..1000 {

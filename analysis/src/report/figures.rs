@@ -16,8 +16,9 @@ use pumalab::model::{JointVector, Model};
 use pumalab::sim::Trajectory;
 
 use crate::figures::{
-    render_arm, render_bars, render_figure, render_scatter, render_xy, ArmDrawing, Arrow, BarChart, BarGroup, Figure, FigureError, HLine, LinePlot, Polyline,
-    ScatterPlot, ScatterPoint, Series, SeriesStyle, VLine, XyPlot, XySeries,
+    render_arm, render_bars, render_figure, render_scatter, render_xy, ArmDrawing, Arrow, BarChart,
+    BarGroup, Figure, FigureError, HLine, LinePlot, Polyline, ScatterPlot, ScatterPoint, Series,
+    SeriesStyle, VLine, XyPlot, XySeries,
 };
 use crate::metrics::Analysis;
 use crate::series::RunData;
@@ -60,20 +61,39 @@ const REPORT_FIGURES: &[(&str, &str, &str)] = &[
 ];
 
 fn report_figure(run: &str, kind: &str) -> Option<String> {
-    REPORT_FIGURES.iter().find(|(r, k, _)| *r == run && *k == kind).map(|(_, _, f)| f.to_string())
+    REPORT_FIGURES
+        .iter()
+        .find(|(r, k, _)| *r == run && *k == kind)
+        .map(|(_, _, f)| f.to_string())
 }
 
 type Result<T> = std::result::Result<T, FigureError>;
 
-fn series(run: &RunData, name: &str, label: &str, style: SeriesStyle, color: usize) -> Option<Series> {
-    run.signal(name).map(|s| Series::new(label, s.t.clone(), s.y.clone()).style(style).color(color))
+fn series(
+    run: &RunData,
+    name: &str,
+    label: &str,
+    style: SeriesStyle,
+    color: usize,
+) -> Option<Series> {
+    run.signal(name).map(|s| {
+        Series::new(label, s.t.clone(), s.y.clone())
+            .style(style)
+            .color(color)
+    })
 }
 
 fn limit_lines(label: &str, lim: Option<f64>, unit: &str) -> Vec<HLine> {
     match lim {
         Some(l) if l.is_finite() => vec![
-            HLine { label: format!("{label} = ±{} {unit}", trimmed(&super::tables::num(l))), y: l },
-            HLine { label: format!("{label} = ±{} {unit}", trimmed(&super::tables::num(l))), y: -l },
+            HLine {
+                label: format!("{label} = ±{} {unit}", trimmed(&super::tables::num(l))),
+                y: l,
+            },
+            HLine {
+                label: format!("{label} = ±{} {unit}", trimmed(&super::tables::num(l))),
+                y: -l,
+            },
         ],
         _ => Vec::new(),
     }
@@ -94,18 +114,33 @@ fn short(v: f64) -> String {
     }
     let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
     let s = format!("{v:.decimals$}");
-    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// A plainly written number without trailing zeros ("89.40" -> "89.4").
 fn trimmed(s: &str) -> String {
-    if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s.to_string() }
+    if s.contains('.') && !s.contains('e') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s.to_string()
+    }
 }
 
 /// `v` with `decimals` decimals, never "-0.000".
 fn fixed(v: f64, decimals: usize) -> String {
     let s = format!("{v:.decimals$}");
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { s.trim_start_matches('-').to_string() } else { s }
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
 }
 
 /// `signal` scaled by `factor` (metres to millimetres, ...).
@@ -125,7 +160,9 @@ fn focus_range(series: &[Series], limit: Option<f64>) -> Option<(f64, f64)> {
             .filter(|s| (s.style == SeriesStyle::Dashed) == dashed)
             .flat_map(|s| s.y.iter().copied())
             .filter(|v| v.is_finite())
-            .fold(None, |b: Option<(f64, f64)>, v| Some(b.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v)))))
+            .fold(None, |b: Option<(f64, f64)>, v| {
+                Some(b.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
+            })
     };
     let (mut lo, mut hi) = bounds(true)?;
     if let Some(l) = limit.filter(|l| l.is_finite()) {
@@ -134,24 +171,54 @@ fn focus_range(series: &[Series], limit: Option<f64>) -> Option<(f64, f64)> {
     let span = hi - lo;
     let (alo, ahi) = bounds(false)?;
     let range = (lo - 0.25 * span, hi + 0.25 * span);
-    let actual = || series.iter().filter(|s| s.style != SeriesStyle::Dashed).flat_map(|s| s.y.iter().copied()).filter(|v| v.is_finite());
+    let actual = || {
+        series
+            .iter()
+            .filter(|s| s.style != SeriesStyle::Dashed)
+            .flat_map(|s| s.y.iter().copied())
+            .filter(|v| v.is_finite())
+    };
     let outside = actual().filter(|v| *v < range.0 || *v > range.1).count();
     let brief = (outside as f64) < 0.03 * actual().count() as f64;
     (span > 0.0 && brief && (alo < lo - 2.0 * span || ahi > hi + 2.0 * span)).then_some(range)
 }
 
 fn param_vec(run: &RunData, key: &str) -> Option<Vec<f64>> {
-    run.parameters.get(key).and_then(|v| serde_json::from_str(v).ok())
+    run.parameters
+        .get(key)
+        .and_then(|v| serde_json::from_str(v).ok())
 }
 
 /// Gains as the report writes them under its figures.
 pub fn gains_caption(run: &RunData) -> String {
     match (param_vec(run, "gains.kp"), param_vec(run, "gains.kv")) {
         (Some(kp), Some(kv)) if kp.iter().chain(&kv).any(|g| *g != 0.0) => {
-            let f = |v: &[f64], p: &str| v.iter().enumerate().map(|(i, g)| format!("{p}{} = {g}", i + 1)).collect::<Vec<_>>().join(", ");
-            format!("{}: {} controller, {}, {}", run.name, run.parameters.get("controller").map(String::as_str).unwrap_or("?"), f(&kp, "kp"), f(&kv, "kv"))
+            let f = |v: &[f64], p: &str| {
+                v.iter()
+                    .enumerate()
+                    .map(|(i, g)| format!("{p}{} = {g}", i + 1))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            format!(
+                "{}: {} controller, {}, {}",
+                run.name,
+                run.parameters
+                    .get("controller")
+                    .map(String::as_str)
+                    .unwrap_or("?"),
+                f(&kp, "kp"),
+                f(&kv, "kv")
+            )
         }
-        _ => format!("{}: {} controller", run.name, run.parameters.get("controller").map(String::as_str).unwrap_or("unknown")),
+        _ => format!(
+            "{}: {} controller",
+            run.name,
+            run.parameters
+                .get("controller")
+                .map(String::as_str)
+                .unwrap_or("unknown")
+        ),
     }
 }
 
@@ -171,20 +238,44 @@ impl Out<'_> {
     fn figure(&mut self, kind: &str, fig: Figure, caption: String) -> Result<()> {
         let (f, p) = self.file(kind);
         render_figure(&fig, &p)?;
-        self.done.push(Rendered { file: f, caption, report_figure: report_figure(self.run, kind) });
+        self.done.push(Rendered {
+            file: f,
+            caption,
+            report_figure: report_figure(self.run, kind),
+        });
         Ok(())
     }
 }
 
-fn joint_panels(run: &RunData, actual: &str, reference: Option<&str>, sym: &str, unit: &str, lim: Option<&[f64]>, lim_sym: &str) -> Vec<LinePlot> {
+fn joint_panels(
+    run: &RunData,
+    actual: &str,
+    reference: Option<&str>,
+    sym: &str,
+    unit: &str,
+    lim: Option<&[f64]>,
+    lim_sym: &str,
+) -> Vec<LinePlot> {
     let mut panels = Vec::new();
     for (j, name) in run.joints.iter().enumerate() {
         let k = j + 1;
         let mut s: Vec<Series> = Vec::new();
-        if let Some(r) = reference.and_then(|r| series(run, &format!("{r}{k}"), &format!("{sym}{k}_d (reference)"), SeriesStyle::Dashed, 1)) {
+        if let Some(r) = reference.and_then(|r| {
+            series(
+                run,
+                &format!("{r}{k}"),
+                &format!("{sym}{k}_d (reference)"),
+                SeriesStyle::Dashed,
+                1,
+            )
+        }) {
             s.push(r);
         }
-        let label = if s.is_empty() { format!("{sym}{k}") } else { format!("{sym}{k} (actual)") };
+        let label = if s.is_empty() {
+            format!("{sym}{k}")
+        } else {
+            format!("{sym}{k} (actual)")
+        };
         if let Some(a) = series(run, &format!("{actual}{k}"), &label, SeriesStyle::Solid, 0) {
             s.push(a);
         }
@@ -204,19 +295,47 @@ fn joint_panels(run: &RunData, actual: &str, reference: Option<&str>, sym: &str,
 }
 
 /// The generic set plus the scenario's own figures, into `dir`.
-pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Result<Vec<Rendered>> {
-    let mut out = Out { dir, run: &run.name, done: Vec::new() };
+pub fn run_figures(
+    run: &RunData,
+    analysis: Option<&Analysis>,
+    dir: &Path,
+) -> Result<Vec<Rendered>> {
+    let mut out = Out {
+        dir,
+        run: &run.name,
+        done: Vec::new(),
+    };
     let gains = gains_caption(run);
-    let tau_max = param_vec(run, "limits.tau_max_nm").or_else(|| run.model.as_ref().map(|m| m.tau_max().iter().copied().collect()));
-    let qd_max = param_vec(run, "limits.qd_max_radps").or_else(|| run.model.as_ref().map(|m| m.qd_max().iter().copied().collect()));
-    let qdd_max = param_vec(run, "limits.qdd_max_radps2").or_else(|| run.model.as_ref().map(|m| m.qdd_max().iter().copied().collect()));
+    let tau_max = param_vec(run, "limits.tau_max_nm").or_else(|| {
+        run.model
+            .as_ref()
+            .map(|m| m.tau_max().iter().copied().collect())
+    });
+    let qd_max = param_vec(run, "limits.qd_max_radps").or_else(|| {
+        run.model
+            .as_ref()
+            .map(|m| m.qd_max().iter().copied().collect())
+    });
+    let qdd_max = param_vec(run, "limits.qdd_max_radps2").or_else(|| {
+        run.model
+            .as_ref()
+            .map(|m| m.qdd_max().iter().copied().collect())
+    });
 
     // Joint angles against their references (B1: with the via points).
     let mut angles = joint_panels(run, "q", Some("q_d"), "q", "rad", None, "");
     if let Some(Trajectory::Spline(sp)) = run.scenario.as_ref().map(|s| &s.trajectory) {
         if sp.times.len() > 2 {
             for (j, p) in angles.iter_mut().enumerate() {
-                p.series.push(Series::new("via points", sp.times.clone(), sp.points.iter().map(|q| q[j]).collect()).style(SeriesStyle::Markers).color(3));
+                p.series.push(
+                    Series::new(
+                        "via points",
+                        sp.times.clone(),
+                        sp.points.iter().map(|q| q[j]).collect(),
+                    )
+                    .style(SeriesStyle::Markers)
+                    .color(3),
+                );
             }
         }
     }
@@ -224,35 +343,131 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
         // Where q and q_d coincide to the pixel, the caption gives the error.
         let err = analysis
             .filter(|a| !a.tracking.joint.is_empty())
-            .map(|a| format!(" Peak tracking error abs(q_d - q): {}.", a.tracking.joint.iter().map(|e| format!("{} {} rad", e.name, short(e.max_abs))).collect::<Vec<_>>().join(", ")))
+            .map(|a| {
+                format!(
+                    " Peak tracking error abs(q_d - q): {}.",
+                    a.tracking
+                        .joint
+                        .iter()
+                        .map(|e| format!("{} {} rad", e.name, short(e.max_abs)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
             .unwrap_or_default();
-        out.figure("joint_angles", Figure::new(format!("{}: joint angles q and references q_d", run.name), angles), format!("Joint angles (solid) and their references (dashed, on top).{err} {gains}."))?;
+        out.figure(
+            "joint_angles",
+            Figure::new(
+                format!("{}: joint angles q and references q_d", run.name),
+                angles,
+            ),
+            format!("Joint angles (solid) and their references (dashed, on top).{err} {gains}."),
+        )?;
     }
-    let torques = joint_panels(run, "tau_cmd", None, "tau_cmd", "N·m", tau_max.as_deref(), "tau_max");
-    let torques = if torques.is_empty() { joint_panels(run, "tau", None, "tau", "N·m", tau_max.as_deref(), "tau_max") } else { torques };
+    let torques = joint_panels(
+        run,
+        "tau_cmd",
+        None,
+        "tau_cmd",
+        "N·m",
+        tau_max.as_deref(),
+        "tau_max",
+    );
+    let torques = if torques.is_empty() {
+        joint_panels(
+            run,
+            "tau",
+            None,
+            "tau",
+            "N·m",
+            tau_max.as_deref(),
+            "tau_max",
+        )
+    } else {
+        torques
+    };
     if !torques.is_empty() {
         let peaks = analysis.map(|a| {
-            a.peaks.iter().filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque).map(|p| format!("{} {:.0} %", p.joint, 100.0 * p.share)).collect::<Vec<_>>().join(", ")
+            a.peaks
+                .iter()
+                .filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque)
+                .map(|p| format!("{} {:.0} %", p.joint, 100.0 * p.share))
+                .collect::<Vec<_>>()
+                .join(", ")
         });
-        let cap = format!("Commanded joint torques with their limits (dashed). {gains}.{}", peaks.map(|p| format!(" Peak torque / limit: {p}.")).unwrap_or_default());
-        out.figure("torques", Figure::new(format!("{}: commanded torques and limits", run.name), torques), cap)?;
+        let cap = format!(
+            "Commanded joint torques with their limits (dashed). {gains}.{}",
+            peaks
+                .map(|p| format!(" Peak torque / limit: {p}."))
+                .unwrap_or_default()
+        );
+        out.figure(
+            "torques",
+            Figure::new(
+                format!("{}: commanded torques and limits", run.name),
+                torques,
+            ),
+            cap,
+        )?;
     }
     let mut va = Vec::new();
     let mut clipped = false;
-    for (what, sym, actual, reference, lim, unit, lsym) in [("velocities", "qdot", "qd", "qd_d", &qd_max, "rad/s", "qd_max"), ("accelerations", "qddot", "qdd", "qdd_d", &qdd_max, "rad/s²", "qdd_max")] {
+    for (what, sym, actual, reference, lim, unit, lsym) in [
+        (
+            "velocities",
+            "qdot",
+            "qd",
+            "qd_d",
+            &qd_max,
+            "rad/s",
+            "qd_max",
+        ),
+        (
+            "accelerations",
+            "qddot",
+            "qdd",
+            "qdd_d",
+            &qdd_max,
+            "rad/s²",
+            "qdd_max",
+        ),
+    ] {
         let mut s = Vec::new();
         for j in 0..run.joints.len() {
             let k = j + 1;
-            s.extend(series(run, &format!("{actual}{k}"), &format!("{sym}{k}"), SeriesStyle::Solid, j));
-            s.extend(series(run, &format!("{reference}{k}"), &format!("{sym}{k}_d"), SeriesStyle::Dashed, j));
+            s.extend(series(
+                run,
+                &format!("{actual}{k}"),
+                &format!("{sym}{k}"),
+                SeriesStyle::Solid,
+                j,
+            ));
+            s.extend(series(
+                run,
+                &format!("{reference}{k}"),
+                &format!("{sym}{k}_d"),
+                SeriesStyle::Dashed,
+                j,
+            ));
         }
         if s.is_empty() {
             continue;
         }
-        let same = lim.as_ref().filter(|l| l.windows(2).all(|w| (w[0] - w[1]).abs() < 1e-12)).and_then(|l| l.first().copied());
+        let same = lim
+            .as_ref()
+            .filter(|l| l.windows(2).all(|w| (w[0] - w[1]).abs() < 1e-12))
+            .and_then(|l| l.first().copied());
         let y_range = focus_range(&s, same);
         clipped |= y_range.is_some();
-        va.push(LinePlot { title: format!("joint {what} {sym}"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, same, unit), y_range, ..LinePlot::default() });
+        va.push(LinePlot {
+            title: format!("joint {what} {sym}"),
+            x_label: "t [s]".into(),
+            y_label: format!("{sym} [{unit}]"),
+            series: s,
+            hlines: limit_lines(lsym, same, unit),
+            y_range,
+            ..LinePlot::default()
+        });
     }
     if !va.is_empty() {
         out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual; dashed, darker, on top: reference) with the limits.{} {gains}.", if clipped { " A start-up transient far beyond the references and limits runs off scale; its extremes are written in the panel." } else { "" }))?;
@@ -265,9 +480,21 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
         .filter_map(|(k, sym, unit)| {
             let a = series(run, k, &format!("{sym} (actual)"), SeriesStyle::Solid, 0)?;
             let mut s = Vec::new();
-            s.extend(series(run, &format!("{k}_d"), &format!("{sym}_d (reference)"), SeriesStyle::Dashed, 1));
+            s.extend(series(
+                run,
+                &format!("{k}_d"),
+                &format!("{sym}_d (reference)"),
+                SeriesStyle::Dashed,
+                1,
+            ));
             s.push(a);
-            Some(LinePlot { title: format!("{sym} and {sym}_d"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, ..LinePlot::default() })
+            Some(LinePlot {
+                title: format!("{sym} and {sym}_d"),
+                x_label: "t [s]".into(),
+                y_label: format!("{sym} [{unit}]"),
+                series: s,
+                ..LinePlot::default()
+            })
         })
         .collect();
     if !op.is_empty() {
@@ -278,34 +505,115 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
     let errs: Vec<LinePlot> = axes
         .iter()
         .filter_map(|(k, sym, unit)| {
-            let s = scaled(series(run, &format!("e_{k}"), &format!("e_{sym}"), SeriesStyle::Solid, 2)?, 1e3);
-            Some(LinePlot { title: format!("e_{sym} = {sym}_d - {sym}"), x_label: "t [s]".into(), y_label: format!("e_{sym} [{}]", milli(unit)), series: vec![s], ..LinePlot::default() })
+            let s = scaled(
+                series(
+                    run,
+                    &format!("e_{k}"),
+                    &format!("e_{sym}"),
+                    SeriesStyle::Solid,
+                    2,
+                )?,
+                1e3,
+            );
+            Some(LinePlot {
+                title: format!("e_{sym} = {sym}_d - {sym}"),
+                x_label: "t [s]".into(),
+                y_label: format!("e_{sym} [{}]", milli(unit)),
+                series: vec![s],
+                ..LinePlot::default()
+            })
         })
         .collect();
     if !errs.is_empty() {
         let unit_of = |axis: &str| axes.iter().find(|a| a.0 == axis).map_or("", |a| milli(a.2));
-        let rms = analysis.map(|a| a.tracking.operational.iter().map(|o| format!("{} {} {}", o.axis, short(1e3 * o.stats.rms), unit_of(&o.axis))).collect::<Vec<_>>().join(", ")).unwrap_or_default();
-        out.figure("position_error", Figure::new(format!("{}: operational tracking error", run.name), errs), format!("Tracking error e = x_d - x per axis, in mm and mrad. RMS: {rms}. {gains}."))?;
+        let rms = analysis
+            .map(|a| {
+                a.tracking
+                    .operational
+                    .iter()
+                    .map(|o| {
+                        format!(
+                            "{} {} {}",
+                            o.axis,
+                            short(1e3 * o.stats.rms),
+                            unit_of(&o.axis)
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default();
+        out.figure(
+            "position_error",
+            Figure::new(format!("{}: operational tracking error", run.name), errs),
+            format!("Tracking error e = x_d - x per axis, in mm and mrad. RMS: {rms}. {gains}."),
+        )?;
     }
     if let Some((x, y)) = &run.path {
         let mut series = Vec::new();
         if let Some((xd, yd)) = &run.path_desired {
-            series.push(XySeries { label: "desired path".into(), x: xd.clone(), y: yd.clone(), style: SeriesStyle::Dashed, color: Some(1) });
+            series.push(XySeries {
+                label: "desired path".into(),
+                x: xd.clone(),
+                y: yd.clone(),
+                style: SeriesStyle::Dashed,
+                color: Some(1),
+            });
         }
-        series.push(XySeries { label: "tool path".into(), x: x.clone(), y: y.clone(), style: SeriesStyle::Solid, color: Some(0) });
+        series.push(XySeries {
+            label: "tool path".into(),
+            x: x.clone(),
+            y: y.clone(),
+            style: SeriesStyle::Solid,
+            color: Some(0),
+        });
         // Where the tool starts and ends (one marker when they coincide, as on a closed circle).
-        let finite: Vec<(f64, f64)> = x.iter().zip(y).map(|(a, b)| (*a, *b)).filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
+        let finite: Vec<(f64, f64)> = x
+            .iter()
+            .zip(y)
+            .map(|(a, b)| (*a, *b))
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .collect();
         if let (Some(&s), Some(&e)) = (finite.first(), finite.last()) {
             let closed = (s.0 - e.0).hypot(s.1 - e.1) < 2e-3;
-            series.push(XySeries { label: if closed { "start = end".into() } else { "start".into() }, x: vec![s.0], y: vec![s.1], style: SeriesStyle::Markers, color: Some(2) });
+            series.push(XySeries {
+                label: if closed {
+                    "start = end".into()
+                } else {
+                    "start".into()
+                },
+                x: vec![s.0],
+                y: vec![s.1],
+                style: SeriesStyle::Markers,
+                color: Some(2),
+            });
             if !closed {
-                series.push(XySeries { label: "end".into(), x: vec![e.0], y: vec![e.1], style: SeriesStyle::Markers, color: Some(6) });
+                series.push(XySeries {
+                    label: "end".into(),
+                    x: vec![e.0],
+                    y: vec![e.1],
+                    style: SeriesStyle::Markers,
+                    color: Some(6),
+                });
             }
         }
-        let plot = XyPlot { title: format!("{}: tool path in the x-y plane (display frame)", run.name), x_label: "x [m]".into(), y_label: "y [m]".into(), series, caption: Some(gains.clone()), ..XyPlot::default() };
+        let plot = XyPlot {
+            title: format!("{}: tool path in the x-y plane (display frame)", run.name),
+            x_label: "x [m]".into(),
+            y_label: "y [m]".into(),
+            series,
+            caption: Some(gains.clone()),
+            ..XyPlot::default()
+        };
         let (f, p) = out.file("xy_path");
         render_xy(&plot, &p)?;
-        out.done.push(Rendered { file: f, caption: format!("The tool's path (solid) against the desired one (dashed, on top). {gains}."), report_figure: report_figure(&run.name, "xy_path") });
+        out.done.push(Rendered {
+            file: f,
+            caption: format!(
+                "The tool's path (solid) against the desired one (dashed, on top). {gains}."
+            ),
+            report_figure: report_figure(&run.name, "xy_path"),
+        });
     }
 
     // Scenario-specific figures.
@@ -319,20 +627,58 @@ pub fn run_figures(run: &RunData, analysis: Option<&Analysis>, dir: &Path) -> Re
 /// The moving joint of a single-joint test: the one whose reference spans most.
 fn moving_joint(run: &RunData) -> Option<usize> {
     (1..=run.joints.len())
-        .filter_map(|k| run.signal(&format!("q_d{k}")).map(|s| (k, s.y.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b)) - s.y.iter().fold(f64::INFINITY, |a, b| a.min(*b)))))
+        .filter_map(|k| {
+            run.signal(&format!("q_d{k}")).map(|s| {
+                (
+                    k,
+                    s.y.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b))
+                        - s.y.iter().fold(f64::INFINITY, |a, b| a.min(*b)),
+                )
+            })
+        })
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(k, _)| k)
 }
 
-fn cubic_profile(run: &RunData, out: &mut Out, qd_max: Option<&[f64]>, qdd_max: Option<&[f64]>) -> Result<()> {
-    let Some(k) = moving_joint(run) else { return Ok(()) };
+fn cubic_profile(
+    run: &RunData,
+    out: &mut Out,
+    qd_max: Option<&[f64]>,
+    qdd_max: Option<&[f64]>,
+) -> Result<()> {
+    let Some(k) = moving_joint(run) else {
+        return Ok(());
+    };
     let name = run.joints.get(k - 1).cloned().unwrap_or_default();
     let mut panels = Vec::new();
-    for (sym, r, a, unit, lim, lsym) in [("q", "q_d", "q", "rad", None, ""), ("qdot", "qd_d", "qd", "rad/s", qd_max, "qd_max"), ("qddot", "qdd_d", "qdd", "rad/s²", qdd_max, "qdd_max")] {
+    for (sym, r, a, unit, lim, lsym) in [
+        ("q", "q_d", "q", "rad", None, ""),
+        ("qdot", "qd_d", "qd", "rad/s", qd_max, "qd_max"),
+        ("qddot", "qdd_d", "qdd", "rad/s²", qdd_max, "qdd_max"),
+    ] {
         let mut s = Vec::new();
-        s.extend(series(run, &format!("{r}{k}"), &format!("{sym}_test (reference)"), SeriesStyle::Dashed, 1));
-        s.extend(series(run, &format!("{a}{k}"), &format!("{sym} (actual)"), SeriesStyle::Solid, 0));
-        panels.push(LinePlot { title: format!("{sym}(t) of joint {k} ({name})"), x_label: "t [s]".into(), y_label: format!("{sym} [{unit}]"), series: s, hlines: limit_lines(lsym, lim.and_then(|l| l.get(k - 1).copied()), unit), ..LinePlot::default() });
+        s.extend(series(
+            run,
+            &format!("{r}{k}"),
+            &format!("{sym}_test (reference)"),
+            SeriesStyle::Dashed,
+            1,
+        ));
+        s.extend(series(
+            run,
+            &format!("{a}{k}"),
+            &format!("{sym} (actual)"),
+            SeriesStyle::Solid,
+            0,
+        ));
+        panels.push(LinePlot {
+            title: format!("{sym}(t) of joint {k} ({name})"),
+            x_label: "t [s]".into(),
+            y_label: format!("{sym} [{unit}]"),
+            series: s,
+            hlines: limit_lines(lsym, lim.and_then(|l| l.get(k - 1).copied()), unit),
+            ..LinePlot::default()
+        });
     }
     let tf = run.parameters.get("tf.tf_s").cloned().unwrap_or_default();
     out.figure("profile", Figure::new(format!("{}: rest-to-rest cubic of joint {k}, t_f = {tf} s", run.name), panels), format!("The rest-to-rest cubic: position, velocity with qd_max, acceleration with qdd_max; t_f = {tf} s from both bounds."))
@@ -341,24 +687,64 @@ fn cubic_profile(run: &RunData, out: &mut Out, qd_max: Option<&[f64]>, qdd_max: 
 /// beta(t) and betadot(t), recovered from the desired pose and twist of
 /// the log (the `beta_d` and `betadot_d` signals of [`RunData`]).
 fn timing_law(run: &RunData, out: &mut Out) -> Result<()> {
-    let Some(beta) = series(run, "beta_d", "beta (from x_d, y_d)", SeriesStyle::Solid, 0) else { return Ok(()) };
+    let Some(beta) = series(run, "beta_d", "beta (from x_d, y_d)", SeriesStyle::Solid, 0) else {
+        return Ok(());
+    };
     // Single-series panels have no legend: the titles say what is plotted.
-    let mut panels = vec![LinePlot { title: "beta(t), the angle along the circle, from x_d and y_d".into(), x_label: "t [s]".into(), y_label: "beta [rad]".into(), series: vec![beta], ..LinePlot::default() }];
-    if let Some(bd) = series(run, "betadot_d", "betadot = |xdot_d| / r", SeriesStyle::Solid, 1) {
-        panels.push(LinePlot { title: "betadot(t) = |xdot_d| / r".into(), x_label: "t [s]".into(), y_label: "betadot [rad/s]".into(), series: vec![bd], ..LinePlot::default() });
+    let mut panels = vec![LinePlot {
+        title: "beta(t), the angle along the circle, from x_d and y_d".into(),
+        x_label: "t [s]".into(),
+        y_label: "beta [rad]".into(),
+        series: vec![beta],
+        ..LinePlot::default()
+    }];
+    if let Some(bd) = series(
+        run,
+        "betadot_d",
+        "betadot = |xdot_d| / r",
+        SeriesStyle::Solid,
+        1,
+    ) {
+        panels.push(LinePlot {
+            title: "betadot(t) = |xdot_d| / r".into(),
+            x_label: "t [s]".into(),
+            y_label: "betadot [rad/s]".into(),
+            series: vec![bd],
+            ..LinePlot::default()
+        });
     }
     let tb: Option<f64> = run.parameters.get("tf.tb_s").and_then(|v| v.parse().ok());
     let tf: Option<f64> = run.parameters.get("tf.tf_s").and_then(|v| v.parse().ok());
     for p in &mut panels {
         if let (Some(tb), Some(tf)) = (tb, tf) {
-            p.vlines = vec![VLine { label: format!("t_b = {} s", short(tb)), x: tb }, VLine { label: format!("t_f - t_b = {} s", short(tf - tb)), x: tf - tb }];
+            p.vlines = vec![
+                VLine {
+                    label: format!("t_b = {} s", short(tb)),
+                    x: tb,
+                },
+                VLine {
+                    label: format!("t_f - t_b = {} s", short(tf - tb)),
+                    x: tf - tb,
+                },
+            ];
         }
     }
     let cap = match (tb, tf) {
-        (Some(tb), Some(tf)) => format!("The timing law along the circle, from the logged reference: t_b = {} s, t_f = {} s.", short(tb), short(tf)),
+        (Some(tb), Some(tf)) => format!(
+            "The timing law along the circle, from the logged reference: t_b = {} s, t_f = {} s.",
+            short(tb),
+            short(tf)
+        ),
         _ => "The timing law along the circle, from the logged reference (constant rate).".into(),
     };
-    out.figure("timing_law", Figure::new(format!("{}: timing law beta(t), betadot(t)", run.name), panels), cap)
+    out.figure(
+        "timing_law",
+        Figure::new(
+            format!("{}: timing law beta(t), betadot(t)", run.name),
+            panels,
+        ),
+        cap,
+    )
 }
 
 /// Figures 2-4: the arm at configurations i-iii of Section 1.5 with the
@@ -366,22 +752,53 @@ fn timing_law(run: &RunData, out: &mut Out) -> Result<()> {
 /// measures in the caption (display frame).
 pub fn configuration_figures(model: &Model, dir: &Path) -> Result<Vec<Rendered>> {
     use std::f64::consts::FRAC_PI_2;
-    let configs = [("config_i", "i", JointVector::new(0.0, 0.0, -FRAC_PI_2)), ("config_ii", "ii", JointVector::new(-FRAC_PI_2, FRAC_PI_2, 0.1)), ("config_iii", "iii", JointVector::new(-FRAC_PI_2, FRAC_PI_2, 0.0))];
+    let configs = [
+        ("config_i", "i", JointVector::new(0.0, 0.0, -FRAC_PI_2)),
+        (
+            "config_ii",
+            "ii",
+            JointVector::new(-FRAC_PI_2, FRAC_PI_2, 0.1),
+        ),
+        (
+            "config_iii",
+            "iii",
+            JointVector::new(-FRAC_PI_2, FRAC_PI_2, 0.0),
+        ),
+    ];
     let mut done = Vec::new();
     for (stem, roman, q) in configs {
-        let pts = kinematics::joint_positions(model, &q).map(|p| display_from_base(&nalgebra::Vector3::new(p.x, p.y, 0.0)));
+        let pts = kinematics::joint_positions(model, &q)
+            .map(|p| display_from_base(&nalgebra::Vector3::new(p.x, p.y, 0.0)));
         let tool = pts[3];
         let v = kinematics::unit_rate_velocities(model, &q).map(|c| display_from_base(&c));
         let s = kinematics::singularity(model, &q);
-        let arrows = (0..3).map(|j| Arrow { from: [tool.x, tool.y], vec: [v[j].x * 0.5, v[j].y * 0.5], label: format!("joint {}: ({}, {}) m/s", j + 1, fixed(v[j].x, 3), fixed(v[j].y, 3)), color: Some(j) }).collect();
-        let verdict = if s.rank < 3 { "singular (rank 2)" } else { "regular (rank 3)" };
+        let arrows = (0..3)
+            .map(|j| Arrow {
+                from: [tool.x, tool.y],
+                vec: [v[j].x * 0.5, v[j].y * 0.5],
+                label: format!(
+                    "joint {}: ({}, {}) m/s",
+                    j + 1,
+                    fixed(v[j].x, 3),
+                    fixed(v[j].y, 3)
+                ),
+                color: Some(j),
+            })
+            .collect();
+        let verdict = if s.rank < 3 {
+            "singular (rank 2)"
+        } else {
+            "regular (rank 3)"
+        };
         let caption = vec![
             format!("q = ({:.4}, {:.4}, {:.4}) rad: {verdict}", q[0], q[1], q[2]),
             format!("det J = {}, manipulability = {}, sigma_min = {}, condition = {}", short(s.det), short(s.manipulability), short(s.sigma_min), if s.condition.is_finite() { format!("{:.1}", s.condition) } else { "inf".into() }),
             format!("arrows: J(q) e_j, the tool velocity of joint j alone at 1 rad/s, drawn as 0.5 s of travel; alphadot = {:.0}, {:.0}, {:.0} rad/s", v[0].z, v[1].z, v[2].z),
         ];
         let drawing = ArmDrawing {
-            title: format!("Configuration {roman}: tool velocity of each joint at unit rate (display frame)"),
+            title: format!(
+                "Configuration {roman}: tool velocity of each joint at unit rate (display frame)"
+            ),
             x_label: "x [m]".into(),
             y_label: "y [m]".into(),
             links: pts.iter().map(|p| [p.x, p.y]).collect(),
@@ -391,7 +808,11 @@ pub fn configuration_figures(model: &Model, dir: &Path) -> Result<Vec<Rendered>>
         };
         let f = format!("{stem}_unit_rate_velocities.png");
         render_arm(&drawing, &dir.join(&f))?;
-        done.push(Rendered { file: f, caption: caption.join("; "), report_figure: report_figure(stem, "unit_rate_velocities") });
+        done.push(Rendered {
+            file: f,
+            caption: caption.join("; "),
+            report_figure: report_figure(stem, "unit_rate_velocities"),
+        });
     }
     Ok(done)
 }
@@ -403,7 +824,11 @@ pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<
         return Ok(None);
     }
     let cats: Vec<String> = rows.iter().map(|r| r.joint.clone()).collect();
-    let g = |label: &str, f: &dyn Fn(&crate::metrics::moves::TfRow) -> f64, c: usize| BarGroup { label: label.into(), values: rows.iter().map(|r| f(r)).collect(), color: Some(c) };
+    let g = |label: &str, f: &dyn Fn(&crate::metrics::moves::TfRow) -> f64, c: usize| BarGroup {
+        label: label.into(),
+        values: rows.iter().map(|r| f(r)).collect(),
+        color: Some(c),
+    };
     let chart = BarChart {
         title: format!("{name}: minimum execution time t_f by method, per joint"),
         x_label: "joint".into(),
@@ -413,10 +838,26 @@ pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<
             g("cubic: velocity bound", &|r| r.tf_vel, 0),
             g("cubic: acceleration bound", &|r| r.tf_acc, 1),
             g("trapezoid (LSPB)", &|r| r.tf_trapezoid, 2),
-            g("jerk-limited (Ruckig)", &|r| r.tf_jerk_limited.unwrap_or(f64::NAN), 3),
+            g(
+                "jerk-limited (Ruckig)",
+                &|r| r.tf_jerk_limited.unwrap_or(f64::NAN),
+                3,
+            ),
             g("recorded", &|r| r.tf_recorded, 4),
         ],
-        caption: Some(format!("Binding: joint {} ({}), t_f,min = {:.3} s; recorded {:.3} s.", rows.iter().find(|r| r.binding_joint).map(|r| r.joint.as_str()).unwrap_or("?"), rows.iter().find(|r| r.binding_joint).map(|r| r.binding.to_string()).unwrap_or_default(), rows[0].tf_min, rows[0].tf_recorded)),
+        caption: Some(format!(
+            "Binding: joint {} ({}), t_f,min = {:.3} s; recorded {:.3} s.",
+            rows.iter()
+                .find(|r| r.binding_joint)
+                .map(|r| r.joint.as_str())
+                .unwrap_or("?"),
+            rows.iter()
+                .find(|r| r.binding_joint)
+                .map(|r| r.binding.to_string())
+                .unwrap_or_default(),
+            rows[0].tf_min,
+            rows[0].tf_recorded
+        )),
         ..BarChart::default()
     };
     let f = format!("{name}_tf_methods.png");
@@ -459,25 +900,54 @@ pub struct Tradeoff {
 
 /// Renders a [`Tradeoff`] into `dir`; None when fewer than two points are finite.
 pub fn render_tradeoff(t: &Tradeoff, dir: &Path) -> Result<Option<Rendered>> {
-    let pts: Vec<ScatterPoint> = t.points.iter().map(|p| ScatterPoint { x: p.peak_torque_share, y: p.error, label: p.label.clone(), highlighted: p.within_limits }).collect();
-    if pts.iter().filter(|p| p.x.is_finite() && p.y.is_finite()).count() < 2 {
+    let pts: Vec<ScatterPoint> = t
+        .points
+        .iter()
+        .map(|p| ScatterPoint {
+            x: p.peak_torque_share,
+            y: p.error,
+            label: p.label.clone(),
+            highlighted: p.within_limits,
+        })
+        .collect();
+    if pts
+        .iter()
+        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .count()
+        < 2
+    {
         return Ok(None);
     }
     let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.x, p.y)).collect();
-    let front = crate::sweep::pareto_front(&xy).into_iter().map(|i| xy[i]).collect();
+    let front = crate::sweep::pareto_front(&xy)
+        .into_iter()
+        .map(|i| xy[i])
+        .collect();
     // Errors spanning more than a decade go on a log axis, or the small ones
     // all sit on zero.
     let ys: Vec<f64> = pts.iter().map(|p| p.y).filter(|y| y.is_finite()).collect();
-    let (lo, hi) = ys.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &y| (lo.min(y), hi.max(y)));
+    let (lo, hi) = ys.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &y| {
+        (lo.min(y), hi.max(y))
+    });
     let log_y = lo > 0.0 && hi / lo > 10.0;
     let plot = ScatterPlot {
         title: t.title.clone(),
         x_label: "peak |commanded torque| / limit (max over joints) [-]".into(),
-        y_label: if log_y { format!("{}, log scale", t.y_label) } else { t.y_label.clone() },
+        y_label: if log_y {
+            format!("{}, log scale", t.y_label)
+        } else {
+            t.y_label.clone()
+        },
         log_y,
-        vlines: vec![VLine { label: "torque limit".into(), x: 1.0 }],
+        vlines: vec![VLine {
+            label: "torque limit".into(),
+            x: 1.0,
+        }],
         points: pts,
-        front: Some(Polyline { label: "Pareto front".into(), points: front }),
+        front: Some(Polyline {
+            label: "Pareto front".into(),
+            points: front,
+        }),
         highlighted_label: t.within_label.clone(),
         other_label: t.other_label.clone(),
         caption: Some(t.caption.clone()),
@@ -489,15 +959,45 @@ pub fn render_tradeoff(t: &Tradeoff, dir: &Path) -> Result<Option<Rendered>> {
 }
 
 /// RMS position error against peak |torque|/limit for a set of runs.
-pub fn tradeoff_figure(file_stem: &str, title: &str, runs: &[(String, &Analysis)], dir: &Path) -> Result<Option<Rendered>> {
+pub fn tradeoff_figure(
+    file_stem: &str,
+    title: &str,
+    runs: &[(String, &Analysis)],
+    dir: &Path,
+) -> Result<Option<Rendered>> {
     let points = runs
         .iter()
         .filter_map(|(name, a)| {
-            let ex = a.tracking.operational.iter().find(|o| o.axis == "x")?.stats.rms;
-            let ey = a.tracking.operational.iter().find(|o| o.axis == "y")?.stats.rms;
-            let share = a.peaks.iter().filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque).map(|p| p.share).fold(0.0, f64::max);
-            let violates = a.violations.iter().any(|v| v.kind == crate::metrics::limits::LimitKind::Torque);
-            Some(TradeoffPoint { label: name.clone(), peak_torque_share: share, error: 1e3 * (ex * ex + ey * ey).sqrt(), within_limits: !violates })
+            let ex = a
+                .tracking
+                .operational
+                .iter()
+                .find(|o| o.axis == "x")?
+                .stats
+                .rms;
+            let ey = a
+                .tracking
+                .operational
+                .iter()
+                .find(|o| o.axis == "y")?
+                .stats
+                .rms;
+            let share = a
+                .peaks
+                .iter()
+                .filter(|p| p.kind == crate::metrics::limits::LimitKind::Torque)
+                .map(|p| p.share)
+                .fold(0.0, f64::max);
+            let violates = a
+                .violations
+                .iter()
+                .any(|v| v.kind == crate::metrics::limits::LimitKind::Torque);
+            Some(TradeoffPoint {
+                label: name.clone(),
+                peak_torque_share: share,
+                error: 1e3 * (ex * ex + ey * ey).sqrt(),
+                within_limits: !violates,
+            })
         })
         .collect();
     let t = Tradeoff {

@@ -32,16 +32,33 @@ pub struct AnalyzedRun {
 
 /// Analyzes `paths` on up to `jobs` threads, in input order; `done` is
 /// called after each run.
-pub fn analyze_runs(paths: &[PathBuf], opts: &AnalyzeOptions, jobs: usize, done: &(dyn Fn(&Path) + Sync)) -> Result<Vec<AnalyzedRun>> {
-    let opts = AnalyzeOptions { series_columns: Some(opts.series_columns.unwrap_or(COLUMNS)), ..opts.clone() };
+pub fn analyze_runs(
+    paths: &[PathBuf],
+    opts: &AnalyzeOptions,
+    jobs: usize,
+    done: &(dyn Fn(&Path) + Sync),
+) -> Result<Vec<AnalyzedRun>> {
+    let opts = AnalyzeOptions {
+        series_columns: Some(opts.series_columns.unwrap_or(COLUMNS)),
+        ..opts.clone()
+    };
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<std::sync::Mutex<Option<Result<AnalyzedRun>>>> = paths.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let results: Vec<std::sync::Mutex<Option<Result<AnalyzedRun>>>> =
+        paths.iter().map(|_| std::sync::Mutex::new(None)).collect();
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, paths.len().max(1)) {
             s.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(p) = paths.get(i) else { break };
-                let r = Log::open(p).map_err(anyhow::Error::from).and_then(|log| analyze_log(&log, &opts)).and_then(|(report, data)| Ok(AnalyzedRun { report, data: data.ok_or_else(|| anyhow!("no series"))? }));
+                let r = Log::open(p)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|log| analyze_log(&log, &opts))
+                    .and_then(|(report, data)| {
+                        Ok(AnalyzedRun {
+                            report,
+                            data: data.ok_or_else(|| anyhow!("no series"))?,
+                        })
+                    });
                 if let Ok(mut slot) = results[i].lock() {
                     *slot = Some(r);
                 }
@@ -49,27 +66,39 @@ pub fn analyze_runs(paths: &[PathBuf], opts: &AnalyzeOptions, jobs: usize, done:
             });
         }
     });
-    results.into_iter().map(|m| m.into_inner().ok().flatten().unwrap_or_else(|| Err(anyhow!("a worker thread failed")))).collect()
+    results
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .ok()
+                .flatten()
+                .unwrap_or_else(|| Err(anyhow!("a worker thread failed")))
+        })
+        .collect()
 }
 
 /// Renders every run's figures and the comparisons into `dir`.
 pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<Rendered>> {
     std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let out: std::sync::Mutex<Vec<(usize, Result<Vec<Rendered>>)>> = std::sync::Mutex::new(Vec::new());
+    let out: std::sync::Mutex<Vec<(usize, Result<Vec<Rendered>>)>> =
+        std::sync::Mutex::new(Vec::new());
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, runs.len().max(1)) {
             s.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(r) = runs.get(i) else { break };
-                let res = figures::run_figures(&r.data, Some(&r.report.analysis), dir).map_err(anyhow::Error::from);
+                let res = figures::run_figures(&r.data, Some(&r.report.analysis), dir)
+                    .map_err(anyhow::Error::from);
                 if let Ok(mut o) = out.lock() {
                     o.push((i, res));
                 }
             });
         }
     });
-    let mut per_run = out.into_inner().map_err(|_| anyhow!("a worker thread failed"))?;
+    let mut per_run = out
+        .into_inner()
+        .map_err(|_| anyhow!("a worker thread failed"))?;
     per_run.sort_by_key(|(i, _)| *i);
     let mut all = Vec::new();
     if let Some(model) = runs.iter().find_map(|r| r.data.model.as_ref()) {
@@ -80,12 +109,25 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
     }
     for r in runs {
         if !r.report.analysis.tf.is_empty() && r.report.name == "proj1" {
-            all.extend(figures::tf_methods_figure(&r.report.name, &r.report.analysis, dir)?);
+            all.extend(figures::tf_methods_figure(
+                &r.report.name,
+                &r.report.analysis,
+                dir,
+            )?);
         }
     }
-    let proj2: Vec<(String, &crate::metrics::Analysis)> = runs.iter().filter(|r| r.report.name.starts_with("proj2")).map(|r| (r.report.name.clone(), &r.report.analysis)).collect();
+    let proj2: Vec<(String, &crate::metrics::Analysis)> = runs
+        .iter()
+        .filter(|r| r.report.name.starts_with("proj2"))
+        .map(|r| (r.report.name.clone(), &r.report.analysis))
+        .collect();
     if proj2.len() >= 2 {
-        all.extend(figures::tradeoff_figure("proj2_gain_tradeoff", "proj2: RMS position error against peak torque share, per gain set", &proj2, dir)?);
+        all.extend(figures::tradeoff_figure(
+            "proj2_gain_tradeoff",
+            "proj2: RMS position error against peak torque share, per gain set",
+            &proj2,
+            dir,
+        )?);
     }
     Ok(all)
 }
@@ -94,7 +136,13 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
 pub fn captions_markdown(figs: &[Rendered]) -> String {
     let mut s = String::from("# Figures\n\n| file | lab report | caption |\n|---|---|---|\n");
     for f in figs {
-        let _ = writeln!(s, "| {} | {} | {} |", f.file, f.report_figure.as_deref().unwrap_or("-"), f.caption.replace('|', "\\|"));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            f.file,
+            f.report_figure.as_deref().unwrap_or("-"),
+            f.caption.replace('|', "\\|")
+        );
     }
     s
 }
@@ -105,11 +153,24 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
     let _ = writeln!(s, "# pumalab report\n");
     let _ = writeln!(s, "Generated by puma-analyze {} from {} recorded runs. Every number below is computed from the MCAP logs in `runs/` (the same numbers as `puma-analyze analyze --json`, printed to 4 significant digits); the figures are in `{figures_rel}/` and listed with the lab report's numbering in `{figures_rel}/CAPTIONS.md`.\n", env!("CARGO_PKG_VERSION"), runs.len());
     let _ = writeln!(s, "Frames: joint values in rad; operational values (x, y, alpha) in the display frame (y up). Torques in N m.\n");
-    let general: Vec<_> = figs.iter().filter(|f| f.file.starts_with("config_")).collect();
+    let general: Vec<_> = figs
+        .iter()
+        .filter(|f| f.file.starts_with("config_"))
+        .collect();
     if !general.is_empty() {
         let _ = writeln!(s, "## Configurations i-iii (Section 1.5)\n");
         for f in general {
-            let _ = writeln!(s, "![{}]({figures_rel}/{})\n\n*{}{}*\n", f.file, f.file, f.report_figure.as_deref().map(|r| format!("{r}. ")).unwrap_or_default(), f.caption);
+            let _ = writeln!(
+                s,
+                "![{}]({figures_rel}/{})\n\n*{}{}*\n",
+                f.file,
+                f.file,
+                f.report_figure
+                    .as_deref()
+                    .map(|r| format!("{r}. "))
+                    .unwrap_or_default(),
+                f.caption
+            );
         }
     }
     for r in runs {
@@ -119,26 +180,66 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
         if let Some(d) = p.get("description") {
             let _ = writeln!(s, "{d}\n");
         }
-        let _ = writeln!(s, "- log: `{}` ({} s, {} messages)", rep.source, tables::num(rep.duration_s), rep.messages);
-        for (k, label) in [("controller", "controller"), ("gains.kp", "kp"), ("gains.kv", "kv"), ("gain_space", "gains act on"), ("servo_rate_hz", "servo rate [Hz]"), ("tf.method", "timing"), ("tf.tf_s", "t_f [s]"), ("tf.tf_min_s", "t_f,min [s]"), ("tf.tb_s", "t_b [s]")] {
+        let _ = writeln!(
+            s,
+            "- log: `{}` ({} s, {} messages)",
+            rep.source,
+            tables::num(rep.duration_s),
+            rep.messages
+        );
+        for (k, label) in [
+            ("controller", "controller"),
+            ("gains.kp", "kp"),
+            ("gains.kv", "kv"),
+            ("gain_space", "gains act on"),
+            ("servo_rate_hz", "servo rate [Hz]"),
+            ("tf.method", "timing"),
+            ("tf.tf_s", "t_f [s]"),
+            ("tf.tf_min_s", "t_f,min [s]"),
+            ("tf.tb_s", "t_b [s]"),
+        ] {
             if let Some(v) = p.get(k) {
                 let _ = writeln!(s, "- {label}: {v}");
             }
         }
         let l = &rep.limits;
-        let fmt = |v: &Option<Vec<f64>>| v.as_ref().map_or("-".into(), |v| v.iter().map(|x| tables::num(*x)).collect::<Vec<_>>().join(", "));
+        let fmt = |v: &Option<Vec<f64>>| {
+            v.as_ref().map_or("-".into(), |v| {
+                v.iter()
+                    .map(|x| tables::num(*x))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+        };
         let _ = writeln!(s, "- limits: qd_max [rad/s] {}; qdd_max [rad/s^2] {}; tau_max [N m] {}; range [rad] min {} / max {}\n", fmt(&l.qd_max), fmt(&l.qdd_max), fmt(&l.tau_max), fmt(&l.q_min), fmt(&l.q_max));
         s.push_str(&tables::metric_tables(rep));
         let prefix = format!("{}_", rep.name);
         for f in figs.iter().filter(|f| f.file.starts_with(&prefix)) {
-            let _ = writeln!(s, "![{}]({figures_rel}/{})\n\n*{}{}*\n", f.file, f.file, f.report_figure.as_deref().map(|r| format!("{r}. ")).unwrap_or_default(), f.caption);
+            let _ = writeln!(
+                s,
+                "![{}]({figures_rel}/{})\n\n*{}{}*\n",
+                f.file,
+                f.file,
+                f.report_figure
+                    .as_deref()
+                    .map(|r| format!("{r}. "))
+                    .unwrap_or_default(),
+                f.caption
+            );
         }
     }
-    let others: Vec<_> = figs.iter().filter(|f| f.file.starts_with("proj2_gain")).collect();
+    let others: Vec<_> = figs
+        .iter()
+        .filter(|f| f.file.starts_with("proj2_gain"))
+        .collect();
     if !others.is_empty() {
         let _ = writeln!(s, "## Comparisons\n");
         for f in others {
-            let _ = writeln!(s, "![{}]({figures_rel}/{})\n\n*{}*\n", f.file, f.file, f.caption);
+            let _ = writeln!(
+                s,
+                "![{}]({figures_rel}/{})\n\n*{}*\n",
+                f.file, f.file, f.caption
+            );
         }
     }
     s
@@ -160,7 +261,8 @@ impl Manifest {
     pub fn load(dir: &Path) -> Result<Self> {
         let path = dir.join(Self::FILE);
         let files = match std::fs::read_to_string(&path) {
-            Ok(t) => serde_json::from_str::<BTreeSet<String>>(&t).with_context(|| format!("{}: not a pumalab report manifest", path.display()))?,
+            Ok(t) => serde_json::from_str::<BTreeSet<String>>(&t)
+                .with_context(|| format!("{}: not a pumalab report manifest", path.display()))?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => BTreeSet::new(),
             Err(e) => return Err(e).with_context(|| path.display().to_string()),
         };
@@ -179,17 +281,32 @@ impl Manifest {
 
     /// Saves the manifest (atomically).
     pub fn save(&self) -> Result<()> {
-        write_atomic(&self.path, serde_json::to_string_pretty(&self.files)?.as_bytes())
+        write_atomic(
+            &self.path,
+            serde_json::to_string_pretty(&self.files)?.as_bytes(),
+        )
     }
 }
 
 /// Writes `bytes` to `path` through a temporary file beside it.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new().prefix(".pumalab.").suffix(".partial").tempfile_in(dir).with_context(|| format!("creating a temporary file in {}", dir.display()))?;
-    tmp.write_all(bytes).with_context(|| format!("writing {}", path.display()))?;
-    tmp.as_file().sync_all().with_context(|| format!("writing {}", path.display()))?;
-    tmp.persist(path).map_err(|e| e.error).with_context(|| format!("renaming into {}", path.display()))?;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".pumalab.")
+        .suffix(".partial")
+        .tempfile_in(dir)
+        .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+    tmp.write_all(bytes)
+        .with_context(|| format!("writing {}", path.display()))?;
+    tmp.as_file()
+        .sync_all()
+        .with_context(|| format!("writing {}", path.display()))?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(|| format!("renaming into {}", path.display()))?;
     Ok(())
 }

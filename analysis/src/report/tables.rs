@@ -33,7 +33,11 @@ fn opt(v: Option<f64>) -> String {
 
 fn table(out: &mut String, head: &[&str], rows: &[Vec<String>]) {
     let _ = writeln!(out, "| {} |", head.join(" | "));
-    let _ = writeln!(out, "|{}|", head.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+    let _ = writeln!(
+        out,
+        "|{}|",
+        head.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+    );
     for r in rows {
         let _ = writeln!(out, "| {} |", r.join(" | "));
     }
@@ -44,15 +48,51 @@ fn table(out: &mut String, head: &[&str], rows: &[Vec<String>]) {
 pub fn metric_tables(r: &RunReport) -> String {
     let mut out = String::new();
     let a = &r.analysis;
-    let stats_head = ["", "RMS", "mean", "std", "max abs", "t at max [s]", "final", "lag [s]"];
-    let row = |name: &str, s: &crate::metrics::stats::ErrorStats| vec![name.to_string(), num(s.rms), num(s.mean), num(s.std), num(s.max_abs), num(s.t_max_abs), num(s.r#final), opt(s.lag_s)];
+    let stats_head = [
+        "",
+        "RMS",
+        "mean",
+        "std",
+        "max abs",
+        "t at max [s]",
+        "final",
+        "lag [s]",
+    ];
+    let row = |name: &str, s: &crate::metrics::stats::ErrorStats| {
+        vec![
+            name.to_string(),
+            num(s.rms),
+            num(s.mean),
+            num(s.std),
+            num(s.max_abs),
+            num(s.t_max_abs),
+            num(s.r#final),
+            opt(s.lag_s),
+        ]
+    };
     if !a.tracking.joint.is_empty() {
         out.push_str("Joint tracking error e = q_d - q [rad]:\n\n");
-        table(&mut out, &stats_head, &a.tracking.joint.iter().map(|s| row(&s.name, s)).collect::<Vec<_>>());
+        table(
+            &mut out,
+            &stats_head,
+            &a.tracking
+                .joint
+                .iter()
+                .map(|s| row(&s.name, s))
+                .collect::<Vec<_>>(),
+        );
     }
     if !a.tracking.operational.is_empty() {
         out.push_str("Operational tracking error e = x_d - x [m, m, rad]:\n\n");
-        table(&mut out, &stats_head, &a.tracking.operational.iter().map(|s| row(&s.axis, &s.stats)).collect::<Vec<_>>());
+        table(
+            &mut out,
+            &stats_head,
+            &a.tracking
+                .operational
+                .iter()
+                .map(|s| row(&s.axis, &s.stats))
+                .collect::<Vec<_>>(),
+        );
     }
     if a.violations.is_empty() {
         out.push_str("Limit violations: none.\n\n");
@@ -62,12 +102,47 @@ pub fn metric_tables(r: &RunReport) -> String {
             .violations
             .iter()
             .map(|v| {
-                let iv: Vec<String> = v.intervals.iter().take(3).map(|[a, b]| format!("[{}, {}]", num(*a), num(*b))).collect();
-                let more = if v.n_intervals > 3 { format!(" +{}", v.n_intervals - 3) } else { String::new() };
-                vec![v.joint.clone(), format!("{:?}", v.kind).to_lowercase(), num(v.limit), num(v.peak), num(v.peak_ratio), v.samples.to_string(), num(v.duration_s), v.n_intervals.to_string(), num(v.first_s), format!("{}{more}", iv.join(" "))]
+                let iv: Vec<String> = v
+                    .intervals
+                    .iter()
+                    .take(3)
+                    .map(|[a, b]| format!("[{}, {}]", num(*a), num(*b)))
+                    .collect();
+                let more = if v.n_intervals > 3 {
+                    format!(" +{}", v.n_intervals - 3)
+                } else {
+                    String::new()
+                };
+                vec![
+                    v.joint.clone(),
+                    format!("{:?}", v.kind).to_lowercase(),
+                    num(v.limit),
+                    num(v.peak),
+                    num(v.peak_ratio),
+                    v.samples.to_string(),
+                    num(v.duration_s),
+                    v.n_intervals.to_string(),
+                    num(v.first_s),
+                    format!("{}{more}", iv.join(" ")),
+                ]
             })
             .collect();
-        table(&mut out, &["joint", "kind", "limit", "peak", "peak/limit", "samples", "duration [s]", "intervals", "first [s]", "first intervals [s]"], &rows);
+        table(
+            &mut out,
+            &[
+                "joint",
+                "kind",
+                "limit",
+                "peak",
+                "peak/limit",
+                "samples",
+                "duration [s]",
+                "intervals",
+                "first [s]",
+                "first intervals [s]",
+            ],
+            &rows,
+        );
     }
     if !a.peaks.is_empty() {
         out.push_str("Peak use of each limit (|value| / limit):\n\n");
@@ -76,37 +151,71 @@ pub fn metric_tables(r: &RunReport) -> String {
         for j in &r.joints {
             let mut row = vec![j.clone()];
             for k in kinds {
-                row.push(a.peaks.iter().find(|p| &p.joint == j && format!("{:?}", p.kind).to_lowercase() == k).map_or("-".into(), |p| format!("{} / {} = {}", num(p.peak), num(p.limit), num(p.share))));
+                row.push(
+                    a.peaks
+                        .iter()
+                        .find(|p| &p.joint == j && format!("{:?}", p.kind).to_lowercase() == k)
+                        .map_or("-".into(), |p| {
+                            format!("{} / {} = {}", num(p.peak), num(p.limit), num(p.share))
+                        }),
+                );
             }
             rows.push(row);
         }
-        table(&mut out, &["joint", "velocity [rad/s]", "acceleration [rad/s^2]", "torque [N m]"], &rows);
+        table(
+            &mut out,
+            &[
+                "joint",
+                "velocity [rad/s]",
+                "acceleration [rad/s^2]",
+                "torque [N m]",
+            ],
+            &rows,
+        );
     }
     if !a.tf.is_empty() {
         out.push_str("Rest-to-rest moves of the reference and their minimum times [s] (* marks the binding joint):\n\n");
-        let rows: Vec<_> = a
-            .tf
-            .iter()
-            .map(|t| {
-                vec![
-                    t.move_index.to_string(),
-                    format!("{}{}", t.joint, if t.binding_joint { " *" } else { "" }),
-                    num(t.dq),
-                    num(t.tf_vel),
-                    num(t.tf_acc),
-                    t.binding.to_string(),
-                    num(t.tf_min),
-                    num(t.tf_recorded),
-                    num(t.margin),
-                    num(t.tf_trapezoid),
-                    num(t.tf_quintic),
-                    opt(t.tf_jerk_limited),
-                    num(t.peak_qd_share),
-                    num(t.peak_qdd_share),
-                ]
-            })
-            .collect();
-        table(&mut out, &["move", "joint", "dq [rad]", "t_f,vel", "t_f,acc", "binding", "t_f,min", "recorded", "margin", "trapezoid", "quintic", "jerk-limited", "peak qd/qd_max", "peak qdd/qdd_max"], &rows);
+        let rows: Vec<_> =
+            a.tf.iter()
+                .map(|t| {
+                    vec![
+                        t.move_index.to_string(),
+                        format!("{}{}", t.joint, if t.binding_joint { " *" } else { "" }),
+                        num(t.dq),
+                        num(t.tf_vel),
+                        num(t.tf_acc),
+                        t.binding.to_string(),
+                        num(t.tf_min),
+                        num(t.tf_recorded),
+                        num(t.margin),
+                        num(t.tf_trapezoid),
+                        num(t.tf_quintic),
+                        opt(t.tf_jerk_limited),
+                        num(t.peak_qd_share),
+                        num(t.peak_qdd_share),
+                    ]
+                })
+                .collect();
+        table(
+            &mut out,
+            &[
+                "move",
+                "joint",
+                "dq [rad]",
+                "t_f,vel",
+                "t_f,acc",
+                "binding",
+                "t_f,min",
+                "recorded",
+                "margin",
+                "trapezoid",
+                "quintic",
+                "jerk-limited",
+                "peak qd/qd_max",
+                "peak qdd/qdd_max",
+            ],
+            &rows,
+        );
     }
     match &a.singularity {
         Some(s) => {
