@@ -1191,7 +1191,9 @@ fn plain_layouts(schema: &Schema) -> Vec<Option<[usize; 8]>> {
                 match &f.ty.element {
                     ElementType::Primitive(p) => {
                         let s = p.size_bytes();
-                        off += off.wrapping_neg() & (s - 1);
+                        // Saturated sizes (a type larger than memory) stay
+                        // saturated: no read of that size can succeed.
+                        off = off.saturating_add(off.wrapping_neg() & (s - 1));
                         off = off.saturating_add(s.saturating_mul(n));
                     }
                     ElementType::Nested(id) => match out.get(id.index()).copied().flatten() {

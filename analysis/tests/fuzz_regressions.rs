@@ -35,9 +35,7 @@ fn seeds(target: &str, run: fn(&[u8])) {
 /// A minimized crash input kept under `tests/data/fuzz/`.
 #[allow(dead_code)]
 fn artifact(name: &str) -> Vec<u8> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/fuzz")
-        .join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz").join(name);
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -80,4 +78,39 @@ fn seeds_are_valid_inputs() {
             assert!(log.message_count() > 0, "{}", path.display());
         }
     }
+}
+
+
+/// `p/T0` holds `T1[8] a` then `uint16 b`; each `Ti` holds `T(i+1)[8]`,
+/// and the last holds `uint64[4294967295]`: a plain (fixed-size) type too
+/// large for memory.
+fn huge_plain_chain() -> String {
+    let sep = "=".repeat(80);
+    let mut text = "p/T1[8] a\nuint16 b\n".to_owned();
+    for i in 1..12 {
+        let body = if i < 11 { format!("p/T{}[8] a", i + 1) } else { "uint64[4294967295] x".to_owned() };
+        text.push_str(&format!("{sep}\nMSG: p/T{i}\n{body}\n"));
+    }
+    text
+}
+
+/// The extractor's precomputed wire size of plain types saturates for a
+/// type larger than memory; aligning the next field after it overflowed
+/// `usize` (a panic with overflow checks, a wrong skip size without).
+/// Found reading `plain_layouts` while writing the fuzz targets and
+/// confirmed with the `cdr_schema` target: 12 sections deep, the fuzzer
+/// did not reach it in 10 minutes.
+#[test]
+fn extractor_plain_layout_of_huge_fixed_arrays_saturates() {
+    let text = huge_plain_chain();
+    let schema = puma_analyze::ros2msg::Schema::parse("p/T0", &text).unwrap();
+    let extractor = puma_analyze::cdr::Extractor::new(&schema, &["b"]).unwrap();
+    let msg = [0u8, 1, 0, 0, 0, 0, 0, 0];
+    let mut out = puma_analyze::cdr::Extracted::new();
+    assert!(extractor.extract(&msg, &mut out).is_err());
+    assert!(puma_analyze::cdr::decode(&schema, &msg).is_err());
+    let mut input = format!("p/T0\n{text}").into_bytes();
+    input.push(0);
+    input.extend_from_slice(&msg);
+    entry::cdr_schema(&input);
 }
