@@ -366,7 +366,7 @@ fn recover_into<W: Write + Seek>(
             Event::BadRecord(e) => issues.push(e.to_string()),
             Event::End(Finish::Truncated(cut)) => {
                 let from = cut.lost_from(len);
-                report.bytes_lost = len - from;
+                report.bytes_lost = len.saturating_sub(from);
                 report.truncation = Some(
                     IngestError::Truncated {
                         path: input.clone(),
