@@ -35,7 +35,9 @@ fn seeds(target: &str, run: fn(&[u8])) {
 /// A minimized crash input kept under `tests/data/fuzz/`.
 #[allow(dead_code)]
 fn artifact(name: &str) -> Vec<u8> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fuzz")
+        .join(name);
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -80,7 +82,6 @@ fn seeds_are_valid_inputs() {
     }
 }
 
-
 /// `p/T0` holds `T1[8] a` then `uint16 b`; each `Ti` holds `T(i+1)[8]`,
 /// and the last holds `uint64[4294967295]`: a plain (fixed-size) type too
 /// large for memory.
@@ -88,7 +89,11 @@ fn huge_plain_chain() -> String {
     let sep = "=".repeat(80);
     let mut text = "p/T1[8] a\nuint16 b\n".to_owned();
     for i in 1..12 {
-        let body = if i < 11 { format!("p/T{}[8] a", i + 1) } else { "uint64[4294967295] x".to_owned() };
+        let body = if i < 11 {
+            format!("p/T{}[8] a", i + 1)
+        } else {
+            "uint64[4294967295] x".to_owned()
+        };
         text.push_str(&format!("{sep}\nMSG: p/T{i}\n{body}\n"));
     }
     text
