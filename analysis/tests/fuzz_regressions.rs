@@ -7,10 +7,56 @@
 //! its input is the minimized libFuzzer artifact, under
 //! `tests/data/fuzz/` or inline.
 
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[path = "../../fuzz/src/lib.rs"]
 mod entry;
+
+/// The system allocator, noting the largest single request: what
+/// libFuzzer's `-malloc_limit_mb=512` checks. `Vec::reserve` of a lying
+/// length field touches no pages, so without this a test would not notice.
+struct Tracking;
+
+static LARGEST_ALLOCATION: AtomicUsize = AtomicUsize::new(0);
+
+/// The fuzz runs' `-malloc_limit_mb`.
+const MALLOC_LIMIT_BYTES: usize = 512 << 20;
+
+unsafe impl GlobalAlloc for Tracking {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        LARGEST_ALLOCATION.fetch_max(layout.size(), Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        LARGEST_ALLOCATION.fetch_max(layout.size(), Ordering::Relaxed);
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        LARGEST_ALLOCATION.fetch_max(new_size, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Tracking = Tracking;
+
+/// No allocation of this test binary so far was above the fuzz limit
+/// (tests run in parallel: a failure may name another test's input).
+fn assert_no_huge_allocation(what: &str) {
+    let largest = LARGEST_ALLOCATION.load(Ordering::Relaxed);
+    assert!(
+        largest <= MALLOC_LIMIT_BYTES,
+        "{what}: an allocation of {largest} bytes, above the fuzz limit of {MALLOC_LIMIT_BYTES}"
+    );
+}
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -29,11 +75,11 @@ fn seeds(target: &str, run: fn(&[u8])) {
         let data = std::fs::read(f).unwrap();
         let outcome = std::panic::catch_unwind(|| run(&data));
         assert!(outcome.is_ok(), "seed {} crashed", f.display());
+        assert_no_huge_allocation(&f.display().to_string());
     }
 }
 
 /// A minimized crash input kept under `tests/data/fuzz/`.
-#[allow(dead_code)]
 fn artifact(name: &str) -> Vec<u8> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/fuzz")
@@ -118,4 +164,24 @@ fn extractor_plain_layout_of_huge_fixed_arrays_saturates() {
     input.push(0);
     input.extend_from_slice(&msg);
     entry::cdr_schema(&input);
+}
+
+/// A zstd chunk whose header declares 654 MB uncompressed (under the 1 GiB
+/// record limit) around 1 KB of data: `Log::open` reserved the declared
+/// size before decompressing, so a file could make the reader take as much
+/// memory as it claimed. Found by the `ingest` target on 1d6091d
+/// (`-malloc_limit_mb=512`); fixed in 6f3b3fa (output reserved for a
+/// plausible ratio first).
+#[test]
+fn zstd_chunk_with_a_lying_uncompressed_size_allocates_little() {
+    entry::ingest(&artifact("ingest-zstd-lying-size.mcap"));
+    assert_no_huge_allocation("ingest-zstd-lying-size.mcap");
+}
+
+/// The same through lz4: the fourth chunk of a file from the `mcap`
+/// writer declares 973 MB for 1 KB. Found and fixed with the zstd case.
+#[test]
+fn lz4_chunk_with_a_lying_uncompressed_size_allocates_little() {
+    entry::ingest(&artifact("ingest-lz4-lying-size.mcap"));
+    assert_no_huge_allocation("ingest-lz4-lying-size.mcap");
 }
