@@ -8,35 +8,43 @@
 //! `tests/data/fuzz/` or inline.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[path = "../../fuzz/src/lib.rs"]
 mod entry;
 
-/// The system allocator, noting the largest single request: what
-/// libFuzzer's `-malloc_limit_mb=512` checks. `Vec::reserve` of a lying
-/// length field touches no pages, so without this a test would not notice.
+/// The system allocator, noting the largest single request of each thread:
+/// what libFuzzer's `-malloc_limit_mb=512` checks. `Vec::reserve` of a
+/// lying length field touches no pages, so without this a test would not
+/// notice. Per thread, so that parallel tests do not see each other's.
 struct Tracking;
 
-static LARGEST_ALLOCATION: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static LARGEST_ALLOCATION: Cell<usize> = const { Cell::new(0) };
+}
 
 /// The fuzz runs' `-malloc_limit_mb`.
 const MALLOC_LIMIT_BYTES: usize = 512 << 20;
 
+fn note(size: usize) {
+    // `try_with`: nothing to note while the thread is being torn down.
+    let _ = LARGEST_ALLOCATION.try_with(|l| l.set(l.get().max(size)));
+}
+
 unsafe impl GlobalAlloc for Tracking {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        LARGEST_ALLOCATION.fetch_max(layout.size(), Ordering::Relaxed);
+        note(layout.size());
         unsafe { System.alloc(layout) }
     }
 
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        LARGEST_ALLOCATION.fetch_max(layout.size(), Ordering::Relaxed);
+        note(layout.size());
         unsafe { System.alloc_zeroed(layout) }
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        LARGEST_ALLOCATION.fetch_max(new_size, Ordering::Relaxed);
+        note(new_size);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 
@@ -48,10 +56,12 @@ unsafe impl GlobalAlloc for Tracking {
 #[global_allocator]
 static ALLOCATOR: Tracking = Tracking;
 
-/// No allocation of this test binary so far was above the fuzz limit
-/// (tests run in parallel: a failure may name another test's input).
-fn assert_no_huge_allocation(what: &str) {
-    let largest = LARGEST_ALLOCATION.load(Ordering::Relaxed);
+/// Run `f` and check that no single allocation of this thread on the way
+/// was above the fuzz limit.
+fn within_malloc_limit(what: &str, f: impl FnOnce()) {
+    LARGEST_ALLOCATION.with(|l| l.set(0));
+    f();
+    let largest = LARGEST_ALLOCATION.with(Cell::get);
     assert!(
         largest <= MALLOC_LIMIT_BYTES,
         "{what}: an allocation of {largest} bytes, above the fuzz limit of {MALLOC_LIMIT_BYTES}"
@@ -73,9 +83,11 @@ fn seeds(target: &str, run: fn(&[u8])) {
     assert!(!files.is_empty(), "no seeds in {}", dir.display());
     for f in &files {
         let data = std::fs::read(f).unwrap();
-        let outcome = std::panic::catch_unwind(|| run(&data));
-        assert!(outcome.is_ok(), "seed {} crashed", f.display());
-        assert_no_huge_allocation(&f.display().to_string());
+        let name = f.display().to_string();
+        within_malloc_limit(&name, || {
+            let outcome = std::panic::catch_unwind(|| run(&data));
+            assert!(outcome.is_ok(), "seed {name} crashed");
+        });
     }
 }
 
@@ -174,14 +186,65 @@ fn extractor_plain_layout_of_huge_fixed_arrays_saturates() {
 /// plausible ratio first).
 #[test]
 fn zstd_chunk_with_a_lying_uncompressed_size_allocates_little() {
-    entry::ingest(&artifact("ingest-zstd-lying-size.mcap"));
-    assert_no_huge_allocation("ingest-zstd-lying-size.mcap");
+    within_malloc_limit("ingest-zstd-lying-size.mcap", || {
+        entry::ingest(&artifact("ingest-zstd-lying-size.mcap"))
+    });
 }
 
 /// The same through lz4: the fourth chunk of a file from the `mcap`
 /// writer declares 973 MB for 1 KB. Found and fixed with the zstd case.
 #[test]
 fn lz4_chunk_with_a_lying_uncompressed_size_allocates_little() {
-    entry::ingest(&artifact("ingest-lz4-lying-size.mcap"));
-    assert_no_huge_allocation("ingest-lz4-lying-size.mcap");
+    within_malloc_limit("ingest-lz4-lying-size.mcap", || {
+        entry::ingest(&artifact("ingest-lz4-lying-size.mcap"))
+    });
+}
+
+/// After 6f3b3fa, a zstd chunk that did not decompress into the room for a
+/// plausible ratio was retried with room for its declared size; a corrupt
+/// chunk declaring 654 MB (the lying-size file above with its zstd data
+/// scrambled) still reserved all of it. Found reading that fix and
+/// confirmed with the `ingest` target (`-malloc_limit_mb=512`); the retry
+/// now streams, growing with the output.
+#[test]
+fn corrupt_zstd_chunk_with_a_lying_uncompressed_size_allocates_little() {
+    within_malloc_limit("ingest-zstd-corrupt-lying-size.mcap", || {
+        entry::ingest(&artifact("ingest-zstd-corrupt-lying-size.mcap"))
+    });
+}
+
+/// The streamed retry still reads a valid chunk whose ratio is beyond the
+/// plausible one (4 MiB of zeros in one message: about 1000:1).
+#[test]
+fn zstd_chunk_beyond_the_plausible_ratio_reads_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("zeros.mcap");
+    let data = vec![0u8; 4 << 20];
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(16 << 20))
+        .create(std::io::BufWriter::new(
+            std::fs::File::create(&path).unwrap(),
+        ))
+        .unwrap();
+    let channel = w
+        .add_channel(0, "/zeros", "octets", &Default::default())
+        .unwrap();
+    let header = mcap::records::MessageHeader {
+        channel_id: channel,
+        sequence: 0,
+        log_time: 1,
+        publish_time: 1,
+    };
+    w.write_to_known_channel(&header, &data).unwrap();
+    w.finish().unwrap();
+    drop(w);
+    let log = puma_analyze::ingest::Log::open(&path).unwrap();
+    assert!(!log.is_partial());
+    let mut messages = log
+        .messages(&puma_analyze::ingest::MessageFilter::new())
+        .unwrap();
+    let m = messages.next().unwrap().unwrap();
+    assert_eq!(m.data, &data[..]);
+    assert!(messages.next().is_none());
 }

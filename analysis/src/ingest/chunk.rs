@@ -65,25 +65,38 @@ impl Decompressor {
                 let Some(d) = self.zstd.as_mut() else {
                     return Err(ChunkFault::Bad("zstd unavailable".into()));
                 };
-                // Start with room for a plausible ratio and grow to the
-                // declared size only if zstd needs it: a lying size then
-                // costs neither memory nor address space.
+                // Decompress in one call into room for a plausible ratio.
+                // A chunk that needs more room (or a corrupt one) is
+                // streamed instead, so that the output grows only with the
+                // bytes zstd really produces: a lying size then costs
+                // neither memory nor address space.
                 let first = size.min(plausible(src.len()));
-                for cap in [first, size] {
-                    out.clear();
-                    out.reserve(cap);
-                    match d.decompress_to_buffer(src, out) {
-                        Ok(n) => {
-                            check_size(n, size)?;
-                            return Ok(true);
-                        }
-                        Err(_) if cap < size => continue,
-                        Err(e) => {
-                            return Err(ChunkFault::Bad(format!("zstd decompression failed: {e}")))
-                        }
+                out.clear();
+                out.reserve(first);
+                match d.decompress_to_buffer(src, out) {
+                    Ok(n) => {
+                        check_size(n, size)?;
+                        return Ok(true);
                     }
+                    Err(e) if first == size => {
+                        return Err(ChunkFault::Bad(format!("zstd decompression failed: {e}")))
+                    }
+                    Err(_) => {}
                 }
-                Err(ChunkFault::Bad("zstd decompression failed".into()))
+                out.clear();
+                let mut dec = zstd::stream::read::Decoder::with_buffer(src)
+                    .map_err(|e| ChunkFault::Bad(format!("zstd init failed: {e}")))?;
+                (&mut dec)
+                    .take(size as u64)
+                    .read_to_end(out)
+                    .map_err(|e| ChunkFault::Bad(format!("zstd decompression failed: {e}")))?;
+                if out.len() == size && dec.read(&mut [0u8; 1]).is_ok_and(|k| k > 0) {
+                    return Err(ChunkFault::Bad(format!(
+                        "zstd chunk decompresses to more than the {size} bytes its header says"
+                    )));
+                }
+                check_size(out.len(), size)?;
+                Ok(true)
             }
             "lz4" => {
                 out.clear();
