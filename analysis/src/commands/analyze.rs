@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
 
-use super::Context;
+use super::{Context, TopicArgs};
 use crate::cli::Status;
 use crate::ingest::Log;
 use crate::metrics::Limits;
@@ -25,18 +25,9 @@ pub struct AnalyzeArgs {
     /// Write one row per run to this Parquet (.parquet) or CSV (.csv) file.
     #[arg(long, value_name = "FILE")]
     pub table: Option<PathBuf>,
-    /// Actual joint-state topic (JointState, JointTrajectory or JointTrajectoryControllerState).
-    #[arg(long, value_name = "TOPIC")]
-    pub actual: Option<String>,
-    /// Joint reference topic.
-    #[arg(long, value_name = "TOPIC")]
-    pub reference: Option<String>,
-    /// Actual tool pose topic (geometry_msgs/msg/PoseStamped).
-    #[arg(long, value_name = "TOPIC")]
-    pub pose: Option<String>,
-    /// Desired tool pose topic (geometry_msgs/msg/PoseStamped).
-    #[arg(long, value_name = "TOPIC")]
-    pub pose_reference: Option<String>,
+    /// Which topics hold the run (default: chosen from the file).
+    #[command(flatten)]
+    pub topics: TopicArgs,
     /// Joints to analyze, comma-separated (default: the file's, or the actual topic's first message).
     #[arg(long, value_delimiter = ',')]
     pub joints: Option<Vec<String>>,
@@ -95,10 +86,6 @@ impl AnalyzeArgs {
                 Ok(v.clone())
             };
         Ok(AnalyzeOptions {
-            actual: self.actual.clone(),
-            reference: self.reference.clone(),
-            pose: self.pose.clone(),
-            pose_reference: self.pose_reference.clone(),
             joints: self.joints.clone(),
             limits: Limits {
                 q_min: check("q-min", &self.q_min, false)?,
@@ -110,6 +97,7 @@ impl AnalyzeArgs {
             },
             model: self.model.clone(),
             series_columns: None,
+            ..self.topics.options()
         })
     }
 }

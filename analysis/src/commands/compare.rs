@@ -12,7 +12,7 @@ use anyhow::{bail, Result};
 use serde::Serialize;
 
 use super::analyze::expand_paths;
-use super::Context;
+use super::{Context, TopicArgs};
 use crate::cli::Status;
 use crate::figures::{
     render_figure, render_xy, Figure, HLine, LinePlot, Series, SeriesStyle, XyPlot, XySeries,
@@ -20,7 +20,6 @@ use crate::figures::{
 use crate::report::figures::Rendered;
 use crate::report::tables::num;
 use crate::report::{analyze_runs, AnalyzedRun};
-use crate::runlog::AnalyzeOptions;
 use crate::series::Signal;
 use crate::sweep::run_metrics;
 
@@ -39,18 +38,9 @@ pub struct CompareArgs {
     /// Worker threads (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Actual joint-state topic (as in analyze).
-    #[arg(long, value_name = "TOPIC")]
-    pub actual: Option<String>,
-    /// Joint reference topic.
-    #[arg(long, value_name = "TOPIC")]
-    pub reference: Option<String>,
-    /// Actual tool pose topic.
-    #[arg(long, value_name = "TOPIC")]
-    pub pose: Option<String>,
-    /// Desired tool pose topic.
-    #[arg(long, value_name = "TOPIC")]
-    pub pose_reference: Option<String>,
+    /// Which topics hold the run (default: chosen from the file).
+    #[command(flatten)]
+    pub topics: TopicArgs,
 }
 
 /// One compared run.
@@ -468,13 +458,7 @@ pub fn run(args: &CompareArgs, ctx: &Context) -> Result<Status> {
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let opts = AnalyzeOptions {
-        actual: args.actual.clone(),
-        reference: args.reference.clone(),
-        pose: args.pose.clone(),
-        pose_reference: args.pose_reference.clone(),
-        ..AnalyzeOptions::default()
-    };
+    let opts = args.topics.options();
     let runs = analyze_runs(&paths, &opts, jobs, &|_| {})?;
     let mut partial = false;
     for r in &runs {

@@ -17,6 +17,40 @@ use std::io::Write;
 
 use chrono::DateTime;
 
+use crate::runlog::AnalyzeOptions;
+
+/// The topic flags that `analyze` and `compare` share: which channels hold
+/// the run's actual and reference joint states and tool poses (by default
+/// chosen from the file's parameters, then by name and type).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct TopicArgs {
+    /// Actual joint-state topic (JointState, JointTrajectory or JointTrajectoryControllerState).
+    #[arg(long, value_name = "TOPIC")]
+    pub actual: Option<String>,
+    /// Joint reference topic.
+    #[arg(long, value_name = "TOPIC")]
+    pub reference: Option<String>,
+    /// Actual tool pose topic (geometry_msgs/msg/PoseStamped).
+    #[arg(long, value_name = "TOPIC")]
+    pub pose: Option<String>,
+    /// Desired tool pose topic (geometry_msgs/msg/PoseStamped).
+    #[arg(long, value_name = "TOPIC")]
+    pub pose_reference: Option<String>,
+}
+
+impl TopicArgs {
+    /// Analysis options with these topics and everything else at its default.
+    pub fn options(&self) -> AnalyzeOptions {
+        AnalyzeOptions {
+            actual: self.actual.clone(),
+            reference: self.reference.clone(),
+            pose: self.pose.clone(),
+            pose_reference: self.pose_reference.clone(),
+            ..AnalyzeOptions::default()
+        }
+    }
+}
+
 /// Global flags, passed to every command.
 #[derive(Debug, Clone, Default)]
 pub struct Context {
