@@ -81,7 +81,10 @@ fn proj1_tf_table_reproduces_the_reports_bounds() {
     assert_eq!(rows.len(), 3, "{:?}", r.analysis.tf);
     let q3 = rows.iter().find(|t| t.binding_joint).unwrap();
     assert_eq!(q3.joint, "q3");
-    assert_eq!(q3.binding.to_string(), "acceleration");
+    assert_eq!(
+        q3.binding,
+        Some(pumalab::trajectory::timing::Bound::Acceleration)
+    );
     assert!((q3.tf_vel - 2.03).abs() < 0.005 && (q3.tf_acc - 2.47).abs() < 0.005);
     assert!((q3.dq + 1.061).abs() < 1e-12);
     // Recorded: 1.05 t_f,min, to one servo period.

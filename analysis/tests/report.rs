@@ -177,7 +177,7 @@ fn report_renders_every_figure_and_its_numbers_match_analyze() {
                 close(&row[3], t["tf_vel"].as_f64().unwrap())
                     && close(&row[4], t["tf_acc"].as_f64().unwrap())
             );
-            assert_eq!(row[5], t["binding"].as_str().unwrap());
+            assert_eq!(row[5], t["binding"].as_str().unwrap_or("-"));
         }
         let n_viol = j["violations"].as_array().unwrap().len();
         assert_eq!(

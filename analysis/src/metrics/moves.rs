@@ -143,8 +143,9 @@ pub struct TfRow {
     pub tf_vel: f64,
     /// Cubic's acceleration bound sqrt(6 |dq| / qdd_max), s.
     pub tf_acc: f64,
-    /// This joint's binding bound.
-    pub binding: Bound,
+    /// This joint's binding bound; `None` (JSON null) for a joint that does
+    /// not move, whose bounds are both 0.
+    pub binding: Option<Bound>,
     /// Whether this joint sets the move's minimum t_f.
     pub binding_joint: bool,
     /// The move's minimum cubic t_f (max over joints), s.
@@ -234,10 +235,12 @@ pub fn tf_table(
                 dq,
                 tf_vel: tv,
                 tf_acc: ta,
-                binding: if ta >= tv {
-                    Bound::Acceleration
+                binding: if dq == 0.0 {
+                    None
+                } else if ta >= tv {
+                    Some(Bound::Acceleration)
                 } else {
-                    Bound::Velocity
+                    Some(Bound::Velocity)
                 },
                 binding_joint: j == binder,
                 tf_min,
@@ -293,5 +296,28 @@ mod tests {
         assert_eq!(m.len(), 1);
         assert!((m[0].t_end - m[0].t_start - 2.0).abs() < 1.5e-3);
         assert!((m[0].peak_qd_ref[0] - 0.75).abs() < 1e-6, "1.5 dq / t_f");
+    }
+
+    #[test]
+    fn a_joint_that_does_not_move_has_no_binding_bound() {
+        let mut d = MoveDetector::new(vec![1e-6; 2]);
+        let c = pumalab::trajectory::Cubic::new(0.0, 2.0, 0.0, 1.0, 0.0, 0.0);
+        for i in 0..=3000 {
+            let t = i as f64 * 1e-3;
+            let (q, qd, qdd) = if t <= 2.0 { c.eval(t) } else { (1.0, 0.0, 0.0) };
+            d.reference(t, &[q, 0.5], &[qd, 0.0], &[qdd, 0.0]);
+        }
+        let (v, a) = (std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_3);
+        let names = ["moving".to_string(), "still".to_string()];
+        let rows = tf_table(&d.finish(), &names, &[v; 2], &[a; 2], &[10.0 * a; 2]);
+        assert_eq!(rows.len(), 2);
+        let (moving, still) = (&rows[0], &rows[1]);
+        assert!(moving.binding_joint && !still.binding_joint);
+        // 1 rad: velocity bound 1.5 / (pi/4) = 1.91 s, acceleration bound
+        // sqrt(6 / (pi/3)) = 2.39 s.
+        assert_eq!(moving.binding, Some(Bound::Acceleration));
+        assert_eq!((still.dq, still.tf_vel, still.tf_acc), (0.0, 0.0, 0.0));
+        assert_eq!(still.binding, None);
+        assert_eq!(moving.tf_min, still.tf_min);
     }
 }

@@ -853,7 +853,8 @@ pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<
                 .unwrap_or("?"),
             rows.iter()
                 .find(|r| r.binding_joint)
-                .map(|r| r.binding.to_string())
+                .and_then(|r| r.binding)
+                .map(|b| b.to_string())
                 .unwrap_or_default(),
             rows[0].tf_min,
             rows[0].tf_recorded

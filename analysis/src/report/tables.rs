@@ -174,7 +174,7 @@ pub fn metric_tables(r: &RunReport) -> String {
         );
     }
     if !a.tf.is_empty() {
-        out.push_str("Rest-to-rest moves of the reference and their minimum times [s] (* marks the binding joint):\n\n");
+        out.push_str("Rest-to-rest moves of the reference and their minimum times [s] (* marks the binding joint; - for a joint that does not move):\n\n");
         let rows: Vec<_> =
             a.tf.iter()
                 .map(|t| {
@@ -184,7 +184,7 @@ pub fn metric_tables(r: &RunReport) -> String {
                         num(t.dq),
                         num(t.tf_vel),
                         num(t.tf_acc),
-                        t.binding.to_string(),
+                        t.binding.map_or_else(|| "-".into(), |b| b.to_string()),
                         num(t.tf_min),
                         num(t.tf_recorded),
                         num(t.margin),
