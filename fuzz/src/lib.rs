@@ -209,12 +209,14 @@ fn read_all(log: &Log) -> u64 {
     count
 }
 
-/// One scratch directory per process, reused by every input.
+/// One scratch directory per thread, reused by every input of that thread:
+/// libFuzzer runs one input at a time, but the regression tests run the
+/// entry points on parallel threads, which must not share the files.
 fn scratch_dir() -> PathBuf {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| tempfile::tempdir().expect("creating a scratch dir"))
-        .path()
-        .to_owned()
+    thread_local! {
+        static DIR: tempfile::TempDir = tempfile::tempdir().expect("creating a scratch dir");
+    }
+    DIR.with(|d| d.path().to_owned())
 }
 
 fn fixtures() -> &'static [(Schema, Extractor)] {
