@@ -144,6 +144,27 @@ impl Channel {
             wrap,
         }
     }
+
+    /// An actual sample: pairs it and records what pairs.
+    fn actual(&mut self, t: f64, v: &[f64]) {
+        self.pairer.actual(t, v, &mut |(t, a, r)| {
+            record_pair(&mut self.err, &mut self.series, &self.wrap, t, a, r)
+        });
+    }
+
+    /// A reference sample: pairs it and records what pairs.
+    fn reference(&mut self, t: f64, v: &[f64]) {
+        self.pairer.reference(t, v, &mut |(t, a, r)| {
+            record_pair(&mut self.err, &mut self.series, &self.wrap, t, a, r)
+        });
+    }
+
+    /// Records the pairs still held at the end of the log.
+    fn finish(&mut self) {
+        self.pairer.finish(&mut |(t, a, r)| {
+            record_pair(&mut self.err, &mut self.series, &self.wrap, t, a, r)
+        });
+    }
 }
 
 fn record_pair(
@@ -292,15 +313,7 @@ impl Analyzer {
         if q.iter().chain(qd).chain(qdd).any(|v| !v.is_finite()) {
             self.nonfinite += 1;
         }
-        let Channel {
-            pairer,
-            err,
-            series,
-            wrap,
-        } = &mut self.joints;
-        pairer.actual(t, q, &mut |(t, a, r)| {
-            record_pair(err, series, wrap, t, a, r)
-        });
+        self.joints.actual(t, q);
         for j in 0..n.min(q.len()) {
             self.monitor(j, LimitKind::Position).push(t, q[j]);
         }
@@ -376,15 +389,7 @@ impl Analyzer {
     /// A reference sample: q_d (rad), qdot_d (rad/s; empty if absent),
     /// qddot_d (rad/s^2; empty if absent).
     pub fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
-        let Channel {
-            pairer,
-            err,
-            series,
-            wrap,
-        } = &mut self.joints;
-        pairer.reference(t, q, &mut |(t, a, r)| {
-            record_pair(err, series, wrap, t, a, r)
-        });
+        self.joints.reference(t, q);
         if let Some(m) = &mut self.moves {
             if qd.len() >= q.len() {
                 m.reference(t, q, qd, qdd);
@@ -394,28 +399,12 @@ impl Analyzer {
 
     /// An actual operational sample (x, y, alpha).
     pub fn pose(&mut self, t: f64, x: &[f64; 3]) {
-        let Channel {
-            pairer,
-            err,
-            series,
-            wrap,
-        } = &mut self.ops;
-        pairer.actual(t, x, &mut |(t, a, r)| {
-            record_pair(err, series, wrap, t, a, r)
-        });
+        self.ops.actual(t, x);
     }
 
     /// A desired operational sample (x, y, alpha).
     pub fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
-        let Channel {
-            pairer,
-            err,
-            series,
-            wrap,
-        } = &mut self.ops;
-        pairer.reference(t, x, &mut |(t, a, r)| {
-            record_pair(err, series, wrap, t, a, r)
-        });
+        self.ops.reference(t, x);
     }
 
     /// Adds a warning to the report.
@@ -425,15 +414,8 @@ impl Analyzer {
 
     /// The report.
     pub fn finish(mut self) -> Analysis {
-        for ch in [&mut self.joints, &mut self.ops] {
-            let Channel {
-                pairer,
-                err,
-                series,
-                wrap,
-            } = ch;
-            pairer.finish(&mut |(t, a, r)| record_pair(err, series, wrap, t, a, r));
-        }
+        self.joints.finish();
+        self.ops.finish();
         let names = &self.cfg.joints;
         let joint = (0..names.len())
             .filter(|&j| self.joints.err[j].stats("", None).samples > 0)
