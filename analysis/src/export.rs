@@ -290,16 +290,7 @@ pub struct TopicWriter {
 impl TopicWriter {
     /// A writer of `path` (through a temporary file beside it).
     pub fn create(path: &Path, format: Format) -> anyhow::Result<Self> {
-        use anyhow::Context as _;
-        let dir = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let tmp = tempfile::Builder::new()
-            .prefix(".export.")
-            .suffix(".partial")
-            .tempfile_in(dir)
-            .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+        let tmp = crate::atomic::temp_beside(path)?;
         Ok(TopicWriter {
             path: path.to_path_buf(),
             tmp,
@@ -396,11 +387,7 @@ impl TopicWriter {
             None => {}
         }
         self.writer = None;
-        self.tmp.as_file().sync_all().with_context(what)?;
-        self.tmp
-            .persist(&self.path)
-            .map_err(|e| e.error)
-            .with_context(|| format!("renaming into {}", self.path.display()))?;
+        crate::atomic::commit(self.tmp, &self.path)?;
         Ok(self.rows)
     }
 }
@@ -409,15 +396,7 @@ impl TopicWriter {
 /// directory, renamed into place when complete.
 pub fn write_frame(df: &mut DataFrame, path: &Path, format: Format) -> anyhow::Result<()> {
     use anyhow::Context as _;
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".export.")
-        .suffix(".partial")
-        .tempfile_in(dir)
-        .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+    let mut tmp = crate::atomic::temp_beside(path)?;
     match format {
         Format::Parquet => {
             ParquetWriter::new(tmp.as_file_mut())
@@ -434,13 +413,7 @@ pub fn write_frame(df: &mut DataFrame, path: &Path, format: Format) -> anyhow::R
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }
-    tmp.as_file()
-        .sync_all()
-        .with_context(|| format!("writing {}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("renaming into {}", path.display()))?;
-    Ok(())
+    crate::atomic::commit(tmp, path)
 }
 
 #[cfg(test)]

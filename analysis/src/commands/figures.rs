@@ -9,8 +9,9 @@ use anyhow::Result;
 
 use super::analyze::expand_paths;
 use super::Context;
+use crate::atomic;
 use crate::cli::Status;
-use crate::report::{analyze_runs, captions_markdown, render_all, write_atomic};
+use crate::report::{analyze_runs, captions_markdown, render_all};
 use crate::runlog::AnalyzeOptions;
 
 /// Arguments of `figures`.
@@ -38,7 +39,7 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let runs = analyze_runs(&paths, &AnalyzeOptions::default(), jobs, &|_| {})?;
     let figs = render_all(&runs, &args.output, jobs)?;
-    write_atomic(
+    atomic::write(
         &args.output.join("CAPTIONS.md"),
         captions_markdown(&figs).as_bytes(),
     )?;

@@ -14,10 +14,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::analyze::expand_paths;
 use super::Context;
+use crate::atomic;
 use crate::cli::Status;
-use crate::report::{
-    analyze_runs, captions_markdown, render_all, report_markdown, write_atomic, Manifest,
-};
+use crate::report::{analyze_runs, captions_markdown, render_all, report_markdown, Manifest};
 use crate::runlog::AnalyzeOptions;
 
 /// Arguments of `report`.
@@ -103,16 +102,16 @@ pub fn run(args: &ReportArgs, ctx: &Context) -> Result<Status> {
         std::fs::rename(staging.path().join(&f.file), fig_dir.join(&f.file))
             .with_context(|| format!("moving {} into {}", f.file, fig_dir.display()))?;
     }
-    write_atomic(
+    atomic::write(
         &fig_dir.join("CAPTIONS.md"),
         captions_markdown(&figs).as_bytes(),
     )?;
     let all: Vec<_> = runs.iter().map(|r| &r.report).collect();
-    write_atomic(
+    atomic::write(
         &out.join("analysis.json"),
         serde_json::to_string_pretty(&all)?.as_bytes(),
     )?;
-    write_atomic(
+    atomic::write(
         &out.join("REPORT.md"),
         report_markdown(&runs, &figs, "figures").as_bytes(),
     )?;

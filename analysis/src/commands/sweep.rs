@@ -19,10 +19,10 @@ use pumalab::record::{record_to_path, RecordOptions};
 use pumalab::scenario::Scenario;
 
 use super::Context;
+use crate::atomic;
 use crate::cli::Status;
 use crate::ingest::Log;
 use crate::report::figures::{render_tradeoff, Tradeoff, TradeoffPoint};
-use crate::report::write_atomic;
 use crate::runlog::{analyze_log, AnalyzeOptions};
 use crate::sweep::{self, Grid, Outcome, SweepFile};
 
@@ -374,7 +374,7 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
             std::fs::remove_file(&stale).with_context(|| stale.display().to_string())?;
         }
     }
-    write_atomic(
+    atomic::write(
         &dir.join("SWEEP.md"),
         table::markdown(&summary, figure.as_deref()).as_bytes(),
     )?;

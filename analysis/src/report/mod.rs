@@ -281,32 +281,9 @@ impl Manifest {
 
     /// Saves the manifest (atomically).
     pub fn save(&self) -> Result<()> {
-        write_atomic(
+        crate::atomic::write(
             &self.path,
             serde_json::to_string_pretty(&self.files)?.as_bytes(),
         )
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file beside it.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".pumalab.")
-        .suffix(".partial")
-        .tempfile_in(dir)
-        .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
-    tmp.write_all(bytes)
-        .with_context(|| format!("writing {}", path.display()))?;
-    tmp.as_file()
-        .sync_all()
-        .with_context(|| format!("writing {}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("renaming into {}", path.display()))?;
-    Ok(())
 }
