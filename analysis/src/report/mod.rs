@@ -132,6 +132,21 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
     Ok(all)
 }
 
+/// One figure of REPORT.md: the image, then its caption in italics,
+/// led by the lab report's figure number where it has one.
+fn figure_markdown(s: &mut String, f: &Rendered, figures_rel: &str) {
+    let number = f
+        .report_figure
+        .as_deref()
+        .map(|r| format!("{r}. "))
+        .unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "![{}]({figures_rel}/{})\n\n*{number}{}*\n",
+        f.file, f.file, f.caption
+    );
+}
+
 /// The caption list: file, the lab report's figure, caption.
 pub fn captions_markdown(figs: &[Rendered]) -> String {
     let mut s = String::from("# Figures\n\n| file | lab report | caption |\n|---|---|---|\n");
@@ -160,17 +175,7 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
     if !general.is_empty() {
         let _ = writeln!(s, "## Configurations i-iii (Section 1.5)\n");
         for f in general {
-            let _ = writeln!(
-                s,
-                "![{}]({figures_rel}/{})\n\n*{}{}*\n",
-                f.file,
-                f.file,
-                f.report_figure
-                    .as_deref()
-                    .map(|r| format!("{r}. "))
-                    .unwrap_or_default(),
-                f.caption
-            );
+            figure_markdown(&mut s, f, figures_rel);
         }
     }
     for r in runs {
@@ -215,17 +220,7 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
         s.push_str(&tables::metric_tables(rep));
         let prefix = format!("{}_", rep.name);
         for f in figs.iter().filter(|f| f.file.starts_with(&prefix)) {
-            let _ = writeln!(
-                s,
-                "![{}]({figures_rel}/{})\n\n*{}{}*\n",
-                f.file,
-                f.file,
-                f.report_figure
-                    .as_deref()
-                    .map(|r| format!("{r}. "))
-                    .unwrap_or_default(),
-                f.caption
-            );
+            figure_markdown(&mut s, f, figures_rel);
         }
     }
     let others: Vec<_> = figs
@@ -235,11 +230,7 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
     if !others.is_empty() {
         let _ = writeln!(s, "## Comparisons\n");
         for f in others {
-            let _ = writeln!(
-                s,
-                "![{}]({figures_rel}/{})\n\n*{}*\n",
-                f.file, f.file, f.caption
-            );
+            figure_markdown(&mut s, f, figures_rel);
         }
     }
     s
