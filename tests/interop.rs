@@ -8,10 +8,9 @@
 //! - `check_msgdefs.py`: the schema texts and CDR bytes of `pumalab::ros2`
 //!   against rosbags and mcap-ros2-support.
 //!
-//! They need `python3` with the packages of `.ci/requirements.txt`. Without
-//! them the tests are skipped with a message on a developer's machine, and
-//! FAIL under CI (`CI` set) or with `PUMALAB_REQUIRE_PY=1` (`.ci/run` sets
-//! both); `PUMALAB_SKIP_PY=1` skips them anyway.
+//! They need `python3` with the packages of `.ci/requirements.txt`; without
+//! them they follow the one policy of `support/python.rs` (skipped with a
+//! line saying so on a developer's machine, required under CI).
 //!
 //! Cargo is run from here to build what the scripts need in the profile of
 //! this test (`puma-analyze`; the dump of `ros2::tests`), so a run of this
@@ -20,43 +19,15 @@
 
 #[path = "interop/cargo.rs"]
 mod cargo;
+#[path = "support/python.rs"]
+mod python;
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 use cargo::{cargo, puma_analyze, REPO};
-const PY_MODULES: &str = "import mcap, mcap_ros2, rosbags, zstandard, numpy";
-
-fn python() -> String {
-    std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-/// Whether the Python checks can run; panics with what is missing under CI
-/// or `PUMALAB_REQUIRE_PY=1`, and otherwise says so and returns false.
-fn python_ready() -> bool {
-    let required =
-        std::env::var_os("CI").is_some() || std::env::var_os("PUMALAB_REQUIRE_PY").is_some();
-    let skip = std::env::var("PUMALAB_SKIP_PY").is_ok_and(|v| v == "1") || !required;
-    let probe = Command::new(python()).args(["-c", PY_MODULES]).output();
-    let problem = match probe {
-        Ok(o) if o.status.success() => return true,
-        Ok(o) => format!(
-            "{} cannot import the packages: {}",
-            python(),
-            String::from_utf8_lossy(&o.stderr).trim()
-        ),
-        Err(e) => format!("cannot run {}: {e}", python()),
-    };
-    if skip {
-        eprintln!("SKIPPED: the Python interop checks ({problem}); `python3 -m pip install -r .ci/requirements.txt` enables them");
-        return false;
-    }
-    panic!(
-        "the Python interop checks need python3 with mcap, mcap-ros2-support and rosbags: {problem}\n\
-         install them with `python3 -m pip install -r .ci/requirements.txt`, \
-         or set PUMALAB_SKIP_PY=1 to skip these tests"
-    );
-}
+/// What the scripts import.
+const PY_MODULES: &[&str] = &["mcap", "mcap_ros2", "rosbags", "zstandard", "numpy"];
 
 fn text(o: &Output) -> String {
     format!(
@@ -68,7 +39,7 @@ fn text(o: &Output) -> String {
 
 fn run_python(script: &str, args: &[&std::ffi::OsStr]) -> Output {
     let path = Path::new(REPO).join("tests/interop").join(script);
-    let o = Command::new(python())
+    let o = python::command()
         .arg(&path)
         .args(args)
         .current_dir(REPO)
@@ -82,7 +53,7 @@ fn run_python(script: &str, args: &[&std::ffi::OsStr]) -> Output {
 
 #[test]
 fn python_readers_accept_every_builtin_recording_and_agree_with_pumalab() {
-    if !python_ready() {
+    if !python::ready(PY_MODULES) {
         return;
     }
     let tmp = tempfile::Builder::new()
@@ -129,7 +100,7 @@ fn python_readers_accept_every_builtin_recording_and_agree_with_pumalab() {
 
 #[test]
 fn schema_texts_and_cdr_bytes_match_rosbags_and_mcap_ros2() {
-    if !python_ready() {
+    if !python::ready(PY_MODULES) {
         return;
     }
     let tmp = tempfile::Builder::new()

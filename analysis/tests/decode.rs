@@ -2,11 +2,13 @@
 //! mcap-ros2-support (via `tests/py/gen_cdr.py`), robustness against cut
 //! and corrupted messages, and an informal benchmark.
 //!
-//! The interop tests need `python3` with `rosbags`, `mcap` and
-//! `mcap-ros2-support` (`pip install rosbags mcap mcap-ros2-support`); they
-//! fail without them unless `PUMALAB_SKIP_PY=1` is set.
+//! The interop tests need `python3` with `rosbags` and `mcap-ros2-support`
+//! (`.ci/requirements.txt`); without them they follow the one policy of
+//! `tests/support/python.rs` (skipped with a line, required under CI).
 
-use std::process::Command;
+#[path = "../../tests/support/python.rs"]
+mod python;
+
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -463,41 +465,22 @@ struct Case {
 }
 
 /// The cases of `tests/py/gen_cdr.py`, generated once per test binary.
-/// `None` when Python is missing, outside CI (or with `PUMALAB_SKIP_PY=1`).
+/// `None` when Python's packages are missing outside CI (the policy of
+/// `tests/support/python.rs`).
 fn python_cases() -> Option<&'static [Case]> {
     static CASES: OnceLock<Result<Vec<Case>, String>> = OnceLock::new();
-    let cases = CASES.get_or_init(load_python_cases);
-    match cases {
+    if !python::ready(&["rosbags", "mcap_ros2"]) {
+        return None;
+    }
+    match CASES.get_or_init(load_python_cases) {
         Ok(c) => Some(c),
-        Err(why)
-            if std::env::var("PUMALAB_SKIP_PY").as_deref() == Ok("1")
-                || (std::env::var_os("CI").is_none()
-                    && std::env::var_os("PUMALAB_REQUIRE_PY").is_none()) =>
-        {
-            println!("SKIPPED: Python interop cases unavailable ({why}); `python3 -m pip install -r .ci/requirements.txt` enables them (required under CI)");
-            None
-        }
-        Err(why) => panic!(
-            "Python interop cases unavailable: {why}\n\
-             install them with `pip install rosbags mcap mcap-ros2-support`, \
-             or set PUMALAB_SKIP_PY=1 to skip these tests"
-        ),
+        Err(why) => panic!("Python interop cases unavailable: {why}"),
     }
 }
 
 fn load_python_cases() -> Result<Vec<Case>, String> {
-    let probe = Command::new("python3")
-        .args(["-c", "import rosbags, mcap_ros2"])
-        .output()
-        .map_err(|e| format!("cannot run python3: {e}"))?;
-    if !probe.status.success() {
-        return Err(format!(
-            "python3 cannot import rosbags and mcap_ros2: {}",
-            String::from_utf8_lossy(&probe.stderr).trim()
-        ));
-    }
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/gen_cdr.py");
-    let out = Command::new("python3")
+    let out = python::command()
         .arg(script)
         .output()
         .map_err(|e| format!("cannot run {script}: {e}"))?;

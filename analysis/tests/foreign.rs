@@ -6,35 +6,18 @@
 use std::f64::consts::PI;
 use std::process::Command;
 
-fn python_ready() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import rosbags, numpy"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        if std::env::var_os("CI").is_some() || std::env::var_os("PUMALAB_REQUIRE_PY").is_some() {
-            panic!("python3 with rosbags and numpy is required here (pip install -r .ci/requirements.txt)");
-        }
-        eprintln!(
-            "SKIPPED: python3 with rosbags is not installed (pip install -r .ci/requirements.txt)"
-        );
-    }
-    ok
-}
+#[path = "../../tests/support/python.rs"]
+mod python;
 
 #[test]
 fn analyze_finds_the_closed_form_statistics_of_a_rosbags_bag() {
-    if !python_ready() {
+    if !python::ready(&["rosbags", "numpy"]) {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
     let bag = tmp.path().join("bag");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/foreign_sinusoids.py");
-    let o = Command::new("python3")
-        .arg(script)
-        .arg(&bag)
-        .output()
-        .unwrap();
+    let o = python::command().arg(script).arg(&bag).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let (f, d, rate, dur) = (

@@ -5,7 +5,8 @@
 //! uncompressed, chunked and not, overlapping chunks) and with Python
 //! rosbags (tests/py/ingest_fixtures.py); Python's mcap and mcap-ros2
 //! readers are the independent reference (tests/py/ingest_check.py). Without
-//! those Python packages the Python tests fail, unless PUMALAB_SKIP_PY=1.
+//! those Python packages the Python tests follow the one policy of
+//! `tests/support/python.rs` (skipped with a line, required under CI).
 //!
 //! Each test gets its own temp dir. The built binary is run for the CLI
 //! behaviour (exit statuses, messages).
@@ -15,12 +16,14 @@ use std::collections::BTreeMap;
 use std::io::{Cursor, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::OnceLock;
 
 use mcap::records::{op, MessageHeader, Metadata, Record};
 use mcap::{Attachment, Compression, WriteOptions, Writer};
 use puma_analyze::ingest::{Log, MessageFilter, ReadOptions, RecoverOptions};
 use serde_json::Value;
+
+#[path = "../../tests/support/python.rs"]
+mod python;
 
 // ---------------------------------------------------------------------------
 // Harness.
@@ -84,29 +87,13 @@ fn py_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py")
 }
 
-/// Run a Python helper; `None` when Python's packages are missing and
-/// PUMALAB_SKIP_PY=1 (otherwise the test fails).
+/// Run a Python helper; `None` when Python's packages are missing outside
+/// CI (the policy of `tests/support/python.rs`).
 fn py(script: &str, args: &[&str]) -> Option<String> {
-    static OK: OnceLock<Result<(), String>> = OnceLock::new();
-    let ok = OK.get_or_init(|| {
-        let out = Command::new("python3")
-            .args(["-c", "import rosbags, mcap, mcap_ros2, numpy, yaml"])
-            .output()
-            .map_err(|e| format!("python3: {e}"))?;
-        if out.status.success() {
-            Ok(())
-        } else {
-            Err(String::from_utf8_lossy(&out.stderr).into_owned())
-        }
-    });
-    if let Err(e) = ok {
-        if std::env::var("PUMALAB_SKIP_PY").as_deref() == Ok("1") {
-            eprintln!("skipping Python check: {e}");
-            return None;
-        }
-        panic!("Python packages missing (pip install rosbags mcap mcap-ros2-support numpy pyyaml, or PUMALAB_SKIP_PY=1): {e}");
+    if !python::ready(&["rosbags", "mcap", "mcap_ros2", "numpy", "yaml"]) {
+        return None;
     }
-    let out = Command::new("python3")
+    let out = python::command()
         .arg(py_dir().join(script))
         .args(args)
         .output()
