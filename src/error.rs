@@ -43,6 +43,13 @@ pub enum Error {
     /// A failure writing a recording.
     #[error("{0}")]
     Record(String),
+    /// The writer of a recording failed with an OS error; [`Error::Io`]
+    /// once the file is known.
+    #[error("writing the recording: {0}")]
+    Write(std::io::Error),
+    /// An atomic output (the recording's temporary file, its rename).
+    #[error(transparent)]
+    Output(#[from] crate::atomic::AtomicError),
 }
 
 /// The library's result type.
@@ -60,5 +67,42 @@ impl Error {
             key: key.into(),
             message: message.into(),
         }
+    }
+}
+
+/// An error and its causes as one line, `error: cause: cause`, leaving out a
+/// cause whose text is already said (wrappers that print their source), so
+/// that an OS error ("No space left on device (os error 28)") is said once.
+/// Pass `anyhow::Error::chain()` or a `source()` walk.
+pub fn chain_message<'a>(
+    chain: impl IntoIterator<Item = &'a (dyn std::error::Error + 'static)>,
+) -> String {
+    let mut out = String::new();
+    for cause in chain {
+        let text = cause.to_string();
+        if !out.contains(&text) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&text);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chain_message_says_each_cause_once() {
+        let os = std::io::Error::from_raw_os_error(28);
+        let e = anyhow::Error::new(std::io::Error::new(os.kind(), os.to_string()))
+            .context(format!("writing out.csv: {os}"))
+            .context("export");
+        assert_eq!(
+            chain_message(e.chain()),
+            "export: writing out.csv: No space left on device (os error 28)"
+        );
     }
 }

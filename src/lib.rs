@@ -13,6 +13,7 @@
 //! The analysis of logs lives in the `puma-analyze` crate.
 #![deny(missing_docs)]
 
+pub mod atomic;
 pub mod control;
 pub mod dynamics;
 pub mod error;

@@ -33,6 +33,7 @@ use mcap::records::MessageHeader;
 use mcap::{Attachment, Compression, WriteOptions, Writer};
 use nalgebra::{Isometry3, UnitQuaternion};
 
+use crate::atomic::{AtomicFile, Replace};
 use crate::error::{Error, Result};
 use crate::kinematics::link_transforms;
 use crate::ros2::builtin_interfaces::{Duration, Time};
@@ -188,6 +189,15 @@ fn rec_err(e: impl std::fmt::Display) -> Error {
     Error::Record(e.to_string())
 }
 
+/// An MCAP writer's error: its I/O errors keep the OS error (a full disk
+/// says "No space left on device"), for [`record_to_path`] to name the file.
+fn mcap_err(e: mcap::McapError) -> Error {
+    match e {
+        mcap::McapError::Io(error) => Error::Write(error),
+        e => Error::Record(e.to_string()),
+    }
+}
+
 fn json<T: serde::Serialize>(v: &T) -> String {
     serde_json::to_string(v).unwrap_or_default()
 }
@@ -341,15 +351,15 @@ impl<W: Write + Seek> Recorder<W> {
             .compression_threads(0)
             .chunk_size(Some(opts.chunk_size))
             .create(w)
-            .map_err(rec_err)?;
+            .map_err(mcap_err)?;
         let mut add = |topic: &str, ty: &str, schema: &str, tl: bool| -> Result<u16> {
             let sid = writer
                 .add_schema(ty, SCHEMA_ENCODING, schema.as_bytes())
-                .map_err(rec_err)?;
+                .map_err(mcap_err)?;
             let md = BTreeMap::from([("offered_qos_profiles".to_string(), qos_yaml(tl))]);
             writer
                 .add_channel(sid, topic, MESSAGE_ENCODING, &md)
-                .map_err(rec_err)
+                .map_err(mcap_err)
         };
         let ch = Channels {
             joint_states: add(
@@ -414,13 +424,13 @@ impl<W: Write + Seek> Recorder<W> {
                 name: "rosbag2".into(),
                 metadata: BTreeMap::from([("ROS_DISTRO".to_string(), "jazzy".to_string())]),
             })
-            .map_err(rec_err)?;
+            .map_err(mcap_err)?;
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: METADATA_NAME.into(),
                 metadata: run_parameters(scenario, &opts),
             })
-            .map_err(rec_err)?;
+            .map_err(mcap_err)?;
         for (name, text) in [
             ("scenario.toml", &scenario.scenario_toml),
             ("model.toml", &scenario.model_toml),
@@ -432,7 +442,7 @@ impl<W: Write + Seek> Recorder<W> {
                 media_type: "application/toml".into(),
                 data: std::borrow::Cow::Borrowed(text.as_bytes()),
             };
-            writer.attach(&a).map_err(rec_err)?;
+            writer.attach(&a).map_err(mcap_err)?;
         }
         let names: Vec<String> = scenario.model.joint_names().to_vec();
         let point = JointTrajectoryPoint {
@@ -500,7 +510,7 @@ impl<W: Write + Seek> Recorder<W> {
         let data = self.cdr.encode(msg).map_err(rec_err)?;
         self.writer
             .write_to_known_channel(&header, data)
-            .map_err(rec_err)?;
+            .map_err(mcap_err)?;
         self.messages += 1;
         Ok(())
     }
@@ -631,7 +641,7 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Writes the summary and footer; returns the inner writer.
     pub fn finish(mut self) -> Result<W> {
-        self.writer.finish().map_err(rec_err)?;
+        self.writer.finish().map_err(mcap_err)?;
         Ok(self.writer.into_inner())
     }
 }
@@ -680,23 +690,14 @@ pub fn record_to_path(
         path: dir.clone(),
         error: source,
     })?;
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "run.mcap".into());
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!("{file_name}."))
-        .suffix(".partial")
-        .tempfile_in(&dir)
-        .map_err(io)?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        // tempfile creates 0600; a recording is an ordinary file.
-        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644)).map_err(io)?;
-    }
-    let buf = std::io::BufWriter::with_capacity(1 << 20, tmp);
-    let mut rec = Recorder::new(buf, scenario, opts)?;
+    let out = AtomicFile::new(path)?;
+    // Errors of the writer name the file.
+    let at_path = |e: Error| match e {
+        Error::Write(error) => io(error),
+        e => e,
+    };
+    let buf = std::io::BufWriter::with_capacity(1 << 20, out.try_clone()?);
+    let mut rec = Recorder::new(buf, scenario, opts).map_err(at_path)?;
     let mut sim = scenario.simulator();
     let total = scenario.ticks();
     let mut ticks = 0;
@@ -713,20 +714,14 @@ pub fn record_to_path(
         if !s.q.iter().chain(s.qd.iter()).all(|v| v.is_finite()) {
             return Err(Error::NonFinite(format!("the simulated state at t = {} s (the run diverged; lower the gains or raise substeps)", s.t)));
         }
-        rec.write_sample(&s)?;
+        rec.write_sample(&s).map_err(at_path)?;
         ticks += 1;
     }
     progress(ticks, total);
     let messages = rec.messages();
-    let buf = rec.finish()?;
-    let tmp = buf.into_inner().map_err(|e| io(e.into_error()))?;
-    tmp.as_file().sync_all().map_err(io)?;
-    let bytes = tmp.as_file().metadata().map_err(io)?.len();
-    if force {
-        tmp.persist(path).map_err(|e| io(e.error))?;
-    } else {
-        tmp.persist_noclobber(path).map_err(|e| io(e.error))?;
-    }
+    let buf = rec.finish().map_err(at_path)?;
+    buf.into_inner().map_err(|e| io(e.into_error()))?;
+    let bytes = out.commit(Replace::when(force))?;
     Ok(RecordSummary {
         path: Some(path.to_path_buf()),
         ticks,

@@ -276,7 +276,7 @@ pub const BATCH_ROWS: usize = 65_536;
 /// columns; columns first seen later are dropped (and counted).
 pub struct TopicWriter {
     path: std::path::PathBuf,
-    tmp: tempfile::NamedTempFile,
+    tmp: crate::atomic::AtomicFile,
     format: Format,
     /// The row builder: push rows into it, then call [`TopicWriter::maybe_flush`].
     pub table: TableBuilder,
@@ -290,7 +290,7 @@ pub struct TopicWriter {
 impl TopicWriter {
     /// A writer of `path` (through a temporary file beside it).
     pub fn create(path: &Path, format: Format) -> anyhow::Result<Self> {
-        let tmp = crate::atomic::temp_beside(path)?;
+        let tmp = crate::atomic::AtomicFile::new(path)?;
         Ok(TopicWriter {
             path: path.to_path_buf(),
             tmp,
@@ -319,7 +319,7 @@ impl TopicWriter {
         let what = || format!("writing {}", self.path.display());
         if self.writer.is_none() {
             let schema = df.schema().as_ref().clone();
-            let file = self.tmp.as_file().try_clone().with_context(what)?;
+            let file = self.tmp.try_clone()?;
             let w = match self.format {
                 Format::Parquet => Batched::Parquet(
                     ParquetWriter::new(file)
@@ -387,7 +387,7 @@ impl TopicWriter {
             None => {}
         }
         self.writer = None;
-        crate::atomic::commit(self.tmp, &self.path)?;
+        self.tmp.commit(crate::atomic::Replace::Yes)?;
         Ok(self.rows)
     }
 }
@@ -396,24 +396,26 @@ impl TopicWriter {
 /// directory, renamed into place when complete.
 pub fn write_frame(df: &mut DataFrame, path: &Path, format: Format) -> anyhow::Result<()> {
     use anyhow::Context as _;
-    let mut tmp = crate::atomic::temp_beside(path)?;
+    let tmp = crate::atomic::AtomicFile::new(path)?;
+    let mut file = tmp.try_clone()?;
     match format {
         Format::Parquet => {
-            ParquetWriter::new(tmp.as_file_mut())
+            ParquetWriter::new(&mut file)
                 .with_compression(ParquetCompression::Zstd(None))
                 .finish(df)
                 .map_err(anyhow::Error::from)
                 .with_context(|| format!("writing {}", path.display()))?;
         }
         Format::Csv => {
-            CsvWriter::new(tmp.as_file_mut())
+            CsvWriter::new(&mut file)
                 .include_header(true)
                 .finish(df)
                 .map_err(anyhow::Error::from)
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }
-    crate::atomic::commit(tmp, path)
+    tmp.commit(crate::atomic::Replace::Yes)?;
+    Ok(())
 }
 
 #[cfg(test)]

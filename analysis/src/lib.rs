@@ -1,7 +1,7 @@
 //! puma-analyze: inspect, decode, analyze, export and plot ROS 2 MCAP logs.
 #![deny(missing_docs)]
 
-pub mod atomic;
+pub use pumalab::atomic;
 pub mod cdr;
 pub mod cli;
 pub mod commands;

@@ -19,7 +19,11 @@ fn main() -> ExitCode {
         Ok(status) => status.into(),
         Err(e) if cli::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "error: {}",
+                pumalab::error::chain_message(e.chain())
+            );
             ExitCode::from(cli::EXIT_ERROR)
         }
     }

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use pumalab::error::Error;
 use pumalab::record::{record_to_path, RecordOptions, RecordSummary};
 use pumalab::scenario::{Scenario, BUILTIN_SCENARIOS};
 
@@ -71,7 +72,10 @@ fn main() -> ExitCode {
         }
         Ok(false) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("puma-record: error: {e:#}");
+            eprintln!(
+                "puma-record: error: {}",
+                pumalab::error::chain_message(e.chain())
+            );
             ExitCode::from(1)
         }
     }
@@ -206,8 +210,13 @@ fn record_one(
             b.set_position(done);
         }
     };
-    let r = record_to_path(s, out, opts, args.force, stop, &mut progress)
-        .with_context(|| format!("recording {} to {}", s.name, out.display()));
+    let r = record_to_path(s, out, opts, args.force, stop, &mut progress).map_err(|e| match e {
+        // The message names the file already.
+        e @ (Error::Io { .. } | Error::Output(_)) => {
+            anyhow::Error::new(e).context(format!("recording {}", s.name))
+        }
+        e => anyhow::Error::new(e).context(format!("recording {} to {}", s.name, out.display())),
+    });
     if let Some(b) = bar {
         b.finish_and_clear();
     }

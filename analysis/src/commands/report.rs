@@ -173,7 +173,7 @@ fn record_builtins(
                 );
                 if let Err(e) = r {
                     if let Ok(mut v) = errors.lock() {
-                        v.push(format!("{}: {e}", sc.name));
+                        v.push((i, e));
                     }
                 }
                 b.set_message(sc.name.clone());
@@ -182,10 +182,43 @@ fn record_builtins(
         }
     });
     b.finish_and_clear();
-    let errors = errors.into_inner().unwrap_or_default();
-    if !errors.is_empty() {
-        bail!("recording failed: {}", errors.join("; "));
+    let mut errors = errors.into_inner().unwrap_or_default();
+    errors.sort_by_key(|(i, _)| *i);
+    let paths: Vec<&Path> = jobs_list.iter().map(|(_, p)| p.as_path()).collect();
+    if let Some(message) = recording_failures(&errors, &paths) {
+        bail!(message);
     }
     manifest.save()?;
     Ok(jobs_list.into_iter().map(|(_, p)| p).collect())
+}
+
+/// One message for the recordings that failed (`(index into paths,
+/// error)`), or `None` when none did. Runs that failed for one cause (a
+/// full disk, say) are reported once, with the first file; other failures
+/// each with its file.
+fn recording_failures(
+    errors: &[(usize, pumalab::error::Error)],
+    paths: &[&Path],
+) -> Option<String> {
+    use pumalab::error::Error;
+    // (the message, naming its file; the cause, without the file)
+    let said: Vec<(String, String)> = errors
+        .iter()
+        .map(|(i, e)| match e {
+            Error::Io { error, .. } => (e.to_string(), error.to_string()),
+            e => (format!("{}: {e}", paths[*i].display()), e.to_string()),
+        })
+        .collect();
+    let (first, cause) = said.first()?;
+    if said.len() > 1 && said.iter().all(|(_, c)| c == cause) {
+        let runs = paths.len();
+        let which = if said.len() == runs {
+            format!("all {runs} recordings")
+        } else {
+            format!("{} of {runs} recordings", said.len())
+        };
+        return Some(format!("{which} failed for one cause, first {first}"));
+    }
+    let each: Vec<&str> = said.iter().map(|(m, _)| m.as_str()).collect();
+    Some(format!("recording failed: {}", each.join("; ")))
 }

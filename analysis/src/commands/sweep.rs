@@ -233,7 +233,8 @@ fn run_one(
             return Ok(row);
         }
         Err(e) => {
-            return Err(anyhow!(e).context(format!("recording {} ({})", path.display(), job.label)))
+            // The error names the file.
+            return Err(anyhow!(e).context(format!("recording {}", job.label)));
         }
     }
     let log = Log::open(&path).with_context(|| path.display().to_string())?;

@@ -87,16 +87,18 @@ pub enum FigureError {
         /// The output file.
         path: PathBuf,
     },
-    /// The temporary file next to the output could not be created.
-    #[error("{path}: cannot create a temporary file in {dir}: {source}")]
-    TempFile {
+    /// The PNG could not be written (the OS error says why).
+    #[error("{}: writing: {error}", path.display())]
+    Write {
         /// The output file.
         path: PathBuf,
-        /// The directory the temporary file was to be created in.
-        dir: PathBuf,
-        /// The underlying I/O error.
-        source: std::io::Error,
+        /// What the OS said.
+        error: std::io::Error,
     },
+    /// The temporary file beside the output could not be created, synced
+    /// or moved into place.
+    #[error(transparent)]
+    Output(#[from] pumalab::atomic::AtomicError),
     /// plotters failed while drawing or encoding the PNG.
     #[error("{path}: drawing failed: {message}")]
     Draw {
@@ -104,14 +106,6 @@ pub enum FigureError {
         path: PathBuf,
         /// plotters' description of the failure.
         message: String,
-    },
-    /// The finished PNG could not be moved into place.
-    #[error("{path}: cannot move the rendered figure into place: {source}")]
-    Persist {
-        /// The output file.
-        path: PathBuf,
-        /// The underlying I/O error.
-        source: std::io::Error,
     },
 }
 

@@ -1,5 +1,6 @@
-//! Atomic PNG output: every figure is drawn into a temporary `.png` next to
-//! the target and renamed over it only when drawing and encoding succeeded.
+//! Atomic PNG output: every figure is drawn into a temporary `.png` beside
+//! the target ([`pumalab::atomic`]) and renamed over it only when drawing
+//! and encoding succeeded.
 //!
 //! This module owns the canvas (white, fonts registered) and the mapping of
 //! plotters' errors to [`FigureError`]; what is drawn is up to the caller.
@@ -59,26 +60,11 @@ pub(crate) fn render_png(
             path: path.to_path_buf(),
         });
     }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => Path::new(".").to_path_buf(),
-    };
-    let stem = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "figure".to_owned());
-    // The `.png` suffix tells plotters' encoder which format to write.
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{stem}."))
-        .suffix(".png")
-        .tempfile_in(&dir)
-        .map_err(|source| FigureError::TempFile {
-            path: path.to_path_buf(),
-            dir: dir.clone(),
-            source,
-        })?;
+    // Drawn in memory, then encoded into the atomic output here, so that a
+    // failing write (a full disk) is an I/O error naming the file.
+    let mut pixels = vec![0u8; width as usize * height as usize * 3];
     let drawn = (|| -> DrawResult {
-        let root = BitMapBackend::new(tmp.path(), (width, height)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
         root.fill(&WHITE)?;
         draw(&root)?;
         root.present()?;
@@ -88,15 +74,28 @@ pub(crate) fn render_png(
         path: path.to_path_buf(),
         message,
     })?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        // tempfile creates 0600; a report figure is ordinary output.
-        let _ = std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644));
-    }
-    tmp.persist(path).map_err(|e| FigureError::Persist {
+    let tmp = pumalab::atomic::AtomicFile::new(path)?;
+    let write_err = |error| FigureError::Write {
         path: path.to_path_buf(),
-        source: e.error,
-    })?;
+        error,
+    };
+    encode_png(tmp.file(), width, height, &pixels).map_err(write_err)?;
+    tmp.commit(pumalab::atomic::Replace::Yes)?;
     Ok(())
+}
+
+/// Writes 8-bit RGB `pixels` as a PNG to `out`.
+fn encode_png(out: &std::fs::File, width: u32, height: u32, pixels: &[u8]) -> std::io::Result<()> {
+    let as_io = |e: png::EncodingError| match e {
+        png::EncodingError::IoError(e) => e,
+        e => std::io::Error::other(e.to_string()),
+    };
+    let mut buf = std::io::BufWriter::new(out);
+    let mut encoder = png::Encoder::new(&mut buf, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(as_io)?;
+    writer.write_image_data(pixels).map_err(as_io)?;
+    writer.finish().map_err(as_io)?;
+    std::io::Write::flush(&mut buf)
 }

@@ -241,7 +241,27 @@ pub enum IngestError {
     },
 }
 
+impl From<pumalab::atomic::AtomicError> for IngestError {
+    fn from(e: pumalab::atomic::AtomicError) -> Self {
+        match e {
+            pumalab::atomic::AtomicError::Exists { path } => IngestError::OutputExists { path },
+            pumalab::atomic::AtomicError::Io { path, error, .. } => IngestError::io(path, error),
+        }
+    }
+}
+
 impl IngestError {
+    /// A writer's error for `path`: its I/O errors keep the OS error.
+    pub(crate) fn write(path: &std::path::Path, e: mcap::McapError) -> Self {
+        match e {
+            mcap::McapError::Io(source) => IngestError::io(path, source),
+            source => IngestError::Write {
+                path: path.to_owned(),
+                source,
+            },
+        }
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         IngestError::Io {
             path: path.into(),

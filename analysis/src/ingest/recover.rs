@@ -25,6 +25,7 @@ use super::records;
 use super::scan::{Event, Finish, ScanOptions, Scanner};
 use super::summary::Lost;
 use super::ReadOptions;
+use crate::atomic::{AtomicFile, Replace};
 
 /// Options of [`recover`].
 #[derive(Debug, Clone, Default)]
@@ -115,44 +116,11 @@ pub fn recover(input: &Path, output: &Path, opts: &RecoverOptions) -> Result<Rec
             path: output.to_owned(),
         });
     }
-    let dir = match output.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let name = output
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| IngestError::io(&dir, e))?;
-    let out_file = tmp
-        .as_file()
-        .try_clone()
-        .map_err(|e| IngestError::io(tmp.path(), e))?;
-    let mut report = recover_into(file, BufWriter::new(out_file), output, opts)?;
-    tmp.as_file()
-        .sync_all()
-        .map_err(|e| IngestError::io(tmp.path(), e))?;
-    let persisted = if opts.force {
-        tmp.persist(output)
-    } else {
-        tmp.persist_noclobber(output)
-    };
-    if let Err(e) = persisted {
-        if e.error.kind() == std::io::ErrorKind::AlreadyExists {
-            return Err(IngestError::OutputExists {
-                path: output.to_owned(),
-            });
-        }
-        return Err(IngestError::io(output, e.error));
-    }
-    report.output_size_bytes = std::fs::metadata(output).map(|m| m.len()).unwrap_or(0);
+    let out = AtomicFile::new(output)?;
+    let mut report = recover_into(file, BufWriter::new(out.try_clone()?), output, opts)?;
+    report.output_size_bytes = out.commit(Replace::when(opts.force))?;
     Ok(report)
 }
-
 /// Whether `a` and `b` name the same file (through links, `..`, hard links).
 fn same_file(a: &Path, b: &Path) -> bool {
     #[cfg(unix)]
@@ -213,10 +181,7 @@ fn recover_into<W: Write + Seek>(
             }
         }
     }
-    let werr = |source: mcap::McapError| IngestError::Write {
-        path: output.to_owned(),
-        source,
-    };
+    let werr = |e: mcap::McapError| IngestError::write(output, e);
     let mut writer = WriteOptions::new()
         .profile(profile)
         .library(concat!("puma-analyze recover ", env!("CARGO_PKG_VERSION")))

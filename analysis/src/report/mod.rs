@@ -275,6 +275,7 @@ impl Manifest {
         crate::atomic::write(
             &self.path,
             serde_json::to_string_pretty(&self.files)?.as_bytes(),
-        )
+        )?;
+        Ok(())
     }
 }
