@@ -39,6 +39,9 @@ pub struct AnalyzeOptions {
     pub model: Option<String>,
     /// Collect plot series (figure width in columns); None: analysis only.
     pub series_columns: Option<usize>,
+    /// Bound of the lag search, s (None: the default, tied to the
+    /// reference's period; see [`crate::metrics::stats::PairSeries::lag`]).
+    pub max_lag_s: Option<f64>,
 }
 
 /// The topics analyzed.
@@ -556,6 +559,7 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         joints: joints.clone(),
         limits: limits.clone(),
         model: model.clone().filter(|_| n == 3),
+        max_lag_s: opts.max_lag_s,
     });
     partial |= !early_warnings.is_empty();
     for w in early_warnings {

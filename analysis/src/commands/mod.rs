@@ -19,9 +19,10 @@ use chrono::DateTime;
 
 use crate::runlog::AnalyzeOptions;
 
-/// The topic flags that `analyze` and `compare` share: which channels hold
-/// the run's actual and reference joint states and tool poses (by default
-/// chosen from the file's parameters, then by name and type).
+/// The flags that `analyze` and `compare` share: which channels hold the
+/// run's actual and reference joint states and tool poses (by default
+/// chosen from the file's parameters, then by name and type), and the bound
+/// of the lag search.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct TopicArgs {
     /// Actual joint-state topic (JointState, JointTrajectory or JointTrajectoryControllerState).
@@ -36,6 +37,30 @@ pub struct TopicArgs {
     /// Desired tool pose topic (geometry_msgs/msg/PoseStamped).
     #[arg(long, value_name = "TOPIC")]
     pub pose_reference: Option<String>,
+    /// Largest |lag| searched, s (default: the smallest of 1 s, a quarter of
+    /// the reference's dominant period and a quarter of the run).
+    ///
+    /// The lag of the actual behind the reference (lag_s, positive: the
+    /// actual lags) is the shift that maximises their correlation within
+    /// +-SECONDS, refined to a fraction of a sample; of peaks as high as the
+    /// best (a periodic signal's peaks repeat every period) the one nearest zero.
+    /// The default bound is the smallest of 1 s, a quarter of the
+    /// reference's dominant period (where its autocorrelation first reaches
+    /// zero) and a quarter of the run; a bound given here is still at most a
+    /// quarter of the run. The lag is null, with lag_reason saying why, when
+    /// a signal does not move, when the correlation peaks below 0.5, or
+    /// when the best correlation lies at the bound.
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    pub max_lag: Option<f64>,
+}
+
+/// A positive, finite number of seconds.
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} is not a positive number of seconds")),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 impl TopicArgs {
@@ -46,6 +71,7 @@ impl TopicArgs {
             reference: self.reference.clone(),
             pose: self.pose.clone(),
             pose_reference: self.pose_reference.clone(),
+            max_lag_s: self.max_lag,
             ..AnalyzeOptions::default()
         }
     }

@@ -49,6 +49,9 @@ pub struct Config {
     pub limits: Limits,
     /// The planar model, for singularity measures (3 joints).
     pub model: Option<Model>,
+    /// Bound of the lag search, s (None: the default of
+    /// [`stats::PairSeries::lag`], tied to the reference's period).
+    pub max_lag_s: Option<f64>,
 }
 
 /// Half-width (samples) of the least-squares window that differentiates
@@ -417,17 +420,18 @@ impl Analyzer {
         self.joints.finish();
         self.ops.finish();
         let names = &self.cfg.joints;
+        let max_lag = self.cfg.max_lag_s;
         let joint = (0..names.len())
-            .filter(|&j| self.joints.err[j].stats("", None).samples > 0)
-            .map(|j| self.joints.err[j].stats(&names[j], self.joints.series[j].lag_s()))
+            .filter(|&j| self.joints.err[j].samples() > 0)
+            .map(|j| self.joints.err[j].stats(&names[j], self.joints.series[j].lag(max_lag)))
             .collect();
         let operational = ["x", "y", "alpha"]
             .iter()
             .enumerate()
-            .filter(|(i, _)| self.ops.err[*i].stats("", None).samples > 0)
+            .filter(|(i, _)| self.ops.err[*i].samples() > 0)
             .map(|(i, a)| AxisStats {
                 axis: a.to_string(),
-                stats: self.ops.err[i].stats(a, self.ops.series[i].lag_s()),
+                stats: self.ops.err[i].stats(a, self.ops.series[i].lag(max_lag)),
             })
             .collect();
         let mut peaks = Vec::new();

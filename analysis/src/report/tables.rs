@@ -44,6 +44,19 @@ fn table(out: &mut String, head: &[&str], rows: &[Vec<String>]) {
     out.push('\n');
 }
 
+/// Why a lag column shows `-`: one line per signal without a lag.
+fn lag_notes<'a>(
+    out: &mut String,
+    stats: impl Iterator<Item = (&'a String, &'a crate::metrics::stats::ErrorStats)>,
+) {
+    let notes: Vec<String> = stats
+        .filter_map(|(name, s)| s.lag_reason.as_ref().map(|why| format!("{name}: {why}")))
+        .collect();
+    if !notes.is_empty() {
+        let _ = writeln!(out, "No lag for {}.\n", notes.join("; "));
+    }
+}
+
 /// Tracking, violations, peaks, t_f and singularity tables of one run.
 pub fn metric_tables(r: &RunReport) -> String {
     let mut out = String::new();
@@ -81,6 +94,7 @@ pub fn metric_tables(r: &RunReport) -> String {
                 .map(|s| row(&s.name, s))
                 .collect::<Vec<_>>(),
         );
+        lag_notes(&mut out, a.tracking.joint.iter().map(|s| (&s.name, s)));
     }
     if !a.tracking.operational.is_empty() {
         out.push_str("Operational tracking error e = x_d - x [m, m, rad]:\n\n");
@@ -92,6 +106,10 @@ pub fn metric_tables(r: &RunReport) -> String {
                 .iter()
                 .map(|s| row(&s.axis, &s.stats))
                 .collect::<Vec<_>>(),
+        );
+        lag_notes(
+            &mut out,
+            a.tracking.operational.iter().map(|s| (&s.axis, &s.stats)),
         );
     }
     if a.violations.is_empty() {
