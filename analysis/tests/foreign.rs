@@ -134,3 +134,84 @@ fn analyze_finds_the_closed_form_statistics_of_a_rosbags_bag() {
         "alpha error is w d"
     );
 }
+
+/// `analyze --json` on `bag` with extra flags: the joints' tracking entries.
+fn joint_stats(bag: &std::path::Path, flags: &[&str]) -> Vec<serde_json::Value> {
+    let o = Command::new(env!("CARGO_BIN_EXE_puma-analyze"))
+        .args(["analyze", "--json"])
+        .args(flags)
+        .arg(bag)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    j["tracking"]["joint"].as_array().unwrap().clone()
+}
+
+/// Issue 14: three joints with a reference sin(pi t) (period 2 s) and the
+/// actual 0.02 s behind; the lag came out 0.020 s for two joints and a
+/// period off (-1.980 s) for the third. Every joint's lag is 0.020 s, with
+/// the default bound (a quarter period), with a bound wider than a period
+/// (the peak nearest zero), and null with the reason under a bound below it.
+#[test]
+fn the_lag_of_a_periodic_reference_is_the_peak_nearest_zero_on_every_joint() {
+    if !python::ready(&["rosbags", "numpy"]) {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let bag = tmp.path().join("bag");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/foreign_periodic.py");
+    let o = python::command().arg(script).arg(&bag).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (d, period) = (p["d"].as_f64().unwrap(), p["period"].as_f64().unwrap());
+    let names: Vec<&str> = p["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    for (flags, bound) in [(&[][..], period / 4.0), (&["--max-lag", "2.4"][..], 2.4)] {
+        let stats = joint_stats(&bag, flags);
+        assert_eq!(stats.len(), 3, "{stats:?}");
+        for (s, name) in stats.iter().zip(&names) {
+            assert_eq!(s["name"], *name);
+            let lag = s["lag_s"]
+                .as_f64()
+                .unwrap_or_else(|| panic!("{flags:?}: {s}"));
+            assert!((lag - d).abs() < 1e-3, "{flags:?} {name}: lag {lag} s");
+            assert!(s["lag_reason"].is_null(), "{s}");
+            let b = s["lag_bound_s"].as_f64().unwrap();
+            assert!(
+                (b - bound).abs() < 0.05 * bound,
+                "{flags:?} {name}: bound {b}"
+            );
+        }
+    }
+    for s in joint_stats(&bag, &["--max-lag", "0.01"]) {
+        assert!(s["lag_s"].is_null(), "{s}");
+        let why = s["lag_reason"].as_str().unwrap();
+        assert!(
+            why.contains("search bound") && why.contains("--max-lag"),
+            "{why}"
+        );
+    }
+    // The text report says why.
+    let o = Command::new(env!("CARGO_BIN_EXE_puma-analyze"))
+        .args(["analyze", "--max-lag", "0.01"])
+        .arg(&bag)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("No lag for j1: the correlation is highest at the search bound"),
+        "{text}"
+    );
+    // A bound must be a positive number of seconds.
+    let o = Command::new(env!("CARGO_BIN_EXE_puma-analyze"))
+        .args(["analyze", "--max-lag", "0"])
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
