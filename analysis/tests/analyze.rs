@@ -161,3 +161,44 @@ fn low_gains_lag_behind_the_reference() {
     let (l, t) = (lag(&low), lag(&tuned));
     assert!(l > 0.0 && l > 5.0 * t.abs(), "low {l} s, tuned {t} s");
 }
+
+/// Every built-in run: each joint's and axis's lag is either null with the
+/// reason or finite within the search bound, and proj2_low's joint lags
+/// are those the estimate gave before the search was bounded (issue 14).
+#[test]
+fn every_builtin_runs_lags_are_within_their_bound_or_null_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, _) in pumalab::scenario::BUILTIN_SCENARIOS {
+        let (_, path) = record(name, &[], dir.path());
+        let r = analyze(&path);
+        let joints = r.analysis.tracking.joint.iter();
+        let axes = r.analysis.tracking.operational.iter().map(|a| &a.stats);
+        for s in joints.chain(axes) {
+            let what = format!("{name} {}", s.name);
+            match (s.lag_s, &s.lag_reason) {
+                (Some(lag), None) => {
+                    let bound = s.lag_bound_s.unwrap();
+                    assert!(
+                        lag.is_finite() && lag.abs() < bound,
+                        "{what}: {lag} vs {bound}"
+                    );
+                    assert!(bound <= 1.0 && bound <= r.duration_s / 4.0 + 1e-3, "{what}");
+                }
+                (None, Some(why)) => assert!(!why.is_empty(), "{what}"),
+                other => panic!("{what}: {other:?}"),
+            }
+        }
+        if *name == "proj2_low" {
+            let lags: Vec<f64> = r
+                .analysis
+                .tracking
+                .joint
+                .iter()
+                .map(|s| s.lag_s.unwrap())
+                .collect();
+            for (got, before) in lags.iter().zip([0.051856, 0.008025, 0.037959]) {
+                assert!((got - before).abs() < 5e-5, "{lags:?}");
+            }
+        }
+    }
+}
