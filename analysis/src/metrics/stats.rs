@@ -120,8 +120,11 @@ pub const MIN_LAG_CORRELATION: f64 = 0.5;
 /// lag is the estimate.
 pub const PEAK_TOLERANCE: f64 = 0.05;
 
-/// The correlation of the coarse search costs at most about this many
-/// multiply-adds (the series is averaged down until it does).
+/// The lag search over all shifts costs at most about this many
+/// multiply-adds (the series is averaged down until it does); the
+/// autocorrelation for the default bound costs at most half as much, and
+/// following the peak back to full resolution a few dozen passes over the
+/// kept series ([`MAX_POINTS`]), so the whole estimate stays under ~2e7.
 pub const LAG_WORK: f64 = 1e7;
 
 /// The lag estimate of one (actual, reference) pair of signals.
@@ -202,7 +205,8 @@ impl PairSeries {
     /// - the search runs over |lag| <= a bound: `max_lag_s` if given, else
     ///   the smallest of [`DEFAULT_MAX_LAG_S`] and a quarter of the
     ///   reference's dominant period (the first zero of its
-    ///   autocorrelation; for a sinusoid exactly a quarter period), and
+    ///   autocorrelation: for a sinusoid a quarter period, to a few per
+    ///   cent over a run of a few periods), and
     ///   never more than a quarter of the run;
     /// - of the local maxima of c within [`PEAK_TOLERANCE`] of the highest
     ///   (a periodic signal's peaks repeat every period), the one nearest
@@ -226,7 +230,7 @@ impl PairSeries {
         let (mut a, mut r) = (self.a.clone(), self.r.clone());
         for (v, what) in [(&mut r, "reference"), (&mut a, "actual")] {
             let (std, mean) = centre(v);
-            if !(std > 1e-9 * mean.abs().max(1.0)) {
+            if std.is_nan() || std <= 1e-9 * mean.abs().max(1.0) {
                 let how = if std == 0.0 {
                     "constant".to_string()
                 } else {
