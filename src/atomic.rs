@@ -75,7 +75,8 @@ pub struct AtomicFile {
 }
 
 impl AtomicFile {
-    /// A temporary `NAME.XXXXXX.partial` beside `target`.
+    /// A temporary `NAME.XXXXXX.partial` beside `target` (whose directory
+    /// is created if missing).
     pub fn new(target: &Path) -> Result<Self, AtomicError> {
         Self::with_suffix(target, "")
     }
@@ -91,6 +92,11 @@ impl AtomicFile {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "output".into());
+        std::fs::create_dir_all(dir).map_err(|error| AtomicError::Io {
+            path: dir.to_path_buf(),
+            what: "creating the directory",
+            error,
+        })?;
         let (prefix, suffix) = (format!("{name}."), format!(".partial{suffix}"));
         let mut builder = tempfile::Builder::new();
         builder.prefix(&prefix).suffix(&suffix);
@@ -212,13 +218,16 @@ mod tests {
     }
 
     #[test]
-    fn a_missing_directory_is_named() {
-        let err = AtomicFile::new(Path::new("/nonexistent-pumalab-dir/x.md")).unwrap_err();
+    fn the_directory_is_created_or_named_in_the_error() {
+        let dir = tempfile::tempdir().unwrap();
+        write(&dir.path().join("a/b/out.md"), b"x").unwrap();
+        assert_eq!(std::fs::read(dir.path().join("a/b/out.md")).unwrap(), b"x");
+        let file = dir.path().join("file");
+        write(&file, b"").unwrap();
+        let err = AtomicFile::new(&file.join("x.md")).unwrap_err();
         let msg = err.to_string();
-        assert!(
-            msg.starts_with("/nonexistent-pumalab-dir: creating a temporary file: "),
-            "{msg}"
-        );
-        assert!(msg.contains("No such file or directory"), "{msg}");
+        let want = format!("{}: creating the directory: ", file.display());
+        assert!(msg.starts_with(&want), "{msg}");
+        assert!(msg.contains("(os error"), "{msg}");
     }
 }

@@ -731,3 +731,60 @@ pub fn record_to_path(
         bytes,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::{Cursor, SeekFrom};
+
+    /// A file system that fills up after `room` bytes.
+    struct FullAfter {
+        inner: Cursor<Vec<u8>>,
+        room: u64,
+    }
+
+    impl Write for FullAfter {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.inner.position() + buf.len() as u64 > self.room {
+                return Err(std::io::Error::from_raw_os_error(28));
+            }
+            self.inner.write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl Seek for FullAfter {
+        fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+            self.inner.seek(pos)
+        }
+    }
+
+    #[test]
+    fn a_full_disk_is_reported_with_the_os_error() {
+        let scenario = Scenario::load("proj2_tuned", &[]).unwrap();
+        let w = FullAfter {
+            inner: Cursor::new(Vec::new()),
+            room: 200_000,
+        };
+        let opts = RecordOptions::default().start_time_ns(1_700_000_000_000_000_000);
+        let mut sim = scenario.simulator();
+        let result = Recorder::new(w, &scenario, opts).and_then(|mut rec| {
+            for _ in 0..scenario.ticks() {
+                rec.write_sample(&sim.step())?;
+            }
+            rec.finish().map(drop)
+        });
+        let err = result.expect_err("200 kB cannot hold the run");
+        match &err {
+            Error::Write(e) => assert_eq!(e.raw_os_error(), Some(28), "{err}"),
+            e => panic!("not the OS error: {e:?}"),
+        }
+        assert!(
+            err.to_string()
+                .contains("No space left on device (os error 28)"),
+            "{err}"
+        );
+    }
+}
