@@ -82,7 +82,7 @@ pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Inpu
     let meta_path = dir.join("metadata.yaml");
     let info = match std::fs::read_to_string(&meta_path) {
         Ok(text) => {
-            match serde_yaml::from_str::<MetadataFile>(&text) {
+            match serde_saphyr::from_str::<MetadataFile>(&text) {
                 Ok(m) => Some(m.rosbag2_bagfile_information),
                 Err(e) => {
                     issues.push(IngestError::BagMetadata {
