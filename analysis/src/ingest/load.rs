@@ -2,7 +2,8 @@
 //! indexed into a reused buffer (messages selected by the filter, sorted by
 //! log time), and the scan for messages outside the indexed chunks.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BinaryHeap};
+use std::path::PathBuf;
 
 use mcap::records::{op, ChunkIndex};
 
@@ -11,7 +12,7 @@ use super::error::{opcode_name, IngestError, Result};
 use super::file::McapFile;
 use super::log::NO_CHANNEL;
 use super::records::{self, RecordIter, MESSAGE_HEADER, RECORD_PREFIX};
-use super::scan::{Event, Scanner};
+use super::scan::{Event, ScanOptions, Scanner};
 use super::stream::{MessageFilter, StreamStats};
 use super::ReadOptions;
 
@@ -312,20 +313,49 @@ fn lose(
     Ok(())
 }
 
-/// The scan for messages outside the indexed chunks (loose messages, and
-/// those of chunks the index does not list), one message ahead.
+/// The next message of a [`Loose`] source: log time, publish time,
+/// sequence, channel.
+pub(super) type Head = (u64, u64, u32, u32);
+
+/// Messages outside chunks, one message ahead, in log-time order: one run
+/// of them that is in order (read by a scan of its byte range), or all of
+/// them, sorted in windows ([`Window`]).
 pub(super) struct Loose {
-    pub scanner: Scanner,
-    /// The next selected message: log time, publish time, sequence, channel.
-    pub head: Option<(u64, u64, u32, u32)>,
+    src: Source,
+    /// The next selected message.
+    pub head: Option<Head>,
     pub data: Vec<u8>,
     pub done: bool,
 }
 
+enum Source {
+    Run(Scanner),
+    Window(Window),
+}
+
 impl Loose {
-    pub fn new(scanner: Scanner) -> Self {
+    /// The run that `scanner` reads (its start and stop are the run's).
+    pub fn run(scanner: Scanner) -> Self {
+        Self::with(Source::Run(scanner))
+    }
+
+    /// All the messages outside chunks, sorted in windows of `budget`
+    /// bytes; `opts` scans the whole data section.
+    pub fn sorted(path: PathBuf, opts: ScanOptions, budget: u64) -> Self {
+        Self::with(Source::Window(Window {
+            path,
+            opts,
+            budget,
+            after: None,
+            ready: Vec::new(),
+            passes: 0,
+            complete: false,
+        }))
+    }
+
+    fn with(src: Source) -> Self {
         Loose {
-            scanner,
+            src,
             head: None,
             data: Vec::new(),
             done: false,
@@ -340,7 +370,23 @@ impl Loose {
         stats: &mut StreamStats,
         issues: &mut Vec<IngestError>,
     ) -> Result<()> {
-        while let Some(ev) = self.scanner.next_event() {
+        let scanner = match &mut self.src {
+            Source::Run(scanner) => scanner,
+            Source::Window(w) => {
+                if w.ready.is_empty() && !w.complete {
+                    w.pass(fc, filter, stats, issues)?;
+                }
+                match w.ready.pop() {
+                    Some(m) => {
+                        self.head = Some((m.key.0, m.publish_time, m.sequence, m.channel));
+                        self.data = m.data;
+                    }
+                    None => self.done = true,
+                }
+                return Ok(());
+            }
+        };
+        while let Some(ev) = scanner.next_event() {
             match ev? {
                 Event::Message {
                     header,
@@ -377,11 +423,143 @@ impl Loose {
     }
 }
 
+/// Messages outside chunks that are not in log-time order, in too many
+/// runs to merge: read in passes over the file, each keeping the messages
+/// with the smallest (log time, offset) after the last one handed out, as
+/// many as fit in the budget; memory is the budget, time a pass per
+/// budget's worth of messages.
+struct Window {
+    path: PathBuf,
+    opts: ScanOptions,
+    budget: u64,
+    /// The key of the last message of the previous window.
+    after: Option<(u64, u64)>,
+    /// The current window, the next message last.
+    ready: Vec<Held>,
+    passes: u64,
+    /// The last pass kept every message it saw after `after`.
+    complete: bool,
+}
+
+/// Bytes a held message costs beyond its data.
+const HELD_OVERHEAD: u64 = 64;
+
+struct Held {
+    /// Log time, offset of the record.
+    key: (u64, u64),
+    publish_time: u64,
+    sequence: u32,
+    channel: u32,
+    data: Vec<u8>,
+}
+
+impl Held {
+    fn cost(&self) -> u64 {
+        self.data.len() as u64 + HELD_OVERHEAD
+    }
+}
+
+impl PartialEq for Held {
+    fn eq(&self, o: &Self) -> bool {
+        self.key == o.key
+    }
+}
+impl Eq for Held {}
+impl PartialOrd for Held {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Held {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.key.cmp(&o.key)
+    }
+}
+
+impl Window {
+    fn pass(
+        &mut self,
+        fc: &mut FileCtx,
+        filter: &MessageFilter,
+        stats: &mut StreamStats,
+        issues: &mut Vec<IngestError>,
+    ) -> Result<()> {
+        let first = self.passes == 0;
+        self.passes += 1;
+        stats.sort_passes += 1;
+        let mut scanner = Scanner::new(McapFile::open(&self.path)?, self.opts.clone());
+        let mut heap: BinaryHeap<Held> = BinaryHeap::new();
+        let mut bytes = 0u64;
+        let mut left_out = false;
+        while let Some(ev) = scanner.next_event() {
+            match ev? {
+                Event::Message {
+                    header,
+                    data,
+                    offset,
+                    ..
+                } => {
+                    let c = fc.channel(header.channel_id);
+                    if c == NO_CHANNEL {
+                        if first {
+                            fc.unknown.entry(header.channel_id).or_insert((offset, 0)).1 += 1;
+                        }
+                        continue;
+                    }
+                    let key = (header.log_time, offset);
+                    if c == FILTERED
+                        || !filter.in_range(header.log_time)
+                        || self.after.is_some_and(|a| key <= a)
+                    {
+                        continue;
+                    }
+                    let cost = data.len() as u64 + HELD_OVERHEAD;
+                    if bytes + cost > self.budget && heap.peek().is_some_and(|m| key > m.key) {
+                        left_out = true;
+                        continue;
+                    }
+                    heap.push(Held {
+                        key,
+                        publish_time: header.publish_time,
+                        sequence: header.sequence,
+                        channel: c,
+                        data: data.to_vec(),
+                    });
+                    bytes += cost;
+                    while bytes > self.budget && heap.len() > 1 {
+                        if let Some(m) = heap.pop() {
+                            bytes -= m.cost();
+                            left_out = true;
+                        }
+                    }
+                }
+                Event::BadChunk { error, messages } if first => {
+                    issues.push(error);
+                    stats.lost.chunks += 1;
+                    match messages {
+                        Some(n) => stats.lost.messages += n,
+                        None => stats.lost.chunks_uncounted += 1,
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut ready = heap.into_sorted_vec();
+        self.after = ready.last().map(|m| m.key).or(self.after);
+        ready.reverse();
+        self.ready = ready;
+        self.complete = !left_out;
+        Ok(())
+    }
+}
+
 /// Byte ranges of the indexed chunks, their message indexes and the chunks
 /// known to be corrupt, sorted and merged: the loose scan jumps over them.
-pub(super) fn skip_ranges(chunks: &[ChunkIndex], bad: &[(u64, u64)]) -> Vec<(u64, u64)> {
-    let mut r: Vec<(u64, u64)> = Vec::with_capacity(chunks.len() * 2 + bad.len());
-    r.extend(bad.iter().map(|&(o, l)| (o, o.saturating_add(l))));
+pub(super) fn skip_ranges<'a>(
+    chunks: impl IntoIterator<Item = &'a ChunkIndex>,
+    bad: &[(u64, u64)],
+) -> Vec<(u64, u64)> {
+    let mut r: Vec<(u64, u64)> = bad.iter().map(|&(o, l)| (o, o.saturating_add(l))).collect();
     for c in chunks {
         r.push((
             c.chunk_start_offset,

@@ -3,9 +3,10 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use super::error::{IngestError, Result};
+use super::layout::{self, Layout};
 use super::source::{self, Input};
 use super::stream::{MessageFilter, Messages};
 use super::summary::{self, FileSummary, Lost, Schema};
@@ -62,6 +63,9 @@ pub struct Log {
     pub(crate) channel_maps: Vec<Vec<u32>>,
     /// Whether a split named by the input could not be read at all.
     pub(crate) files_missing: bool,
+    /// Per file: what its data section holds beyond its summary, found
+    /// when its messages are first streamed.
+    pub(crate) layouts: Vec<OnceLock<Layout>>,
 }
 
 impl Log {
@@ -97,10 +101,12 @@ impl Log {
                 return Err(e);
             }
         }
+        let layouts = files.iter().map(|_| OnceLock::new()).collect();
         let mut log = Log {
             path: path.to_owned(),
             input,
             files,
+            layouts,
             channels: Vec::new(),
             issues,
             options: options.clone(),
@@ -234,5 +240,14 @@ impl Log {
     /// the log.
     pub fn messages(&self, filter: &MessageFilter) -> Result<Messages<'_>> {
         Messages::new(self, filter)
+    }
+
+    /// The layout of file `fi`, walked once.
+    pub(crate) fn layout(&self, fi: usize) -> Result<&Layout> {
+        if let Some(l) = self.layouts[fi].get() {
+            return Ok(l);
+        }
+        let l = layout::discover(&self.files[fi], &self.options)?;
+        Ok(self.layouts[fi].get_or_init(|| l))
     }
 }

@@ -48,6 +48,7 @@ mod chunk;
 mod decode;
 mod error;
 mod file;
+mod layout;
 mod load;
 mod log;
 mod records;
@@ -73,6 +74,11 @@ pub struct ReadOptions {
     /// Largest record (or uncompressed chunk) read into memory; larger
     /// ones are reported and skipped (default 1 GiB).
     pub max_record_bytes: u64,
+    /// Messages held at once to sort the messages outside chunks of a file
+    /// that has them out of log-time order in more runs than are merged at
+    /// once (default 64 MiB): such a file is read in one pass per this many
+    /// bytes of them.
+    pub sort_bytes: u64,
 }
 
 impl Default for ReadOptions {
@@ -80,6 +86,7 @@ impl Default for ReadOptions {
         ReadOptions {
             verify_crcs: true,
             max_record_bytes: 1 << 30,
+            sort_bytes: 64 << 20,
         }
     }
 }
@@ -99,6 +106,12 @@ impl ReadOptions {
     /// Set the record size limit.
     pub fn max_record_bytes(mut self, bytes: u64) -> Self {
         self.max_record_bytes = bytes;
+        self
+    }
+
+    /// Set the memory for sorting unordered messages outside chunks.
+    pub fn sort_bytes(mut self, bytes: u64) -> Self {
+        self.sort_bytes = bytes;
         self
     }
 }

@@ -379,7 +379,7 @@ fn recover_into<W: Write + Seek>(
             Event::End(_)
             | Event::Header(_)
             | Event::ChunkEnd
-            | Event::ChunkSkipped
+            | Event::ChunkSkipped { .. }
             | Event::Other => {}
         }
     }

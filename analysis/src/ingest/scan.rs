@@ -12,18 +12,25 @@ use mcap::records::{
 };
 
 use super::chunk::{self, ChunkFault, Decompressor};
-use super::error::{Cut, IngestError, Result};
+use super::error::{opcode_name, Cut, IngestError, Result};
 use super::file::McapFile;
-use super::records::{self, RecordIter, RECORD_PREFIX};
+use super::records::{self, Bytes, RecordIter, RECORD_PREFIX};
 
 /// Attachment headers longer than this are reported as bad records.
 const ATTACHMENT_PREFIX_MAX: u64 = 1 << 20;
+/// Bytes read of a chunk that is not decompressed, for its header.
+const CHUNK_HEADER_PREFIX_MAX: u64 = 4096;
+/// Bytes read where the header record belongs, to find its end when its
+/// opcode or length is damaged.
+const HEADER_PREFIX_MAX: u64 = 64 << 10;
+/// Where the header record starts: right after the magic.
+const HEADER_AT: u64 = 8;
 
 /// What to read.
 #[derive(Debug, Clone)]
 pub(crate) struct ScanOptions {
     /// Decompress chunks and report the records inside; otherwise chunks
-    /// are skipped unread ([`Event::ChunkSkipped`]).
+    /// are skipped, only their header read ([`Event::ChunkSkipped`]).
     pub decode_chunks: bool,
     pub verify_crcs: bool,
     pub max_record_bytes: u64,
@@ -93,7 +100,13 @@ pub(crate) enum Event<'a> {
         error: IngestError,
         messages: Option<u64>,
     },
-    ChunkSkipped,
+    /// A chunk not decompressed ([`ScanOptions::decode_chunks`] off): its
+    /// place and its header, `None` when that does not parse.
+    ChunkSkipped {
+        offset: u64,
+        length: u64,
+        header: Option<ChunkHeader>,
+    },
     MessageIndex {
         offset: u64,
         length: u64,
@@ -145,6 +158,8 @@ pub(crate) struct Scanner {
     span: (u64, u64),
     /// How the scan ends after the salvaged chunk's records.
     pending_end: Option<Finish>,
+    /// The record at [`HEADER_AT`] is still to be checked ([`header_at`]).
+    header_pending: bool,
     body: Vec<u8>,
     chunk_buf: Vec<u8>,
     decompressor: Decompressor,
@@ -162,11 +177,19 @@ impl Scanner {
             next: mcap::MAGIC.len() as u64,
             span: (0, 0),
             pending_end: None,
+            header_pending: true,
             body: Vec::new(),
             chunk_buf: Vec::new(),
             decompressor: Decompressor::new(),
             attachment: None,
         }
+    }
+
+    /// Start at `offset` (a record boundary) instead of after the magic.
+    pub(crate) fn start_at(mut self, offset: u64) -> Self {
+        self.next = offset;
+        self.header_pending = offset == HEADER_AT;
+        self
     }
 
     /// Stream the data of the attachment just reported to `sink`, in pieces;
@@ -298,6 +321,28 @@ impl Scanner {
             if self.opts.stop_at.is_some_and(|s| pos >= s) {
                 return Ok(self.end(Finish::StopAt));
             }
+            if self.header_pending && pos == HEADER_AT {
+                self.header_pending = false;
+                let r = header_at(&mut self.file, self.opts.max_record_bytes);
+                match self.check(r)? {
+                    HeaderAt::Header(header, next) => {
+                        self.next = next;
+                        self.span = (pos, next - pos);
+                        if self.opts.messages_only {
+                            continue;
+                        }
+                        return Ok(Event::Header(header));
+                    }
+                    HeaderAt::Bad(e, resume) => {
+                        if let Some(next) = resume {
+                            self.next = next;
+                            self.span = (pos, next - pos);
+                        }
+                        return Ok(Event::BadRecord(e));
+                    }
+                    HeaderAt::Cut(_) => {}
+                }
+            }
             while self.skip_i < self.opts.skip.len() && self.opts.skip[self.skip_i].0 < pos {
                 self.skip_i += 1;
             }
@@ -349,7 +394,21 @@ impl Scanner {
                 limit,
             };
             match opcode {
-                op::CHUNK if !self.opts.decode_chunks => return Ok(Event::ChunkSkipped),
+                // Checked (and reported) by `header_at`, which found no
+                // better place to read on from.
+                op::HEADER if pos == HEADER_AT => return Ok(Event::Other),
+                op::CHUNK if !self.opts.decode_chunks => {
+                    let r = self
+                        .file
+                        .read_vec(len.min(CHUNK_HEADER_PREFIX_MAX), &mut self.body);
+                    self.check(r)?;
+                    let header = records::chunk_header_prefix(&self.body).map(|(h, _)| h);
+                    return Ok(Event::ChunkSkipped {
+                        offset: pos,
+                        length,
+                        header,
+                    });
+                }
                 op::CHUNK if too_large => {
                     return Ok(Event::BadChunk {
                         error: too_large_err(),
@@ -619,4 +678,134 @@ impl Scanner {
             salvaged: true,
         }))
     }
+}
+
+/// What is where the header record belongs (right after the magic).
+pub(crate) enum HeaderAt {
+    /// The header record, and where the next record starts.
+    Header(Header, u64),
+    /// Another record, or a header that does not parse or whose length is
+    /// wrong: the issue, and where the records after it start if that
+    /// could be found (after its declared length, or after a body shaped
+    /// like a header's, when a record starts there).
+    Bad(IngestError, Option<u64>),
+    /// A header record that runs past the end of the file (a file cut off
+    /// inside it, or its length damaged with nothing found after it): the
+    /// issue, for a reader that knows the file is not truncated.
+    Cut(IngestError),
+}
+
+/// Reads and checks the record where the header belongs. The header
+/// carries only the profile and library, but a damaged one must not cost
+/// the records after it: when its opcode or length is overwritten, the
+/// next record is looked for after the declared length and after a body
+/// shaped like a header's (two length-prefixed strings). A record of
+/// another known opcode is left to be read as what it says it is (a writer
+/// that wrote no header).
+pub(crate) fn header_at(file: &mut McapFile, limit: u64) -> Result<HeaderAt> {
+    let pos = HEADER_AT;
+    let body_at = pos + RECORD_PREFIX as u64;
+    let path = file.path().to_owned();
+    let issue = |reason: String| IngestError::BadRecord {
+        path: path.clone(),
+        offset: pos,
+        opcode: op::HEADER,
+        reason,
+    };
+    let (opcode, len, fits) = match file.record_header_at(pos) {
+        Ok((opcode, len)) => (opcode, len, true),
+        Err(IngestError::Truncated {
+            cut:
+                Cut::Record {
+                    opcode,
+                    declared_len,
+                    ..
+                },
+            ..
+        }) => (opcode, declared_len, false),
+        Err(IngestError::Truncated { .. }) => {
+            return Ok(HeaderAt::Cut(issue(
+                "the file ends inside its opcode and length".into(),
+            )))
+        }
+        Err(e) => return Err(e),
+    };
+    let declared_end = body_at.saturating_add(len);
+    let after_declared = fits && starts_record(file, declared_end)?;
+    let mut body = Vec::new();
+    if opcode == op::HEADER && fits && len <= limit {
+        file.seek(body_at)?;
+        file.read_vec(len, &mut body)?;
+        if let Ok(h) = records::header(&body) {
+            if after_declared || declared_end == file.len() {
+                return Ok(HeaderAt::Header(h, declared_end));
+            }
+        }
+    }
+    let after_shaped = match header_shaped_end(file, body_at)? {
+        Some(end) if end != declared_end && starts_record(file, end)? => Some(end),
+        _ => None,
+    };
+    // Where to read on when the record is not a usable header.
+    let resume = after_declared.then_some(declared_end).or(after_shaped);
+    let reason = if opcode == op::HEADER {
+        if !fits {
+            if after_shaped.is_none() {
+                return Ok(HeaderAt::Cut(issue(format!(
+                    "it declares {len} bytes, more than the file has after it"
+                ))));
+            }
+            format!("it declares {len} bytes, more than the file has after it")
+        } else if len > limit {
+            format!("it declares {len} bytes, above the limit of {limit}")
+        } else {
+            match records::header(&body) {
+                // Not followed by a record, but nothing better found (a
+                // file cut off inside the next record).
+                Ok(h) if after_shaped.is_none() => return Ok(HeaderAt::Header(h, declared_end)),
+                Ok(_) => format!("it declares {len} bytes, but no record starts after them"),
+                Err(reason) => reason,
+            }
+        }
+    } else if (op::FOOTER..=op::DATA_END).contains(&opcode) {
+        let reason = format!(
+            "no header record after the magic: the file starts with a {} record",
+            opcode_name(opcode)
+        );
+        return Ok(HeaderAt::Bad(issue(reason), None));
+    } else {
+        format!(
+            "found opcode {opcode:#04x} ({}) declaring {len} bytes where the header record belongs",
+            opcode_name(opcode)
+        )
+    };
+    let reason = match resume {
+        Some(next) => format!("{reason}; read on from byte {next}, where the next record starts"),
+        None => format!("{reason}; no record found after it"),
+    };
+    Ok(HeaderAt::Bad(issue(reason), resume))
+}
+
+/// Whether a record other than a header starts at `offset`: a known opcode
+/// whose length fits in the file.
+fn starts_record(file: &mut McapFile, offset: u64) -> Result<bool> {
+    if offset.saturating_add(RECORD_PREFIX as u64) > file.len() {
+        return Ok(false);
+    }
+    match file.record_header_at(offset) {
+        Ok((opcode, _)) => Ok((op::FOOTER..=op::DATA_END).contains(&opcode)),
+        Err(IngestError::Truncated { .. }) => Ok(false),
+        Err(e) => Err(e),
+    }
+}
+
+/// Where a header body (profile, then library, each a length-prefixed
+/// string) starting at `body_at` ends, if the bytes there can be one.
+fn header_shaped_end(file: &mut McapFile, body_at: u64) -> Result<Option<u64>> {
+    let n = file.len().saturating_sub(body_at).min(HEADER_PREFIX_MAX);
+    let mut buf = vec![0u8; n as usize];
+    file.read_at(body_at, &mut buf)?;
+    let mut b = Bytes::new(&buf);
+    let shaped = b.string("profile").and_then(|_| b.string("library"));
+    Ok(shaped.ok().map(|_| body_at + b.pos() as u64))
 }

@@ -19,6 +19,9 @@ use std::collections::BTreeMap;
 
 use super::error::{IngestError, Result};
 use super::file::McapFile;
+use mcap::records::ChunkIndex;
+
+use super::layout::LooseOrder;
 use super::load::{skip_ranges, FileCtx, Loaded, Loader, Loose, FILTERED};
 use super::log::{Channel, Log, NO_CHANNEL};
 use super::records;
@@ -95,25 +98,31 @@ pub struct StreamStats {
     pub chunks_read: u64,
     /// Chunks skipped by the filter, unread.
     pub chunks_skipped: u64,
+    /// Passes over a file whose messages outside chunks are in too many
+    /// runs of ascending log time to merge at once, each sorting a window
+    /// of [`crate::ingest::ReadOptions::sort_bytes`] (0 for every other file).
+    pub sort_passes: u64,
     /// What was unreadable.
     pub lost: Lost,
 }
 
-struct FileStream {
+struct FileStream<'log> {
     ctx: FileCtx,
-    /// Indexes into the summary's chunks, by start time.
-    plan: Vec<usize>,
+    /// The summary's chunks and those only the walk found, by start time.
+    plan: Vec<&'log ChunkIndex>,
     next_plan: usize,
     /// Loaded chunks with messages left, in load order.
     active: Vec<Loaded>,
-    loose: Option<Loose>,
+    /// The runs of messages outside chunks, in file order (or one source
+    /// sorting all of them).
+    loose: Vec<Loose>,
 }
 
 #[derive(Clone, Copy)]
 enum Last {
     None,
     Chunk(usize),
-    Loose,
+    Loose(usize),
 }
 
 /// The message stream of [`Log::messages`]: call [`Messages::next`] in a
@@ -124,7 +133,7 @@ pub struct Messages<'log> {
     /// Per log channel: wanted.
     wanted: Vec<bool>,
     next_file: usize,
-    cur: Option<FileStream>,
+    cur: Option<FileStream<'log>>,
     last: Last,
     loader: Loader,
     stats: StreamStats,
@@ -200,8 +209,8 @@ impl<'log> Messages<'log> {
                     data,
                 )
             }
-            Last::Loose => {
-                let lo = fs.loose.as_ref()?;
+            Last::Loose(i) => {
+                let lo = fs.loose.get(i)?;
                 let (t, p, s, c) = lo.head?;
                 (t, p, s, c, &lo.data[..])
             }
@@ -229,8 +238,8 @@ impl<'log> Messages<'log> {
                         self.loader.recycle(l.buf);
                     }
                 }
-                Last::Loose => {
-                    if let Some(lo) = fs.loose.as_mut() {
+                Last::Loose(i) => {
+                    if let Some(lo) = fs.loose.get_mut(i) {
                         lo.head = None;
                     }
                 }
@@ -252,7 +261,7 @@ impl<'log> Messages<'log> {
             let Some(fs) = self.cur.as_mut() else {
                 continue;
             };
-            if let Some(lo) = fs.loose.as_mut() {
+            for lo in fs.loose.iter_mut() {
                 if lo.head.is_none() && !lo.done {
                     lo.pull(&mut fs.ctx, &self.filter, &mut self.stats, &mut self.issues)?;
                 }
@@ -264,13 +273,14 @@ impl<'log> Messages<'log> {
                     best = Some((t, Last::Chunk(i)));
                 }
             }
-            if let Some((t, _, _, _)) = fs.loose.as_ref().and_then(|l| l.head) {
-                if best.is_none_or(|(b, _)| t < b) {
-                    best = Some((t, Last::Loose));
+            for (i, lo) in fs.loose.iter().enumerate() {
+                if let Some((t, _, _, _)) = lo.head {
+                    if best.is_none_or(|(b, _)| t < b) {
+                        best = Some((t, Last::Loose(i)));
+                    }
                 }
             }
-            if let Some(&ci) = fs.plan.get(fs.next_plan) {
-                let c = &summary.chunks[ci];
+            if let Some(&c) = fs.plan.get(fs.next_plan) {
                 if best.is_none_or(|(b, _)| c.message_start_time <= b) {
                     fs.next_plan += 1;
                     let loaded = self.loader.load(
@@ -312,10 +322,12 @@ impl<'log> Messages<'log> {
         }
     }
 
-    fn open_file(&self, fi: usize) -> Result<FileStream> {
-        let s = &self.log.files[fi];
+    fn open_file(&self, fi: usize) -> Result<FileStream<'log>> {
+        let log = self.log;
+        let s = &log.files[fi];
+        let layout = log.layout(fi)?;
         let file = McapFile::open(&s.path)?;
-        let accept = self.log.channel_maps[fi]
+        let accept = log.channel_maps[fi]
             .iter()
             .map(|&c| {
                 if c == NO_CHANNEL || self.wanted[c as usize] {
@@ -325,26 +337,34 @@ impl<'log> Messages<'log> {
                 }
             })
             .collect::<Vec<_>>();
-        let mut plan: Vec<usize> = (0..s.chunks.len()).collect();
-        plan.sort_by_key(|&i| {
-            (
-                s.chunks[i].message_start_time,
-                s.chunks[i].chunk_start_offset,
-            )
-        });
-        let loose = if s.loose_messages == Some(0) {
-            None
-        } else {
-            let opts = ScanOptions {
-                decode_chunks: true,
-                verify_crcs: self.log.options.verify_crcs,
-                max_record_bytes: self.log.options.max_record_bytes,
-                skip: skip_ranges(&s.chunks, &s.bad_chunks),
-                stop_at: Some(s.data_end),
-                messages_only: true,
-                salvage: false,
-            };
-            Some(Loose::new(Scanner::new(McapFile::open(&s.path)?, opts)))
+        let mut plan: Vec<&ChunkIndex> = s.chunks.iter().chain(&layout.chunks).collect();
+        plan.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
+        let skip = skip_ranges(plan.iter().copied(), &s.bad_chunks);
+        let opts = |stop_at: u64| ScanOptions {
+            decode_chunks: true,
+            verify_crcs: log.options.verify_crcs,
+            max_record_bytes: log.options.max_record_bytes,
+            skip: skip.clone(),
+            stop_at: Some(stop_at),
+            messages_only: true,
+            salvage: false,
+        };
+        let loose = match &layout.loose {
+            LooseOrder::None => Vec::new(),
+            LooseOrder::Runs(starts) => {
+                let mut runs = Vec::with_capacity(starts.len());
+                for (k, &start) in starts.iter().enumerate() {
+                    let stop = starts.get(k + 1).copied().unwrap_or(s.data_end);
+                    let scanner = Scanner::new(McapFile::open(&s.path)?, opts(stop));
+                    runs.push(Loose::run(scanner.start_at(start)));
+                }
+                runs
+            }
+            LooseOrder::Unordered { .. } => vec![Loose::sorted(
+                s.path.clone(),
+                opts(s.data_end),
+                log.options.sort_bytes,
+            )],
         };
         Ok(FileStream {
             ctx: FileCtx {

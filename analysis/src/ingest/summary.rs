@@ -13,7 +13,7 @@ use serde::Serialize;
 use super::error::{Cut, IngestError, Result};
 use super::file::McapFile;
 use super::records::{self, RecordIter, FOOTER_BODY, RECORD_PREFIX};
-use super::scan::{Event, Finish, ScanOptions, Scanner};
+use super::scan::{self, Event, Finish, HeaderAt, ScanOptions, Scanner};
 use super::ReadOptions;
 
 const MAGIC_LEN: u64 = 8;
@@ -410,31 +410,11 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
             before - s.chunks.len()
         ));
     }
-    let mut buf = Vec::new();
-    match file.record_header_at(MAGIC_LEN) {
-        Ok((op::HEADER, hlen)) if hlen <= opts.max_record_bytes => {
-            file.read_vec(hlen, &mut buf)?;
-            match records::header(&buf) {
-                Ok(h) => s.header = h,
-                Err(reason) => s.issues.push(IngestError::BadRecord {
-                    path: path.clone(),
-                    offset: MAGIC_LEN,
-                    opcode: op::HEADER,
-                    reason,
-                }),
-            }
-        }
-        Ok(_) | Err(IngestError::Truncated { .. }) => {
-            let reason = "no header record after the magic".to_owned();
-            s.issues.push(IngestError::BadRecord {
-                path: path.clone(),
-                offset: MAGIC_LEN,
-                opcode: op::HEADER,
-                reason,
-            });
-        }
-        Err(e) => return Err(e),
+    match scan::header_at(file, opts.max_record_bytes)? {
+        HeaderAt::Header(h, _) => s.header = h,
+        HeaderAt::Bad(e, _) | HeaderAt::Cut(e) => s.issues.push(e),
     }
+    let mut buf = Vec::new();
     for mi in metadata_indexes {
         match file.read_record_at(mi.offset, opts.max_record_bytes, &mut buf) {
             Ok(op::METADATA) => match records::metadata(&buf) {
@@ -619,7 +599,7 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
                 media_type: header.media_type,
             }),
             Event::BadRecord(e) => s.issues.push(e),
-            Event::ChunkSkipped | Event::Other => {}
+            Event::ChunkSkipped { .. } | Event::Other => {}
             Event::End(end_kind) => match end_kind {
                 Finish::DataEnd(off) | Finish::Footer(off) => s.data_end = off,
                 Finish::StopAt => {}
