@@ -704,14 +704,12 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
             ));
         }
     }
+    // What opening the log found (where each file stops, what the summaries
+    // found unreadable or damaged), as every command says it.
+    for w in log.warnings() {
+        analyzer.warn(w);
+    }
     if log.is_partial() {
-        // Where each file stops and what the summaries found unreadable, as `cat` says it.
-        for e in log.all_issues() {
-            analyzer.warn(e.to_string());
-        }
-        for e in log.files.iter().filter_map(|f| f.truncation_error()) {
-            analyzer.warn(e.to_string());
-        }
         analyzer.warn(
             "the log is incomplete (truncated or damaged): the results cover what could be read"
                 .into(),

@@ -91,8 +91,14 @@ enum Out {
 }
 
 const INFO: &[&str] = &["info", "{path}"];
+const INFO_JSON: &[&str] = &["info", "--json", "{path}"];
 const ANALYZE: &[&str] = &["analyze", "--json", "{path}"];
+const ANALYZE_TEXT: &[&str] = &["analyze", "{path}"];
 const CAT: &[&str] = &["cat", "{path}"];
+const EXPORT: &[&str] = &["export", "{path}", "-o", "{out}", "--format", "csv"];
+const EXPORT_JSON: &[&str] = &[
+    "export", "{path}", "-o", "{out}", "--format", "csv", "--json", "--force",
+];
 
 const fn run(
     args: &'static [&'static str],
@@ -252,12 +258,13 @@ const CASES: &[Case] = &[
         ],
     },
     // A channel whose schema id points nowhere: the channel is named with
-    // the missing id; `analyze` says so instead of "no schema".
+    // the missing id, and its messages cannot be decoded as the file says
+    // (4); `analyze` says so instead of "no schema".
     Case {
         name: "channel whose schema is missing",
         build: missing_schema,
         runs: &[
-            run(INFO, 0, &["{path}: channel {id} (`/joint_actual`) references missing schema 99"], Out::Any),
+            run(INFO, 4, &["{path}: channel {id} (`/joint_actual`) references missing schema 99"], Out::Any),
             run(CAT, 4, &["references missing schema 99"], Out::Has("\"topic\":\"/joint_states\"")),
             run(ANALYZE, 1, &["error: {path}: topic /joint_actual names schema 99, which the file does not define"], Out::Any),
         ],
@@ -293,6 +300,29 @@ const CASES: &[Case] = &[
         name: "NaN and infinite values in the joint states",
         build: nan_and_inf,
         runs: &[run(ANALYZE, 0, &["3 actual samples had NaN or infinite values"], Out::Json(finite_statistics))],
+    },
+    // Bit rot in the header record (the first record after the magic): its
+    // opcode and length overwritten, the rest intact. The header holds only
+    // the profile and library, but a reader that trusts its length loses
+    // the file; here the records after it are found (after a body shaped
+    // like a header's), and every command, text or JSON, says what is
+    // damaged and where, on stderr and in its JSON, and exits with the
+    // partial-result status, with every message read. In the recording
+    // (chunked, indexed), in a file without chunks (its messages found by
+    // a scan from the header on) and in one without a summary (all of it
+    // scanned).
+    Case {
+        name: "header record's opcode and length overwritten",
+        build: damaged_header,
+        runs: &[
+            run(INFO, 4, &["{path}: bad header record at offset 8: "], Out::Has("profile:     -")),
+            run(INFO_JSON, 4, &["{path}: bad header record at offset 8: "], Out::Json(info_names_the_header)),
+            run(CAT, 4, &["{path}: bad header record at offset 8: "], Out::Has("\"topic\":\"/joint_states\"")),
+            run(ANALYZE_TEXT, 4, &["{path}: bad header record at offset 8: "], Out::Any),
+            run(ANALYZE, 4, &["{path}: bad header record at offset 8: "], Out::Json(analysis_names_the_header)),
+            run(EXPORT, 4, &["{path}: bad header record at offset 8: "], Out::Any),
+            run(EXPORT_JSON, 4, &["{path}: bad header record at offset 8: "], Out::Json(export_names_the_header)),
+        ],
     },
     // A clock that jumped back (NTP, a restarted driver): header stamps go
     // backwards while the log time goes on; a warning counts it.
@@ -395,7 +425,15 @@ fn check(case: &Case, input: &Input, r: &Run) -> (String, Option<String>) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     let shown = args
         .iter()
-        .map(|a| if *a == input.vars["path"] { "PATH" } else { a })
+        .map(|a| {
+            if *a == input.vars["path"] {
+                "PATH"
+            } else if input.vars.get("out") == Some(a) {
+                "OUT"
+            } else {
+                a
+            }
+        })
         .collect::<Vec<_>>()
         .join(" ");
     let mut problems = Vec::new();
@@ -524,6 +562,51 @@ fn partial_with_all_samples(
     (samples(v) == want)
         .then_some(())
         .ok_or_else(|| format!("{} samples, the whole file has {want}", samples(v)))
+}
+
+/// `info --json` of a file whose header is damaged: partial, the header
+/// named in `issues`, every message counted.
+fn info_names_the_header(v: &Value, vars: &BTreeMap<&'static str, String>) -> Result<(), String> {
+    partial(v, vars)?;
+    names_the_header(&v["issues"])?;
+    let want: u64 = vars["messages"].parse().unwrap();
+    (v["messages"] == want)
+        .then_some(())
+        .ok_or_else(|| format!("{} messages, the file has {want}", v["messages"]))
+}
+
+/// `analyze --json` of such a file: partial, the header named in
+/// `warnings`, every sample analyzed.
+fn analysis_names_the_header(
+    v: &Value,
+    vars: &BTreeMap<&'static str, String>,
+) -> Result<(), String> {
+    partial_with_all_samples(v, vars)?;
+    names_the_header(&v["warnings"])
+}
+
+/// `export --json` of such a file: partial, the header named in
+/// `warnings`, files written.
+fn export_names_the_header(v: &Value, vars: &BTreeMap<&'static str, String>) -> Result<(), String> {
+    partial(v, vars)?;
+    names_the_header(&v["warnings"])?;
+    let rows: u64 = v["files"]
+        .as_array()
+        .ok_or("no files")?
+        .iter()
+        .map(|f| f["rows"].as_u64().unwrap_or(0))
+        .sum();
+    (rows > 0).then_some(()).ok_or_else(|| "no rows".into())
+}
+
+fn names_the_header(list: &Value) -> Result<(), String> {
+    let found = list.as_array().into_iter().flatten().any(|w| {
+        w.as_str()
+            .is_some_and(|w| w.contains("bad header record at offset 8: "))
+    });
+    found
+        .then_some(())
+        .ok_or_else(|| format!("no word of the header in {list}"))
 }
 
 fn complete(v: &Value, vars: &BTreeMap<&'static str, String>) -> Result<(), String> {
@@ -1053,6 +1136,33 @@ fn protobuf_channel(fx: &Fixtures, dir: &Path) -> Vec<Input> {
             .chunk_size(Some(CHUNK_BYTES)),
     );
     vec![fx.input(dir, "protobuf.mcap", &b, "")]
+}
+
+fn damaged_header(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    let unchunked = write_msgs(fx, &fx.msgs, unchunked_no_crcs());
+    let no_summary = write_msgs(
+        fx,
+        &fx.msgs,
+        WriteOptions::new()
+            .profile("ros2")
+            .chunk_size(Some(CHUNK_BYTES))
+            .emit_summary_records(false)
+            .emit_summary_offsets(false),
+    );
+    [
+        ("indexed", fx.real.clone()),
+        ("unchunked", unchunked),
+        ("no-summary", no_summary),
+    ]
+    .into_iter()
+    .map(|(stage, mut b)| {
+        assert_eq!(b[8], op::HEADER);
+        b[8..17].fill(0xff);
+        let out = dir.join(format!("{stage}-export"));
+        fx.input(dir, &format!("{stage}.mcap"), &b, stage)
+            .var("out", out.display())
+    })
+    .collect()
 }
 
 fn nan_and_inf(fx: &Fixtures, dir: &Path) -> Vec<Input> {

@@ -118,13 +118,8 @@ pub struct CatArgs {
 /// Run `cat`.
 pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
     let log = Log::open(&args.path)?;
-    for issue in log.all_issues() {
-        ctx.warn(issue);
-    }
-    for f in &log.files {
-        if let Some(e) = f.truncation_error() {
-            ctx.warn(e);
-        }
+    for w in log.warnings() {
+        ctx.warn(w);
     }
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
     let mut filter = MessageFilter::new().topics(args.topics.iter().cloned());

@@ -2,6 +2,11 @@
 //! message, nested fields and arrays flattened into named columns, time in
 //! ns and in s), written as Parquet or CSV through polars in bounded
 //! batches, each file renamed into place when complete.
+//!
+//! What was found damaged or not decoded is printed on stderr and, with
+//! `--json`, in the object printed (`{"files": [{"topic", "file", "rows"}],
+//! "partial": bool, "warnings": [...]}`); the status is 4 when part of the
+//! input could not be read or decoded.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -30,7 +35,8 @@ pub struct ExportArgs {
     /// Replace existing output files.
     #[arg(long)]
     pub force: bool,
-    /// Print the files written as JSON.
+    /// Print the files written, whether the result is partial, and the
+    /// warnings, as JSON.
     #[arg(long)]
     pub json: bool,
 }
@@ -59,6 +65,10 @@ pub fn file_stem(topic: &str) -> String {
 /// Runs `export`.
 pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     let log = Log::open(&args.path)?;
+    let mut warnings = log.warnings();
+    for w in &warnings {
+        ctx.warn(w);
+    }
     let topics = log.topics();
     for t in &args.topics {
         if !topics.contains(t) {
@@ -90,11 +100,14 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     let mut decoders = Decoders::new();
     let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
     let mut failed: BTreeMap<String, u64> = BTreeMap::new();
+    let mut read_error = false;
     while let Some(m) = stream.next() {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
-                ctx.warn(e);
+                ctx.warn(&e);
+                warnings.push(e.to_string());
+                read_error = true;
                 continue;
             }
         };
@@ -136,12 +149,15 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         .into_iter()
         .chain(decoders.take_issues())
     {
-        ctx.warn(e);
+        ctx.warn(&e);
+        warnings.push(e.to_string());
     }
     let mut written = Vec::new();
     for (topic, w) in writers {
         if !w.dropped.is_empty() {
-            ctx.warn(format!("{topic}: columns that first appeared after the first {} rows were not exported: {}", crate::export::BATCH_ROWS, w.dropped.iter().cloned().collect::<Vec<_>>().join(", ")));
+            let msg = format!("{topic}: columns that first appeared after the first {} rows were not exported: {}", crate::export::BATCH_ROWS, w.dropped.iter().cloned().collect::<Vec<_>>().join(", "));
+            ctx.warn(&msg);
+            warnings.push(msg);
         }
         let path = targets.get(&topic).cloned().unwrap_or_default();
         let rows = w.finish()?;
@@ -149,12 +165,15 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         written.push(serde_json::json!({"topic": topic, "file": path, "rows": rows}));
     }
     for (t, n) in &failed {
-        ctx.warn(format!(
-            "{n} messages on {t} could not be decoded and were not exported"
-        ));
+        let w = format!("{n} messages on {t} could not be decoded and were not exported");
+        ctx.warn(&w);
+        warnings.push(w);
     }
+    let partial =
+        log.is_partial() || !stream.stats().lost.is_empty() || !failed.is_empty() || read_error;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&written)?);
+        let v = serde_json::json!({"files": written, "partial": partial, "warnings": warnings});
+        println!("{}", serde_json::to_string_pretty(&v)?);
     }
-    Ok(Status::partial_if(log.is_partial() || !failed.is_empty()))
+    Ok(Status::partial_if(partial))
 }

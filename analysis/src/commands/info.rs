@@ -1,13 +1,14 @@
 //! `info PATH [--json]`: what `ros2 bag info` and `mcap info` show together.
 //!
 //! Read from the files' summaries (the data section is not read), or from a
-//! scan for files without one. A truncated file shows what could be read,
-//! where it stops, and exits with status 4.
+//! scan for files without one. A truncated or damaged file shows what could
+//! be read, where it stops, and exits with status 4.
 //!
 //! `--json` prints one object ([`InfoReport`]): times as raw ns and ISO
 //! 8601 UTC; `rate_hz` is a topic's message count over the log's duration
 //! (null when the duration is 0); metadata values in full; `issues` as
-//! sentences.
+//! sentences ([`Log::warnings`]), which are also printed on stderr, with
+//! `--json` or not.
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -163,7 +164,7 @@ pub struct InfoReport {
     pub partial: bool,
     /// What could not be read.
     pub lost: Lost,
-    /// Problems, as sentences.
+    /// Problems, as sentences ([`Log::warnings`]).
     pub issues: Vec<String>,
 }
 
@@ -283,7 +284,7 @@ pub fn report(log: &Log) -> InfoReport {
         attachments,
         partial: log.is_partial(),
         lost: log.lost(),
-        issues: log.all_issues().map(|e| e.to_string()).collect(),
+        issues: log.warnings(),
     }
 }
 
@@ -293,13 +294,13 @@ pub fn run(args: &InfoArgs, ctx: &Context) -> anyhow::Result<Status> {
     let r = report(&log);
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
+    for issue in &r.issues {
+        ctx.warn(issue);
+    }
     if args.json {
         serde_json::to_writer_pretty(&mut out, &r).context("writing JSON")?;
         writeln!(out)?;
     } else {
-        for issue in &r.issues {
-            ctx.warn(issue);
-        }
         print_text(&mut out, &r)?;
     }
     out.flush()?;

@@ -242,6 +242,44 @@ pub enum IngestError {
 }
 
 impl IngestError {
+    /// Whether this issue means that part of the input could not be read as
+    /// it says (a record that does not parse, a chunk that does not check,
+    /// a file cut off, a summary that does not match, a channel whose
+    /// schema or a message whose channel is missing, a channel id defined
+    /// twice): a result read past it is partial. Issues of a bag's
+    /// `metadata.yaml` are not (a split it lists that is missing is
+    /// counted by [`crate::ingest::Log::is_partial`] itself), nor are the
+    /// limits of this reader (a topic asked for that is not there, an
+    /// encoding it does not decode).
+    pub fn is_damage(&self) -> bool {
+        use IngestError::*;
+        match self {
+            Truncated { .. }
+            | ChunkCrc { .. }
+            | SummaryCrc { .. }
+            | UnknownCompression { .. }
+            | BadChunk { .. }
+            | BadRecord { .. }
+            | RecordTooLarge { .. }
+            | BadSummary { .. }
+            | MissingSchema { .. }
+            | ConflictingChannel { .. }
+            | UnknownChannel { .. }
+            | EmptyFile { .. }
+            | BadMagic { .. } => true,
+            Io { .. }
+            | NoMcapFiles { .. }
+            | BagMetadata { .. }
+            | UnsupportedBag { .. }
+            | UnknownTopics { .. }
+            | UnsupportedChannel { .. }
+            | Decode { .. }
+            | SameFile { .. }
+            | OutputExists { .. }
+            | Write { .. } => false,
+        }
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         IngestError::Io {
             path: path.into(),

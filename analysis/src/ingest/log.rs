@@ -218,14 +218,18 @@ impl Log {
         l
     }
 
-    /// Whether only part of the log could be read: a file is truncated or
-    /// missing, a chunk is corrupt, or a channel id is defined twice (its
-    /// messages can't be told apart).
+    /// Whether only part of the log could be read as it says: a file is
+    /// truncated or missing, a chunk is corrupt, or any other issue is
+    /// damage ([`IngestError::is_damage`]: a record that does not parse, as
+    /// a damaged header; a channel id defined twice, whose messages can't
+    /// be told apart; ...). Every command exits with the partial-result
+    /// status (4) then.
     pub fn is_partial(&self) -> bool {
         self.files_missing
             || self.files.iter().any(|f| {
                 f.truncation.is_some() || !f.lost.is_empty() || f.has_conflicting_channels()
             })
+            || self.all_issues().any(IngestError::is_damage)
     }
 
     /// Every issue: the input's, then each file's.
@@ -233,6 +237,19 @@ impl Log {
         self.issues
             .iter()
             .chain(self.files.iter().flat_map(|f| f.issues.iter()))
+    }
+
+    /// What opening the log found wrong, as the sentences every command
+    /// reports, on stderr and in its JSON (`warnings`, `issues`), whatever
+    /// its output: the input's issues, then each file's issues and where it
+    /// is cut off. The one place where a log's issues become warnings.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out: Vec<String> = self.issues.iter().map(|e| e.to_string()).collect();
+        for f in &self.files {
+            out.extend(f.issues.iter().map(|e| e.to_string()));
+            out.extend(f.truncation_error().map(|e| e.to_string()));
+        }
+        out
     }
 
     /// Stream the messages selected by `filter`, in log-time order within
