@@ -6,8 +6,9 @@
 //! the per-file summary ([`FileSummary`]: from the summary section without
 //! reading the data, or from a linear scan of a file without one, which
 //! says where a truncated file stops), streaming messages in log-time order
-//! ([`Log::messages`]) with a topic and time filter, per-channel decoding
-//! ([`Decoders`]), and [`recover`].
+//! ([`Log::messages`], whatever the layout: chunked or not, indexed or not,
+//! messages written in any order; see `stream`) with a topic and time
+//! filter, per-channel decoding ([`Decoders`]), and [`recover`].
 //!
 //! Does not own: the CDR wire format and `ros2msg` schemas
 //! ([`crate::cdr`], [`crate::ros2msg`]), metrics, output formats.
@@ -26,7 +27,14 @@
 //! `Err`. A truncated file is read as far as it goes ([`FileSummary::truncation`]).
 //! A corrupt chunk (bad CRC, undecodable, bad records inside) is skipped
 //! with an issue and the scan goes on with the next record; its messages
-//! are counted as lost where the message indexes allow ([`Lost`]).
+//! are counted as lost where the message indexes allow ([`Lost`]). A
+//! damaged header record (opcode or length overwritten) is an issue, and
+//! the records after it are found where a header's body would end.
+//!
+//! Issues are reported by every command through one list,
+//! [`Log::warnings`] (stderr and the JSON's `warnings` or `issues`), and
+//! any that is damage ([`IngestError::is_damage`]) makes the log partial
+//! ([`Log::is_partial`], exit status 4).
 //!
 //! ```no_run
 //! use puma_analyze::ingest::{Decoders, Log, MessageFilter};

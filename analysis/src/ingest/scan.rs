@@ -2,7 +2,9 @@
 //! the start, through a buffered reader, decompressing one chunk at a time.
 //!
 //! Used where there is no usable summary (a truncated or unfinished file),
-//! by `recover`, and to find messages stored outside chunks. It never
+//! by `recover`, to walk a file's layout and to find messages stored
+//! outside chunks. The record after the magic is checked to be a header
+//! ([`header_at`]); a damaged one is reported and skipped. It never
 //! fails on bad data: a truncated file ends with [`Finish::Truncated`], a
 //! corrupt chunk becomes [`Event::BadChunk`] and the scan goes on with the
 //! next record, and only I/O errors are returned as `Err`.

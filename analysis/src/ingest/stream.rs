@@ -1,15 +1,27 @@
 //! Streaming messages: chunks are read one at a time through a buffered
-//! reader, decompressed into reused buffers, and merged in log-time order.
+//! reader, decompressed into reused buffers, and merged in log-time order,
+//! whatever the file's layout.
 //!
 //! Within a file, chunks are taken in order of their start time and a
 //! chunk is loaded only when its start time is not after the next message
 //! to hand out, so overlapping chunks come out merged and memory stays at
-//! the chunks that overlap at one time (one, in files written in order).
-//! Chunks that hold none of the wanted topics (per their index's message
-//! index offsets) or end before the time range are skipped unread. Messages
-//! outside chunks (and in chunks the index does not list) are found by a
-//! scan that jumps over the indexed chunks, and merged in (in file order
-//! among themselves).
+//! the chunks that overlap at one time (one, in files written in order);
+//! each chunk's messages are sorted when they are not in order. Chunks that
+//! hold none of the wanted topics (per their index's message index offsets)
+//! or end before the time range are skipped unread.
+//!
+//! Before a file's first message, one walk over its top-level records
+//! ([`super::layout`], jumping over the chunks the summary lists) finds
+//! the chunks the summary does not list (a writer that wrote no chunk
+//! index: they join the merge above, indexed from their headers) and the
+//! runs of ascending log time of the messages outside chunks. Each run is
+//! read by its own scan of its byte range and the runs are merged, up to
+//! 64 runs (a file written one topic after the other has one per topic).
+//! Messages outside chunks in more runs than that (reversed, shuffled) are
+//! read in passes over the file, each sorting the next
+//! [`ReadOptions::sort_bytes`](super::ReadOptions::sort_bytes) of them (64
+//! MiB by default; [`StreamStats::sort_passes`] counts the passes): memory
+//! stays bounded, time grows with a pass per window.
 //!
 //! A corrupt chunk is skipped with an issue and its messages (those the
 //! filter selects, where they can be counted from the message indexes) are
