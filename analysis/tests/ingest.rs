@@ -704,6 +704,72 @@ fn loose_messages_are_read_with_and_without_chunks() {
     assert_eq!(stream_all(&cut, &MessageFilter::new()).len() as u64, n);
 }
 
+/// A header record whose opcode, length or both are overwritten (with
+/// 0xFF, zeros or another value), in a file with chunks, without, and
+/// without a summary: the issue names the header at offset 8, the log is
+/// partial, and every message is still read (the records after the header
+/// are found after a body shaped like a header's). A file cut inside its
+/// header is truncated, not a damaged header.
+#[test]
+fn a_damaged_header_is_reported_and_costs_no_message() {
+    let dir = tmp();
+    let plan = simple_plan(300);
+    let files = [
+        ("chunked", write_fixture(small_chunks(), &plan, true)),
+        (
+            "unchunked",
+            write_fixture(WriteOptions::new().use_chunks(false), &plan, true),
+        ),
+        (
+            "no summary",
+            write_fixture(small_chunks().emit_summary_records(false), &plan, true),
+        ),
+    ];
+    let damage: [(&str, fn(&mut [u8])); 5] = [
+        ("opcode and length 0xFF", |b| b[8..17].fill(0xff)),
+        ("opcode and length 0", |b| b[8..17].fill(0)),
+        ("opcode only", |b| b[8] = 0x42),
+        ("length only, too long", |b| {
+            b[9..17].copy_from_slice(&1000u64.to_le_bytes())
+        }),
+        ("length only, too short", |b| {
+            b[9..17].copy_from_slice(&3u64.to_le_bytes())
+        }),
+    ];
+    for (kind, bytes) in &files {
+        assert_eq!(bytes[8], op::HEADER);
+        for (what, f) in damage {
+            let mut b = bytes.clone();
+            f(&mut b);
+            let path = write_file(dir.path(), "header.mcap", &b);
+            let log = Log::open(&path).unwrap();
+            let issues: Vec<String> = log.all_issues().map(|e| e.to_string()).collect();
+            assert!(
+                issues
+                    .iter()
+                    .any(|i| i.contains("bad header record at offset 8: ")),
+                "{kind}, {what}: {issues:?}"
+            );
+            assert!(log.is_partial(), "{kind}, {what}");
+            assert_eq!(log.message_count(), 300, "{kind}, {what}");
+            assert_eq!(
+                stream_all(&path, &MessageFilter::new()).len(),
+                300,
+                "{kind}, {what}"
+            );
+        }
+        // Cut inside the header: truncated, no word of a damaged header.
+        let path = write_file(dir.path(), "cut.mcap", &bytes[..20]);
+        let log = Log::open(&path).unwrap();
+        assert!(log.files[0].truncation.is_some(), "{kind}");
+        assert!(
+            log.all_issues()
+                .all(|e| !e.to_string().contains("bad header record")),
+            "{kind}"
+        );
+    }
+}
+
 /// Writers may leave parts out of the summary (statistics, chunk indexes,
 /// channels or schemas only in the data, no message indexes, no CRCs):
 /// every message is still counted and read, in order.

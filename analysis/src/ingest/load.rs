@@ -329,14 +329,14 @@ pub(super) struct Loose {
 }
 
 enum Source {
-    Run(Scanner),
+    Run(Box<Scanner>),
     Window(Window),
 }
 
 impl Loose {
     /// The run that `scanner` reads (its start and stop are the run's).
     pub fn run(scanner: Scanner) -> Self {
-        Self::with(Source::Run(scanner))
+        Self::with(Source::Run(Box::new(scanner)))
     }
 
     /// All the messages outside chunks, sorted in windows of `budget`
