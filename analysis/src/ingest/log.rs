@@ -3,9 +3,10 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use super::error::{IngestError, Result};
+use super::layout::{self, Layout};
 use super::source::{self, Input};
 use super::stream::{MessageFilter, Messages};
 use super::summary::{self, FileSummary, Lost, Schema};
@@ -62,6 +63,9 @@ pub struct Log {
     pub(crate) channel_maps: Vec<Vec<u32>>,
     /// Whether a split named by the input could not be read at all.
     pub(crate) files_missing: bool,
+    /// Per file: what its data section holds beyond its summary, found
+    /// when its messages are first streamed.
+    pub(crate) layouts: Vec<OnceLock<Layout>>,
 }
 
 impl Log {
@@ -97,10 +101,12 @@ impl Log {
                 return Err(e);
             }
         }
+        let layouts = files.iter().map(|_| OnceLock::new()).collect();
         let mut log = Log {
             path: path.to_owned(),
             input,
             files,
+            layouts,
             channels: Vec::new(),
             issues,
             options: options.clone(),
@@ -212,14 +218,18 @@ impl Log {
         l
     }
 
-    /// Whether only part of the log could be read: a file is truncated or
-    /// missing, a chunk is corrupt, or a channel id is defined twice (its
-    /// messages can't be told apart).
+    /// Whether only part of the log could be read as it says: a file is
+    /// truncated or missing, a chunk is corrupt, or any other issue is
+    /// damage ([`IngestError::is_damage`]: a record that does not parse, as
+    /// a damaged header; a channel id defined twice, whose messages can't
+    /// be told apart; ...). Every command exits with the partial-result
+    /// status (4) then.
     pub fn is_partial(&self) -> bool {
         self.files_missing
             || self.files.iter().any(|f| {
                 f.truncation.is_some() || !f.lost.is_empty() || f.has_conflicting_channels()
             })
+            || self.all_issues().any(IngestError::is_damage)
     }
 
     /// Every issue: the input's, then each file's.
@@ -229,10 +239,32 @@ impl Log {
             .chain(self.files.iter().flat_map(|f| f.issues.iter()))
     }
 
+    /// What opening the log found wrong, as the sentences every command
+    /// reports, on stderr and in its JSON (`warnings`, `issues`), whatever
+    /// its output: the input's issues, then each file's issues and where it
+    /// is cut off. The one place where a log's issues become warnings.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out: Vec<String> = self.issues.iter().map(|e| e.to_string()).collect();
+        for f in &self.files {
+            out.extend(f.issues.iter().map(|e| e.to_string()));
+            out.extend(f.truncation_error().map(|e| e.to_string()));
+        }
+        out
+    }
+
     /// Stream the messages selected by `filter`, in log-time order within
     /// each file, files in order. Fails when a topic asked for is not in
     /// the log.
     pub fn messages(&self, filter: &MessageFilter) -> Result<Messages<'_>> {
         Messages::new(self, filter)
+    }
+
+    /// The layout of file `fi`, walked once.
+    pub(crate) fn layout(&self, fi: usize) -> Result<&Layout> {
+        if let Some(l) = self.layouts[fi].get() {
+            return Ok(l);
+        }
+        let l = layout::discover(&self.files[fi], &self.options)?;
+        Ok(self.layouts[fi].get_or_init(|| l))
     }
 }

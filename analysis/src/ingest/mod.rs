@@ -6,8 +6,9 @@
 //! the per-file summary ([`FileSummary`]: from the summary section without
 //! reading the data, or from a linear scan of a file without one, which
 //! says where a truncated file stops), streaming messages in log-time order
-//! ([`Log::messages`]) with a topic and time filter, per-channel decoding
-//! ([`Decoders`]), and [`recover`].
+//! ([`Log::messages`], whatever the layout: chunked or not, indexed or not,
+//! messages written in any order; see `stream`) with a topic and time
+//! filter, per-channel decoding ([`Decoders`]), and [`recover`].
 //!
 //! Does not own: the CDR wire format and `ros2msg` schemas
 //! ([`crate::cdr`], [`crate::ros2msg`]), metrics, output formats.
@@ -26,7 +27,14 @@
 //! `Err`. A truncated file is read as far as it goes ([`FileSummary::truncation`]).
 //! A corrupt chunk (bad CRC, undecodable, bad records inside) is skipped
 //! with an issue and the scan goes on with the next record; its messages
-//! are counted as lost where the message indexes allow ([`Lost`]).
+//! are counted as lost where the message indexes allow ([`Lost`]). A
+//! damaged header record (opcode or length overwritten) is an issue, and
+//! the records after it are found where a header's body would end.
+//!
+//! Issues are reported by every command through one list,
+//! [`Log::warnings`] (stderr and the JSON's `warnings` or `issues`), and
+//! any that is damage ([`IngestError::is_damage`]) makes the log partial
+//! ([`Log::is_partial`], exit status 4).
 //!
 //! ```no_run
 //! use puma_analyze::ingest::{Decoders, Log, MessageFilter};
@@ -48,6 +56,7 @@ mod chunk;
 mod decode;
 mod error;
 mod file;
+mod layout;
 mod load;
 mod log;
 mod records;
@@ -73,6 +82,11 @@ pub struct ReadOptions {
     /// Largest record (or uncompressed chunk) read into memory; larger
     /// ones are reported and skipped (default 1 GiB).
     pub max_record_bytes: u64,
+    /// Messages held at once to sort the messages outside chunks of a file
+    /// that has them out of log-time order in more runs than are merged at
+    /// once (default 64 MiB): such a file is read in one pass per this many
+    /// bytes of them.
+    pub sort_bytes: u64,
 }
 
 impl Default for ReadOptions {
@@ -80,6 +94,7 @@ impl Default for ReadOptions {
         ReadOptions {
             verify_crcs: true,
             max_record_bytes: 1 << 30,
+            sort_bytes: 64 << 20,
         }
     }
 }
@@ -99,6 +114,12 @@ impl ReadOptions {
     /// Set the record size limit.
     pub fn max_record_bytes(mut self, bytes: u64) -> Self {
         self.max_record_bytes = bytes;
+        self
+    }
+
+    /// Set the memory for sorting unordered messages outside chunks.
+    pub fn sort_bytes(mut self, bytes: u64) -> Self {
+        self.sort_bytes = bytes;
         self
     }
 }
