@@ -315,6 +315,12 @@ struct SeriesSink {
     sig: Vec<(&'static str, SignalBuilder)>,
     jsig: Vec<(&'static str, Vec<SignalBuilder>)>,
     pose_pairs: Pairer,
+    /// Pairs q with q_d for the joint errors `e_q{j}`.
+    joint_pairs: Pairer,
+    /// The number of joints paired.
+    joint_pairs_width: usize,
+    /// (t, e_1 .. e_n) of the pairs completed by a sample, reused.
+    joint_errs: Vec<f64>,
     path: PathBuilder,
     path_d: PathBuilder,
 }
@@ -359,11 +365,19 @@ impl Sink for SeriesSink {
         self.joints("qd", t, qd);
         self.joints("qdd", t, qdd);
         self.joints("tau", t, tau);
+        let mut errs = std::mem::take(&mut self.joint_errs);
+        self.joint_pairs
+            .actual(t, q, &mut |p| push_errors(&mut errs, p));
+        self.joint_errors(errs);
     }
     fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
         self.joints("q_d", t, q);
         self.joints("qd_d", t, qd);
         self.joints("qdd_d", t, qdd);
+        let mut errs = std::mem::take(&mut self.joint_errs);
+        self.joint_pairs
+            .reference(t, q, &mut |p| push_errors(&mut errs, p));
+        self.joint_errors(errs);
     }
     fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
         self.joints("tau_cmd", t, tau);
@@ -408,7 +422,24 @@ impl Sink for SeriesSink {
     }
 }
 
+/// Appends `t, r - a ...` of a pair to `out`.
+fn push_errors(out: &mut Vec<f64>, (t, a, r): crate::metrics::pairing::Pair) {
+    out.push(t);
+    out.extend(r.iter().zip(a).map(|(r, a)| r - a));
+}
+
 impl SeriesSink {
+    /// The joint errors `e_q{j} = q_d{j} - q{j}` of `errs` (as
+    /// [`push_errors`] wrote them); keeps the buffer.
+    fn joint_errors(&mut self, mut errs: Vec<f64>) {
+        let width = self.joint_pairs_width + 1;
+        for e in errs.chunks_exact(width) {
+            self.joints("e_q", e[0], &e[1..]);
+        }
+        errs.clear();
+        self.joint_errs = errs;
+    }
+
     fn errors(&mut self, errs: Vec<(f64, [f64; 3])>) {
         for (t, e) in errs {
             let alpha = (e[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
@@ -631,6 +662,9 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
             sig: Vec::new(),
             jsig: Vec::new(),
             pose_pairs: Pairer::new(3),
+            joint_pairs: Pairer::new(n),
+            joint_pairs_width: n,
+            joint_errs: Vec::new(),
             path: PathBuilder::new(expect(&topics.pose)),
             path_d: PathBuilder::new(expect(&topics.pose_reference)),
         }

@@ -12,7 +12,7 @@ use anyhow::{bail, Result};
 use serde::Serialize;
 
 use super::analyze::expand_paths;
-use super::{Context, TopicArgs};
+use super::{Context, RunArgs};
 use crate::cli::Status;
 use crate::figures::{
     render_figure, render_xy, Figure, HLine, LinePlot, Series, SeriesStyle, XyPlot, XySeries,
@@ -38,9 +38,9 @@ pub struct CompareArgs {
     /// Worker threads (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Which topics hold the run (default: chosen from the file).
+    /// Topics, joints, limits and model of the runs.
     #[command(flatten)]
-    pub topics: TopicArgs,
+    pub run: RunArgs,
 }
 
 /// One compared run.
@@ -458,7 +458,7 @@ pub fn run(args: &CompareArgs, ctx: &Context) -> Result<Status> {
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let opts = args.topics.options();
+    let opts = args.run.options()?;
     let runs = analyze_runs(&paths, &opts, jobs, &|_| {})?;
     let mut partial = false;
     for r in &runs {

@@ -8,11 +8,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::analyze::expand_paths;
-use super::Context;
+use super::{Context, RunArgs};
 use crate::atomic;
 use crate::cli::Status;
 use crate::report::{analyze_runs, captions_markdown, render_all};
-use crate::runlog::AnalyzeOptions;
 
 /// Arguments of `figures`.
 #[derive(Debug, Clone, clap::Args)]
@@ -26,9 +25,12 @@ pub struct FiguresArgs {
     /// Worker threads (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Print the list of figures as JSON.
+    /// Print JSON: the figures (file, caption, report figure), `partial` and the `warnings`.
     #[arg(long)]
     pub json: bool,
+    /// Topics, joints, limits and model, as for `analyze`.
+    #[command(flatten)]
+    pub run: RunArgs,
 }
 
 /// Runs `figures`.
@@ -37,14 +39,30 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let runs = analyze_runs(&paths, &AnalyzeOptions::default(), jobs, &|_| {})?;
+    let runs = analyze_runs(&paths, &args.run.options()?, jobs, &|_| {})?;
+    // What could not be read is said (stderr and JSON), as by `analyze`,
+    // and makes the result partial.
+    let warnings: Vec<String> = runs
+        .iter()
+        .flat_map(|r| {
+            let source = &r.report.source;
+            r.report
+                .analysis
+                .warnings
+                .iter()
+                .map(move |w| format!("{source}: {w}"))
+        })
+        .collect();
+    warnings.iter().for_each(|w| ctx.warn(w));
+    let partial = runs.iter().any(|r| r.report.partial);
     let figs = render_all(&runs, &args.output, jobs)?;
     atomic::write(
         &args.output.join("CAPTIONS.md"),
         captions_markdown(&figs).as_bytes(),
     )?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&figs)?);
+        let out = serde_json::json!({ "figures": figs, "partial": partial, "warnings": warnings });
+        println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         for f in &figs {
             println!("{}", args.output.join(&f.file).display());
@@ -55,5 +73,5 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
         figs.len(),
         args.output.display()
     ));
-    Ok(Status::Success)
+    Ok(Status::partial_if(partial))
 }

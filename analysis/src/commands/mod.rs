@@ -17,7 +17,9 @@ use std::io::Write;
 
 use chrono::DateTime;
 
+use crate::metrics::Limits;
 use crate::runlog::AnalyzeOptions;
+use anyhow::{bail, Result};
 
 /// The flags that `analyze` and `compare` share: which channels hold the
 /// run's actual and reference joint states and tool poses (by default
@@ -74,6 +76,85 @@ impl TopicArgs {
             max_lag_s: self.max_lag,
             ..AnalyzeOptions::default()
         }
+    }
+}
+
+/// The flags that say what a run is, shared by `analyze`, `compare` and
+/// `figures`: its topics, the joints analyzed, their limits (flags first,
+/// then the file's pumalab metadata) and the model.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct RunArgs {
+    /// Which topics hold the run (default: chosen from the file).
+    #[command(flatten)]
+    pub topics: TopicArgs,
+    /// Joints to analyze, comma-separated (default: the file's, or the actual topic's first message).
+    #[arg(long, value_delimiter = ',')]
+    pub joints: Option<Vec<String>>,
+    /// Lower joint limits, rad (one for all or one per joint, comma-separated).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        value_name = "RAD"
+    )]
+    pub q_min: Option<Vec<f64>>,
+    /// Upper joint limits, rad.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        value_name = "RAD"
+    )]
+    pub q_max: Option<Vec<f64>>,
+    /// Velocity limits, rad/s.
+    #[arg(long, value_delimiter = ',', value_name = "RAD_PER_S")]
+    pub qd_max: Option<Vec<f64>>,
+    /// Acceleration limits, rad/s^2.
+    #[arg(long, value_delimiter = ',', value_name = "RAD_PER_S2")]
+    pub qdd_max: Option<Vec<f64>>,
+    /// Jerk limits for the jerk-limited minimum time, rad/s^3 (default: 10 x qdd_max per s).
+    #[arg(long, value_delimiter = ',', value_name = "RAD_PER_S3")]
+    pub qddd_max: Option<Vec<f64>>,
+    /// Torque limits, N m.
+    #[arg(long, value_delimiter = ',', value_name = "NM")]
+    pub tau_max: Option<Vec<f64>>,
+    /// Model for singularity measures (built-in name or TOML file) when the log carries none.
+    #[arg(long)]
+    pub model: Option<String>,
+}
+
+impl RunArgs {
+    /// The library options these flags ask for.
+    pub fn options(&self) -> Result<AnalyzeOptions> {
+        let check =
+            |name: &str, v: &Option<Vec<f64>>, positive: bool| -> Result<Option<Vec<f64>>> {
+                if let Some(v) = v {
+                    if let Some(x) = v
+                        .iter()
+                        .find(|x| !x.is_finite() || (positive && **x <= 0.0))
+                    {
+                        bail!(
+                            "--{name}: {x} is not a {}number",
+                            if positive { "positive " } else { "finite " }
+                        );
+                    }
+                }
+                Ok(v.clone())
+            };
+        Ok(AnalyzeOptions {
+            joints: self.joints.clone(),
+            limits: Limits {
+                q_min: check("q-min", &self.q_min, false)?,
+                q_max: check("q-max", &self.q_max, false)?,
+                qd_max: check("qd-max", &self.qd_max, true)?,
+                qdd_max: check("qdd-max", &self.qdd_max, true)?,
+                qddd_max: check("qddd-max", &self.qddd_max, true)?,
+                tau_max: check("tau-max", &self.tau_max, true)?,
+            },
+            model: self.model.clone(),
+            series_columns: None,
+            ..self.topics.options()
+        })
     }
 }
 
