@@ -171,10 +171,17 @@ fn errors_name_the_output_and_leave_no_files() {
     );
     assert!(err.to_string().contains("bad.png"), "{err}");
 
-    let missing = dir.join("no/such/dir/fig.png");
+    // A missing directory is created; one that cannot be is named.
     let ok = Figure::new("ok", vec![LinePlot::default()]);
-    let err = render_figure(&ok, &missing).expect_err("missing dir");
-    assert!(err.to_string().contains("no/such/dir/fig.png"), "{err}");
+    let other = out.path("errors_dirs");
+    render_figure(&ok, &other.join("new/dir/fig.png")).expect("the directory is created");
+    std::fs::write(other.join("file"), b"").expect("a file");
+    let err = render_figure(&ok, &other.join("file/fig.png")).expect_err("a file as directory");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("errors_dirs/file: creating the directory"),
+        "{msg}"
+    );
 
     let tiny = Figure {
         width: 10,
