@@ -24,5 +24,6 @@ pub mod ros2;
 pub mod scenario;
 pub mod sim;
 pub mod trajectory;
+pub mod urdf;
 
 pub use error::{Error, Result};

@@ -21,6 +21,7 @@
 //! | `/tf` | tf2_msgs/msg/TFMessage | base_link -> link1 -> link2 -> link3 -> tool0, at `tf_rate_hz` |
 //! | `/tf_static` | tf2_msgs/msg/TFMessage | world -> base_link (Table 1's frame, y down) |
 //! | `/clock` | rosgraph_msgs/msg/Clock | simulation time, at `clock_rate_hz` |
+//! | `/robot_description` | std_msgs/msg/String | the model as URDF ([`crate::urdf`]), once at the start, transient local |
 //!
 //! Every stamp and log time is `start_time_ns` + simulation time.
 
@@ -42,7 +43,7 @@ use crate::ros2::geometry_msgs::{
 };
 use crate::ros2::rosgraph_msgs::Clock;
 use crate::ros2::sensor_msgs::JointState;
-use crate::ros2::std_msgs::Header;
+use crate::ros2::std_msgs::{Header, String as StringMsg};
 use crate::ros2::tf2_msgs::TFMessage;
 use crate::ros2::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use crate::ros2::{CdrWriter, RosMessage, MESSAGE_ENCODING, SCHEMA_ENCODING};
@@ -77,6 +78,9 @@ pub mod topics {
     pub const TF_STATIC: &str = "/tf_static";
     /// rosgraph_msgs/msg/Clock.
     pub const CLOCK: &str = "/clock";
+    /// std_msgs/msg/String: the URDF, once, transient local (as
+    /// robot_state_publisher offers it).
+    pub const ROBOT_DESCRIPTION: &str = "/robot_description";
 }
 
 /// Frame ids.
@@ -148,6 +152,7 @@ struct Channels {
     tf: u16,
     tf_static: u16,
     clock: u16,
+    robot_description: u16,
 }
 
 /// Writes samples of one run into an MCAP writer.
@@ -341,7 +346,7 @@ fn transform_of(iso: &Isometry3<f64>) -> Transform {
 
 impl<W: Write + Seek> Recorder<W> {
     /// Starts a recording of `scenario` into `w`: header, schemas, channels,
-    /// metadata, attachments and `/tf_static`.
+    /// metadata, attachments, `/tf_static` and `/robot_description`.
     pub fn new(w: W, scenario: &Scenario, opts: RecordOptions) -> Result<Self> {
         let mut writer = WriteOptions::new()
             .profile("ros2")
@@ -417,6 +422,12 @@ impl<W: Write + Seek> Recorder<W> {
                 true,
             )?,
             clock: add(topics::CLOCK, Clock::TYPE_NAME, Clock::schema_text(), false)?,
+            robot_description: add(
+                topics::ROBOT_DESCRIPTION,
+                StringMsg::TYPE_NAME,
+                StringMsg::schema_text(),
+                true,
+            )?,
         };
         let t0 = opts.start_time_ns;
         writer
@@ -495,6 +506,11 @@ impl<W: Write + Seek> Recorder<W> {
         };
         let ch_static = rec.ch.tf_static;
         rec.put(ch_static, t0, &stat)?;
+        let description = StringMsg {
+            data: crate::urdf::to_urdf(&rec.model),
+        };
+        let ch_description = rec.ch.robot_description;
+        rec.put(ch_description, t0, &description)?;
         Ok(rec)
     }
 

@@ -12,6 +12,7 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pumalab::error::Error;
+use pumalab::model::{Model, BUILTIN_MODELS};
 use pumalab::record::{record_to_path, RecordOptions, RecordSummary};
 use pumalab::scenario::{Scenario, BUILTIN_SCENARIOS};
 
@@ -31,7 +32,7 @@ target; `puma-analyze recover` turns it into a valid file.";
 #[command(name = "puma-record", version, after_help = EXIT_CODES)]
 struct Args {
     /// Scenario file path, or a built-in name (see --list).
-    #[arg(required_unless_present_any = ["all", "list"])]
+    #[arg(required_unless_present_any = ["all", "list", "urdf"])]
     scenario: Option<String>,
     /// Output file (default: NAME.mcap in the current directory); with --all, a directory.
     #[arg(short, long)]
@@ -45,6 +46,15 @@ struct Args {
     /// List the built-in scenarios and exit.
     #[arg(long)]
     list: bool,
+    /// Print the URDF of a model (built-in name or TOML path; default puma560_planar) and exit.
+    #[arg(
+        long,
+        value_name = "MODEL",
+        num_args = 0..=1,
+        default_missing_value = "puma560_planar",
+        conflicts_with_all = ["scenario", "all", "list"]
+    )]
+    urdf: Option<String>,
     /// Stamp of simulation time 0, Unix time in seconds (default: now). Fixed, it makes the output byte-identical.
     #[arg(long, value_name = "SECONDS")]
     start_time: Option<f64>,
@@ -103,6 +113,21 @@ fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
                 .trim_matches('"');
             println!("{name:<16} {desc}");
         }
+        return Ok(false);
+    }
+    if let Some(spec) = &args.urdf {
+        let model = if BUILTIN_MODELS.iter().any(|(n, _)| n == spec) {
+            Model::builtin(spec)?
+        } else {
+            Model::from_file(Path::new(spec)).with_context(|| {
+                let names: Vec<&str> = BUILTIN_MODELS.iter().map(|(n, _)| *n).collect();
+                format!(
+                    "--urdf {spec}: not a built-in model ({}) nor a readable model file",
+                    names.join(", ")
+                )
+            })?
+        };
+        print!("{}", pumalab::urdf::to_urdf(&model));
         return Ok(false);
     }
     let stop = Arc::new(AtomicBool::new(false));

@@ -104,6 +104,7 @@ pub fn message_schemas() -> Vec<MessageSchema> {
         MessageSchema::of::<rosgraph_msgs::Clock>(),
         MessageSchema::of::<sensor_msgs::JointState>(),
         MessageSchema::of::<std_msgs::Header>(),
+        MessageSchema::of::<std_msgs::String>(),
         MessageSchema::of::<tf2_msgs::TFMessage>(),
         MessageSchema::of::<trajectory_msgs::JointTrajectory>(),
         MessageSchema::of::<trajectory_msgs::JointTrajectoryPoint>(),
@@ -128,7 +129,7 @@ mod tests {
     };
     use super::rosgraph_msgs::Clock;
     use super::sensor_msgs::JointState;
-    use super::std_msgs::Header;
+    use super::std_msgs::{Header, String as StringMsg};
     use super::tf2_msgs::TFMessage;
     use super::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
     use super::*;
@@ -419,6 +420,13 @@ MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
                 },
             )?,
             case("header", &header(123_456_789_012, "x"))?,
+            case(
+                "string",
+                &StringMsg {
+                    data: "<robot name=\"r&amp;d\">\n  é\n</robot>".into(),
+                },
+            )?,
+            case("string_empty", &StringMsg::default())?,
             case("time", &Time::from_nanos(4_294_967_295_123))?,
             case("duration_negative", &Duration::from_nanos(-1_700_000_000))?,
             case(

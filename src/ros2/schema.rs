@@ -80,6 +80,10 @@ const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../data/msgs/std_msgs/Header.msg"),
     ),
     (
+        "std_msgs/msg/String",
+        include_str!("../../data/msgs/std_msgs/String.msg"),
+    ),
+    (
         "tf2_msgs/msg/TFMessage",
         include_str!("../../data/msgs/tf2_msgs/TFMessage.msg"),
     ),

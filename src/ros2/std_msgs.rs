@@ -1,5 +1,9 @@
 //! `std_msgs` messages: [`Header`], the stamp and frame that stamped
-//! messages start with.
+//! messages start with, and [`String`], one string (the URDF on
+//! `/robot_description`).
+//!
+//! [`String`] is named as the ROS type is; inside this module the standard
+//! library's string is spelled `std::string::String`.
 
 use std::sync::OnceLock;
 
@@ -15,12 +19,12 @@ pub struct Header {
     /// Time the data refers to.
     pub stamp: Time,
     /// Frame the data is expressed in (e.g. `"base_link"`).
-    pub frame_id: String,
+    pub frame_id: std::string::String,
 }
 
 impl Header {
     /// A header stamped `stamp_ns` nanoseconds after zero in `frame_id`.
-    pub fn new(stamp_ns: u64, frame_id: impl Into<String>) -> Self {
+    pub fn new(stamp_ns: u64, frame_id: impl Into<std::string::String>) -> Self {
         Self {
             stamp: Time::from_nanos(stamp_ns),
             frame_id: frame_id.into(),
@@ -32,7 +36,7 @@ impl RosMessage for Header {
     const TYPE_NAME: &'static str = "std_msgs/msg/Header";
 
     fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
+        static TEXT: OnceLock<std::string::String> = OnceLock::new();
         bundled_schema_text(&TEXT, Self::TYPE_NAME)
     }
 
@@ -40,5 +44,27 @@ impl RosMessage for Header {
     fn encode(&self, w: &mut CdrWriter) {
         self.stamp.encode(w);
         w.write_string(&self.frame_id);
+    }
+}
+
+/// `std_msgs/msg/String`: one string, e.g. the robot description (URDF)
+/// that `robot_state_publisher` offers on `/robot_description`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(test, derive(serde::Serialize))]
+pub struct String {
+    /// The text.
+    pub data: std::string::String,
+}
+
+impl RosMessage for String {
+    const TYPE_NAME: &'static str = "std_msgs/msg/String";
+
+    fn schema_text() -> &'static str {
+        static TEXT: OnceLock<std::string::String> = OnceLock::new();
+        bundled_schema_text(&TEXT, Self::TYPE_NAME)
+    }
+
+    fn encode(&self, w: &mut CdrWriter) {
+        w.write_string(&self.data);
     }
 }
