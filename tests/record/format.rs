@@ -107,6 +107,7 @@ fn every_channel_is_a_ros2_cdr_channel_with_qos_and_the_file_carries_its_inputs(
         "/tf",
         "/tf_static",
         "/clock",
+        "/robot_description",
     ];
     let mut found: Vec<&str> = data_channels.values().map(|c| c.topic.as_str()).collect();
     found.sort();
@@ -129,7 +130,8 @@ fn every_channel_is_a_ros2_cdr_channel_with_qos_and_the_file_carries_its_inputs(
             .lines()
             .find_map(|l| l.trim().strip_prefix("durability: "))
             .unwrap_or_else(|| panic!("{}: no durability in {qos}", c.topic));
-        let want = if c.topic == "/tf_static" { "1" } else { "2" };
+        let latched = ["/tf_static", "/robot_description"].contains(&c.topic.as_str());
+        let want = if latched { "1" } else { "2" };
         assert_eq!(
             durability, want,
             "{}: durability (1 transient local, 2 volatile)",
@@ -240,6 +242,12 @@ fn every_stamp_and_log_time_is_the_start_time_plus_simulation_time() {
     }
     assert_eq!(
         on(&msgs, "/tf_static")
+            .map(|m| m.log_time)
+            .collect::<Vec<_>>(),
+        [START_NS]
+    );
+    assert_eq!(
+        on(&msgs, "/robot_description")
             .map(|m| m.log_time)
             .collect::<Vec<_>>(),
         [START_NS]

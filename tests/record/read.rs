@@ -176,7 +176,8 @@ pub fn decode_joint_state(data: &[u8]) -> JointStateFields {
 }
 
 /// Every header stamp a message holds, ns: the one header of the stamped
-/// types, each transform's of a TFMessage, the clock of a Clock.
+/// types, each transform's of a TFMessage, the clock of a Clock; none for
+/// a std_msgs/String.
 pub fn stamps(m: &Msg) -> Vec<u64> {
     let mut c = Cdr::new(&m.data);
     match m.schema.as_str() {
@@ -192,6 +193,11 @@ pub fn stamps(m: &Msg) -> Vec<u64> {
             }
             assert!(c.done(), "{}: bytes left after the TFMessage", m.topic);
             out
+        }
+        "std_msgs/msg/String" => {
+            c.string();
+            assert!(c.done(), "{}: bytes left after the String", m.topic);
+            vec![]
         }
         // Header (or the Clock's Time) comes first in all the others.
         _ => vec![c.time_ns()],

@@ -82,6 +82,7 @@ fn stopped_run_is_a_valid_finished_file(signal: &str, code: i32, quiet: bool) {
         ("/tf", every(20)),
         ("/clock", every(10)),
         ("/tf_static", 1),
+        ("/robot_description", 1),
     ] {
         assert_eq!(
             counts.get(topic).copied(),
@@ -188,7 +189,7 @@ fn recover_makes_the_partial_file_a_prefix_of_the_uninterrupted_run() {
     topics.sort();
     topics.dedup();
     assert!(
-        topics.contains(&"/joint_states") && topics.len() == 10,
+        topics.contains(&"/joint_states") && topics.len() == 11,
         "recovered topics {topics:?}"
     );
     for topic in topics {
