@@ -17,7 +17,8 @@ For every DIR/*.mcap:
    from the recorded joint states and the model attachment: /ee_pose and
    /ee_twist (and the desired ones from /joint_reference) by the forward
    kinematics of Eq. 1.3.1 in the display frame, /tf composed from
-   /tf_static to tool0 lands on /ee_pose, /joint_actual repeats
+   /tf_static to tool0 lands on /ee_pose, /robot_description is URDF text
+   once at the start, /joint_actual repeats
    /joint_states, applied torques within the model's limits, every stamp
    is the log time, /clock is the log time, sequences count from 1, the
    metadata and attachments name the scenario; and, when `--puma-analyze`
@@ -293,6 +294,11 @@ class PumalabValues:
             elif topic in ("/tf", "/tf_static"):
                 for tr in m.transforms:
                     ck(stamp_ns(tr.header.stamp) == t, f"{topic} {tr.child_frame_id}: stamp {stamp_ns(tr.header.stamp)}")
+            elif topic == "/robot_description":
+                # std_msgs/String, no stamp: the URDF, once, at the start
+                # (check_urdf.py checks what it says).
+                ck(self.ticks == 1, "/robot_description after the first tick")
+                ck(m.data.startswith("<?xml") and "<robot " in m.data, "/robot_description is not URDF")
             else:
                 ck(stamp_ns(m.header.stamp) == t, f"{topic}: header stamp {stamp_ns(m.header.stamp)}")
         for topic in ("/ee_pose", "/ee_pose_desired", "/ee_twist", "/ee_twist_desired"):
