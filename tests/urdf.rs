@@ -324,3 +324,39 @@ fn a_recording_carries_its_urdf_and_its_tf_is_the_urdfs_forward_kinematics() {
         assert_eq!(checked, 51, "{spec}: /tf at 50 Hz for 1 s");
     }
 }
+
+#[test]
+fn puma_record_urdf_prints_a_models_urdf_and_exits() {
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_puma-record"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdin(std::process::Stdio::null())
+            .output()
+            .expect("running puma-record")
+    };
+    let text = |o: &std::process::Output| String::from_utf8_lossy(&o.stdout).into_owned();
+    let default = Model::puma560_planar();
+    let o = run(&["--urdf"]);
+    assert!(o.status.success(), "{o:?}");
+    assert_eq!(text(&o), to_urdf(&default), "--urdf: the standard model");
+    let other = Model::builtin("puma560_planar_no_gripper").unwrap();
+    let o = run(&["--urdf", "puma560_planar_no_gripper"]);
+    assert_eq!(text(&o), to_urdf(&other), "--urdf NAME");
+    let o = run(&["--urdf", "data/models/puma560_planar_no_gripper.toml"]);
+    assert_eq!(text(&o), to_urdf(&other), "--urdf PATH");
+    let o = run(&["--urdf", "no_such_model"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("no_such_model") && stderr.contains("puma560_planar"),
+        "{stderr}"
+    );
+    assert!(o.stdout.is_empty());
+    let o = run(&["--urdf", "puma560_planar", "proj1"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--urdf with a scenario is a usage error"
+    );
+}
