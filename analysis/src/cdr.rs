@@ -1339,6 +1339,104 @@ fn check_pick(field: &Field, pick: Option<Pick>) -> std::result::Result<Pick, St
     Ok(pick)
 }
 
+// ---------------------------------------------------------------------------
+// Visiting.
+
+/// Receives one message's values from [`visit`], in the order [`decode`]
+/// builds them (fields in schema order, elements in index order), without
+/// the tree being built.
+pub trait Visitor {
+    /// A `bool`, integer or float, as the [`Value`] [`decode`] would make
+    /// of it (always [`Value::Bool`], [`Value::I64`], [`Value::U64`] or
+    /// [`Value::F64`]).
+    fn prim(&mut self, v: Value);
+    /// A string or wstring (decoded lossily) of `field`.
+    fn text(&mut self, field: &Field, s: &str);
+    /// A `uint8`/`byte` array of `len` bytes ([`Value::Bytes`]).
+    fn bytes(&mut self, len: usize);
+    /// The length of a (bounded or unbounded) sequence, before its elements.
+    fn seq(&mut self, len: usize);
+}
+
+/// Walks one CDR message (header included) as [`decode`] does, calling
+/// `v` for each value: it fails exactly when [`decode`] fails, with the
+/// same error, and values reported before an error are to be discarded.
+pub fn visit(schema: &Schema, bytes: &[u8], v: &mut impl Visitor) -> Result<()> {
+    let mut cur = Cursor::open(bytes)?;
+    visit_struct(schema, schema.top_id(), &mut cur, v)
+        .map_err(|f| f.finish(schema.name(), bytes.len()))
+}
+
+fn visit_struct(
+    schema: &Schema,
+    id: TypeId,
+    cur: &mut Cursor<'_>,
+    v: &mut impl Visitor,
+) -> Res<()> {
+    let ty: &MessageType = schema.get(id);
+    if ty.fields.is_empty() {
+        cur.take(1)
+            .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+    }
+    for f in &ty.fields {
+        visit_field(schema, f, cur, v).map_err(|e| e.in_field(&f.name))?;
+    }
+    Ok(())
+}
+
+fn visit_field(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Visitor) -> Res<()> {
+    match f.ty.array {
+        ArrayKind::Single => visit_one(schema, f, cur, v),
+        ArrayKind::Fixed(n) => visit_many(schema, f, n, cur, v),
+        ArrayKind::Bounded(_) | ArrayKind::Unbounded => {
+            let n = cur.seq_len(schema, &f.ty)?;
+            v.seq(n);
+            visit_many(schema, f, n, cur, v)
+        }
+    }
+}
+
+fn visit_one(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Visitor) -> Res<()> {
+    match &f.ty.element {
+        ElementType::Primitive(p) => v.prim(prim_value(*p, cur.prim(p.size_bytes())?, cur.le)),
+        ElementType::String { max_len } => {
+            let (start, len) = cur.string_span(*max_len)?;
+            v.text(f, &String::from_utf8_lossy(&cur.buf[start..start + len]));
+        }
+        ElementType::WString { max_len } => v.text(f, &cur.wstring(*max_len)?),
+        ElementType::Nested(id) => visit_struct(schema, *id, cur, v)?,
+    }
+    Ok(())
+}
+
+fn visit_many(
+    schema: &Schema,
+    f: &Field,
+    n: usize,
+    cur: &mut Cursor<'_>,
+    v: &mut impl Visitor,
+) -> Res<()> {
+    match &f.ty.element {
+        ElementType::Primitive(Primitive::Uint8 | Primitive::Byte) => {
+            v.bytes(cur.block(1, n)?.len());
+        }
+        ElementType::Primitive(p) => {
+            let size = p.size_bytes();
+            let le = cur.le;
+            let block = cur.block(size, n)?;
+            for c in block.chunks_exact(size) {
+                v.prim(prim_value(*p, c, le));
+            }
+        }
+        _ => {
+            for i in 0..n {
+                visit_one(schema, f, cur, v).map_err(|e| e.in_index(i))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,7 +16,7 @@ use anyhow::{bail, Context as _, Result};
 use super::Context;
 use crate::cli::Status;
 use crate::export::{Format, TopicWriter};
-use crate::ingest::{Decoded, Decoders, Log, MessageFilter};
+use crate::ingest::{Decoded, DecoderKind, Decoders, IngestError, Log, MessageFilter};
 
 /// Arguments of `export`.
 #[derive(Debug, Clone, clap::Args)]
@@ -39,6 +39,10 @@ pub struct ExportArgs {
     /// warnings, as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Decode every message into a value tree first (the generic path the
+    /// fast CDR path is tested against; same output, slower).
+    #[arg(long, hide = true)]
+    pub generic: bool,
 }
 
 /// `/joint_states` -> `joint_states`; other characters that don't belong in
@@ -111,10 +115,34 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
                 continue;
             }
         };
-        let decoded = match decoders.decode(m.channel, m.log_time_ns, m.data) {
-            Ok(Some(d)) => d,
-            Ok(None) => continue,
-            Err(e) => {
+        let topic = &m.channel.topic;
+        let t_s = (m.log_time_ns as i128 - t0 as i128) as f64 * 1e-9;
+        // The fast path reads CDR straight into the columns; the first
+        // message of a topic goes the generic way, so that a topic whose
+        // messages all fail to decode gets no file, as before.
+        let fast = match (decoders.kind(m.channel), writers.get_mut(topic)) {
+            (DecoderKind::Cdr(schema), Some(w)) if !args.generic => Some(
+                w.table
+                    .push_cdr(m.channel.id, schema, m.data, m.log_time_ns, t_s)
+                    .map_err(|e| IngestError::Decode {
+                        topic: topic.clone(),
+                        log_time_ns: m.log_time_ns,
+                        reason: e.to_string(),
+                    }),
+            ),
+            _ => None,
+        };
+        let decoded = match fast {
+            Some(Ok(())) => None,
+            Some(Err(e)) => Some(Err(e)),
+            None => match decoders.decode(m.channel, m.log_time_ns, m.data) {
+                Ok(Some(d)) => Some(Ok(d)),
+                Ok(None) => continue,
+                Err(e) => Some(Err(e)),
+            },
+        };
+        let decoded = match decoded {
+            Some(Err(e)) => {
                 if failed
                     .insert(
                         m.channel.topic.clone(),
@@ -126,8 +154,9 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
                 }
                 continue;
             }
+            Some(Ok(d)) => Some(d),
+            None => None,
         };
-        let topic = &m.channel.topic;
         if !writers.contains_key(topic) {
             let Some(p) = targets.get(topic) else {
                 continue;
@@ -137,10 +166,10 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         let Some(w) = writers.get_mut(topic) else {
             continue;
         };
-        let t_s = (m.log_time_ns as i128 - t0 as i128) as f64 * 1e-9;
         match &decoded {
-            Decoded::Cdr(v) => w.table.push(m.log_time_ns, t_s, v),
-            Decoded::Json(v) => w.table.push_json(m.log_time_ns, t_s, v),
+            Some(Decoded::Cdr(v)) => w.table.push(m.log_time_ns, t_s, v),
+            Some(Decoded::Json(v)) => w.table.push_json(m.log_time_ns, t_s, v),
+            None => {}
         }
         w.maybe_flush()?;
     }

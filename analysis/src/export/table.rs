@@ -1,0 +1,288 @@
+//! One topic's table under construction: columns in first-seen order, each
+//! typed by its first cell (a float column also takes integers; a cell of
+//! another type is null), null where a row lacks the column, the first of
+//! two cells of one name kept.
+//!
+//! Rows come in three ways: [`TableBuilder::push`] (a decoded CDR tree),
+//! [`TableBuilder::push_json`], and the fast path [`TableBuilder::push_cdr`],
+//! which reads the CDR bytes with [`crate::cdr::visit`] into a [`Scan`] and
+//! works out column names only once per message shape (per batch): the
+//! first message of a shape goes through the generic path, which fixes the
+//! column of each leaf; later ones put their leaves straight into those
+//! columns. Both paths apply the same rules ([`Column::put`]), so the
+//! frames are the same.
+
+use std::collections::HashMap;
+
+use polars::prelude::*;
+
+use super::flatten::{flatten, flatten_json, Cell};
+use super::shape::{Leaf, Scan};
+use crate::cdr::{CdrError, Value};
+use crate::ros2msg::Schema;
+
+/// A cell borrowed from a row or a scan.
+#[derive(Debug, Clone, Copy)]
+enum CellRef<'a> {
+    F(f64),
+    I(i64),
+    U(u64),
+    B(bool),
+    S(&'a str),
+}
+
+impl Cell {
+    fn as_ref(&self) -> CellRef<'_> {
+        match self {
+            Cell::F(x) => CellRef::F(*x),
+            Cell::I(x) => CellRef::I(*x),
+            Cell::U(x) => CellRef::U(*x),
+            Cell::B(x) => CellRef::B(*x),
+            Cell::S(x) => CellRef::S(x),
+        }
+    }
+}
+
+enum Data {
+    F64(PrimitiveChunkedBuilder<Float64Type>),
+    I64(PrimitiveChunkedBuilder<Int64Type>),
+    U64(PrimitiveChunkedBuilder<UInt64Type>),
+    Bool(BooleanChunkedBuilder),
+    Str(StringChunkedBuilder),
+}
+
+/// One column: its values so far (`len` of them).
+struct Column {
+    data: Data,
+    len: usize,
+}
+
+/// Initial capacity of a column.
+const CAPACITY: usize = 1024;
+
+impl Column {
+    fn new(name: &str, first: CellRef<'_>) -> Self {
+        let n = PlSmallStr::from(name);
+        let data = match first {
+            CellRef::F(_) => Data::F64(PrimitiveChunkedBuilder::new(n, CAPACITY)),
+            CellRef::I(_) => Data::I64(PrimitiveChunkedBuilder::new(n, CAPACITY)),
+            CellRef::U(_) => Data::U64(PrimitiveChunkedBuilder::new(n, CAPACITY)),
+            CellRef::B(_) => Data::Bool(BooleanChunkedBuilder::new(n, CAPACITY)),
+            CellRef::S(_) => Data::Str(StringChunkedBuilder::new(n, CAPACITY)),
+        };
+        Column { data, len: 0 }
+    }
+
+    fn null(&mut self) {
+        match &mut self.data {
+            Data::F64(b) => b.append_null(),
+            Data::I64(b) => b.append_null(),
+            Data::U64(b) => b.append_null(),
+            Data::Bool(b) => b.append_null(),
+            Data::Str(b) => b.append_null(),
+        }
+        self.len += 1;
+    }
+
+    fn pad(&mut self, n: usize) {
+        while self.len < n {
+            self.null();
+        }
+    }
+
+    /// Puts `cell` in row `row`: nulls up to it, then the value (or null
+    /// if its type does not fit). A second cell for the row is ignored.
+    #[inline]
+    fn put(&mut self, row: usize, cell: CellRef<'_>) {
+        if self.len > row {
+            return; // the same key twice in one row: keep the first
+        }
+        self.pad(row);
+        match (&mut self.data, cell) {
+            (Data::F64(b), CellRef::F(x)) => b.append_value(x),
+            (Data::F64(b), CellRef::I(x)) => b.append_value(x as f64),
+            (Data::F64(b), CellRef::U(x)) => b.append_value(x as f64),
+            (Data::I64(b), CellRef::I(x)) => b.append_value(x),
+            (Data::U64(b), CellRef::U(x)) => b.append_value(x),
+            (Data::Bool(b), CellRef::B(x)) => b.append_value(x),
+            (Data::Str(b), CellRef::S(x)) => b.append_value(x),
+            _ => {
+                // type changed between messages: null
+                self.null();
+                return;
+            }
+        }
+        self.len += 1;
+    }
+
+    fn finish(mut self, rows: usize) -> polars::prelude::Column {
+        self.pad(rows);
+        let s = match self.data {
+            Data::F64(b) => b.finish().into_series(),
+            Data::I64(b) => b.finish().into_series(),
+            Data::U64(b) => b.finish().into_series(),
+            Data::Bool(b) => b.finish().into_series(),
+            Data::Str(b) => b.finish().into_series(),
+        };
+        s.into()
+    }
+}
+
+/// Marks a leaf whose column is taken by an earlier cell of its row.
+const SKIP: u32 = u32::MAX;
+
+/// Most shapes remembered per batch; messages of further shapes take the
+/// generic path.
+const MAX_SHAPES: usize = 4096;
+
+/// Builds one topic's table row by row.
+#[derive(Default)]
+pub struct TableBuilder {
+    names: Vec<String>,
+    index: HashMap<String, usize>,
+    cols: Vec<Column>,
+    rows: usize,
+    row: Vec<(String, Cell)>,
+    scan: Scan,
+    /// Shape -> the column of each cell (`log_time_ns`, `t_s`, then the
+    /// leaves), for this batch's columns.
+    shapes: HashMap<Vec<u8>, Vec<u32>>,
+}
+
+impl std::fmt::Debug for TableBuilder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TableBuilder")
+            .field("columns", &self.names)
+            .field("rows", &self.rows)
+            .finish_non_exhaustive()
+    }
+}
+
+impl TableBuilder {
+    /// An empty table.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Rows so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Adds one JSON-encoded message as a row.
+    pub fn push_json(&mut self, log_time_ns: u64, t_s: f64, message: &serde_json::Value) {
+        let mut row = self.start_row(log_time_ns, t_s);
+        flatten_json("", message, &mut row);
+        self.push_row(&row);
+        self.row = row;
+    }
+
+    /// Adds one message as a row.
+    pub fn push(&mut self, log_time_ns: u64, t_s: f64, message: &Value) {
+        let mut row = self.start_row(log_time_ns, t_s);
+        flatten("", message, None, &mut row);
+        self.push_row(&row);
+        self.row = row;
+    }
+
+    /// Adds one CDR message of `schema` (its bytes, header included) from
+    /// channel `channel` as a row: the same row as [`TableBuilder::push`]
+    /// of its decoded tree, and the same error as [`crate::cdr::decode`]
+    /// (no row then).
+    pub fn push_cdr(
+        &mut self,
+        channel: usize,
+        schema: &Schema,
+        data: &[u8],
+        log_time_ns: u64,
+        t_s: f64,
+    ) -> Result<(), CdrError> {
+        self.scan.reset(channel);
+        crate::cdr::visit(schema, data, &mut self.scan)?;
+        if let Some(map) = self.shapes.get(&self.scan.shape) {
+            if map.len() == self.scan.leaves.len() + 2 {
+                let n = self.rows;
+                put(&mut self.cols, map[0], n, CellRef::U(log_time_ns));
+                put(&mut self.cols, map[1], n, CellRef::F(t_s));
+                for (&c, leaf) in map[2..].iter().zip(&self.scan.leaves) {
+                    let cell = match *leaf {
+                        Leaf::F(x) => CellRef::F(x),
+                        Leaf::I(x) => CellRef::I(x),
+                        Leaf::U(x) => CellRef::U(x),
+                        Leaf::B(x) => CellRef::B(x),
+                        Leaf::S(a, b) => CellRef::S(self.scan.str(a, b)),
+                    };
+                    put(&mut self.cols, c, n, cell);
+                }
+                self.rows += 1;
+                return Ok(());
+            }
+        }
+        // A new shape: the generic path names the cells.
+        let value = crate::cdr::decode(schema, data)?;
+        let mut row = self.start_row(log_time_ns, t_s);
+        flatten("", &value, None, &mut row);
+        self.push_row(&row);
+        if row.len() == self.scan.leaves.len() + 2 && self.shapes.len() < MAX_SHAPES {
+            let mut seen = vec![false; self.cols.len()];
+            let map = row
+                .iter()
+                .map(|(k, _)| match self.index.get(k) {
+                    Some(&c) if !seen[c] => {
+                        seen[c] = true;
+                        c as u32
+                    }
+                    _ => SKIP,
+                })
+                .collect();
+            self.shapes.insert(self.scan.shape.clone(), map);
+        }
+        self.row = row;
+        Ok(())
+    }
+
+    fn start_row(&mut self, log_time_ns: u64, t_s: f64) -> Vec<(String, Cell)> {
+        let mut row = std::mem::take(&mut self.row);
+        row.clear();
+        row.push(("log_time_ns".into(), Cell::U(log_time_ns)));
+        row.push(("t_s".into(), Cell::F(t_s)));
+        row
+    }
+
+    fn push_row(&mut self, row: &[(String, Cell)]) {
+        let n = self.rows;
+        for (k, cell) in row {
+            let c = match self.index.get(k) {
+                Some(&c) => c,
+                None => {
+                    let c = self.cols.len();
+                    self.cols.push(Column::new(k, cell.as_ref()));
+                    self.names.push(k.clone());
+                    self.index.insert(k.clone(), c);
+                    c
+                }
+            };
+            self.cols[c].put(n, cell.as_ref());
+        }
+        self.rows += 1;
+    }
+
+    /// The rows so far as a DataFrame; the builder starts over empty.
+    pub fn take_frame(&mut self) -> PolarsResult<DataFrame> {
+        std::mem::take(self).into_frame()
+    }
+
+    /// The table as a polars DataFrame, columns in first-seen order.
+    pub fn into_frame(self) -> PolarsResult<DataFrame> {
+        let rows = self.rows;
+        let columns = self.cols.into_iter().map(|c| c.finish(rows)).collect();
+        DataFrame::new(rows, columns)
+    }
+}
+
+#[inline]
+fn put(cols: &mut [Column], c: u32, row: usize, cell: CellRef<'_>) {
+    if let Some(col) = cols.get_mut(c as usize) {
+        col.put(row, cell);
+    }
+}
