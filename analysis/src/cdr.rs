@@ -1347,15 +1347,47 @@ fn check_pick(field: &Field, pick: Option<Pick>) -> std::result::Result<Pick, St
 /// the tree being built.
 pub trait Visitor {
     /// A `bool`, integer or float, as the [`Value`] [`decode`] would make
-    /// of it (always [`Value::Bool`], [`Value::I64`], [`Value::U64`] or
-    /// [`Value::F64`]).
-    fn prim(&mut self, v: Value);
+    /// of it.
+    fn prim(&mut self, v: Scalar);
     /// A string or wstring (decoded lossily) of `field`.
     fn text(&mut self, field: &Field, s: &str);
     /// A `uint8`/`byte` array of `len` bytes ([`Value::Bytes`]).
     fn bytes(&mut self, len: usize);
     /// The length of a (bounded or unbounded) sequence, before its elements.
     fn seq(&mut self, len: usize);
+}
+
+/// A primitive value, typed as in [`Value`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scalar {
+    /// [`Value::Bool`].
+    Bool(bool),
+    /// [`Value::I64`].
+    I64(i64),
+    /// [`Value::U64`].
+    U64(u64),
+    /// [`Value::F64`].
+    F64(f64),
+}
+
+/// One primitive from exactly its bytes, as [`prim_value`] reads it.
+#[inline]
+fn prim_scalar(p: Primitive, b: &[u8], le: bool) -> Scalar {
+    match p {
+        Primitive::Bool => Scalar::Bool(b.first().is_some_and(|&x| x != 0)),
+        Primitive::Byte | Primitive::Char | Primitive::Uint8 => {
+            Scalar::U64(u64::from(load::<1>(b, le)[0]))
+        }
+        Primitive::Int8 => Scalar::I64(i64::from(i8::from_le_bytes(load(b, le)))),
+        Primitive::Int16 => Scalar::I64(i64::from(i16::from_le_bytes(load(b, le)))),
+        Primitive::Uint16 => Scalar::U64(u64::from(u16::from_le_bytes(load(b, le)))),
+        Primitive::Int32 => Scalar::I64(i64::from(i32::from_le_bytes(load(b, le)))),
+        Primitive::Uint32 => Scalar::U64(u64::from(u32::from_le_bytes(load(b, le)))),
+        Primitive::Int64 => Scalar::I64(i64::from_le_bytes(load(b, le))),
+        Primitive::Uint64 => Scalar::U64(u64::from_le_bytes(load(b, le))),
+        Primitive::Float32 => Scalar::F64(f64::from(f32::from_le_bytes(load(b, le)))),
+        Primitive::Float64 => Scalar::F64(f64::from_le_bytes(load(b, le))),
+    }
 }
 
 /// Walks one CDR message (header included) as [`decode`] does, calling
@@ -1398,7 +1430,7 @@ fn visit_field(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Vi
 
 fn visit_one(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Visitor) -> Res<()> {
     match &f.ty.element {
-        ElementType::Primitive(p) => v.prim(prim_value(*p, cur.prim(p.size_bytes())?, cur.le)),
+        ElementType::Primitive(p) => v.prim(prim_scalar(*p, cur.prim(p.size_bytes())?, cur.le)),
         ElementType::String { max_len } => {
             let (start, len) = cur.string_span(*max_len)?;
             v.text(f, &String::from_utf8_lossy(&cur.buf[start..start + len]));
@@ -1425,7 +1457,7 @@ fn visit_many(
             let le = cur.le;
             let block = cur.block(size, n)?;
             for c in block.chunks_exact(size) {
-                v.prim(prim_value(*p, c, le));
+                v.prim(prim_scalar(*p, c, le));
             }
         }
         _ => {

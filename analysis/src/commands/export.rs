@@ -100,7 +100,10 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         targets.insert(t.clone(), p);
     }
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
-    let mut writers: BTreeMap<String, TopicWriter> = BTreeMap::new();
+    // Writers in creation order, found by topic and (per message) by channel.
+    let mut writers: Vec<Option<TopicWriter>> = Vec::new();
+    let mut by_topic: BTreeMap<String, usize> = BTreeMap::new();
+    let mut by_channel: Vec<Option<usize>> = Vec::new();
     let mut decoders = Decoders::new();
     let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
     let mut failed: BTreeMap<String, u64> = BTreeMap::new();
@@ -120,7 +123,11 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         // The fast path reads CDR straight into the columns; the first
         // message of a topic goes the generic way, so that a topic whose
         // messages all fail to decode gets no file, as before.
-        let fast = match (decoders.kind(m.channel), writers.get_mut(topic)) {
+        let mut slot = by_channel.get(m.channel.id).copied().flatten();
+        let fast = match (
+            decoders.kind(m.channel),
+            slot.and_then(|i| writers[i].as_mut()),
+        ) {
             (DecoderKind::Cdr(schema), Some(w)) if !args.generic => Some(
                 w.table
                     .push_cdr(m.channel.id, schema, m.data, m.log_time_ns, t_s)
@@ -157,13 +164,25 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
             Some(Ok(d)) => Some(d),
             None => None,
         };
-        if !writers.contains_key(topic) {
-            let Some(p) = targets.get(topic) else {
-                continue;
+        if slot.is_none() {
+            let i = match by_topic.get(topic) {
+                Some(&i) => i,
+                None => {
+                    let Some(p) = targets.get(topic) else {
+                        continue;
+                    };
+                    writers.push(Some(TopicWriter::create(p, args.format)?));
+                    by_topic.insert(topic.clone(), writers.len() - 1);
+                    writers.len() - 1
+                }
             };
-            writers.insert(topic.clone(), TopicWriter::create(p, args.format)?);
+            if by_channel.len() <= m.channel.id {
+                by_channel.resize(m.channel.id + 1, None);
+            }
+            by_channel[m.channel.id] = Some(i);
+            slot = Some(i);
         }
-        let Some(w) = writers.get_mut(topic) else {
+        let Some(w) = slot.and_then(|i| writers[i].as_mut()) else {
             continue;
         };
         match &decoded {
@@ -182,7 +201,10 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         warnings.push(e.to_string());
     }
     let mut written = Vec::new();
-    for (topic, w) in writers {
+    for (topic, i) in by_topic {
+        let Some(w) = writers[i].take() else {
+            continue;
+        };
         if !w.dropped.is_empty() {
             let msg = format!("{topic}: columns that first appeared after the first {} rows were not exported: {}", crate::export::BATCH_ROWS, w.dropped.iter().cloned().collect::<Vec<_>>().join(", "));
             ctx.warn(&msg);

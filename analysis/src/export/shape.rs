@@ -6,7 +6,7 @@
 //! have the same column names in the same order, so the names are worked
 //! out once per shape (see [`super::table`]).
 
-use crate::cdr::{Value, Visitor};
+use crate::cdr::{Scalar, Visitor};
 use crate::ros2msg::{ArrayKind, Field};
 
 /// One leaf value; strings are spans of [`Scan::text`].
@@ -53,14 +53,12 @@ impl Scan {
 
 impl Visitor for Scan {
     #[inline]
-    fn prim(&mut self, v: Value) {
+    fn prim(&mut self, v: Scalar) {
         self.leaves.push(match v {
-            Value::Bool(b) => Leaf::B(b),
-            Value::I64(i) => Leaf::I(i),
-            Value::U64(u) => Leaf::U(u),
-            Value::F64(f) => Leaf::F(f),
-            // `visit` only reports primitives here.
-            _ => Leaf::F(f64::NAN),
+            Scalar::Bool(b) => Leaf::B(b),
+            Scalar::I64(i) => Leaf::I(i),
+            Scalar::U64(u) => Leaf::U(u),
+            Scalar::F64(f) => Leaf::F(f),
         });
     }
 

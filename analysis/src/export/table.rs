@@ -144,9 +144,13 @@ pub struct TableBuilder {
     rows: usize,
     row: Vec<(String, Cell)>,
     scan: Scan,
-    /// Shape -> the column of each cell (`log_time_ns`, `t_s`, then the
+    /// Shape -> index in `maps`.
+    shapes: HashMap<Vec<u8>, usize>,
+    /// The column of each cell of a shape (`log_time_ns`, `t_s`, then the
     /// leaves), for this batch's columns.
-    shapes: HashMap<Vec<u8>, Vec<u32>>,
+    maps: Vec<Vec<u32>>,
+    /// The last shape met and its map (most topics keep one shape).
+    last: Option<(Vec<u8>, usize)>,
 }
 
 impl std::fmt::Debug for TableBuilder {
@@ -199,7 +203,22 @@ impl TableBuilder {
     ) -> Result<(), CdrError> {
         self.scan.reset(channel);
         crate::cdr::visit(schema, data, &mut self.scan)?;
-        if let Some(map) = self.shapes.get(&self.scan.shape) {
+        let known = match &mut self.last {
+            Some((shape, i)) if *shape == self.scan.shape => Some(*i),
+            last => {
+                let i = self.shapes.get(&self.scan.shape).copied();
+                if let Some(i) = i {
+                    let shape = &mut last.get_or_insert_with(|| (Vec::new(), i)).0;
+                    shape.clear();
+                    shape.extend_from_slice(&self.scan.shape);
+                    if let Some((_, j)) = last {
+                        *j = i;
+                    }
+                }
+                i
+            }
+        };
+        if let Some(map) = known.and_then(|i| self.maps.get(i)) {
             if map.len() == self.scan.leaves.len() + 2 {
                 let n = self.rows;
                 put(&mut self.cols, map[0], n, CellRef::U(log_time_ns));
@@ -235,7 +254,8 @@ impl TableBuilder {
                     _ => SKIP,
                 })
                 .collect();
-            self.shapes.insert(self.scan.shape.clone(), map);
+            self.shapes.insert(self.scan.shape.clone(), self.maps.len());
+            self.maps.push(map);
         }
         self.row = row;
         Ok(())
