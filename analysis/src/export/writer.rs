@@ -12,7 +12,7 @@ use polars_io::SerWriter;
 use super::{Format, TableBuilder};
 
 enum Batched {
-    Parquet(polars_io::parquet::write::BatchedWriter<std::fs::File>),
+    Parquet(Box<polars_io::parquet::write::BatchedWriter<std::fs::File>>),
     Csv(polars_io::csv::write::BatchedWriter<std::fs::File>),
 }
 
@@ -69,13 +69,13 @@ impl TopicWriter {
             let schema = df.schema().as_ref().clone();
             let file = self.tmp.try_clone()?;
             let w = match self.format {
-                Format::Parquet => Batched::Parquet(
+                Format::Parquet => Batched::Parquet(Box::new(
                     ParquetWriter::new(file)
                         .with_compression(ParquetCompression::Zstd(None))
                         .batched(&schema)
                         .map_err(anyhow::Error::from)
                         .with_context(what)?,
-                ),
+                )),
                 Format::Csv => Batched::Csv(
                     CsvWriter::new(file)
                         .include_header(true)
