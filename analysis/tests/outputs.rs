@@ -231,3 +231,42 @@ fn a_full_disk_fails_each_command_with_the_path_and_the_os_error_once() {
         );
     }
 }
+
+/// A reader that closes stdout early (`| head`) ends the command quietly,
+/// with exit 0 and no panic, and costs no file output.
+#[test]
+fn a_reader_that_closes_stdout_early_ends_each_command_quietly() {
+    use std::process::Stdio;
+    let tmp = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .args(["report", "-o"])
+        .arg(tmp.path())
+        .args(["--start-time", START, "-q"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let rec = tmp.path().join("runs/proj1.mcap").display().to_string();
+    let table = tmp.path().join("t.parquet").display().to_string();
+    let figs = tmp.path().join("f").display().to_string();
+    let cases: [&[&str]; 5] = [
+        &["analyze", &rec],
+        &["analyze", &rec, "--json", "--table", &table],
+        &["cat", &rec],
+        &["figures", &rec, "-o", &figs, "--json"],
+        &["info", &rec, "--json"],
+    ];
+    for args in cases {
+        let mut child = Command::new(BIN)
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader is gone before anything is written
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    assert!(Path::new(&table).is_file(), "the table is written first");
+}

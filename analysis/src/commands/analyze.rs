@@ -3,6 +3,7 @@
 //! (files, bag directories, or directories of them) and `--table`, one
 //! Parquet/CSV row per run for fleet-scale queries.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result};
@@ -86,21 +87,24 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
         }
         reports.push(r);
     }
+    // The table first: a reader that closes stdout early (`| head`) must
+    // not cost it.
+    if let Some(t) = &args.table {
+        write_table(&reports, t)?;
+        ctx.note(format!("wrote {} ({} runs)", t.display(), reports.len()));
+    }
+    let mut out = std::io::stdout().lock();
     if args.json {
         let v = if reports.len() == 1 {
             serde_json::to_string_pretty(&reports[0])?
         } else {
             serde_json::to_string_pretty(&reports)?
         };
-        println!("{v}");
+        writeln!(out, "{v}")?;
     } else {
         for r in &reports {
-            println!("{}", text(r));
+            writeln!(out, "{}", text(r))?;
         }
-    }
-    if let Some(t) = &args.table {
-        write_table(&reports, t)?;
-        ctx.note(format!("wrote {} ({} runs)", t.display(), reports.len()));
     }
     let violated = reports.iter().any(|r| !r.analysis.violations.is_empty());
     Ok(if args.fail_on_violation && violated {

@@ -9,6 +9,7 @@
 //! input could not be read or decoded.
 
 use std::collections::BTreeMap;
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context as _, Result};
@@ -224,7 +225,11 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         log.is_partial() || !stream.stats().lost.is_empty() || !failed.is_empty() || read_error;
     if args.json {
         let v = serde_json::json!({"files": written, "partial": partial, "warnings": warnings});
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            serde_json::to_string_pretty(&v)?
+        )?;
     }
     Ok(Status::partial_if(partial))
 }

@@ -3,6 +3,7 @@
 //! caption list (`CAPTIONS.md`) mapping file names to the lab report's
 //! figure numbers.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Result;
@@ -60,12 +61,13 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
         &args.output.join("CAPTIONS.md"),
         captions_markdown(&figs).as_bytes(),
     )?;
+    let mut stdout = std::io::stdout().lock();
     if args.json {
         let out = serde_json::json!({ "figures": figs, "partial": partial, "warnings": warnings });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        writeln!(stdout, "{}", serde_json::to_string_pretty(&out)?)?;
     } else {
         for f in &figs {
-            println!("{}", args.output.join(&f.file).display());
+            writeln!(stdout, "{}", args.output.join(&f.file).display())?;
         }
     }
     ctx.note(format!(
