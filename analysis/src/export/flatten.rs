@@ -29,15 +29,18 @@ fn names_of(s: &crate::cdr::Struct) -> Option<Vec<String>> {
     }
 }
 
+/// The column name of `k` under `prefix` (`prefix.k`, or `k` at the top).
+fn child(prefix: &str, k: &str) -> String {
+    if prefix.is_empty() {
+        k.to_string()
+    } else {
+        format!("{prefix}.{k}")
+    }
+}
+
 /// Appends the cells of `v` (named under `prefix`) to `out`.
 pub fn flatten(prefix: &str, v: &Value, names: Option<&[String]>, out: &mut Vec<(String, Cell)>) {
-    let key = |k: &str| {
-        if prefix.is_empty() {
-            k.to_string()
-        } else {
-            format!("{prefix}.{k}")
-        }
-    };
+    let key = |k: &str| child(prefix, k);
     match v {
         Value::Bool(b) => out.push((prefix.to_string(), Cell::B(*b))),
         Value::I64(i) => out.push((prefix.to_string(), Cell::I(*i))),
@@ -81,13 +84,7 @@ pub fn flatten(prefix: &str, v: &Value, names: Option<&[String]>, out: &mut Vec<
 /// Appends the cells of a JSON value (named under `prefix`) to `out`;
 /// nulls give no cell.
 pub fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, Cell)>) {
-    let key = |k: &str| {
-        if prefix.is_empty() {
-            k.to_string()
-        } else {
-            format!("{prefix}.{k}")
-        }
-    };
+    let key = |k: &str| child(prefix, k);
     match v {
         serde_json::Value::Null => {}
         serde_json::Value::Bool(b) => out.push((prefix.to_string(), Cell::B(*b))),
