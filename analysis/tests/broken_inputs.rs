@@ -170,8 +170,8 @@ const CASES: &[Case] = &[
         name: "directory without metadata.yaml and without .mcap files",
         build: empty_dir,
         runs: &[
-            run(INFO, 1, &["error: {path}: no .mcap files in this directory"], Out::Any),
-            run(ANALYZE, 1, &["error: {path}: no .mcap files in this directory"], Out::Any),
+            run(INFO, 1, &["error: {path}: no .mcap or .db3 files in this directory (a bag directory holds them)"], Out::Any),
+            run(ANALYZE, 1, &["error: {path}: no .mcap or .db3 files in this directory (a bag directory holds them)"], Out::Any),
         ],
     },
     // Recordings copied into a folder without the bag's metadata.yaml:
@@ -181,7 +181,7 @@ const CASES: &[Case] = &[
         name: "directory with .mcap files and no metadata.yaml",
         build: dir_of_recordings,
         runs: &[
-            run(INFO, 0, &["{path}/metadata.yaml: missing; reading the .mcap files in name order"], Out::Has("messages:    {messages2}\n")),
+            run(INFO, 0, &["{path}/metadata.yaml: missing; reading the .mcap and .db3 files in name order"], Out::Has("messages:    {messages2}\n")),
             run(ANALYZE, 0, &[], Out::Json(two_runs)),
         ],
     },

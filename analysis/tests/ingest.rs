@@ -1270,7 +1270,7 @@ fn bad_inputs_give_clear_errors_with_the_documented_statuses() {
     std::fs::write(nodata.join("notes.txt"), "x").unwrap();
     let r = run_p(&["info"], &[&nodata]);
     assert_eq!(r.code, 1);
-    assert!(r.stderr.contains("no .mcap files"), "{}", r.stderr);
+    assert!(r.stderr.contains("no .mcap or .db3 files"), "{}", r.stderr);
     let r = run_p(&["info"], &[&dir.path().join("missing.mcap")]);
     assert_eq!(r.code, 1);
     assert!(r.stderr.contains("missing.mcap"), "{}", r.stderr);

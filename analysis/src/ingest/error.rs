@@ -30,8 +30,9 @@ pub enum IngestError {
         /// The file.
         path: PathBuf,
     },
-    /// The first bytes are not the MCAP magic.
-    #[error("{}: not an MCAP file: bad magic at byte 0 (found {found}, expected 89 4D 43 41 50 30 0D 0A){hint}", path.display())]
+    /// The first bytes are no magic of a format read (MCAP, ROS 1 bag,
+    /// SQLite), or, for `recover`, not MCAP's.
+    #[error("{}: not an MCAP file: bad magic at byte 0 (found {found}, expected 89 4D 43 41 50 30 0D 0A; ROS 1 bags and rosbag2 .db3 files are read too){hint}", path.display())]
     BadMagic {
         /// The file.
         path: PathBuf,
@@ -169,7 +170,7 @@ pub enum IngestError {
         count: u64,
     },
     /// A path is neither an MCAP file nor a bag directory with MCAP files.
-    #[error("{}: no .mcap files in this directory", dir.display())]
+    #[error("{}: no .mcap or .db3 files in this directory (a bag directory holds them)", dir.display())]
     NoMcapFiles {
         /// The directory.
         dir: PathBuf,

@@ -1,7 +1,8 @@
-//! What a path names: a bare `.mcap` file, or a rosbag2 bag directory (or
-//! its `metadata.yaml`): the `.mcap` splits, read in the order the metadata
-//! lists them; without usable metadata, the `*.mcap` files in natural
-//! order, `bag_2` before `bag_10`.
+//! What a path names: a bare file (`.mcap`, `.bag`, `.db3`: the format is
+//! told by its first bytes), or a rosbag2 bag directory (or its
+//! `metadata.yaml`): the `.mcap` or `.db3` splits, read in the order the
+//! metadata lists them; without usable metadata, the `*.mcap` and `*.db3`
+//! files in natural order, `bag_2` before `bag_10`.
 
 use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
@@ -77,7 +78,7 @@ pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Inpu
     } else {
         path.to_owned()
     };
-    let mut found = mcap_files(&dir)?;
+    let mut found = storage_files(&dir)?;
     found.sort_by(|a, b| natural_cmp(&a.to_string_lossy(), &b.to_string_lossy()));
     let meta_path = dir.join("metadata.yaml");
     let info = match std::fs::read_to_string(&meta_path) {
@@ -87,7 +88,7 @@ pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Inpu
                 Err(e) => {
                     issues.push(IngestError::BagMetadata {
                     path: meta_path.clone(),
-                    reason: format!("not a rosbag2 metadata file ({e}); reading the .mcap files in name order"),
+                    reason: format!("not a rosbag2 metadata file ({e}); reading the .mcap and .db3 files in name order"),
                 });
                     None
                 }
@@ -97,7 +98,7 @@ pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Inpu
             if !found.is_empty() {
                 issues.push(IngestError::BagMetadata {
                     path: meta_path.clone(),
-                    reason: "missing; reading the .mcap files in name order".into(),
+                    reason: "missing; reading the .mcap and .db3 files in name order".into(),
                 });
             }
             None
@@ -105,7 +106,7 @@ pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Inpu
         Err(e) => {
             issues.push(IngestError::BagMetadata {
                 path: meta_path.clone(),
-                reason: format!("unreadable ({e}); reading the .mcap files in name order"),
+                reason: format!("unreadable ({e}); reading the .mcap and .db3 files in name order"),
             });
             None
         }
@@ -128,10 +129,10 @@ fn listed_files(
     issues: &mut Vec<IngestError>,
 ) -> Result<Vec<PathBuf>> {
     let storage = bag.storage_identifier.as_str();
-    if !storage.is_empty() && storage != "mcap" {
+    if !storage.is_empty() && storage != "mcap" && storage != "sqlite3" {
         return Err(IngestError::UnsupportedBag {
             path: dir.to_owned(),
-            reason: format!("storage `{storage}`: only mcap bags are read"),
+            reason: format!("storage `{storage}`: mcap and sqlite3 bags are read"),
         });
     }
     if bag.compression_mode.eq_ignore_ascii_case("file") {
@@ -166,7 +167,7 @@ fn listed_files(
     if files.is_empty() && bag.relative_file_paths.is_empty() {
         issues.push(IngestError::BagMetadata {
             path: meta_path.to_owned(),
-            reason: "lists no files; reading the .mcap files in name order".into(),
+            reason: "lists no files; reading the .mcap and .db3 files in name order".into(),
         });
         return Ok(found.to_vec());
     }
@@ -180,15 +181,16 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-fn mcap_files(dir: &Path) -> Result<Vec<PathBuf>> {
+/// The files of a bag directory a storage plugin wrote: `*.mcap` and `*.db3`.
+fn storage_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(|e| IngestError::io(dir, e))? {
         let entry = entry.map_err(|e| IngestError::io(dir, e))?;
         let p = entry.path();
-        let is_mcap = p
+        let is_storage = p
             .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
-        if is_mcap && p.is_file() {
+            .is_some_and(|e| e.eq_ignore_ascii_case("mcap") || e.eq_ignore_ascii_case("db3"));
+        if is_storage && p.is_file() {
             out.push(p);
         }
     }

@@ -31,6 +31,7 @@ use std::collections::BTreeMap;
 
 use super::error::{IngestError, Result};
 use super::file::McapFile;
+use super::format::{Format, RawStream};
 use mcap::records::ChunkIndex;
 
 use super::layout::LooseOrder;
@@ -119,6 +120,8 @@ pub struct StreamStats {
 }
 
 struct FileStream<'log> {
+    /// A ROS 1 bag's or sqlite3 database's messages (then nothing below is used).
+    raw: Option<Box<dyn RawStream + 'log>>,
     ctx: FileCtx,
     /// The summary's chunks and those only the walk found, by start time.
     plan: Vec<&'log ChunkIndex>,
@@ -135,6 +138,7 @@ enum Last {
     None,
     Chunk(usize),
     Loose(usize),
+    Raw,
 }
 
 /// The message stream of [`Log::messages`]: call [`Messages::next`] in a
@@ -226,9 +230,14 @@ impl<'log> Messages<'log> {
                 let (t, p, s, c) = lo.head?;
                 (t, p, s, c, &lo.data[..])
             }
+            Last::Raw => {
+                let m = fs.raw.as_ref()?.current();
+                let c = *fs.ctx.accept.get(m.channel as usize)?;
+                (m.log_time_ns, m.publish_time_ns, m.sequence, c, m.data)
+            }
             Last::None => return None,
         };
-        let channel = &self.log.channels[channel as usize];
+        let channel = self.log.channels.get(channel as usize)?;
         Some(Ok(Message {
             channel,
             sequence,
@@ -255,7 +264,7 @@ impl<'log> Messages<'log> {
                         lo.head = None;
                     }
                 }
-                Last::None => {}
+                Last::Raw | Last::None => {}
             }
         }
         self.last = Last::None;
@@ -273,6 +282,14 @@ impl<'log> Messages<'log> {
             let Some(fs) = self.cur.as_mut() else {
                 continue;
             };
+            if let Some(raw) = fs.raw.as_mut() {
+                if raw.advance(&self.filter, &fs.ctx.accept, &mut self.stats, &mut self.issues)? {
+                    self.last = Last::Raw;
+                    return Ok(true);
+                }
+                self.cur = None;
+                continue;
+            }
             for lo in fs.loose.iter_mut() {
                 if lo.head.is_none() && !lo.done {
                     lo.pull(&mut fs.ctx, &self.filter, &mut self.stats, &mut self.issues)?;
@@ -337,8 +354,6 @@ impl<'log> Messages<'log> {
     fn open_file(&self, fi: usize) -> Result<FileStream<'log>> {
         let log = self.log;
         let s = &log.files[fi];
-        let layout = log.layout(fi)?;
-        let file = McapFile::open(&s.path)?;
         let accept = log.channel_maps[fi]
             .iter()
             .map(|&c| {
@@ -349,6 +364,27 @@ impl<'log> Messages<'log> {
                 }
             })
             .collect::<Vec<_>>();
+        let raw = match s.format {
+            Format::Mcap => None,
+            Format::Ros1 => Some(super::ros1::open_stream(s, &log.options)?),
+            Format::Sqlite3 => Some(super::sqlite::open_stream(s, &log.options)?),
+        };
+        if raw.is_some() {
+            return Ok(FileStream {
+                raw,
+                ctx: FileCtx {
+                    file: McapFile::open(&s.path)?,
+                    accept,
+                    unknown: BTreeMap::new(),
+                },
+                plan: Vec::new(),
+                next_plan: 0,
+                active: Vec::new(),
+                loose: Vec::new(),
+            });
+        }
+        let layout = log.layout(fi)?;
+        let file = McapFile::open(&s.path)?;
         let mut plan: Vec<&ChunkIndex> = s.chunks.iter().chain(&layout.chunks).collect();
         plan.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
         let skip = skip_ranges(plan.iter().copied(), &s.bad_chunks);
@@ -379,6 +415,7 @@ impl<'log> Messages<'log> {
             )],
         };
         Ok(FileStream {
+            raw: None,
             ctx: FileCtx {
                 file,
                 accept,

@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use super::error::{Cut, IngestError, Result};
 use super::file::McapFile;
+use super::format::Format;
 use super::records::{self, RecordIter, FOOTER_BODY, RECORD_PREFIX};
 use super::scan::{self, Event, Finish, HeaderAt, ScanOptions, Scanner};
 use super::ReadOptions;
@@ -73,6 +74,8 @@ impl Lost {
 pub struct FileSummary {
     /// The file.
     pub path: PathBuf,
+    /// Its storage format.
+    pub format: Format,
     /// Its size.
     pub size_bytes: u64,
     /// The header record (empty strings if it could not be read).
@@ -110,9 +113,21 @@ pub struct FileSummary {
 
 impl FileSummary {
     fn empty(file: &McapFile, source: SummarySource) -> Self {
+        Self::new(file.path(), file.len(), Format::Mcap, source)
+    }
+
+    /// An empty summary of `path` (`size_bytes` long) in `format`, for the
+    /// format readers to fill.
+    pub(crate) fn new(
+        path: &std::path::Path,
+        size_bytes: u64,
+        format: Format,
+        source: SummarySource,
+    ) -> Self {
         FileSummary {
-            path: file.path().to_owned(),
-            size_bytes: file.len(),
+            path: path.to_owned(),
+            format,
+            size_bytes,
             header: Header {
                 profile: String::new(),
                 library: String::new(),
@@ -128,7 +143,7 @@ impl FileSummary {
             truncation: None,
             lost: Lost::default(),
             issues: Vec::new(),
-            data_end: file.len(),
+            data_end: size_bytes,
             bad_chunks: Vec::new(),
         }
     }
@@ -209,10 +224,16 @@ pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<Fi
             path: path.to_owned(),
         });
     }
-    let mut magic = vec![0u8; len.min(MAGIC_LEN) as usize];
-    file.read_at(0, &mut magic)?;
+    let mut head = vec![0u8; len.min(16) as usize];
+    file.read_at(0, &mut head)?;
+    match Format::sniff(&head) {
+        Some(Format::Ros1) => return super::ros1::summarize(path, opts),
+        Some(Format::Sqlite3) => return super::sqlite::summarize(path, opts),
+        _ => {}
+    }
+    let magic = &head[..len.min(MAGIC_LEN) as usize];
     if magic[..] != mcap::MAGIC[..magic.len()] {
-        return Err(bad_magic(&mut file, &magic));
+        return Err(bad_magic(&mut file, magic));
     }
     if len < MAGIC_LEN {
         let mut s = FileSummary::empty(&file, SummarySource::Scan);
@@ -233,18 +254,23 @@ pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<Fi
     Ok(s)
 }
 
-/// The error for a file that does not start with the MCAP magic, naming
-/// the formats a ROS user is likely to pass by mistake.
+/// The error for a file that starts with none of the magics read (MCAP,
+/// ROS 1 bag, SQLite), naming what it looks like where that is known.
+/// `recover`, which repairs MCAP only, says so for the other two.
 pub(crate) fn bad_magic(file: &mut McapFile, first: &[u8]) -> IngestError {
     let mut head = vec![0u8; file.len().min(16) as usize];
-    let known = if file.read_at(0, &mut head).is_ok() && head.starts_with(b"SQLite format 3\0") {
-        ": a SQLite database (rosbag2's sqlite3 storage); only MCAP is read"
-    } else if first.starts_with(b"#ROSBAG") {
-        ": a ROS 1 bag; only MCAP is read"
-    } else if first.starts_with(&[0x28, 0xB5, 0x2F, 0xFD]) {
-        ": zstd-compressed (a rosbag2 file-compressed split?); decompress it first"
-    } else {
-        ""
+    let sniffed = file.read_at(0, &mut head).ok().and_then(|_| Format::sniff(&head));
+    let known = match sniffed {
+        Some(Format::Sqlite3) => {
+            ": a SQLite database (rosbag2's sqlite3 storage): recover repairs MCAP files only; `puma-analyze convert` writes it as MCAP"
+        }
+        Some(Format::Ros1) => {
+            ": a ROS 1 bag: recover repairs MCAP files only; `puma-analyze convert` writes it as MCAP"
+        }
+        _ if first.starts_with(&[0x28, 0xB5, 0x2F, 0xFD]) => {
+            ": zstd-compressed (a rosbag2 file-compressed split?); decompress it first"
+        }
+        _ => "",
     };
     let found = first
         .iter()
