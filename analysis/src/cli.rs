@@ -56,6 +56,9 @@ pub enum Command {
     /// Print decoded messages as NDJSON, one line per message.
     #[command(after_help = EXIT_CODES_HELP)]
     Cat(commands::cat::CatArgs),
+    /// Any log (ROS 1 bag, rosbag2 sqlite3 or MCAP) as one indexed MCAP file, bytes copied.
+    #[command(after_help = EXIT_CODES_HELP)]
+    Convert(commands::convert::ConvertArgs),
     /// Rewrite what can be read of a damaged MCAP file as a valid, indexed one.
     #[command(after_help = EXIT_CODES_HELP)]
     Recover(commands::recover::RecoverArgs),
@@ -128,6 +131,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<Status> {
         Command::Info(args) => commands::info::run(args, &ctx),
         Command::Cat(args) => commands::cat::run(args, &ctx),
         Command::Recover(args) => commands::recover::run(args, &ctx),
+        Command::Convert(args) => commands::convert::run(args, &ctx),
         Command::Analyze(args) => commands::analyze::run(args, &ctx),
         Command::Export(args) => commands::export::run(args, &ctx),
         Command::Figures(args) => commands::figures::run(args, &ctx),

@@ -5,6 +5,7 @@ pub use pumalab::atomic;
 pub mod cdr;
 pub mod cli;
 pub mod commands;
+pub mod convert;
 pub mod export;
 pub mod feed;
 pub mod figures;

@@ -5,6 +5,7 @@
 pub mod analyze;
 pub mod cat;
 pub mod compare;
+pub mod convert;
 pub mod export;
 pub mod figures;
 pub mod info;
@@ -178,6 +179,11 @@ impl Context {
         if !self.quiet {
             let _ = writeln!(std::io::stderr(), "{msg}");
         }
+    }
+
+    /// How the commands read logs.
+    pub fn read_options(&self) -> crate::ingest::ReadOptions {
+        crate::ingest::ReadOptions::default()
     }
 }
 

@@ -74,6 +74,7 @@ pub use error::{opcode_name, Cut, IngestError, Result};
 pub use format::Format;
 pub use log::{Channel, ChannelId, Log};
 pub use recover::{recover, RecoverOptions, RecoverReport};
+pub(crate) use recover::same_file;
 pub use source::{BagInfo, Input};
 pub use stream::{Message, MessageFilter, Messages, StreamStats};
 pub use summary::{FileSummary, Lost, Schema, SummarySource};

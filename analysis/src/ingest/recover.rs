@@ -122,7 +122,7 @@ pub fn recover(input: &Path, output: &Path, opts: &RecoverOptions) -> Result<Rec
     Ok(report)
 }
 /// Whether `a` and `b` name the same file (through links, `..`, hard links).
-fn same_file(a: &Path, b: &Path) -> bool {
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     #[cfg(unix)]
     {
         use std::os::unix::fs::MetadataExt;

@@ -1,0 +1,327 @@
+//! Any log as one MCAP file (`puma-analyze convert IN -o OUT.mcap`), as
+//! `mcap convert` does: a ROS 1 bag with the `ros1` profile (`ros1msg`
+//! schemas, `ros1` message encoding, message bytes copied), a rosbag2
+//! sqlite3 bag with the `ros2` profile (`ros2msg` schemas from the bag, or
+//! from the bundled definitions and `--msg-path` when the bag keeps none;
+//! `cdr` bytes copied), and MCAP files or split bags (merged into one file,
+//! in reading order) with their own profile and attachments.
+//!
+//! Owns: the mapping of the log's channels and schemas to the output's,
+//! the metadata carried over (rosbag2's `metadata` table, MCAP metadata
+//! records), and the write itself: zstd chunks, message indexes, full
+//! summary, into a temporary file beside OUT renamed into place when
+//! complete ([`pumalab::atomic`]). The input is never written: OUT naming
+//! one of its files is refused, an existing OUT is replaced only with
+//! `force`.
+//!
+//! Does not own: reading the formats ([`crate::ingest`]) or decoding: bytes
+//! pass through unchanged, so a message the input holds is the message the
+//! output holds.
+//!
+//! What is not carried over is said, never dropped silently: a channel
+//! without a schema its encoding needs (a sqlite3 topic whose type no
+//! definition covers) is skipped with an issue and makes the result
+//! partial; an MCAP attachment that can't be read is reported and left out.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions};
+use serde::Serialize;
+
+use crate::atomic::{AtomicFile, Replace};
+use crate::ingest::{
+    same_file, Format, IngestError, Log, Lost, MessageFilter, ReadOptions, Result,
+};
+
+/// What to convert and how.
+#[derive(Debug, Clone, Default)]
+pub struct ConvertOptions {
+    /// Replace OUT if it exists.
+    pub force: bool,
+    /// Topics to keep (empty: all).
+    pub topics: Vec<String>,
+    /// How to read the input.
+    pub read: ReadOptions,
+}
+
+/// What a conversion did (`convert --json`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ConvertReport {
+    /// The input, as given.
+    pub input: PathBuf,
+    /// The output.
+    pub output: PathBuf,
+    /// Storage format of the input (`mcap`, `ros1`, `sqlite3`).
+    pub input_format: String,
+    /// MCAP profile written (`ros1`, `ros2`, or the input's).
+    pub profile: String,
+    /// Messages written.
+    pub messages: u64,
+    /// Channels written.
+    pub channels: u64,
+    /// Schemas written.
+    pub schemas: u64,
+    /// Metadata records written.
+    pub metadata: u64,
+    /// Attachments copied (MCAP inputs).
+    pub attachments: u64,
+    /// Chunks written.
+    pub chunks: u64,
+    /// Output size.
+    pub output_size_bytes: u64,
+    /// Topics not converted, with why.
+    pub skipped_topics: BTreeMap<String, String>,
+    /// What could not be read of the input.
+    pub lost: Lost,
+    /// Whether only part of the input is in the output.
+    pub partial: bool,
+    /// Every issue met, as sentences.
+    pub warnings: Vec<String>,
+}
+
+/// The profile of the output: `ros1` for ROS 1 bags, `ros2` for sqlite3
+/// bags, else the first MCAP file's own.
+fn profile_of(log: &Log) -> String {
+    match log.files.first().map(|f| f.format) {
+        Some(Format::Ros1) => "ros1".into(),
+        Some(Format::Sqlite3) => "ros2".into(),
+        _ => log
+            .files
+            .first()
+            .map(|f| f.header.profile.clone())
+            .unwrap_or_default(),
+    }
+}
+
+/// Whether a channel of `encoding` can go without a schema in its profile
+/// (`json` can; `cdr` and `ros1` need theirs to be read).
+fn needs_schema(encoding: &str) -> bool {
+    matches!(encoding, "cdr" | "ros1" | "protobuf" | "flatbuffer")
+}
+
+/// Convert `input` (any log [`Log::open`] reads) into the MCAP file `output`.
+pub fn convert(input: &Path, output: &Path, opts: &ConvertOptions) -> Result<ConvertReport> {
+    convert_with_progress(input, output, opts, &mut |_, _| {})
+}
+
+/// [`convert`], calling `progress(messages_done, messages_total)` now and then.
+pub fn convert_with_progress(
+    input: &Path,
+    output: &Path,
+    opts: &ConvertOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<ConvertReport> {
+    let log = Log::open_with(input, &opts.read)?;
+    if let Some(f) = log.files.iter().find(|f| same_file(&f.path, output)) {
+        return Err(IngestError::SameFile {
+            input: f.path.clone(),
+            output: output.to_owned(),
+        });
+    }
+    if !opts.force && output.exists() {
+        return Err(IngestError::OutputExists {
+            path: output.to_owned(),
+        });
+    }
+    let out = AtomicFile::new(output)?;
+    let mut report = write_log(&log, BufWriter::new(out.try_clone()?), output, opts, progress)?;
+    report.output_size_bytes = out.commit(Replace::when(opts.force))?;
+    Ok(report)
+}
+
+fn write_log<W: Write + Seek>(
+    log: &Log,
+    w: W,
+    output: &Path,
+    opts: &ConvertOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<ConvertReport> {
+    let werr = |e: mcap::McapError| IngestError::write(output, e);
+    let profile = profile_of(log);
+    let mut report = ConvertReport {
+        input: log.path.clone(),
+        output: output.to_owned(),
+        input_format: log
+            .files
+            .first()
+            .map(|f| f.format.storage_name())
+            .unwrap_or("mcap")
+            .to_owned(),
+        profile: profile.clone(),
+        warnings: log.warnings(),
+        ..Default::default()
+    };
+    let mut writer = WriteOptions::new()
+        .profile(profile)
+        .library(concat!("puma-analyze convert ", env!("CARGO_PKG_VERSION")))
+        .compression(Some(Compression::Zstd))
+        .compression_threads(0)
+        .create(w)
+        .map_err(werr)?;
+
+    // Channels first, so that a topic without messages is still listed.
+    let wanted = |topic: &str| opts.topics.is_empty() || opts.topics.iter().any(|t| t == topic);
+    let mut schema_ids: BTreeMap<(String, String, Vec<u8>), u16> = BTreeMap::new();
+    let mut channel_ids: Vec<Option<u16>> = vec![None; log.channels.len()];
+    let mut kept_topics = BTreeSet::new();
+    for c in log.channels.iter().filter(|c| wanted(&c.topic)) {
+        let sid = match &c.schema {
+            Some(s) => {
+                let key = (s.name.clone(), s.encoding.clone(), s.data.clone());
+                match schema_ids.get(&key) {
+                    Some(&id) => id,
+                    None => {
+                        let id = writer
+                            .add_schema(&s.name, &s.encoding, &s.data)
+                            .map_err(werr)?;
+                        schema_ids.insert(key, id);
+                        id
+                    }
+                }
+            }
+            None if needs_schema(&c.message_encoding) => {
+                let why = format!(
+                    "`{}` messages without a schema (no definition of its type was found; pass --msg-path DIR)",
+                    c.message_encoding
+                );
+                report
+                    .warnings
+                    .push(format!("topic `{}`: not converted: {why}", c.topic));
+                report.skipped_topics.insert(c.topic.clone(), why);
+                continue;
+            }
+            None => 0,
+        };
+        let id = writer
+            .add_channel(sid, &c.topic, &c.message_encoding, &c.metadata)
+            .map_err(werr)?;
+        channel_ids[c.id] = Some(id);
+        kept_topics.insert(c.topic.clone());
+    }
+    for t in &opts.topics {
+        if !log.channels.iter().any(|c| &c.topic == t) {
+            return Err(IngestError::UnknownTopics {
+                missing: vec![t.clone()],
+                available: log.topics(),
+            });
+        }
+    }
+
+    let mut seen_metadata: BTreeSet<(String, Vec<(String, String)>)> = BTreeSet::new();
+    for f in &log.files {
+        for m in &f.metadata {
+            let key = (
+                m.name.clone(),
+                m.metadata
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.clone()))
+                    .collect(),
+            );
+            if seen_metadata.insert(key) {
+                writer
+                    .write_metadata(&Metadata {
+                        name: m.name.clone(),
+                        metadata: m.metadata.clone(),
+                    })
+                    .map_err(werr)?;
+                report.metadata += 1;
+            }
+        }
+    }
+    for f in &log.files {
+        for a in &f.attachments {
+            match read_attachment(&f.path, a, opts.read.max_record_bytes) {
+                Ok(att) => {
+                    writer.attach(&att).map_err(werr)?;
+                    report.attachments += 1;
+                }
+                Err(why) => report.warnings.push(format!(
+                    "{}: attachment `{}` at offset {} not copied: {why}",
+                    f.path.display(),
+                    a.name,
+                    a.offset
+                )),
+            }
+        }
+    }
+
+    let total: u64 = log
+        .channels
+        .iter()
+        .filter(|c| channel_ids[c.id].is_some())
+        .map(|c| c.message_count)
+        .sum();
+    let mut issues = Vec::new();
+    if !kept_topics.is_empty() {
+        let filter = MessageFilter::new().topics(kept_topics.iter().cloned());
+        let mut messages = log.messages(&filter)?;
+        while let Some(m) = messages.next() {
+            let m = m?;
+            let Some(id) = channel_ids[m.channel.id] else {
+                continue;
+            };
+            let h = MessageHeader {
+                channel_id: id,
+                sequence: m.sequence,
+                log_time: m.log_time_ns,
+                publish_time: m.publish_time_ns,
+            };
+            writer.write_to_known_channel(&h, m.data).map_err(werr)?;
+            report.messages += 1;
+            if report.messages % 65536 == 0 {
+                progress(report.messages, total);
+            }
+        }
+        issues.extend(messages.take_issues());
+        report.lost = messages.stats().lost;
+    }
+    progress(report.messages, total);
+    report.warnings.extend(issues.iter().map(|e| e.to_string()));
+    report.lost.add(&log.lost());
+    let summary = writer.finish().map_err(werr)?;
+    report.chunks = summary.chunk_indexes.len() as u64;
+    report.schemas = summary.schemas.len() as u64;
+    report.channels = summary.channels.len() as u64;
+    let mut w = writer.into_inner();
+    w.flush().map_err(|e| IngestError::io(output, e))?;
+    report.partial = log.is_partial()
+        || !report.lost.is_empty()
+        || !report.skipped_topics.is_empty()
+        || issues.iter().any(IngestError::is_damage);
+    Ok(report)
+}
+
+/// The attachment `idx` points at in `path`, read whole (at most `max` bytes).
+fn read_attachment(
+    path: &Path,
+    idx: &mcap::records::AttachmentIndex,
+    max: u64,
+) -> std::result::Result<mcap::Attachment<'static>, String> {
+    use std::io::{Read, SeekFrom};
+    if idx.length > max {
+        return Err(format!("{} bytes, more than the record limit of {max}", idx.length));
+    }
+    let mut file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let len = file.metadata().map_err(|e| e.to_string())?.len();
+    if idx.offset.checked_add(idx.length).is_none_or(|end| end > len) {
+        return Err("it runs past the end of the file".into());
+    }
+    file.seek(SeekFrom::Start(idx.offset)).map_err(|e| e.to_string())?;
+    let mut buf = vec![0u8; idx.length as usize];
+    file.read_exact(&mut buf).map_err(|e| e.to_string())?;
+    let local = mcap::records::AttachmentIndex {
+        offset: 0,
+        ..idx.clone()
+    };
+    let a = mcap::read::attachment(&buf, &local).map_err(|e| e.to_string())?;
+    Ok(mcap::Attachment {
+        log_time: a.log_time,
+        create_time: a.create_time,
+        name: a.name,
+        media_type: a.media_type,
+        data: std::borrow::Cow::Owned(a.data.into_owned()),
+    })
+}
