@@ -26,6 +26,7 @@ pub const INSTALL: &str = "python3 -m pip install -r .ci/requirements.txt";
 fn pip_name(module: &str) -> &str {
     match module {
         "mcap_ros2" => "mcap-ros2-support",
+        "mcap_ros1" => "mcap-ros1-support",
         "yaml" => "PyYAML",
         m => m.split('.').next().unwrap_or(m),
     }
