@@ -16,7 +16,8 @@ use crate::runlog::{analyze_log, AnalyzeOptions, RunReport};
 /// Arguments of `analyze`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct AnalyzeArgs {
-    /// MCAP files, rosbag2 directories, or directories holding them.
+    /// Logs: MCAP files, ROS 1 bags, rosbag2 .db3 files or bag directories
+    /// (mcap or sqlite3), or directories holding any of them.
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Print JSON (an object for one run, an array for several).
@@ -41,7 +42,8 @@ impl AnalyzeArgs {
 }
 
 /// Expands directories: a bag directory (with metadata.yaml) is one run;
-/// another directory contributes its `.mcap` files and bag directories.
+/// another directory contributes its log files (`.mcap`, `.bag`, `.db3`,
+/// each one run) and bag directories, in name order.
 pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in paths {
@@ -50,7 +52,10 @@ pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .with_context(|| p.display().to_string())?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|e| {
-                    (e.is_file() && e.extension().is_some_and(|x| x == "mcap"))
+                    (e.is_file()
+                        && e
+                            .extension()
+                            .is_some_and(|x| x == "mcap" || x == "bag" || x == "db3"))
                         || (e.is_dir() && e.join("metadata.yaml").exists())
                 })
                 .collect();

@@ -1,4 +1,6 @@
-//! `info PATH [--json]`: what `ros2 bag info` and `mcap info` show together.
+//! `info PATH [--json]`: what `ros2 bag info`, `rosbag info` and `mcap info`
+//! show together, for every format read (storage, profile, compression of
+//! the chunks, duration, per-topic counts, types and encodings).
 //!
 //! Read from the files' summaries (the data section is not read), or from a
 //! scan for files without one. A truncated or damaged file shows what could
@@ -19,12 +21,12 @@ use serde::Serialize;
 
 use super::{human_bytes, iso8601_ns, seconds_ns, Context};
 use crate::cli::Status;
-use crate::ingest::{Input, Log, Lost, SummarySource};
+use crate::ingest::{Format, Input, Log, Lost, SummarySource};
 
 /// Arguments of `info`.
 #[derive(Debug, clap::Args)]
 pub struct InfoArgs {
-    /// An .mcap file or a rosbag2 bag directory.
+    /// A log: an .mcap, .bag (ROS 1) or .db3 file, or a rosbag2 bag directory.
     pub path: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -56,6 +58,8 @@ pub struct FileInfo {
     pub path: PathBuf,
     /// Size.
     pub size_bytes: u64,
+    /// Storage format: `mcap`, `ros1` (a ROS 1 bag) or `sqlite3`.
+    pub storage: Format,
     /// Header profile.
     pub profile: String,
     /// Header library.
@@ -136,6 +140,8 @@ pub struct InfoReport {
     pub path: PathBuf,
     /// `file` or `bag`.
     pub kind: &'static str,
+    /// Storage format of the (first) file: `mcap`, `ros1` or `sqlite3`.
+    pub storage: Format,
     /// Bag metadata: storage, version, distro.
     pub bag: Option<BTreeMap<&'static str, String>>,
     /// The files, in reading order.
@@ -183,6 +189,7 @@ pub fn report(log: &Log) -> InfoReport {
         .map(|f| FileInfo {
             path: f.path.clone(),
             size_bytes: f.size_bytes,
+            storage: f.format,
             profile: f.header.profile.clone(),
             library: f.header.library.clone(),
             source: f.source,
@@ -266,6 +273,7 @@ pub fn report(log: &Log) -> InfoReport {
     InfoReport {
         path: log.path.clone(),
         kind,
+        storage: log.files.first().map_or(Format::Mcap, |f| f.format),
         bag,
         files,
         size_bytes: log.size_bytes(),
@@ -310,6 +318,15 @@ pub fn run(args: &InfoArgs, ctx: &Context) -> anyhow::Result<Status> {
 fn print_text(out: &mut impl Write, r: &InfoReport) -> std::io::Result<()> {
     let label = |out: &mut dyn Write, k: &str, v: &str| writeln!(out, "{:<13}{v}", format!("{k}:"));
     label(out, "path", &r.path.display().to_string())?;
+    label(
+        out,
+        "storage",
+        match r.storage {
+            Format::Mcap => "mcap",
+            Format::Ros1 => "ros1 (ROS 1 bag, format 2.0)",
+            Format::Sqlite3 => "sqlite3 (rosbag2)",
+        },
+    )?;
     if let Some(bag) = &r.bag {
         let get = |k: &str| bag.get(k).cloned().unwrap_or_default();
         let distro = get("ros_distro");
