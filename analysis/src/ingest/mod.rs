@@ -60,6 +60,7 @@ mod format;
 mod layout;
 mod load;
 mod log;
+mod prefetch;
 mod records;
 mod recover;
 mod ros1;
@@ -92,6 +93,11 @@ pub struct ReadOptions {
     /// once (default 64 MiB): such a file is read in one pass per this many
     /// bytes of them.
     pub sort_bytes: u64,
+    /// Chunks of an MCAP file read, decompressed and indexed ahead by a
+    /// worker thread while the caller consumes the ones before (default 2
+    /// on a machine with more than one core, else 0: no worker). The
+    /// messages and every count are the same either way.
+    pub read_ahead: usize,
 }
 
 impl Default for ReadOptions {
@@ -100,6 +106,11 @@ impl Default for ReadOptions {
             verify_crcs: true,
             max_record_bytes: 1 << 30,
             sort_bytes: 64 << 20,
+            read_ahead: if std::thread::available_parallelism().map_or(1, |n| n.get()) > 1 {
+                2
+            } else {
+                0
+            },
         }
     }
 }
@@ -119,6 +130,12 @@ impl ReadOptions {
     /// Set the record size limit.
     pub fn max_record_bytes(mut self, bytes: u64) -> Self {
         self.max_record_bytes = bytes;
+        self
+    }
+
+    /// Set the read-ahead depth (0: no worker thread).
+    pub fn read_ahead(mut self, chunks: usize) -> Self {
+        self.read_ahead = chunks;
         self
     }
 

@@ -35,6 +35,7 @@ use super::format::{Format, RawStream};
 use mcap::records::ChunkIndex;
 
 use super::layout::LooseOrder;
+use super::prefetch::Prefetch;
 use super::load::{skip_ranges, FileCtx, Loaded, Loader, Loose, FILTERED};
 use super::log::{Channel, Log, NO_CHANNEL};
 use super::records;
@@ -119,6 +120,16 @@ pub struct StreamStats {
     pub lost: Lost,
 }
 
+impl StreamStats {
+    /// Add what loading one chunk counted (chunks read or skipped, loss).
+    fn add_loaded(&mut self, o: &StreamStats) {
+        self.chunks_read += o.chunks_read;
+        self.chunks_skipped += o.chunks_skipped;
+        self.sort_passes += o.sort_passes;
+        self.lost.add(&o.lost);
+    }
+}
+
 struct FileStream<'log> {
     /// A ROS 1 bag's or sqlite3 database's messages (then nothing below is used).
     raw: Option<Box<dyn RawStream + 'log>>,
@@ -131,6 +142,8 @@ struct FileStream<'log> {
     /// The runs of messages outside chunks, in file order (or one source
     /// sorting all of them).
     loose: Vec<Loose>,
+    /// The worker loading `plan` ahead, when read-ahead is on.
+    ahead: Option<Prefetch>,
 }
 
 #[derive(Clone, Copy)]
@@ -256,7 +269,10 @@ impl<'log> Messages<'log> {
                     l.cur += 1;
                     if l.cur == l.entries.len() {
                         let l = fs.active.remove(i);
-                        self.loader.recycle(l.buf);
+                        match &fs.ahead {
+                            Some(ahead) => ahead.recycle(l.buf),
+                            None => self.loader.recycle(l.buf),
+                        }
                     }
                 }
                 Last::Loose(i) => {
@@ -312,13 +328,26 @@ impl<'log> Messages<'log> {
             if let Some(&c) = fs.plan.get(fs.next_plan) {
                 if best.is_none_or(|(b, _)| c.message_start_time <= b) {
                     fs.next_plan += 1;
-                    let loaded = self.loader.load(
-                        &mut fs.ctx,
-                        c,
-                        &self.filter,
-                        &mut self.stats,
-                        &mut self.issues,
-                    )?;
+                    let loaded = match fs.ahead.as_mut() {
+                        Some(ahead) => {
+                            let Some(p) = ahead.next() else {
+                                return Err(IngestError::io(
+                                    &summary.path,
+                                    std::io::Error::other("the read-ahead worker stopped"),
+                                ));
+                            };
+                            self.stats.add_loaded(&p.stats);
+                            self.issues.extend(p.issues);
+                            p.result?
+                        }
+                        None => self.loader.load(
+                            &mut fs.ctx,
+                            c,
+                            &self.filter,
+                            &mut self.stats,
+                            &mut self.issues,
+                        )?,
+                    };
                     if let Some(l) = loaded {
                         fs.active.push(l);
                     }
@@ -332,7 +361,14 @@ impl<'log> Messages<'log> {
                 }
                 None => {
                     let fs = self.cur.take();
-                    if let Some(fs) = fs {
+                    if let Some(mut fs) = fs {
+                        if let Some(ahead) = fs.ahead.take() {
+                            for (id, (offset, count)) in ahead.finish() {
+                                let e = fs.ctx.unknown.entry(id).or_insert((offset, 0));
+                                e.0 = e.0.min(offset);
+                                e.1 += count;
+                            }
+                        }
                         for (channel, (offset, count)) in fs.ctx.unknown {
                             self.stats.lost.messages += count;
                             self.issues.push(IngestError::UnknownChannel {
@@ -381,6 +417,7 @@ impl<'log> Messages<'log> {
                 next_plan: 0,
                 active: Vec::new(),
                 loose: Vec::new(),
+                ahead: None,
             });
         }
         let layout = log.layout(fi)?;
@@ -414,8 +451,21 @@ impl<'log> Messages<'log> {
                 log.options.sort_bytes,
             )],
         };
+        let ahead = if log.options.read_ahead > 0 && plan.len() >= 2 {
+            Some(Prefetch::spawn(
+                &s.path,
+                accept.clone(),
+                plan.iter().map(|c| (*c).clone()).collect(),
+                self.filter.clone(),
+                &log.options,
+                log.options.read_ahead,
+            )?)
+        } else {
+            None
+        };
         Ok(FileStream {
             raw: None,
+            ahead,
             ctx: FileCtx {
                 file,
                 accept,
