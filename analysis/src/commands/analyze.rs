@@ -32,6 +32,10 @@ pub struct AnalyzeArgs {
     /// Exit with status 3 when any limit is violated.
     #[arg(long)]
     pub fail_on_violation: bool,
+    /// Logs analyzed at once (default: the number of cores). The output is
+    /// the same, in the order of the paths, whatever the number.
+    #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub jobs: Option<u32>,
 }
 
 impl AnalyzeArgs {
@@ -72,15 +76,76 @@ pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// Analyzes every path on up to `jobs` threads; the results in the order
+/// of `paths` (each the path and its report, or the error that stops the
+/// command: the first in that order, as if they were read one by one).
+fn analyze_all<'p>(
+    paths: &'p [PathBuf],
+    opts: &AnalyzeOptions,
+    ctx: &Context,
+    jobs: usize,
+) -> Vec<Result<(&'p PathBuf, RunReport)>> {
+    let one = |p: &'p PathBuf| -> Result<(&'p PathBuf, RunReport)> {
+        let log = Log::open_with(p, &ctx.read_options())?;
+        let (r, _) = analyze_log(&log, opts)?;
+        Ok((p, r))
+    };
+    let jobs = jobs.clamp(1, paths.len().max(1));
+    if jobs == 1 {
+        let mut out = Vec::new();
+        for p in paths {
+            let r = one(p);
+            let stop = r.is_err();
+            out.push(r);
+            if stop {
+                break;
+            }
+        }
+        return out;
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<(&PathBuf, RunReport)>>>> =
+        paths.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|s| {
+        for _ in 0..jobs {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(p) = paths.get(i) else { break };
+                let r = one(p);
+                if let Ok(mut slot) = slots[i].lock() {
+                    *slot = Some(r);
+                }
+            });
+        }
+    });
+    let mut out = Vec::new();
+    for slot in slots {
+        let r = slot
+            .into_inner()
+            .ok()
+            .flatten()
+            .unwrap_or_else(|| Err(anyhow::anyhow!("an analysis thread stopped")));
+        let stop = r.is_err();
+        out.push(r);
+        if stop {
+            break;
+        }
+    }
+    out
+}
+
 /// Runs `analyze`.
 pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
     let opts = args.options()?;
     let paths = expand_paths(&args.paths)?;
+    let jobs = args
+        .jobs
+        .map(|j| j as usize)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut reports = Vec::new();
     let mut partial = false;
-    for p in &paths {
-        let log = Log::open(p)?;
-        let (r, _) = analyze_log(&log, &opts)?;
+    for r in analyze_all(&paths, &opts, ctx, jobs) {
+        let (p, r) = r?;
         partial |= r.partial;
         let prefix = p.display().to_string();
         for w in &r.analysis.warnings {

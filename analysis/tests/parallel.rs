@@ -1,3 +1,9 @@
+//! Parallel work must not change any result.
+//!
+//! `analyze PATH... --jobs N` gives the same JSON and the same `--table`
+//! bytes for every N, in the order of the paths, and stops at the first
+//! bad path as a one-by-one run does.
+//!
 //! Read-ahead (a worker thread decompressing the next chunks) must not
 //! change anything a reader sees: on files with many chunks, chunks that
 //! overlap in time, a corrupt chunk and messages on an undefined channel,
@@ -183,4 +189,59 @@ fn analyze_reports_are_identical_with_and_without_read_ahead() {
     let base = run(0);
     assert_eq!(run(2), base);
     assert_eq!(run(1), base);
+}
+
+#[test]
+fn analyze_with_jobs_gives_the_same_output_in_path_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let runs = dir.path().join("runs");
+    std::fs::create_dir(&runs).unwrap();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    for (i, name) in ["proj2_tuned", "proj1", "proj2_low", "proj3"]
+        .iter()
+        .enumerate()
+    {
+        let sc = pumalab::scenario::Scenario::load(name, &[]).unwrap();
+        pumalab::record::record_to_path(
+            &sc,
+            &runs.join(format!("{i}_{name}.mcap")),
+            pumalab::record::RecordOptions::default(),
+            false,
+            &stop,
+            &mut |_, _| {},
+        )
+        .unwrap();
+    }
+    let bin = env!("CARGO_BIN_EXE_puma-analyze");
+    let run = |jobs: &str, table: &Path| {
+        let o = std::process::Command::new(bin)
+            .args(["analyze", "--json", "--jobs", jobs, "--table"])
+            .arg(table)
+            .arg(&runs)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (o.stdout, std::fs::read(table).unwrap())
+    };
+    let (j1, t1) = run("1", &dir.path().join("t1.csv"));
+    let v: serde_json::Value = serde_json::from_slice(&j1).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 4);
+    for jobs in ["2", "3", "8"] {
+        let (j, t) = run(jobs, &dir.path().join(format!("t{jobs}.csv")));
+        assert!(j == j1, "--jobs {jobs}: JSON differs");
+        assert!(t == t1, "--jobs {jobs}: table differs");
+    }
+    // A bad path stops the command with its error, whatever --jobs.
+    let bad = dir.path().join("bad.mcap");
+    std::fs::write(&bad, b"not a log at all").unwrap();
+    for jobs in ["1", "2"] {
+        let o = std::process::Command::new(bin)
+            .args(["analyze", "--json", "--jobs", jobs])
+            .arg(&runs)
+            .arg(&bad)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("bad.mcap"));
+    }
 }
