@@ -3,7 +3,8 @@
 #
 #   fuzz/run.sh TARGET [SECONDS] [more libFuzzer flags]
 #
-# TARGET: ros2msg_parse, cdr_decode, cdr_schema or ingest; SECONDS: 600 by
+# TARGET: ros2msg_parse, cdr_decode, cdr_schema, ingest, ingest_ros1 or
+# ingest_sqlite3; SECONDS: 600 by
 # default. Copies the committed seeds (fuzz/seeds/TARGET) into the working
 # corpus (fuzz/corpus/TARGET, git-ignored) first; crashes land in
 # fuzz/artifacts/TARGET. Needs cargo-fuzz (`cargo install cargo-fuzz`);
@@ -18,6 +19,7 @@ cp -n "seeds/$target"/* "corpus/$target/"
 case $target in
     ros2msg_parse | cdr_schema) dict=(-dict=dicts/ros2msg.dict) ;;
     ingest) dict=(-dict=dicts/mcap.dict) ;;
+    ingest_ros1) dict=(-dict=dicts/ros1.dict) ;;
     *) dict=() ;;
 esac
 RUSTC_BOOTSTRAP=1 exec cargo fuzz run --codegen-units 16 "$target" "corpus/$target" -- \

@@ -1,6 +1,7 @@
 //! Fuzz entry points for puma-analyze's readers of untrusted bytes: ros2msg
-//! schema text, CDR messages and MCAP files (from robots that crashed,
-//! disks that filled up, tools that wrote them wrong).
+//! schema text, CDR messages, MCAP files, ROS 1 bags and rosbag2 sqlite3
+//! databases (from robots that crashed, disks that filled up, tools that
+//! wrote them wrong).
 //!
 //! Each function takes one arbitrary input and panics only when the code
 //! under test misbehaves: a panic inside puma-analyze, or a broken
@@ -19,7 +20,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use puma_analyze::cdr::{self, Extracted, Extractor, SlotKind, Value};
-use puma_analyze::ingest::{self, Decoders, Log, MessageFilter, RecoverOptions};
+use puma_analyze::ingest::{self, Decoders, Log, MessageFilter, ReadOptions, RecoverOptions};
 use puma_analyze::ros2msg::{ArrayKind, ElementType, FieldType, Schema};
 use puma_analyze::runlog::{analyze_log, AnalyzeOptions};
 
@@ -167,7 +168,7 @@ pub fn ingest(data: &[u8]) {
     let input = dir.join("input.mcap");
     let output = dir.join("recovered.mcap");
     std::fs::write(&input, data).expect("writing the scratch input");
-    if let Ok(log) = Log::open(&input) {
+    if let Ok(log) = Log::open_with(&input, &read_options()) {
         let _ = serde_json::to_vec(&puma_analyze::commands::info::report(&log));
         read_all(&log);
         if let Ok((report, _)) = analyze_log(&log, &AnalyzeOptions::default()) {
@@ -181,12 +182,69 @@ pub fn ingest(data: &[u8]) {
     }
     match ingest::recover(&input, &output, &RecoverOptions::new().force(true)) {
         Ok(report) => {
-            let log = Log::open(&output)
+            let log = Log::open_with(&output, &read_options())
                 .unwrap_or_else(|e| panic!("recovered file does not open: {e} ({report:?})"));
             assert!(!log.is_partial(), "recovered file is partial: {report:?}");
             assert_eq!(read_all(&log), report.messages, "recovered message count");
         }
         Err(_) => {}
+    }
+}
+
+/// How the entry points read: no read-ahead thread, so that every
+/// allocation happens on the calling thread, where
+/// `analysis/tests/fuzz_regressions.rs` checks the largest one (libFuzzer's
+/// `-malloc_limit_mb` sees the whole process either way).
+fn read_options() -> ReadOptions {
+    ReadOptions::new().read_ahead(0)
+}
+
+/// `ingest_ros1`: the input is a ROS 1 bag after its `#ROSBAG V2.0\n`
+/// line (added here, so that every input reaches the ROS 1 reader).
+pub fn ingest_ros1(data: &[u8]) {
+    let mut bag = b"#ROSBAG V2.0\n".to_vec();
+    bag.extend_from_slice(data);
+    ingest_as(&bag, "input.bag");
+}
+
+/// `ingest_sqlite3`: the input is a rosbag2 `.db3` file after the SQLite
+/// magic (`SQLite format 3\0`, added here). Seeds are rosbags-written bags.
+pub fn ingest_sqlite3(data: &[u8]) {
+    let mut db = b"SQLite format 3\0".to_vec();
+    db.extend_from_slice(data);
+    ingest_as(&db, "input.db3");
+}
+
+/// A non-MCAP log: info, every message decoded, analyze, and `convert`,
+/// whose output must read back whole with every message converted.
+fn ingest_as(bytes: &[u8], name: &str) {
+    let dir = scratch_dir();
+    let input = dir.join(name);
+    let output = dir.join("converted.mcap");
+    std::fs::write(&input, bytes).expect("writing the scratch input");
+    let Ok(log) = Log::open_with(&input, &read_options()) else {
+        return;
+    };
+    let _ = serde_json::to_vec(&puma_analyze::commands::info::report(&log));
+    let read = read_all(&log);
+    if let Ok((report, _)) = analyze_log(&log, &AnalyzeOptions::default()) {
+        let _ = serde_json::to_vec(&report);
+    }
+    drop(log);
+    let opts = puma_analyze::convert::ConvertOptions {
+        force: true,
+        topics: Vec::new(),
+        read: read_options(),
+    };
+    if let Ok(report) = puma_analyze::convert::convert(&input, &output, &opts) {
+        let log = Log::open_with(&output, &read_options())
+            .unwrap_or_else(|e| panic!("converted file does not open: {e} ({report:?})"));
+        assert!(!log.is_partial(), "converted file is partial: {report:?}");
+        let back = read_all(&log);
+        assert_eq!(back, report.messages, "converted message count");
+        if report.skipped_topics.is_empty() {
+            assert_eq!(back, read, "convert wrote other messages than a read gives");
+        }
     }
 }
 
