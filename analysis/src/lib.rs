@@ -3,6 +3,7 @@
 
 pub use pumalab::atomic;
 pub mod cdr;
+pub mod chain;
 pub mod cli;
 pub mod commands;
 pub mod export;
