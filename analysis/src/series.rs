@@ -174,12 +174,18 @@ pub struct RunData {
     /// `tau{j}` (applied), `q_d{j}`, `qd_d{j}`, `qdd_d{j}`, `tau_cmd{j}`;
     /// operational `x`, `y`, `alpha`, `x_d`, `y_d`, `alpha_d`, `xd_d`, `yd_d`,
     /// errors `e_x`, `e_y`, `e_alpha` (desired - actual, at equal stamps),
-    /// and for circle runs `beta_d` (rad) and `betadot_d` (rad/s).
+    /// for circle runs `beta_d` (rad) and `betadot_d` (rad/s), and with
+    /// singularity measures `manipulability` and `sigma_min`.
     pub signals: BTreeMap<String, Signal>,
     /// Actual x-y path of the tool (m).
     pub path: Option<(Vec<f64>, Vec<f64>)>,
     /// Desired x-y path of the tool (m).
     pub path_desired: Option<(Vec<f64>, Vec<f64>)>,
+    /// Tool path FK(q) of a URDF chain, for logs without pose topics:
+    /// x, y, z in the chain's root frame (m), thinned.
+    pub tool_path: Option<[Vec<f64>; 3]>,
+    /// Desired tool path FK(q_d), likewise.
+    pub tool_path_desired: Option<[Vec<f64>; 3]>,
     /// Duration of the log, s.
     pub duration_s: f64,
 }

@@ -80,8 +80,13 @@ impl TopicArgs {
 }
 
 /// The flags that say what a run is, shared by `analyze`, `compare` and
-/// `figures`: its topics, the joints analyzed, their limits (flags first,
-/// then the file's pumalab metadata) and the model.
+/// `figures`: its topics, the joints analyzed, their limits, the model and
+/// the robot description.
+///
+/// Limits, per kind: a flag, else the file's pumalab metadata, else the
+/// URDF's `<limit>` (`--urdf`, else the log's `/robot_description`):
+/// lower/upper (not for continuous joints), velocity, effort as the torque
+/// limit; `analyze --json` says in `limits_source` where each came from.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct RunArgs {
     /// Which topics hold the run (default: chosen from the file).
@@ -90,7 +95,7 @@ pub struct RunArgs {
     /// Joints to analyze, comma-separated (default: the file's, or the actual topic's first message).
     #[arg(long, value_delimiter = ',')]
     pub joints: Option<Vec<String>>,
-    /// Lower joint limits, rad (one for all or one per joint, comma-separated).
+    /// Lower joint limits, rad (one for all or one per joint, comma-separated; default: the file's metadata, else the URDF).
     #[arg(
         long,
         value_delimiter = ',',
@@ -121,6 +126,28 @@ pub struct RunArgs {
     /// Model for singularity measures (built-in name or TOML file) when the log carries none.
     #[arg(long)]
     pub model: Option<String>,
+    /// URDF file of the arm, instead of the log's /robot_description: its chain gives the
+    /// singularity measures and, for logs without pose topics, the tool-space error and path
+    /// (FK of q and q_d); its <limit>s the limits no flag or metadata gives. Singularity
+    /// measures come from --model, else --urdf, else the model attachment, else /robot_description.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<std::path::PathBuf>,
+    /// Tip link of the URDF chain (default: the end of the chain through the analyzed joints,
+    /// continued through fixed joints, e.g. tool0).
+    #[arg(long, value_name = "LINK")]
+    pub tip: Option<String>,
+    /// Threshold of the smallest singular value of J: the time spent below it is reported.
+    #[arg(long, value_name = "THRESHOLD", default_value_t = crate::metrics::singularity::DEFAULT_SIGMA_MIN, value_parser = positive_number)]
+    pub sigma_min: f64,
+}
+
+/// A positive, finite number.
+fn positive_number(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} is not a positive number")),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 impl RunArgs {
@@ -152,6 +179,9 @@ impl RunArgs {
                 tau_max: check("tau-max", &self.tau_max, true)?,
             },
             model: self.model.clone(),
+            urdf: self.urdf.clone(),
+            tip: self.tip.clone(),
+            sigma_threshold: Some(self.sigma_min),
             series_columns: None,
             ..self.topics.options()
         })

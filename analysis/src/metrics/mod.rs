@@ -12,11 +12,16 @@
 pub mod limits;
 pub mod moves;
 pub mod pairing;
+pub mod singularity;
 pub mod stats;
+pub mod tool;
 
-use pumalab::kinematics::{self, PlanarChain};
-use pumalab::model::{JointVector, Model};
+use pumalab::model::Model;
 use serde::Serialize;
+
+use crate::chain::Chain;
+pub use singularity::{Kinematics, SingularityReport, SingularityTracker, SVD_EVERY};
+use tool::ToolTracker;
 
 use limits::{LimitKind, LimitMonitor, Violation};
 use moves::{MoveDetector, TfRow};
@@ -47,8 +52,17 @@ pub struct Config {
     pub joints: Vec<String>,
     /// Limits.
     pub limits: Limits,
-    /// The planar model, for singularity measures (3 joints).
+    /// The planar model, for singularity measures (3 joints); takes
+    /// precedence over `chain` for them.
     pub model: Option<Model>,
+    /// A chain from a URDF through the analyzed joints: singularity
+    /// measures (without a model) and, with `tool_error`, the tool-space error.
+    pub chain: Option<Chain>,
+    /// Compute the tool-space error from the chain's FK (logs without pose topics).
+    pub tool_error: bool,
+    /// sigma_min threshold for the time near a singularity
+    /// ([`singularity::DEFAULT_SIGMA_MIN`] when zero or negative).
+    pub sigma_threshold: f64,
     /// Bound of the lag search, s (None: the default of
     /// [`stats::PairSeries::lag`], tied to the reference's period).
     pub max_lag_s: Option<f64>,
@@ -59,25 +73,6 @@ pub struct Config {
 /// of a line fitted to 2 * 5 + 1 samples (a first-order Savitzky-Golay
 /// derivative), assigned to the window's centre.
 pub const DERIVATIVE_HALF_WIDTH: usize = 5;
-
-/// Singular values of J are computed on every this-many-th sample (|det J|
-/// on every sample, and the SVD again at its minimum).
-pub const SVD_EVERY: u64 = 10;
-
-/// Singularity proximity along the run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SingularityReport {
-    /// Smallest manipulability |det J| (m^2).
-    pub min_manipulability: f64,
-    /// When, s.
-    pub t_min_manipulability: f64,
-    /// q at that time, rad.
-    pub q_min_manipulability: Vec<f64>,
-    /// Smallest singular value of J seen.
-    pub min_sigma: f64,
-    /// When, s.
-    pub t_min_sigma: f64,
-}
 
 /// Everything `analyze` reports about one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -90,7 +85,7 @@ pub struct Analysis {
     pub peaks: Vec<Peak>,
     /// t_f table: one row per move and joint.
     pub tf: Vec<TfRow>,
-    /// Singularity proximity (null without a model).
+    /// Singularity proximity (null without a model or a URDF chain).
     pub singularity: Option<SingularityReport>,
     /// Things worth knowing about the data.
     pub warnings: Vec<String>,
@@ -119,6 +114,12 @@ pub struct Tracking {
     pub joint: Vec<ErrorStats>,
     /// e = x_d - x per axis (x, y m; alpha rad).
     pub operational: Vec<AxisStats>,
+    /// Tool-space error from the URDF chain's FK, e = FK(q_d) - FK(q), for
+    /// logs without pose topics: x, y, z and their norm `position` (m, the
+    /// chain's root frame), `orientation` (rad, the angle between the tool
+    /// frames). Absent when not computed.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tool: Vec<AxisStats>,
 }
 
 /// Operational-axis statistics: [`ErrorStats`] named by `axis`.
@@ -200,18 +201,15 @@ pub struct Analyzer {
     saw_commanded: bool,
     moves: Option<MoveDetector>,
     deriv: Vec<std::collections::VecDeque<(f64, f64)>>,
-    sing: Option<SingState>,
+    sing: Option<SingularityTracker>,
+    /// The last actual sample's (t, manipulability, sigma_min on SVD samples).
+    last_sing: Option<(f64, f64, Option<f64>)>,
+    tool: Option<ToolTracker>,
     warnings: Vec<String>,
     last_t_actual: f64,
     backwards: u64,
     nonfinite: u64,
     scratch_qdd: Vec<f64>,
-}
-
-struct SingState {
-    n: u64,
-    min_det: (f64, f64, JointVector),
-    min_sigma: (f64, f64),
 }
 
 impl Analyzer {
@@ -267,11 +265,22 @@ impl Analyzer {
             .qd_max
             .as_ref()
             .map(|v| MoveDetector::new(v.iter().map(|m| 1e-6 * m).collect()));
-        let sing = (cfg.model.is_some() && n == 3).then_some(SingState {
-            n: 0,
-            min_det: (f64::INFINITY, f64::NAN, JointVector::zeros()),
-            min_sigma: (f64::INFINITY, f64::NAN),
-        });
+        let threshold = if cfg.sigma_threshold > 0.0 {
+            cfg.sigma_threshold
+        } else {
+            singularity::DEFAULT_SIGMA_MIN
+        };
+        let kin = match (&cfg.model, &cfg.chain) {
+            (Some(m), _) if n == 3 => Some(Kinematics::Model(m.clone())),
+            (_, Some(c)) if c.n_q == n => Some(Kinematics::Chain(c.clone())),
+            _ => None,
+        };
+        let sing = kin.map(|k| SingularityTracker::new(k, threshold));
+        let tool = cfg
+            .chain
+            .as_ref()
+            .filter(|c| cfg.tool_error && c.n_q == n)
+            .map(|c| ToolTracker::new(c.clone()));
         Analyzer {
             joints: Channel::new(n, vec![false; n]),
             ops: Channel::new(3, vec![false, false, true]),
@@ -281,6 +290,8 @@ impl Analyzer {
             moves,
             deriv: vec![Default::default(); n],
             sing,
+            last_sing: None,
+            tool,
             warnings: Vec::new(),
             last_t_actual: f64::NEG_INFINITY,
             backwards: 0,
@@ -341,23 +352,20 @@ impl Analyzer {
             m.actual(qd, if qdd.len() >= n { qdd } else { &derived });
         }
         self.scratch_qdd = derived;
-        if let (Some(s), Some(model)) = (&mut self.sing, &self.cfg.model) {
-            if q.len() >= 3 && q[..3].iter().all(|v| v.is_finite()) {
-                let qv = JointVector::new(q[0], q[1], q[2]);
-                let j = kinematics::jacobian_of(&PlanarChain::new(model, &qv));
-                let det = j.determinant().abs();
-                if det < s.min_det.0 {
-                    s.min_det = (det, t, qv);
-                }
-                if s.n % SVD_EVERY == 0 {
-                    let sig = j.singular_values().min();
-                    if sig < s.min_sigma.0 {
-                        s.min_sigma = (sig, t);
-                    }
-                }
-                s.n += 1;
-            }
+        self.last_sing = self
+            .sing
+            .as_mut()
+            .and_then(|s| s.push(t, q))
+            .map(|(m, sig)| (t, m, sig));
+        if let Some(tool) = &mut self.tool {
+            tool.actual(t, q);
         }
+    }
+
+    /// The last actual sample's (t s, manipulability, sigma_min on the SVD
+    /// samples), for the figures' series; None without singularity measures.
+    pub fn last_singularity(&self) -> Option<(f64, f64, Option<f64>)> {
+        self.last_sing
     }
 
     fn derivative(&mut self, j: usize, t: f64, v: f64) -> Option<(f64, f64)> {
@@ -393,6 +401,9 @@ impl Analyzer {
     /// qddot_d (rad/s^2; empty if absent).
     pub fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
         self.joints.reference(t, q);
+        if let Some(tool) = &mut self.tool {
+            tool.reference(t, q);
+        }
         if let Some(m) = &mut self.moves {
             if qd.len() >= q.len() {
                 m.reference(t, q, qd, qdd);
@@ -471,22 +482,11 @@ impl Analyzer {
             }
             _ => Vec::new(),
         };
-        let singularity = self.sing.filter(|s| s.n > 0).map(|s| {
-            let mut min_sigma = s.min_sigma;
-            if let Some(model) = &self.cfg.model {
-                let sig = kinematics::singularity(model, &s.min_det.2).sigma_min;
-                if sig < min_sigma.0 {
-                    min_sigma = (sig, s.min_det.1);
-                }
-            }
-            SingularityReport {
-                min_manipulability: s.min_det.0,
-                t_min_manipulability: s.min_det.1,
-                q_min_manipulability: s.min_det.2.iter().copied().collect(),
-                min_sigma: min_sigma.0,
-                t_min_sigma: min_sigma.1,
-            }
-        });
+        let singularity = self.sing.and_then(SingularityTracker::finish);
+        let tool = self
+            .tool
+            .map(|t| t.finish(max_lag))
+            .unwrap_or_default();
         let mut warnings = self.warnings;
         if self.backwards > 0 {
             warnings.push(format!(
@@ -507,7 +507,11 @@ impl Analyzer {
             ));
         }
         Analysis {
-            tracking: Tracking { joint, operational },
+            tracking: Tracking {
+                joint,
+                operational,
+                tool,
+            },
             violations,
             peaks,
             tf,

@@ -235,11 +235,56 @@ pub fn metric_tables(r: &RunReport) -> String {
             &rows,
         );
     }
+    if !a.tracking.tool.is_empty() {
+        let frame = r
+            .kinematics
+            .as_ref()
+            .map_or(String::new(), |k| format!(" of {} in {}", k.tip, k.root));
+        let _ = writeln!(
+            out,
+            "Tool-space tracking error from the URDF chain{frame}, e = FK(q_d) - FK(q) [m; orientation: rad]:\n"
+        );
+        table(
+            &mut out,
+            &stats_head,
+            &a.tracking
+                .tool
+                .iter()
+                .map(|s| row(&s.axis, &s.stats))
+                .collect::<Vec<_>>(),
+        );
+        lag_notes(
+            &mut out,
+            a.tracking
+                .tool
+                .iter()
+                .filter(|s| s.axis.len() == 1)
+                .map(|s| (&s.axis, &s.stats)),
+        );
+    }
     match &a.singularity {
-        Some(s) => {
-            let _ = writeln!(out, "Singularity proximity: min |det J| = {} m^2 at t = {} s; min sigma(J) = {} at t = {} s.\n", num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma));
+        Some(s) if s.source == "model" => {
+            let _ = writeln!(out, "Singularity proximity: min |det J| = {} m^2 at t = {} s; min sigma(J) = {} at t = {} s; sigma(J) < {} for {} s.\n", num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma), num(s.sigma_threshold), num(s.time_below_threshold_s));
         }
-        None => out.push_str("Singularity proximity: not computed (no planar 3-joint model in the log; pass --model).\n\n"),
+        Some(s) => {
+            let _ = writeln!(out, "Singularity proximity (URDF chain, {} x n Jacobian): min manipulability = {} at t = {} s; min sigma(J) = {} at t = {} s; max condition number {}; sigma(J) < {} for {} s.\n", s.rows, num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma), s.max_condition.map_or("inf".into(), num), num(s.sigma_threshold), num(s.time_below_threshold_s));
+        }
+        None => out.push_str("Singularity proximity: not computed (no planar 3-joint model and no URDF chain in the log; pass --model or --urdf).\n\n"),
+    }
+    let src = &r.limits_source;
+    let sources: Vec<String> = [
+        ("q_min", src.q_min),
+        ("q_max", src.q_max),
+        ("qd_max", src.qd_max),
+        ("qdd_max", src.qdd_max),
+        ("qddd_max", src.qddd_max),
+        ("tau_max", src.tau_max),
+    ]
+    .iter()
+    .filter_map(|(k, s)| s.map(|s| format!("{k} {}", format!("{s:?}").to_lowercase())))
+    .collect();
+    if !sources.is_empty() {
+        let _ = writeln!(out, "Limits from: {}.\n", sources.join(", "));
     }
     if !a.warnings.is_empty() {
         out.push_str("Warnings:\n\n");
