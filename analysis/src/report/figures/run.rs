@@ -1,0 +1,351 @@
+//! The generic figures of every run, one function per family: joint
+//! angles, torques, joint errors, velocities and accelerations, the tool
+//! pose against its reference and its error, the x-y path, and from a URDF
+//! chain the singularity measures over time and the tool path FK(q)
+//! against FK(q_d); then the scenario's own ([`super::scenario`]).
+//! [`run_figures`] calls each in turn: a new family is one function here
+//! and one line there.
+
+use std::path::Path;
+
+use pumalab::sim::Trajectory;
+
+use super::chain::{singularity_figure, tool_path_figures};
+use super::joints::{joint_error_figure, joint_panels, torque_figure};
+use super::scenario::{cubic_profile, timing_law};
+use super::{
+    focus_range, gains_caption, limit_lines, param_vec, report_figure, scaled, series, short, Out,
+    Rendered, Result,
+};
+use crate::figures::{
+    render_xy, Figure, LinePlot, Series, SeriesStyle, XyPlot, XySeries,
+};
+use crate::metrics::Analysis;
+use crate::series::RunData;
+
+/// The limits the figures draw: the run's metadata, else its model (rad/s,
+/// rad/s^2, N m).
+struct FigureLimits {
+    tau_max: Option<Vec<f64>>,
+    qd_max: Option<Vec<f64>>,
+    qdd_max: Option<Vec<f64>>,
+}
+
+fn figure_limits(run: &RunData) -> FigureLimits {
+    let of_model = |f: &dyn Fn(&pumalab::model::Model) -> Vec<f64>| run.model.as_ref().map(f);
+    FigureLimits {
+        tau_max: param_vec(run, "limits.tau_max_nm")
+            .or_else(|| of_model(&|m| m.tau_max().iter().copied().collect())),
+        qd_max: param_vec(run, "limits.qd_max_radps")
+            .or_else(|| of_model(&|m| m.qd_max().iter().copied().collect())),
+        qdd_max: param_vec(run, "limits.qdd_max_radps2")
+            .or_else(|| of_model(&|m| m.qdd_max().iter().copied().collect())),
+    }
+}
+
+/// The generic set plus the scenario's own figures, into `dir`.
+pub fn run_figures(
+    run: &RunData,
+    analysis: Option<&Analysis>,
+    dir: &Path,
+) -> Result<Vec<Rendered>> {
+    let mut out = Out {
+        dir,
+        run: &run.name,
+        done: Vec::new(),
+    };
+    let gains = gains_caption(run);
+    let lim = figure_limits(run);
+    joint_angles_figure(run, analysis, &gains, &mut out)?;
+    torque_figure(run, analysis, lim.tau_max.as_deref(), &gains, &mut out)?;
+    joint_error_figure(run, analysis, &gains, &mut out)?;
+    velocity_acceleration_figure(run, &lim, &gains, &mut out)?;
+    operational_figure(run, &gains, &mut out)?;
+    position_error_figure(run, analysis, &gains, &mut out)?;
+    xy_path_figure(run, &gains, &mut out)?;
+    singularity_figure(run, analysis, &gains, &mut out)?;
+    tool_path_figures(run, analysis, &gains, &mut out)?;
+    // Scenario-specific figures.
+    if run.name == "cubic_test" {
+        cubic_profile(run, &mut out, lim.qd_max.as_deref(), lim.qdd_max.as_deref())?;
+    }
+    timing_law(run, &mut out)?;
+    Ok(out.done)
+}
+
+/// Joint angles against their references (B1: with the via points).
+fn joint_angles_figure(run: &RunData, analysis: Option<&Analysis>, gains: &str, out: &mut Out) -> Result<()> {
+    // Joint angles against their references (B1: with the via points).
+    let mut angles = joint_panels(run, "q", Some("q_d"), "q", "rad", None, "");
+    if let Some(Trajectory::Spline(sp)) = run.scenario.as_ref().map(|s| &s.trajectory) {
+        if sp.times.len() > 2 {
+            for (j, p) in angles.iter_mut().enumerate() {
+                p.series.push(
+                    Series::new(
+                        "via points",
+                        sp.times.clone(),
+                        sp.points.iter().map(|q| q[j]).collect(),
+                    )
+                    .style(SeriesStyle::Markers)
+                    .color(3),
+                );
+            }
+        }
+    }
+    if !angles.is_empty() {
+        // Where q and q_d coincide to the pixel, the caption gives the error.
+        let err = analysis
+            .filter(|a| !a.tracking.joint.is_empty())
+            .map(|a| {
+                format!(
+                    " Peak tracking error abs(q_d - q): {}.",
+                    a.tracking
+                        .joint
+                        .iter()
+                        .map(|e| format!("{} {} rad", e.name, short(e.max_abs)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+            .unwrap_or_default();
+        out.figure(
+            "joint_angles",
+            Figure::new(
+                format!("{}: joint angles q and references q_d", run.name),
+                angles,
+            ),
+            format!("Joint angles (solid) and their references (dashed, on top).{err} {gains}."),
+        )?;
+    }
+    Ok(())
+}
+
+/// Joint velocities and accelerations with their limits.
+fn velocity_acceleration_figure(run: &RunData, lim: &FigureLimits, gains: &str, out: &mut Out) -> Result<()> {
+    let (qd_max, qdd_max) = (&lim.qd_max, &lim.qdd_max);
+    let mut va = Vec::new();
+    let mut clipped = false;
+    for (what, sym, actual, reference, lim, unit, lsym) in [
+        (
+            "velocities",
+            "qdot",
+            "qd",
+            "qd_d",
+            &qd_max,
+            "rad/s",
+            "qd_max",
+        ),
+        (
+            "accelerations",
+            "qddot",
+            "qdd",
+            "qdd_d",
+            &qdd_max,
+            "rad/s²",
+            "qdd_max",
+        ),
+    ] {
+        let mut s = Vec::new();
+        for j in 0..run.joints.len() {
+            let k = j + 1;
+            s.extend(series(
+                run,
+                &format!("{actual}{k}"),
+                &format!("{sym}{k}"),
+                SeriesStyle::Solid,
+                j,
+            ));
+            s.extend(series(
+                run,
+                &format!("{reference}{k}"),
+                &format!("{sym}{k}_d"),
+                SeriesStyle::Dashed,
+                j,
+            ));
+        }
+        if s.is_empty() {
+            continue;
+        }
+        let same = lim
+            .as_ref()
+            .filter(|l| l.windows(2).all(|w| (w[0] - w[1]).abs() < 1e-12))
+            .and_then(|l| l.first().copied());
+        let y_range = focus_range(&s, same);
+        clipped |= y_range.is_some();
+        va.push(LinePlot {
+            title: format!("joint {what} {sym}"),
+            x_label: "t [s]".into(),
+            y_label: format!("{sym} [{unit}]"),
+            series: s,
+            hlines: limit_lines(lsym, same, unit),
+            y_range,
+            ..LinePlot::default()
+        });
+    }
+    if !va.is_empty() {
+        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual; dashed, darker, on top: reference) with the limits.{} {gains}.", if clipped { " A start-up transient far beyond the references and limits runs off scale; its extremes are written in the panel." } else { "" }))?;
+    }
+
+    Ok(())
+}
+
+/// The operational axes x, y, alpha and their errors.
+const AXES: [(&str, &str, &str); 3] = [("x", "x", "m"), ("y", "y", "m"), ("alpha", "alpha", "rad")];
+
+/// The tool pose against its reference (pose topics).
+fn operational_figure(run: &RunData, gains: &str, out: &mut Out) -> Result<()> {
+    let axes = AXES;
+    let op: Vec<LinePlot> = axes
+        .iter()
+        .filter_map(|(k, sym, unit)| {
+            let a = series(run, k, &format!("{sym} (actual)"), SeriesStyle::Solid, 0)?;
+            let mut s = Vec::new();
+            s.extend(series(
+                run,
+                &format!("{k}_d"),
+                &format!("{sym}_d (reference)"),
+                SeriesStyle::Dashed,
+                1,
+            ));
+            s.push(a);
+            Some(LinePlot {
+                title: format!("{sym} and {sym}_d"),
+                x_label: "t [s]".into(),
+                y_label: format!("{sym} [{unit}]"),
+                series: s,
+                ..LinePlot::default()
+            })
+        })
+        .collect();
+    if !op.is_empty() {
+        out.figure("operational", Figure::new(format!("{}: tool pose against its reference (display frame)", run.name), op), format!("Desired (dashed, on top) and reached (solid) tool pose x, y, alpha in the display frame (y up); the position_error figure shows their difference. {gains}."))?;
+    }
+    Ok(())
+}
+
+/// The operational tracking error (pose topics).
+fn position_error_figure(run: &RunData, analysis: Option<&Analysis>, gains: &str, out: &mut Out) -> Result<()> {
+    let axes = AXES;
+    // Errors in mm and mrad: tick labels stay short.
+    let milli = |unit: &str| if unit == "m" { "mm" } else { "mrad" };
+    let errs: Vec<LinePlot> = axes
+        .iter()
+        .filter_map(|(k, sym, unit)| {
+            let s = scaled(
+                series(
+                    run,
+                    &format!("e_{k}"),
+                    &format!("e_{sym}"),
+                    SeriesStyle::Solid,
+                    2,
+                )?,
+                1e3,
+            );
+            Some(LinePlot {
+                title: format!("e_{sym} = {sym}_d - {sym}"),
+                x_label: "t [s]".into(),
+                y_label: format!("e_{sym} [{}]", milli(unit)),
+                series: vec![s],
+                ..LinePlot::default()
+            })
+        })
+        .collect();
+    if !errs.is_empty() {
+        let unit_of = |axis: &str| axes.iter().find(|a| a.0 == axis).map_or("", |a| milli(a.2));
+        let rms = analysis
+            .map(|a| {
+                a.tracking
+                    .operational
+                    .iter()
+                    .map(|o| {
+                        format!(
+                            "{} {} {}",
+                            o.axis,
+                            short(1e3 * o.stats.rms),
+                            unit_of(&o.axis)
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default();
+        out.figure(
+            "position_error",
+            Figure::new(format!("{}: operational tracking error", run.name), errs),
+            format!("Tracking error e = x_d - x per axis, in mm and mrad. RMS: {rms}. {gains}."),
+        )?;
+    }
+    Ok(())
+}
+
+/// The x-y path of the tool (pose topics).
+fn xy_path_figure(run: &RunData, gains: &str, out: &mut Out) -> Result<()> {
+    if let Some((x, y)) = &run.path {
+        let mut series = Vec::new();
+        if let Some((xd, yd)) = &run.path_desired {
+            series.push(XySeries {
+                label: "desired path".into(),
+                x: xd.clone(),
+                y: yd.clone(),
+                style: SeriesStyle::Dashed,
+                color: Some(1),
+            });
+        }
+        series.push(XySeries {
+            label: "tool path".into(),
+            x: x.clone(),
+            y: y.clone(),
+            style: SeriesStyle::Solid,
+            color: Some(0),
+        });
+        // Where the tool starts and ends (one marker when they coincide, as on a closed circle).
+        let finite: Vec<(f64, f64)> = x
+            .iter()
+            .zip(y)
+            .map(|(a, b)| (*a, *b))
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .collect();
+        if let (Some(&s), Some(&e)) = (finite.first(), finite.last()) {
+            let closed = (s.0 - e.0).hypot(s.1 - e.1) < 2e-3;
+            series.push(XySeries {
+                label: if closed {
+                    "start = end".into()
+                } else {
+                    "start".into()
+                },
+                x: vec![s.0],
+                y: vec![s.1],
+                style: SeriesStyle::Markers,
+                color: Some(2),
+            });
+            if !closed {
+                series.push(XySeries {
+                    label: "end".into(),
+                    x: vec![e.0],
+                    y: vec![e.1],
+                    style: SeriesStyle::Markers,
+                    color: Some(6),
+                });
+            }
+        }
+        let plot = XyPlot {
+            title: format!("{}: tool path in the x-y plane (display frame)", run.name),
+            x_label: "x [m]".into(),
+            y_label: "y [m]".into(),
+            series,
+            caption: Some(gains.to_string()),
+            ..XyPlot::default()
+        };
+        let (f, p) = out.file("xy_path");
+        render_xy(&plot, &p)?;
+        out.done.push(Rendered {
+            file: f,
+            caption: format!(
+                "The tool's path (solid) against the desired one (dashed, on top). {gains}."
+            ),
+            report_figure: report_figure(&run.name, "xy_path"),
+        });
+    }
+
+    Ok(())
+}
