@@ -27,6 +27,7 @@ fn pip_name(module: &str) -> &str {
     match module {
         "mcap_ros2" => "mcap-ros2-support",
         "yaml" => "PyYAML",
+        "roboticstoolbox" => "roboticstoolbox-python",
         m => m.split('.').next().unwrap_or(m),
     }
 }

@@ -54,7 +54,10 @@ impl Chain {
     }
 }
 
-/// The angle of the rotation from `a` to `b` (|log(a^-1 b)|), rad in [0, pi].
+/// The angle of the rotation from `a` to `b` (|log(a^-1 b)|), rad in
+/// [0, pi]: 2 atan2(|v|, |w|) of the quaternion a^-1 b, accurate for small
+/// angles too (acos of w is not).
 pub fn rotation_angle(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
-    a.angle_to(b)
+    let d = a.inverse() * b;
+    2.0 * d.imag().norm().atan2(d.scalar().abs())
 }

@@ -79,7 +79,8 @@ fn max_depth(urdf: &Urdf) -> usize {
     urdf.joints.len() + 1
 }
 
-/// The joint whose child is `link`, by link; Err for a link with two parents.
+/// The joint whose child is `link`, by link; Err for a link with two
+/// parents or a cycle (found in one pass: each link is walked up once).
 fn parents(urdf: &Urdf) -> Result<BTreeMap<&str, usize>, String> {
     let mut parent_of: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, j) in urdf.joints.iter().enumerate() {
@@ -90,6 +91,31 @@ fn parents(urdf: &Urdf) -> Result<BTreeMap<&str, usize>, String> {
             ));
         }
         parent_of.insert(j.child.as_str(), i);
+    }
+    // 1: on the walk in progress, 2: known to reach a root.
+    let mut state: BTreeMap<&str, u8> = BTreeMap::new();
+    let mut walk = Vec::new();
+    for j in &urdf.joints {
+        let mut at = j.child.as_str();
+        walk.clear();
+        loop {
+            match state.get(at) {
+                Some(2) => break,
+                Some(_) => {
+                    return Err(format!("the links above {} form a cycle (through link {at})", j.child));
+                }
+                None => {}
+            }
+            state.insert(at, 1);
+            walk.push(at);
+            match parent_of.get(at) {
+                Some(&p) => at = urdf.joints[p].parent.as_str(),
+                None => break,
+            }
+        }
+        for l in &walk {
+            state.insert(l, 2);
+        }
     }
     Ok(parent_of)
 }
@@ -263,10 +289,15 @@ fn default_tip(urdf: &Urdf, parent_of: &BTreeMap<&str, usize>, joints: &[String]
             "joint {off} is not on the chain to {tip}, the child of the deepest analyzed joint (a branch); pass --tip or --joints"
         ));
     }
+    let mut children: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for (i, j) in urdf.joints.iter().enumerate() {
+        children.entry(j.parent.as_str()).or_default().push(i);
+    }
     for _ in 0..max_depth(urdf) {
-        let mut kids = urdf.joints.iter().filter(|j| j.parent == tip);
-        match (kids.next(), kids.next()) {
-            (Some(k), None) if k.kind == JointKind::Fixed => tip = k.child.clone(),
+        match children.get(tip.as_str()).map(Vec::as_slice) {
+            Some(&[k]) if urdf.joints[k].kind == JointKind::Fixed => {
+                tip = urdf.joints[k].child.clone()
+            }
             _ => break,
         }
     }
