@@ -78,9 +78,9 @@ pub(super) fn tool_path_figures(
         .and_then(|a| a.tracking.tool.iter().find(|t| t.axis == "position"))
         .map(|p| format!(" RMS position error {} mm.", short(1e3 * p.stats.rms)))
         .unwrap_or_default();
-    for (kind, (i, j), labels) in [
-        ("tool_path_xy", (0, 1), ("x [m]", "y [m]")),
-        ("tool_path_xz", (0, 2), ("x [m]", "z [m]")),
+    for (kind, plane, (i, j), labels) in [
+        ("tool_path_xy", "x-y", (0, 1), ("x [m]", "y [m]")),
+        ("tool_path_xz", "x-z", (0, 2), ("x [m]", "z [m]")),
     ] {
         let mut s = Vec::new();
         if let Some(d) = &run.tool_path_desired {
@@ -99,7 +99,6 @@ pub(super) fn tool_path_figures(
             style: SeriesStyle::Solid,
             color: Some(0),
         });
-        let plane = &kind[10..];
         let plot = XyPlot {
             title: format!("{}: tool path in the {plane} plane (URDF root frame)", run.name),
             x_label: labels.0.into(),
