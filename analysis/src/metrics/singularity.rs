@@ -135,7 +135,10 @@ impl SingularityTracker {
             }
         };
         if manip < self.min_manip.0 {
-            self.min_manip = (manip, t, q[..w].to_vec());
+            let m = &mut self.min_manip;
+            (m.0, m.1) = (manip, t);
+            m.2.clear();
+            m.2.extend_from_slice(&q[..w]);
         }
         if let Some((lo, hi)) = sv {
             if lo < self.min_sigma.0 {
@@ -168,10 +171,14 @@ impl SingularityTracker {
         let mut min_sigma = self.min_sigma;
         let q = &self.min_manip.2;
         let (sig, source, rows) = match &self.kin {
-            Kinematics::Model(model) => {
-                let qv = JointVector::new(q[0], q[1], q[2]);
-                (kinematics::singularity(model, &qv).sigma_min, "model", 3)
-            }
+            Kinematics::Model(model) => match q.as_slice() {
+                [a, b, c, ..] => {
+                    let qv = JointVector::new(*a, *b, *c);
+                    (kinematics::singularity(model, &qv).sigma_min, "model", 3)
+                }
+                // No finite manipulability was seen.
+                _ => (f64::NAN, "model", 3),
+            },
             Kinematics::Chain(c) => (
                 c.measures(q).sigma_min,
                 "urdf",
