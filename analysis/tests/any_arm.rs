@@ -293,7 +293,9 @@ fn bad_descriptions_cost_the_chain_not_the_joint_analysis() {
         <joint name=\"back\" type=\"fixed\"><parent link=\"b\"/><child link=\"a\"/></joint></robot>"
         .to_string();
     let entities = "<?xml version=\"1.0\"?><!DOCTYPE robot [<!ENTITY a \"aaaaaaaaaa\"><!ENTITY b \"&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;\"><!ENTITY c \"&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;\">]><robot name=\"&c;\"/>".to_string();
-    let cases: [(&str, String, Option<usize>, i32, &[&str]); 6] = [
+    // (name, description, or its size in bytes; exit status, words of the warning)
+    type Case<'a> = (&'a str, String, Option<usize>, i32, &'a [&'a str]);
+    let cases: [Case; 6] = [
         ("malformed", good[..good.len() / 2].to_string(), None, 4, &["/robot_description", "not well-formed"]),
         ("no_joints", good.replace("wrist_2_joint", "wrist_two"), None, 0, &["wrist_2_joint", "not in the URDF"]),
         ("zero_limit", good.replacen("velocity=\"3.141592653589793\"", "velocity=\"0\"", 1), None, 0, &["joint shoulder_pan_joint", "velocity limit 0 is not positive"]),

@@ -271,8 +271,8 @@ impl Analyzer {
             singularity::DEFAULT_SIGMA_MIN
         };
         let kin = match (&cfg.model, &cfg.chain) {
-            (Some(m), _) if n == 3 => Some(Kinematics::Model(m.clone())),
-            (_, Some(c)) if c.n_q == n => Some(Kinematics::Chain(c.clone())),
+            (Some(m), _) if n == 3 => Some(Kinematics::Model(Box::new(m.clone()))),
+            (_, Some(c)) if c.n_q == n => Some(Kinematics::Chain(Box::new(c.clone()))),
             _ => None,
         };
         let sing = kin.map(|k| SingularityTracker::new(k, threshold));

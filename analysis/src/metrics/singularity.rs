@@ -30,9 +30,9 @@ pub const DEFAULT_SIGMA_MIN: f64 = 0.01;
 #[derive(Debug, Clone)]
 pub enum Kinematics {
     /// pumalab's planar model (3 joints).
-    Model(Model),
+    Model(Box<Model>),
     /// A chain from a URDF.
-    Chain(Chain),
+    Chain(Box<Chain>),
 }
 
 /// Singularity proximity along the run.

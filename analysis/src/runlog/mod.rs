@@ -365,7 +365,7 @@ fn run_data(
         }
     }
     let xyz = |xy: PathBuilder, xz: PathBuilder| {
-        (!xy.x.is_empty() && xy.x.len() == xz.y.len()).then(|| [xy.x, xy.y, xz.y])
+        (!xy.x.is_empty() && xy.x.len() == xz.y.len()).then_some([xy.x, xy.y, xz.y])
     };
     RunData {
         name: name.to_string(),
