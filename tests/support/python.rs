@@ -28,6 +28,7 @@ fn pip_name(module: &str) -> &str {
         "mcap_ros2" => "mcap-ros2-support",
         "mcap_ros1" => "mcap-ros1-support",
         "yaml" => "PyYAML",
+        "roboticstoolbox" => "roboticstoolbox-python",
         m => m.split('.').next().unwrap_or(m),
     }
 }
