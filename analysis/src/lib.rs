@@ -10,6 +10,7 @@ pub mod feed;
 pub mod figures;
 pub mod ingest;
 pub mod metrics;
+pub mod msgdefs;
 pub mod report;
 pub mod ros2msg;
 pub mod runlog;

@@ -1,0 +1,2 @@
+std_msgs/Header header
+actionlib_msgs/GoalStatus[] status_list
