@@ -40,6 +40,13 @@ pub struct Cli {
     /// Do not print warnings on stderr (errors are still printed).
     #[arg(long, short, global = true)]
     pub quiet: bool,
+    /// Also look for ROS 2 message definitions in DIR (repeatable; searched
+    /// in order, before the bundled Jazzy set): `DIR/<pkg>/msg/<Type>.msg`
+    /// (a ROS `share/` directory) or `DIR/<pkg>/<Type>.msg`. For rosbag2
+    /// sqlite3 bags that keep no definitions (Humble and earlier); MCAP
+    /// files carry their own.
+    #[arg(long = "msg-path", value_name = "DIR", global = true)]
+    pub msg_path: Vec<std::path::PathBuf>,
     /// The subcommand.
     #[command(subcommand)]
     pub command: Command,
@@ -123,7 +130,13 @@ impl From<Status> for ExitCode {
 
 /// Run the parsed command line.
 pub fn run(cli: &Cli) -> anyhow::Result<Status> {
-    let ctx = Context { quiet: cli.quiet };
+    let ctx = Context {
+        quiet: cli.quiet,
+        read: crate::ingest::ReadOptions {
+            msg_path: cli.msg_path.clone(),
+            ..Default::default()
+        },
+    };
     match &cli.command {
         Command::Info(args) => commands::info::run(args, &ctx),
         Command::Cat(args) => commands::cat::run(args, &ctx),

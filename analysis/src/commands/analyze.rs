@@ -74,7 +74,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
     let mut reports = Vec::new();
     let mut partial = false;
     for p in &paths {
-        let log = Log::open(p)?;
+        let log = Log::open_with(p, &ctx.read)?;
         let (r, _) = analyze_log(&log, &opts)?;
         partial |= r.partial;
         let prefix = p.display().to_string();

@@ -117,7 +117,7 @@ pub struct CatArgs {
 
 /// Run `cat`.
 pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
-    let log = Log::open(&args.path)?;
+    let log = Log::open_with(&args.path, &ctx.read)?;
     for w in log.warnings() {
         ctx.warn(w);
     }

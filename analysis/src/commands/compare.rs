@@ -459,7 +459,7 @@ pub fn run(args: &CompareArgs, ctx: &Context) -> Result<Status> {
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let opts = args.run.options()?;
-    let runs = analyze_runs(&paths, &opts, jobs, &|_| {})?;
+    let runs = analyze_runs(&paths, &opts, &ctx.read, jobs, &|_| {})?;
     let mut partial = false;
     for r in &runs {
         for w in &r.report.analysis.warnings {

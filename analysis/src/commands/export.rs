@@ -69,7 +69,7 @@ pub fn file_stem(topic: &str) -> String {
 
 /// Runs `export`.
 pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
-    let log = Log::open(&args.path)?;
+    let log = Log::open_with(&args.path, &ctx.read)?;
     let mut warnings = log.warnings();
     for w in &warnings {
         ctx.warn(w);

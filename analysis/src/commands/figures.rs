@@ -40,7 +40,7 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let runs = analyze_runs(&paths, &args.run.options()?, jobs, &|_| {})?;
+    let runs = analyze_runs(&paths, &args.run.options()?, &ctx.read, jobs, &|_| {})?;
     // What could not be read is said (stderr and JSON), as by `analyze`,
     // and makes the result partial.
     let warnings: Vec<String> = runs

@@ -290,7 +290,7 @@ pub fn report(log: &Log) -> InfoReport {
 
 /// Run `info`.
 pub fn run(args: &InfoArgs, ctx: &Context) -> anyhow::Result<Status> {
-    let log = Log::open(&args.path)?;
+    let log = Log::open_with(&args.path, &ctx.read)?;
     let r = report(&log);
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());

@@ -163,6 +163,8 @@ impl RunArgs {
 pub struct Context {
     /// Suppress warnings.
     pub quiet: bool,
+    /// How logs are opened (`--msg-path`): every `Log::open_with` of a command.
+    pub read: crate::ingest::ReadOptions,
 }
 
 impl Context {

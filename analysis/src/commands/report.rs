@@ -73,7 +73,7 @@ pub fn run(args: &ReportArgs, ctx: &Context) -> Result<Status> {
     }
     let b = bar(paths.len() as u64, ctx.quiet);
     b.set_prefix("analyze");
-    let runs = analyze_runs(&paths, &AnalyzeOptions::default(), jobs, &|p| {
+    let runs = analyze_runs(&paths, &AnalyzeOptions::default(), &ctx.read, jobs, &|p| {
         b.set_message(
             p.file_name()
                 .map(|n| n.to_string_lossy().into_owned())

@@ -210,6 +210,7 @@ fn run_one(
     force: bool,
     stop: &AtomicBool,
     bar: &ProgressBar,
+    read: &crate::ingest::ReadOptions,
 ) -> Result<Row> {
     let path = dir.join(&job.file);
     let ticks = job.scenario.ticks();
@@ -237,7 +238,7 @@ fn run_one(
             return Err(anyhow!(e).context(format!("recording {}", job.label)));
         }
     }
-    let log = Log::open(&path).with_context(|| path.display().to_string())?;
+    let log = Log::open_with(&path, read).with_context(|| path.display().to_string())?;
     let (report, _) = analyze_log(&log, &AnalyzeOptions::default())?;
     bar.inc(ticks);
     row.report = Some(report);
@@ -317,7 +318,7 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
                 }
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = jobs.get(i) else { break };
-                let r = run_one(job, dir, opts, args.force, &stop, &b);
+                let r = run_one(job, dir, opts, args.force, &stop, &b, &ctx.read);
                 failed.fetch_or(r.is_err(), Ordering::Relaxed);
                 if let Ok(mut slot) = slots[i].lock() {
                     *slot = Some(r);

@@ -217,6 +217,31 @@ pub enum IngestError {
         /// Why.
         reason: String,
     },
+    /// A rosbag2 sqlite3 database could not be read, or a part of it
+    /// (a table, a row) is damaged.
+    #[error("{}: sqlite3 bag: {what}: {reason}", path.display())]
+    Sqlite {
+        /// The database file.
+        path: PathBuf,
+        /// What was being read: the database, a table, a row (`table
+        /// messages, row id 12`), the stream after the last good timestamp.
+        what: String,
+        /// SQLite's message or what is wrong.
+        reason: String,
+    },
+    /// A topic of a bag whose type has no definition in the bag, in the
+    /// bundled set or on `--msg-path`: listed, not decoded.
+    #[error("{}: topic `{topic}`: no definition for {type_name}; pass --msg-path DIR ({reason})", path.display())]
+    NoDefinition {
+        /// The database file.
+        path: PathBuf,
+        /// The topic.
+        topic: String,
+        /// Its type, `pkg/msg/Type`.
+        type_name: String,
+        /// What the lookup found missing.
+        reason: String,
+    },
     /// Recovery would write over its own input.
     #[error("{}: refusing to write over the input {}", output.display(), input.display())]
     SameFile {
@@ -287,13 +312,15 @@ impl IngestError {
             | ConflictingChannel { .. }
             | UnknownChannel { .. }
             | EmptyFile { .. }
-            | BadMagic { .. } => true,
+            | BadMagic { .. }
+            | Sqlite { .. } => true,
             Io { .. }
             | NoMcapFiles { .. }
             | BagMetadata { .. }
             | UnsupportedBag { .. }
             | UnknownTopics { .. }
             | UnsupportedChannel { .. }
+            | NoDefinition { .. }
             | Decode { .. }
             | SameFile { .. }
             | OutputExists { .. }

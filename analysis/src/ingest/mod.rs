@@ -91,6 +91,11 @@ pub struct ReadOptions {
     /// once (default 64 MiB): such a file is read in one pass per this many
     /// bytes of them.
     pub sort_bytes: u64,
+    /// Directories searched for `.msg` definitions (`DIR/<pkg>/msg/<Type>.msg`
+    /// or `DIR/<pkg>/<Type>.msg`), before the bundled Jazzy set, for bags
+    /// that keep none (rosbag2 sqlite3, Humble and earlier). MCAP files
+    /// carry their schemas and do not use it.
+    pub msg_path: Vec<std::path::PathBuf>,
 }
 
 impl Default for ReadOptions {
@@ -99,6 +104,7 @@ impl Default for ReadOptions {
             verify_crcs: true,
             max_record_bytes: 1 << 30,
             sort_bytes: 64 << 20,
+            msg_path: Vec::new(),
         }
     }
 }
@@ -118,6 +124,12 @@ impl ReadOptions {
     /// Set the record size limit.
     pub fn max_record_bytes(mut self, bytes: u64) -> Self {
         self.max_record_bytes = bytes;
+        self
+    }
+
+    /// Also search `dir` for message definitions (after those added before).
+    pub fn msg_path(mut self, dir: impl Into<std::path::PathBuf>) -> Self {
+        self.msg_path.push(dir.into());
         self
     }
 

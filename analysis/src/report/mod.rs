@@ -35,6 +35,7 @@ pub struct AnalyzedRun {
 pub fn analyze_runs(
     paths: &[PathBuf],
     opts: &AnalyzeOptions,
+    read: &crate::ingest::ReadOptions,
     jobs: usize,
     done: &(dyn Fn(&Path) + Sync),
 ) -> Result<Vec<AnalyzedRun>> {
@@ -50,7 +51,7 @@ pub fn analyze_runs(
             s.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(p) = paths.get(i) else { break };
-                let r = Log::open(p)
+                let r = Log::open_with(p, read)
                     .map_err(anyhow::Error::from)
                     .and_then(|log| analyze_log(&log, &opts))
                     .and_then(|(report, data)| {

@@ -1,0 +1,144 @@
+//! Opening a rosbag2 `.db3` database read-only, without writing a byte
+//! beside it, with SQLite's memory bounded; and SQLite's errors as
+//! [`IngestError::Sqlite`] naming the file and what was being read.
+//!
+//! - Flags: `SQLITE_OPEN_READ_ONLY | SQLITE_OPEN_NO_MUTEX | SQLITE_OPEN_URI`,
+//!   `mode=ro`, and `PRAGMA query_only`: no statement can write.
+//! - A rollback-journal database is read as is (readers create no journal).
+//! - A WAL database without a `-wal` file beside it is opened with
+//!   `immutable=1`: there is nothing to merge, and a plain read-only open
+//!   would create `-wal` and `-shm` files in the bag directory. With a
+//!   `-wal` and `-shm` (a recorder still writing, or one that died) it is
+//!   opened normally, using both, creating neither. With a `-wal` but no
+//!   `-shm`, SQLite would create the `-shm`: the database is read with
+//!   `immutable=1` and an issue says the WAL's frames are not read.
+//! - Locks: a database another connection holds an exclusive lock on is
+//!   waited for [`BUSY_TIMEOUT`], then refused with an error naming the file.
+//!   Not `immutable=1`: a writer mid-transaction leaves pages half-written,
+//!   and reading them would give wrong data without saying so.
+//! - Memory: an 8 MiB page cache, no memory map, temporary B-trees (the
+//!   sort of a database without `timestamp_idx`) in temporary files in the
+//!   system's temporary directory, never in the bag's.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use rusqlite::{Connection, OpenFlags};
+
+use crate::ingest::IngestError;
+
+/// How long a locked database is waited for.
+pub(super) const BUSY_TIMEOUT: Duration = Duration::from_millis(1000);
+
+/// SQLite's page cache per connection, KiB.
+const CACHE_KIB: i64 = 8 * 1024;
+
+/// An [`IngestError::Sqlite`] for `path`.
+pub(super) fn error(path: &Path, what: impl Into<String>, e: impl std::fmt::Display) -> IngestError {
+    let mut reason = e.to_string();
+    if reason.contains("database is locked") || reason.contains("database table is locked") {
+        reason.push_str(" (another process holds a lock on it, e.g. a recorder still writing; retry when it is done, or read a copy)");
+    }
+    IngestError::Sqlite {
+        path: path.to_owned(),
+        what: what.into(),
+        reason,
+    }
+}
+
+/// An open database and what opening it found worth saying.
+pub(super) struct Db {
+    pub conn: Connection,
+    pub issues: Vec<IngestError>,
+}
+
+/// Opens `path` read-only (see the module doc).
+pub(super) fn open(path: &Path) -> Result<Db, IngestError> {
+    let mut issues = Vec::new();
+    let wal_mode = is_wal(path)?;
+    let side = |suffix: &str| {
+        let mut p = path.as_os_str().to_owned();
+        p.push(suffix);
+        PathBuf::from(p).exists()
+    };
+    let immutable = if wal_mode {
+        match (side("-wal"), side("-shm")) {
+            (false, _) => true,
+            (true, true) => false,
+            (true, false) => {
+                issues.push(error(
+                    path,
+                    "the write-ahead log",
+                    "a -wal file without its -shm file: read without the -wal's \
+                     frames (reading them would create a -shm file beside the bag)",
+                ));
+                true
+            }
+        }
+    } else {
+        false
+    };
+    let uri = format!(
+        "file:{}?mode=ro{}",
+        uri_escape(path),
+        if immutable { "&immutable=1" } else { "" }
+    );
+    let flags =
+        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX | OpenFlags::SQLITE_OPEN_URI;
+    let conn = Connection::open_with_flags(&uri, flags).map_err(|e| error(path, "opening the database", e))?;
+    conn.busy_timeout(BUSY_TIMEOUT)
+        .map_err(|e| error(path, "opening the database", e))?;
+    for (pragma, value) in [
+        ("query_only", 1i64),
+        ("cache_size", -CACHE_KIB),
+        ("mmap_size", 0),
+        ("temp_store", 1),
+    ] {
+        conn.pragma_update(None, pragma, value)
+            .map_err(|e| error(path, format!("PRAGMA {pragma}"), e))?;
+    }
+    Ok(Db { conn, issues })
+}
+
+/// Whether the header says WAL mode (file format read/write versions 2).
+fn is_wal(path: &Path) -> Result<bool, IngestError> {
+    use std::io::Read as _;
+    let mut head = [0u8; 20];
+    let mut f = std::fs::File::open(path).map_err(|e| IngestError::io(path, e))?;
+    let mut n = 0;
+    while n < head.len() {
+        match f.read(&mut head[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(IngestError::io(path, e)),
+        }
+    }
+    Ok(n == head.len() && head[18] == 2 && head[19] == 2)
+}
+
+/// `path` as the path part of a `file:` URI: every byte but unreserved
+/// ones and `/` percent-encoded.
+fn uri_escape(path: &Path) -> String {
+    let bytes = path.as_os_str().as_encoded_bytes();
+    let mut out = String::with_capacity(bytes.len());
+    for &b in bytes {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::uri_escape;
+    use std::path::Path;
+
+    #[test]
+    fn uri_escapes_what_sqlite_would_read_as_syntax() {
+        assert_eq!(uri_escape(Path::new("/a b/c?d#e%f.db3")), "/a%20b/c%3Fd%23e%25f.db3");
+    }
+}

@@ -1,0 +1,281 @@
+//! The tables of a rosbag2 sqlite3 database, as they are: which exist (from
+//! `sqlite_master`, never guessed from a version), the `topics` rows, the
+//! `message_definitions` rows, `schema` and `metadata`, and the per-topic
+//! counts and time range of `messages`. Bad rows are issues, not errors.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rusqlite::types::ValueRef;
+use rusqlite::Connection;
+
+use super::db::error;
+use crate::ingest::IngestError;
+
+/// One `topics` row.
+#[derive(Debug, Clone)]
+pub(super) struct Topic {
+    pub id: i64,
+    pub name: String,
+    pub type_name: String,
+    pub serialization_format: String,
+    pub offered_qos_profiles: Option<String>,
+    pub type_description_hash: Option<String>,
+}
+
+/// One `message_definitions` row.
+#[derive(Debug, Clone)]
+pub(super) struct Definition {
+    pub encoding: String,
+    pub text: String,
+}
+
+/// Per `topic_id` of `messages`: rows, rows whose timestamp is not a
+/// non-negative integer, and the good rows' time range (ns; `None` without
+/// good rows).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct TopicStats {
+    pub count: u64,
+    pub bad_time: u64,
+    pub range_ns: Option<(u64, u64)>,
+}
+
+/// What the database holds besides its messages.
+#[derive(Debug, Default)]
+pub(super) struct Tables {
+    pub names: Vec<String>,
+    pub topics: Vec<Topic>,
+    pub definitions: BTreeMap<String, Definition>,
+    /// `schema`: (schema_version, ros_distro).
+    pub schema: Option<(i64, String)>,
+    /// `metadata`: the last row's metadata text.
+    pub metadata: Option<String>,
+    pub has_timestamp_index: bool,
+}
+
+impl Tables {
+    pub fn has(&self, table: &str) -> bool {
+        self.names.iter().any(|n| n == table)
+    }
+}
+
+pub(super) fn text(v: ValueRef<'_>) -> Option<String> {
+    match v {
+        ValueRef::Text(t) | ValueRef::Blob(t) => Some(String::from_utf8_lossy(t).into_owned()),
+        ValueRef::Integer(i) => Some(i.to_string()),
+        _ => None,
+    }
+}
+
+/// The columns of `table`.
+fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, IngestError> {
+    let what = format!("table `{table}`");
+    let mut st = conn
+        .prepare(&format!("PRAGMA table_info(\"{table}\")"))
+        .map_err(|e| error(path, &what, e))?;
+    let mut rows = st.query([]).map_err(|e| error(path, &what, e))?;
+    let mut out = Vec::new();
+    while let Some(r) = rows.next().map_err(|e| error(path, &what, e))? {
+        if let Some(name) = r.get_ref(1).ok().and_then(text) {
+            out.push(name);
+        }
+    }
+    Ok(out)
+}
+
+fn require(path: &Path, table: &str, cols: &[String], wanted: &[&str]) -> Result<(), IngestError> {
+    for c in wanted {
+        if !cols.iter().any(|x| x == c) {
+            return Err(error(
+                path,
+                format!("table `{table}`"),
+                format!("no column `{c}` (it has {})", cols.join(", ")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Reads everything but `messages`. `Err` when the file is no SQLite
+/// database or lacks `topics`/`messages`; bad rows go to `issues`.
+pub(super) fn read(conn: &Connection, path: &Path, issues: &mut Vec<IngestError>) -> Result<Tables, IngestError> {
+    let mut t = Tables::default();
+    {
+        let what = "the database (sqlite_master)";
+        let mut st = conn
+            .prepare("SELECT type, name, tbl_name FROM sqlite_master")
+            .map_err(|e| error(path, what, e))?;
+        let mut rows = st.query([]).map_err(|e| error(path, what, e))?;
+        while let Some(r) = rows.next().map_err(|e| error(path, what, e))? {
+            let field = |i| r.get_ref(i).ok().and_then(text).unwrap_or_default();
+            let (kind, name, table) = (field(0), field(1), field(2));
+            match kind.as_str() {
+                "table" => t.names.push(name),
+                "index" if name == "timestamp_idx" && table == "messages" => {
+                    t.has_timestamp_index = true
+                }
+                _ => {}
+            }
+        }
+    }
+    for required in ["topics", "messages"] {
+        if !t.has(required) {
+            let has = if t.names.is_empty() {
+                "no tables".to_owned()
+            } else {
+                t.names.join(", ")
+            };
+            return Err(error(
+                path,
+                format!("table `{required}`"),
+                format!("missing: not a rosbag2 database (it has {has})"),
+            ));
+        }
+    }
+    let cols = columns(conn, path, "messages")?;
+    require(path, "messages", &cols, &["id", "topic_id", "timestamp", "data"])?;
+    read_topics(conn, path, &mut t, issues)?;
+    if t.has("message_definitions") {
+        read_definitions(conn, path, &mut t, issues);
+    }
+    if t.has("schema") {
+        let q = conn.query_row(
+            "SELECT schema_version, ros_distro FROM schema LIMIT 1",
+            [],
+            |r| {
+                let v = r.get_ref(0).ok().and_then(|v| v.as_i64().ok()).unwrap_or(-1);
+                Ok((v, r.get_ref(1).ok().and_then(text).unwrap_or_default()))
+            },
+        );
+        match q {
+            Ok(s) => t.schema = Some(s),
+            Err(rusqlite::Error::QueryReturnedNoRows) => {}
+            Err(e) => issues.push(error(path, "table `schema`", e)),
+        }
+    }
+    if t.has("metadata") {
+        let q = conn.query_row(
+            "SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1",
+            [],
+            |r| Ok(r.get_ref(0).ok().and_then(text)),
+        );
+        match q {
+            Ok(m) => t.metadata = m,
+            Err(rusqlite::Error::QueryReturnedNoRows) => {}
+            Err(e) => issues.push(error(path, "table `metadata`", e)),
+        }
+    }
+    Ok(t)
+}
+
+fn read_topics(
+    conn: &Connection,
+    path: &Path,
+    t: &mut Tables,
+    issues: &mut Vec<IngestError>,
+) -> Result<(), IngestError> {
+    let what = "table `topics`";
+    let cols = columns(conn, path, "topics")?;
+    require(path, "topics", &cols, &["id", "name", "type", "serialization_format"])?;
+    let opt = |c: &str| {
+        if cols.iter().any(|x| x == c) {
+            c.to_owned()
+        } else {
+            "NULL".to_owned()
+        }
+    };
+    let sql = format!(
+        "SELECT id, name, type, serialization_format, {}, {} FROM topics ORDER BY id",
+        opt("offered_qos_profiles"),
+        opt("type_description_hash")
+    );
+    let mut st = conn.prepare(&sql).map_err(|e| error(path, what, e))?;
+    let mut rows = st.query([]).map_err(|e| error(path, what, e))?;
+    loop {
+        let r = match rows.next() {
+            Ok(Some(r)) => r,
+            Ok(None) => break,
+            Err(e) => {
+                issues.push(error(path, what, e));
+                break;
+            }
+        };
+        let get = |i| r.get_ref(i).ok().and_then(text);
+        let id = r.get_ref(0).ok().and_then(|v| v.as_i64().ok());
+        let (Some(id), Some(name), Some(type_name)) = (id, get(1), get(2)) else {
+            issues.push(error(
+                path,
+                what,
+                format!(
+                    "a row without an integer id, a name or a type (id {}): skipped",
+                    get(0).unwrap_or_else(|| "NULL".into())
+                ),
+            ));
+            continue;
+        };
+        t.topics.push(Topic {
+            id,
+            name,
+            type_name,
+            serialization_format: get(3).unwrap_or_default(),
+            offered_qos_profiles: get(4),
+            type_description_hash: get(5),
+        });
+    }
+    Ok(())
+}
+
+fn read_definitions(conn: &Connection, path: &Path, t: &mut Tables, issues: &mut Vec<IngestError>) {
+    let sql = "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions ORDER BY id";
+    let result = (|| -> rusqlite::Result<()> {
+        let mut st = conn.prepare(sql)?;
+        let mut rows = st.query([])?;
+        while let Some(r) = rows.next()? {
+            let get = |i| r.get_ref(i).ok().and_then(text);
+            let Some(name) = get(0) else { continue };
+            t.definitions.entry(name).or_insert(Definition {
+                encoding: get(1).unwrap_or_default(),
+                text: get(2).unwrap_or_default(),
+            });
+        }
+        Ok(())
+    })();
+    if let Err(e) = result {
+        issues.push(error(path, "table `message_definitions`", e));
+    }
+}
+
+/// Per-topic counts and time range of `messages`: one pass, no index.
+/// A `topic_id` that is no integer (it can name no topic) is `i64::MIN`.
+pub(super) fn message_stats(
+    conn: &Connection,
+    path: &Path,
+) -> Result<BTreeMap<i64, TopicStats>, IngestError> {
+    let what = "table `messages` (counting)";
+    let good = "(typeof(timestamp) = 'integer' AND timestamp >= 0)";
+    let sql = format!(
+        "SELECT topic_id, COUNT(*), SUM(NOT {good}), MIN(CASE WHEN {good} THEN timestamp END), \
+         MAX(CASE WHEN {good} THEN timestamp END) FROM messages GROUP BY topic_id"
+    );
+    let mut st = conn.prepare(&sql).map_err(|e| error(path, what, e))?;
+    let mut rows = st.query([]).map_err(|e| error(path, what, e))?;
+    let mut out: BTreeMap<i64, TopicStats> = BTreeMap::new();
+    while let Some(r) = rows.next().map_err(|e| error(path, what, e))? {
+        let int = |i| r.get_ref(i).ok().and_then(|v| v.as_i64().ok());
+        let id = match r.get_ref(0) {
+            Ok(ValueRef::Integer(i)) => i,
+            _ => i64::MIN,
+        };
+        let s = out.entry(id).or_default();
+        s.count += int(1).unwrap_or(0).max(0) as u64;
+        s.bad_time += int(2).unwrap_or(0).max(0) as u64;
+        if let (Some(lo), Some(hi)) = (int(3), int(4)) {
+            let (lo, hi) = (lo.max(0) as u64, hi.max(0) as u64);
+            s.range_ns = Some(match s.range_ns {
+                Some((a, b)) => (a.min(lo), b.max(hi)),
+                None => (lo, hi),
+            });
+        }
+    }
+    Ok(out)
+}
