@@ -1257,11 +1257,12 @@ fn bad_inputs_give_clear_errors_with_the_documented_statuses() {
     let mut sqlite = b"SQLite format 3\0".to_vec();
     sqlite.resize(4096, 0);
     let db3 = write_file(dir.path(), "bag_0.db3", &sqlite);
+    // SQLite's magic, then zeros: read as a database, refused as one that
+    // is not rosbag2's (no tables), naming the file.
     let r = run_p(&["info"], &[&db3]);
     assert_eq!(r.code, 1);
     assert!(
-        r.stderr
-            .contains("a SQLite database (rosbag2's sqlite3 storage)"),
+        r.stderr.contains("bag_0.db3") && r.stderr.contains("sqlite3 bag"),
         "{}",
         r.stderr
     );

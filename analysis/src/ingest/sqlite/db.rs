@@ -95,7 +95,7 @@ pub(super) fn open(path: &Path) -> Result<Db, IngestError> {
         ("temp_store", 1),
     ] {
         conn.pragma_update(None, pragma, value)
-            .map_err(|e| error(path, format!("PRAGMA {pragma}"), e))?;
+            .map_err(|e| error(path, "opening the database", e))?;
     }
     Ok(Db { conn, issues })
 }

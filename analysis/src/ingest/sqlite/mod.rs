@@ -46,7 +46,7 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
         profile: "ros2".into(),
         library: match &t.schema {
             Some((v, d)) => format!("rosbag2 sqlite3 (schema version {v}, distro {d})"),
-            None => "rosbag2 sqlite3 (no schema table: Foxy or Galactic)".into(),
+            None => "rosbag2 sqlite3 (no schema table)".into(),
         },
     };
     // Schemas, one per type, numbered in order of first use.
