@@ -86,7 +86,7 @@ fn analyze_all<'p>(
     jobs: usize,
 ) -> Vec<Result<(&'p PathBuf, RunReport)>> {
     let one = |p: &'p PathBuf| -> Result<(&'p PathBuf, RunReport)> {
-        let log = Log::open_with(p, &ctx.read_options())?;
+        let log = Log::open_with(p, &ctx.read)?;
         let (r, _) = analyze_log(&log, opts)?;
         Ok((p, r))
     };

@@ -50,7 +50,7 @@ pub fn run(args: &ConvertArgs, ctx: &Context) -> anyhow::Result<Status> {
     let opts = ConvertOptions {
         force: args.force,
         topics: args.topics.clone(),
-        read: ctx.read_options(),
+        read: ctx.read.clone(),
     };
     let pb = bar(ctx.quiet);
     let r = convert_with_progress(&args.input, &args.output, &opts, &mut |done, total| {

@@ -194,6 +194,8 @@ impl RunArgs {
 pub struct Context {
     /// Suppress warnings.
     pub quiet: bool,
+    /// How logs are opened (`--msg-path`): every `Log::open_with` of a command.
+    pub read: crate::ingest::ReadOptions,
 }
 
 impl Context {
@@ -209,11 +211,6 @@ impl Context {
         if !self.quiet {
             let _ = writeln!(std::io::stderr(), "{msg}");
         }
-    }
-
-    /// How the commands read logs.
-    pub fn read_options(&self) -> crate::ingest::ReadOptions {
-        crate::ingest::ReadOptions::default()
     }
 }
 

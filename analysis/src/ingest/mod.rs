@@ -98,6 +98,11 @@ pub struct ReadOptions {
     /// on a machine with more than one core, else 0: no worker). The
     /// messages and every count are the same either way.
     pub read_ahead: usize,
+    /// Directories searched for `.msg` definitions (`DIR/<pkg>/msg/<Type>.msg`
+    /// or `DIR/<pkg>/<Type>.msg`), before the bundled Jazzy set, for bags
+    /// that keep none (rosbag2 sqlite3, Humble and earlier). MCAP files
+    /// carry their schemas and do not use it.
+    pub msg_path: Vec<std::path::PathBuf>,
 }
 
 impl Default for ReadOptions {
@@ -111,6 +116,7 @@ impl Default for ReadOptions {
             } else {
                 0
             },
+            msg_path: Vec::new(),
         }
     }
 }
@@ -136,6 +142,12 @@ impl ReadOptions {
     /// Set the read-ahead depth (0: no worker thread).
     pub fn read_ahead(mut self, chunks: usize) -> Self {
         self.read_ahead = chunks;
+        self
+    }
+
+    /// Also search `dir` for message definitions (after those added before).
+    pub fn msg_path(mut self, dir: impl Into<std::path::PathBuf>) -> Self {
+        self.msg_path.push(dir.into());
         self
     }
 
