@@ -225,3 +225,75 @@ fn a_truncated_input_converts_what_can_be_read_with_status_4() {
         assert_eq!(py["decoded"].as_u64().unwrap(), n);
     }
 }
+
+/// Runs `py/sqlite_bags.py ARGS` (rosbags' sqlite3 fixtures), `None` when
+/// Python's packages are missing outside CI.
+fn sqlite_fixtures(args: &[&str]) -> Option<String> {
+    if !python::ready(&["rosbags", "numpy", "yaml", "mcap", "mcap_ros2", "mcap_ros1"]) {
+        return None;
+    }
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/sqlite_bags.py");
+    let o = python::command().arg(script).args(args).output().unwrap();
+    assert!(o.status.success(), "sqlite_bags.py {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    Some(String::from_utf8_lossy(&o.stdout).into_owned())
+}
+
+#[test]
+fn sqlite3_bags_convert_with_the_ros2_profile_and_every_message_decodes() {
+    let dir = tempfile::tempdir().unwrap();
+    if sqlite_fixtures(&["make", s(dir.path())]).is_none() {
+        return;
+    }
+    // Iron-style (definitions in the bag), Humble-style (none: the bundled
+    // Jazzy set), a split bag.
+    for bag in ["v9", "humble", "split"] {
+        let input = dir.path().join(bag);
+        let out = dir.path().join(format!("{bag}.mcap"));
+        let (o, r) = convert(&input, &out, &[]);
+        assert!(o.status.success(), "{bag}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(r["input_format"], "sqlite3");
+        assert_eq!(r["profile"], "ros2");
+        let i_in = info(&input);
+        assert_eq!(r["messages"], i_in["messages"], "{bag}");
+        let py = python_view(&out).unwrap();
+        assert_eq!(py["profile"], "ros2");
+        assert_eq!(py["decoded"], i_in["messages"], "{bag}: Python decodes every message");
+        assert_eq!(py["compressions"], serde_json::json!(["zstd"]));
+        // The bag's own metadata comes along where it has one.
+        if bag == "v9" {
+            assert!(py["metadata"].get("rosbag2").is_some(), "{}", py["metadata"]);
+        }
+        // cat gives the same values from the MCAP as from the bag.
+        let cat = |p: &Path| run(&["cat", s(p)]).stdout;
+        assert!(cat(&out) == cat(&input), "{bag}: cat differs");
+    }
+    // A custom type: skipped (named, status 4) without its definition,
+    // converted with --msg-path.
+    let custom = dir.path().join("custom");
+    let out = dir.path().join("custom.mcap");
+    let (o, r) = convert(&custom, &out, &[]);
+    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stderr));
+    let skipped = r["skipped_topics"].as_object().unwrap();
+    assert_eq!(skipped.len(), 1, "{r}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--msg-path"));
+    let msgs = dir.path().join("custom_msgs");
+    let o = run(&["--msg-path", s(&msgs), "convert", s(&custom), "-o", s(&out), "--force", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let py = python_view(&out).unwrap();
+    assert_eq!(py["decoded"], info(&custom)["messages"]);
+}
+
+#[test]
+fn analyze_of_a_converted_sqlite3_bag_equals_analyze_of_the_bag() {
+    let dir = tempfile::tempdir().unwrap();
+    if sqlite_fixtures(&["joints", s(dir.path()), "3000"]).is_none() {
+        return;
+    }
+    let input = dir.path().join("joints_db3");
+    let out = dir.path().join("joints.mcap");
+    let (o, _) = convert(&input, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = analysis(&input);
+    assert_eq!(analysis(&out), a);
+    assert_eq!(analysis(&dir.path().join("joints_mcap")), a);
+}
