@@ -109,6 +109,19 @@ pub enum IngestError {
         /// What is wrong.
         reason: String,
     },
+    /// A record of a ROS 1 bag (format 2.0) could not be parsed: its
+    /// header fields, lengths or contents (chunk records are [`Self::BadChunk`]).
+    #[error("{}: bad ROS 1 {} record at offset {offset}: {reason}", path.display(), ros1_op_name(*op))]
+    BadRos1Record {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the record (of its header length field).
+        offset: u64,
+        /// Its `op` field (0 when it could not be read).
+        op: u8,
+        /// What is wrong, and what was done instead.
+        reason: String,
+    },
     /// A record declares a length above [`crate::ingest::ReadOptions::max_record_bytes`].
     #[error("{}: {} record at offset {offset} declares {len} bytes, above the limit of {limit}", path.display(), opcode_name(*opcode))]
     RecordTooLarge {
@@ -281,6 +294,7 @@ impl IngestError {
             | UnknownCompression { .. }
             | BadChunk { .. }
             | BadRecord { .. }
+            | BadRos1Record { .. }
             | RecordTooLarge { .. }
             | BadSummary { .. }
             | MissingSchema { .. }
@@ -340,6 +354,23 @@ pub enum Cut {
         /// Where the summary section starts (after the data end record).
         offset: u64,
     },
+    /// Inside a record of a ROS 1 bag.
+    Ros1Record {
+        /// Where the record starts (its header length field).
+        offset: u64,
+        /// Its `op` field, when its header could be read.
+        op: Option<u8>,
+        /// Its declared length in bytes (both length fields, header and
+        /// data), when the lengths could be read.
+        declared_len: Option<u64>,
+    },
+    /// A ROS 1 bag that ends after a complete record without its index
+    /// (the connection and chunk info records a closed bag ends with, or
+    /// the bag header's `index_pos`): every chunk is readable.
+    Ros1Index {
+        /// Where the last complete record ends.
+        offset: u64,
+    },
 }
 
 impl Cut {
@@ -348,8 +379,10 @@ impl Cut {
     pub fn lost_from(&self, file_len: u64) -> u64 {
         match *self {
             Cut::Magic => 0,
-            Cut::RecordHeader { offset } | Cut::Record { offset, .. } => offset,
-            Cut::AfterRecord { .. } | Cut::Summary { .. } => file_len,
+            Cut::RecordHeader { offset }
+            | Cut::Record { offset, .. }
+            | Cut::Ros1Record { offset, .. } => offset,
+            Cut::AfterRecord { .. } | Cut::Summary { .. } | Cut::Ros1Index { .. } => file_len,
         }
     }
 }
@@ -380,6 +413,28 @@ impl fmt::Display for Cut {
                 f,
                 "inside the summary section starting at byte {offset} (all data records are complete)"
             ),
+            Cut::Ros1Record { offset, op, declared_len } => {
+                let what = op.map_or("ROS 1", |op| ros1_op_name(op));
+                match (op, declared_len) {
+                    (_, Some(n)) => write!(
+                        f,
+                        "inside a {what} record starting at byte {offset} (declared length {n})"
+                    ),
+                    (Some(_), None) => write!(
+                        f,
+                        "inside a {what} record starting at byte {offset} (after its header, before its data length)"
+                    ),
+                    (None, None) => write!(
+                        f,
+                        "inside the header of a ROS 1 record starting at byte {offset}"
+                    ),
+                }
+            }
+            Cut::Ros1Index { offset } => write!(
+                f,
+                "after a complete record ending at byte {offset}: the bag's index (connection and \
+                 chunk info records) is missing, as when the recorder stopped before closing it"
+            ),
         }
     }
 }
@@ -404,6 +459,19 @@ pub fn opcode_name(opcode: u8) -> &'static str {
         op::SUMMARY_OFFSET => "summary offset",
         op::DATA_END => "data end",
         0x80..=0xff => "private",
+        _ => "unknown",
+    }
+}
+
+/// The name of a ROS 1 bag record `op` (format 2.0), for messages.
+pub fn ros1_op_name(op: u8) -> &'static str {
+    match op {
+        0x02 => "message data",
+        0x03 => "bag header",
+        0x04 => "index data",
+        0x05 => "chunk",
+        0x06 => "chunk info",
+        0x07 => "connection",
         _ => "unknown",
     }
 }
