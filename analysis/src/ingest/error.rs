@@ -111,7 +111,7 @@ pub enum IngestError {
     },
     /// A record of a ROS 1 bag (format 2.0) could not be parsed: its
     /// header fields, lengths or contents (chunk records are [`Self::BadChunk`]).
-    #[error("{}: bad ROS 1 {} record at offset {offset}: {reason}", path.display(), ros1_op_name(*op))]
+    #[error("{}: bad ROS 1 {}record at offset {offset}: {reason}", path.display(), ros1_op_prefix(*op))]
     BadRos1Record {
         /// The file.
         path: PathBuf,
@@ -473,6 +473,15 @@ pub fn ros1_op_name(op: u8) -> &'static str {
         0x06 => "chunk info",
         0x07 => "connection",
         _ => "unknown",
+    }
+}
+
+/// `chunk ` for a chunk's op, nothing for an op that could not be read.
+fn ros1_op_prefix(op: u8) -> String {
+    if op == 0 {
+        String::new()
+    } else {
+        format!("{} ", ros1_op_name(op))
     }
 }
 

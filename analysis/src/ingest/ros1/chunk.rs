@@ -114,8 +114,8 @@ pub(super) struct Msg {
 /// What a chunk's records hold besides messages.
 pub(super) enum Item<'a> {
     Message(Msg),
-    /// A connection record (header, data).
-    Connection(&'a [u8], &'a [u8]),
+    /// A connection record: where it starts in the chunk, header, data.
+    Connection(usize, &'a [u8], &'a [u8]),
 }
 
 /// Walk a chunk's records (`data`, at most 4 GiB), calling `f` for each
@@ -147,7 +147,7 @@ pub(super) fn walk<'a>(data: &'a [u8], mut f: impl FnMut(Item<'a>)) -> Result<()
                     time_ns,
                 }));
             }
-            Some(OP_CONNECTION) => f(Item::Connection(header, body)),
+            Some(OP_CONNECTION) => f(Item::Connection(at, header, body)),
             _ => {}
         }
     }

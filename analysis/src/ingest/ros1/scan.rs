@@ -33,6 +33,9 @@ enum After {
     BadUncounted(u64),
     /// A corrupt chunk counted from its index data records.
     BadCounted,
+    /// A record (at this offset) too damaged to tell what it was: index
+    /// data records after it make it a lost chunk.
+    Damaged(u64),
 }
 
 /// A chunk found intact, with its index data records by connection.
@@ -57,6 +60,11 @@ struct Scan<'f> {
     info_counts: BTreeMap<u64, u64>,
     /// Corrupt chunks whose messages no index data record counted.
     uncounted: Vec<u64>,
+    /// Damaged records not known to be chunks (a chunk info may say so).
+    damaged: Vec<u64>,
+    /// Whether connection or chunk info records were met outside chunks:
+    /// the bag has an index, if not one the bag header points to.
+    saw_index: bool,
     after: After,
     header: Vec<u8>,
     data: Vec<u8>,
@@ -86,6 +94,8 @@ pub(super) fn scan(
         times: BTreeMap::new(),
         info_counts: BTreeMap::new(),
         uncounted: Vec::new(),
+        damaged: Vec::new(),
+        saw_index: false,
         after: After::Nothing,
         header: Vec::new(),
         data: Vec::new(),
@@ -94,7 +104,7 @@ pub(super) fn scan(
     };
     let end = sc.walk(first)?;
     let cut_short = sc.s.truncation.is_some();
-    if !cut_short && !indexed {
+    if !cut_short && !indexed && !sc.saw_index {
         sc.s.truncation = Some(Cut::Ros1Index { offset: end });
     }
     sc.s.data_end = end;
@@ -116,7 +126,10 @@ impl Scan<'_> {
                             pos = e;
                         }
                         None => match self.skip_damage(pos, op, reason)? {
-                            Some(next) => pos = next,
+                            Some(next) => {
+                                self.damaged(pos);
+                                pos = next;
+                            }
                             None => return Ok(pos),
                         },
                     }
@@ -133,6 +146,7 @@ impl Scan<'_> {
                                 _ => 0,
                             };
                             self.issue(pos, op, what);
+                            self.damaged(pos);
                             pos = next;
                         }
                         None => {
@@ -164,6 +178,12 @@ impl Scan<'_> {
         Ok(next)
     }
 
+    /// The record at `at` was skipped without its lengths.
+    fn damaged(&mut self, at: u64) {
+        self.damaged.push(at);
+        self.after = After::Damaged(at);
+    }
+
     fn issue(&mut self, offset: u64, op: u8, reason: String) {
         self.s.issues.push(IngestError::BadRos1Record {
             path: self.s.path.clone(),
@@ -182,6 +202,7 @@ impl Scan<'_> {
             OP_CHUNK => self.chunk(head)?,
             OP_INDEX_DATA => self.index_data(head),
             OP_CONNECTION => {
+                self.saw_index = true;
                 if let Err(e) = read_data(self.file, head, self.limit, &mut self.data)? {
                     self.issue(head.offset, head.op, e);
                 } else {
@@ -192,6 +213,7 @@ impl Scan<'_> {
                 }
             }
             OP_CHUNK_INFO => {
+                self.saw_index = true;
                 let ok = read_data(self.file, head, self.limit, &mut self.data)?.is_ok();
                 if let Some(info) = ok
                     .then(|| records::chunk_info(&self.header, &self.data).ok())
@@ -229,6 +251,12 @@ impl Scan<'_> {
                 self.after = After::BadCounted;
             }
             After::BadCounted => self.s.lost.messages += u64::from(count),
+            After::Damaged(at) => {
+                self.damaged.retain(|&d| d != at);
+                self.s.lost.chunks += 1;
+                self.s.lost.messages += u64::from(count);
+                self.after = After::BadCounted;
+            }
             After::Nothing => {}
         }
     }
@@ -289,19 +317,23 @@ impl Scan<'_> {
                 e.1 = e.1.min(m.time_ns);
                 e.2 = e.2.max(m.time_ns);
             }
-            Item::Connection(h, d) => conns.push(records::connection(h, d)),
+            Item::Connection(at, h, d) => conns.push(records::connection(h, d).map_err(|e| (at, e))),
         });
         if let Err(e) = walked {
             return Ok(Err(e));
         }
-        let mut conn_records = Vec::with_capacity(conns.len());
+        // A connection record that frames but does not parse costs its
+        // connection only (its messages are then on an unknown one).
         for c in conns {
             match c {
-                Ok(c) => conn_records.push(c),
-                Err(e) => return Ok(Err(format!("connection record inside: {e}"))),
+                Ok(c) => self.conns.add(c),
+                Err((at, e)) => self.issue(
+                    head.offset,
+                    OP_CHUNK,
+                    format!("connection record at byte {at} of the chunk: {e}; skipped"),
+                ),
             }
         }
-        conn_records.into_iter().for_each(|c| self.conns.add(c));
         let (mut start, mut end) = (u64::MAX, 0);
         for (&conn, &(n, t0, t1)) in &msgs {
             let e = self.counts.entry(conn).or_insert((0, head.offset));
@@ -339,6 +371,12 @@ impl Scan<'_> {
             match self.info_counts.get(at) {
                 Some(&n) => s.lost.messages += n,
                 None => s.lost.chunks_uncounted += 1,
+            }
+        }
+        for at in &self.damaged {
+            if let Some(&n) = self.info_counts.get(at) {
+                s.lost.chunks += 1;
+                s.lost.messages += n;
             }
         }
         let (mut start, mut end) = (u64::MAX, 0u64);
