@@ -6,9 +6,6 @@
 
 use std::io::Read;
 
-use mcap::records::ChunkHeader;
-
-use super::super::chunk::{ChunkFault, Decompressor};
 use super::records::{self, RecordIter, OP_CONNECTION, OP_MESSAGE};
 
 /// A chunk's compression, from its header's `compression` field.
@@ -39,11 +36,17 @@ impl Compression {
     }
 }
 
+/// Output room to reserve up front for `compressed` bytes (a 32:1 ratio):
+/// beyond that the output grows only as the decoder produces it, so a
+/// lying `size` costs no memory.
+fn plausible(compressed: usize) -> usize {
+    compressed.saturating_mul(32).saturating_add(64 * 1024)
+}
+
 /// Decompress `src` (a chunk's data) into `out` (cleared first), to
 /// exactly `size` bytes or an error; `limit` bounds `size`. Uncompressed
 /// chunks are not copied: `Ok(false)` means use `src`.
 pub(super) fn decompress(
-    d: &mut Decompressor,
     compression: Compression,
     src: &[u8],
     size: u32,
@@ -56,49 +59,64 @@ pub(super) fn decompress(
             "declared uncompressed size {size} is above the limit of {limit} bytes"
         ));
     }
+    let size = size as usize;
+    out.clear();
     match compression {
-        Compression::None | Compression::Lz4 => {
-            // The MCAP reader's: the empty string is none, and lz4 is read
-            // as LZ4 frames (one or more) through liblz4, bounded by `size`.
-            let header = ChunkHeader {
-                message_start_time: 0,
-                message_end_time: 0,
-                uncompressed_size: size64,
-                uncompressed_crc: 0,
-                compressed_size: src.len() as u64,
-                compression: compression.mcap_name().to_owned(),
-            };
-            d.decompress(&header, src, limit, out).map_err(|f| match f {
-                ChunkFault::Bad(reason) => reason,
-                ChunkFault::UnknownCompression(c) => format!("unknown compression `{c}`"),
-                ChunkFault::Crc { .. } => "CRC mismatch".to_owned(),
-            })
+        Compression::None => {
+            if src.len() != size {
+                return Err(format!(
+                    "uncompressed chunk holds {} bytes, its header says {size}",
+                    src.len()
+                ));
+            }
+            return Ok(false);
+        }
+        Compression::Lz4 => {
+            out.reserve(size.min(plausible(src.len())));
+            // LZ4 frames (roslz4 and rosbags write one), decoded by liblz4
+            // until the input ends; one byte more than `size` is an error.
+            let mut input = src;
+            while !input.is_empty() {
+                let mut dec =
+                    lz4::Decoder::new(input).map_err(|e| format!("lz4 init failed: {e}"))?;
+                let want = (size - out.len().min(size)) as u64 + 1;
+                (&mut dec)
+                    .take(want)
+                    .read_to_end(out)
+                    .map_err(|e| format!("lz4 decompression failed: {e}"))?;
+                if out.len() > size {
+                    break;
+                }
+                let (rest, res) = dec.finish();
+                res.map_err(|e| format!("lz4 decompression failed: {e}"))?;
+                if rest.len() >= input.len() {
+                    break;
+                }
+                input = rest;
+            }
         }
         Compression::Bz2 => {
-            let size = size as usize;
-            out.clear();
-            // Room for a plausible ratio up front; beyond that the output
-            // grows only as bzip2 produces it.
-            out.reserve(size.min(src.len().saturating_mul(32).saturating_add(64 * 1024)));
+            out.reserve(size.min(plausible(src.len())));
             let mut dec = bzip2::read::BzDecoder::new(src);
             (&mut dec)
-                .take(size64)
+                .take(size64 + 1)
                 .read_to_end(out)
                 .map_err(|e| format!("bz2 decompression failed: {e}"))?;
-            if out.len() == size && dec.read(&mut [0u8; 1]).is_ok_and(|k| k > 0) {
-                return Err(format!(
-                    "bz2 chunk decompresses to more than the {size} bytes its header says"
-                ));
-            }
-            if out.len() != size {
-                return Err(format!(
-                    "decompressed to {} bytes, header says {size}",
-                    out.len()
-                ));
-            }
-            Ok(true)
         }
     }
+    if out.len() > size {
+        return Err(format!(
+            "{} chunk decompresses to more than the {size} bytes its header says",
+            compression.mcap_name()
+        ));
+    }
+    if out.len() != size {
+        return Err(format!(
+            "decompressed to {} bytes, its header says {size}",
+            out.len()
+        ));
+    }
+    Ok(true)
 }
 
 /// One message data record of a chunk.
@@ -152,4 +170,80 @@ pub(super) fn walk<'a>(data: &'a [u8], mut f: impl FnMut(Item<'a>)) -> Result<()
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn data() -> Vec<u8> {
+        (0..50_000u32).flat_map(|i| (i % 251).to_le_bytes()).collect()
+    }
+
+    #[test]
+    fn bz2_and_lz4_frames_round_trip_bounded_by_size() {
+        let plain = data();
+        let mut bz = bzip2::write::BzEncoder::new(Vec::new(), bzip2::Compression::best());
+        bz.write_all(&plain).expect("bz2");
+        let bz = bz.finish().expect("bz2");
+        let mut lz = lz4::EncoderBuilder::new().build(Vec::new()).expect("lz4");
+        lz.write_all(&plain).expect("lz4");
+        let (lz, res) = lz.finish();
+        res.expect("lz4");
+        let size = plain.len() as u32;
+        let mut out = Vec::new();
+        for (c, src) in [(Compression::Bz2, &bz), (Compression::Lz4, &lz)] {
+            assert_eq!(decompress(c, src, size, 1 << 30, &mut out), Ok(true));
+            assert_eq!(out, plain);
+            // A header that says less or more than the data holds.
+            assert!(decompress(c, src, size - 1, 1 << 30, &mut out).is_err(), "{c:?}");
+            assert!(decompress(c, src, size + 1, 1 << 30, &mut out).is_err());
+            // A size above the limit is refused before anything is read.
+            let e = decompress(c, src, u32::MAX, 1 << 20, &mut out).expect_err("limit");
+            assert!(e.contains("above the limit"), "{e}");
+            assert!(out.capacity() < 64 << 20);
+            // Cut-off and flipped input.
+            assert!(decompress(c, &src[..src.len() / 2], size, 1 << 30, &mut out).is_err());
+        }
+        assert_eq!(decompress(Compression::None, &plain, size, 1 << 30, &mut out), Ok(false));
+        assert!(decompress(Compression::None, &plain, size + 1, 1 << 30, &mut out).is_err());
+    }
+
+    #[test]
+    fn walk_finds_messages_and_stops_at_bad_records() {
+        fn rec(out: &mut Vec<u8>, fields: &[(&str, &[u8])], body: &[u8]) {
+            let mut h = Vec::new();
+            for (n, v) in fields {
+                h.extend_from_slice(&((n.len() + 1 + v.len()) as u32).to_le_bytes());
+                h.extend_from_slice(n.as_bytes());
+                h.push(b'=');
+                h.extend_from_slice(v);
+            }
+            out.extend_from_slice(&(h.len() as u32).to_le_bytes());
+            out.extend_from_slice(&h);
+            out.extend_from_slice(&(body.len() as u32).to_le_bytes());
+            out.extend_from_slice(body);
+        }
+        let t = [1u32.to_le_bytes(), 2u32.to_le_bytes()].concat();
+        let mut d = Vec::new();
+        rec(&mut d, &[("op", &[OP_MESSAGE]), ("conn", &3u32.to_le_bytes()), ("time", &t)], b"hello");
+        rec(&mut d, &[("op", &[OP_CONNECTION]), ("conn", &3u32.to_le_bytes())], b"");
+        let mut seen = Vec::new();
+        walk(&d, |i| {
+            if let Item::Message(m) = i {
+                seen.push(m)
+            }
+        })
+        .expect("walks");
+        assert_eq!(seen.len(), 1);
+        let m = seen[0];
+        assert_eq!((m.conn, m.time_ns), (3, 1_000_000_002));
+        assert_eq!(&d[m.off as usize..(m.off + m.len) as usize], b"hello");
+        // A message without its time field is an error naming the byte.
+        let mut bad = d.clone();
+        rec(&mut bad, &[("op", &[OP_MESSAGE]), ("conn", &3u32.to_le_bytes())], b"x");
+        let e = walk(&bad, |_| {}).expect_err("no time");
+        assert!(e.contains(&format!("byte {}", d.len())), "{e}");
+    }
 }

@@ -23,8 +23,8 @@ pub(super) const MAX_CONNECTIONS: usize = u16::MAX as usize;
 #[derive(Default)]
 pub(super) struct Connections {
     by_conn: BTreeMap<u32, Connection>,
-    /// Ids defined again differently: (conn, first, second).
-    conflicts: Vec<(u32, String, String)>,
+    /// Ids defined again differently: the first two definitions.
+    conflicts: BTreeMap<u32, (String, String)>,
 }
 
 fn describe(c: &Connection) -> String {
@@ -42,8 +42,9 @@ impl Connections {
                     && old.msg_type == c.msg_type
                     && old.md5sum == c.md5sum
                     && old.definition == c.definition;
-                if !same && !self.conflicts.iter().any(|k| k.0 == c.conn) {
-                    self.conflicts.push((c.conn, describe(old), describe(&c)));
+                if !same {
+                    let (first, second) = (describe(old), describe(&c));
+                    self.conflicts.entry(c.conn).or_insert((first, second));
                 }
             }
         }
@@ -115,7 +116,7 @@ impl Connections {
             );
             map.insert(conn, id);
         }
-        for (conn, first, second) in self.conflicts {
+        for (conn, (first, second)) in self.conflicts {
             if let Some(&channel) = map.get(&conn) {
                 s.issues.push(IngestError::ConflictingChannel {
                     path: s.path.clone(),

@@ -12,7 +12,6 @@ use std::collections::BTreeMap;
 
 use mcap::records::ChunkIndex;
 
-use super::super::chunk::Decompressor;
 use super::super::error::{Cut, IngestError, Result};
 use super::super::file::McapFile;
 use super::super::format::Format;
@@ -69,7 +68,6 @@ struct Scan<'f> {
     header: Vec<u8>,
     data: Vec<u8>,
     out: Vec<u8>,
-    decompressor: Decompressor,
 }
 
 /// Scan the bag from `first` (the record after the bag header); `indexed`
@@ -100,7 +98,6 @@ pub(super) fn scan(
         header: Vec::new(),
         data: Vec::new(),
         out: Vec::new(),
-        decompressor: Decompressor::new(),
     };
     let end = sc.walk(first)?;
     let cut_short = sc.s.truncation.is_some();
@@ -297,7 +294,6 @@ impl Scan<'_> {
             return Ok(Err(e));
         }
         let in_out = match rchunk::decompress(
-            &mut self.decompressor,
             compression,
             &self.data,
             ch.size,

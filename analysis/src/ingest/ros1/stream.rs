@@ -11,7 +11,6 @@ use std::collections::BTreeMap;
 
 use mcap::records::ChunkIndex;
 
-use super::super::chunk::Decompressor;
 use super::super::error::{IngestError, Result};
 use super::super::file::McapFile;
 use super::super::format::{RawMessage, RawStream};
@@ -66,7 +65,6 @@ pub(super) struct Ros1Stream<'s> {
     entry_pool: Vec<Vec<Entry>>,
     raw: Vec<u8>,
     header: Vec<u8>,
-    decompressor: Decompressor,
     /// Messages of connections without a channel: first chunk offset, count.
     unknown: BTreeMap<u16, (u64, u64)>,
     done: bool,
@@ -90,8 +88,7 @@ impl<'s> Ros1Stream<'s> {
             entry_pool: Vec::new(),
             raw: Vec::new(),
             header: Vec::new(),
-            decompressor: Decompressor::new(),
-            unknown: BTreeMap::new(),
+                unknown: BTreeMap::new(),
             done: false,
         })
     }
@@ -125,7 +122,7 @@ impl<'s> Ros1Stream<'s> {
         }
         let mut out = self.pool.pop().unwrap_or_default();
         let mut entries = self.entry_pool.pop().unwrap_or_default();
-        let mut unknown: Vec<(u16, u64)> = Vec::new();
+        let mut unknown: BTreeMap<u16, u64> = BTreeMap::new();
         let res = self.read_chunk(c, &mut out)?.and_then(|in_out| {
             let records = if in_out { &out[..] } else { &self.raw[..] };
             let conns = &self.conns;
@@ -137,10 +134,7 @@ impl<'s> Ros1Stream<'s> {
                 let a = ch.map_or(NO_CHANNEL, |id| accept.get(id as usize).copied().unwrap_or(NO_CHANNEL));
                 if a == NO_CHANNEL {
                     let key = ch.unwrap_or_else(|| issue_channel(m.conn));
-                    match unknown.iter_mut().find(|u| u.0 == key) {
-                        Some(u) => u.1 += 1,
-                        None => unknown.push((key, 1)),
-                    }
+                    *unknown.entry(key).or_insert(0) += 1;
                     return;
                 }
                 if a == FILTERED || !filter.in_range(m.time_ns) {
@@ -224,7 +218,6 @@ impl<'s> Ros1Stream<'s> {
             return Ok(Err(e));
         }
         Ok(rchunk::decompress(
-            &mut self.decompressor,
             compression,
             &self.raw,
             ch.size,
