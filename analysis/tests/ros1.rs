@@ -68,13 +68,20 @@ fn fixtures() -> Option<&'static (PathBuf, Value)> {
         return None;
     }
     let f = F.get_or_init(|| {
-        let dir = tempfile::Builder::new().prefix("ros1-test-").tempdir().expect("tmp");
+        let dir = tempfile::Builder::new()
+            .prefix("ros1-test-")
+            .tempdir()
+            .expect("tmp");
         let out = python::command()
             .arg(py("ros1_fixtures.py"))
             .arg(dir.path())
             .output()
             .expect("run ros1_fixtures.py");
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let manifest = serde_json::from_slice(&out.stdout).expect("manifest");
         let path = dir.path().to_owned();
         (dir, path, manifest)
@@ -85,7 +92,9 @@ fn fixtures() -> Option<&'static (PathBuf, Value)> {
 }
 
 fn py(script: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py").join(script)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/py")
+        .join(script)
 }
 
 /// rosbags' view of `bag` (see ros1_check.py).
@@ -96,7 +105,11 @@ fn reference(bag: &Path, args: &[&str]) -> Value {
         .args(args)
         .output()
         .expect("run ros1_check.py");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("reference json")
 }
 
@@ -136,7 +149,11 @@ fn read_all(log: &Log, filter: &MessageFilter) -> (Vec<Msg>, StreamStats, Vec<In
 }
 
 fn run(args: &[&str], path: &Path) -> (i32, String, String) {
-    let out = Command::new(BIN).args(args).arg(path).output().expect("run puma-analyze");
+    let out = Command::new(BIN)
+        .args(args)
+        .arg(path)
+        .output()
+        .expect("run puma-analyze");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -179,7 +196,9 @@ fn chunks(manifest: &Value, bag: &str) -> Vec<u64> {
 
 #[test]
 fn every_compression_reads_as_rosbags_does() {
-    let Some((dir, manifest)) = fixtures() else { return };
+    let Some((dir, manifest)) = fixtures() else {
+        return;
+    };
     let want = ref_messages(&reference(&dir.join("none.bag"), &[]));
     assert_eq!(want.len(), 400);
     for (bag, name) in [("none.bag", ""), ("bz2.bag", "bz2"), ("lz4.bag", "lz4")] {
@@ -193,23 +212,45 @@ fn every_compression_reads_as_rosbags_does() {
         assert!(f.chunks.iter().all(|c| !c.message_index_offsets.is_empty()));
         // Four connections: four channels, two of them on /status.
         assert_eq!(log.channels.len(), 4);
-        let status: Vec<_> = log.channels.iter().filter(|c| c.topic == "/status").collect();
+        let status: Vec<_> = log
+            .channels
+            .iter()
+            .filter(|c| c.topic == "/status")
+            .collect();
         assert_eq!(status.len(), 2);
-        let callers: BTreeSet<_> = status.iter().map(|c| c.metadata["callerid"].as_str()).collect();
+        let callers: BTreeSet<_> = status
+            .iter()
+            .map(|c| c.metadata["callerid"].as_str())
+            .collect();
         assert_eq!(callers, BTreeSet::from(["/alpha", "/beta"]));
-        let js = log.channels.iter().find(|c| c.topic == "/joint_states").expect("js");
+        let js = log
+            .channels
+            .iter()
+            .find(|c| c.topic == "/joint_states")
+            .expect("js");
         assert_eq!(js.type_name(), Some("sensor_msgs/JointState"));
         assert_eq!(js.message_encoding, "ros1");
         let schema = js.schema.as_ref().expect("schema");
         assert_eq!(schema.encoding, "ros1msg");
         assert!(String::from_utf8_lossy(&schema.data).contains("MSG: std_msgs/Header"));
         assert!(js.metadata["md5sum"].len() == 32);
-        let cmd = log.channels.iter().find(|c| c.topic == "/cmd_vel").expect("cmd");
+        let cmd = log
+            .channels
+            .iter()
+            .find(|c| c.topic == "/cmd_vel")
+            .expect("cmd");
         assert_eq!(cmd.metadata.get("latching").map(String::as_str), Some("1"));
         // The chunks overlap in time: the stream merges them.
-        let mut spans: Vec<_> = f.chunks.iter().map(|c| (c.message_start_time, c.message_end_time)).collect();
+        let mut spans: Vec<_> = f
+            .chunks
+            .iter()
+            .map(|c| (c.message_start_time, c.message_end_time))
+            .collect();
         spans.sort();
-        assert!(spans.windows(2).any(|w| w[1].0 <= w[0].1), "{bag}: no overlap");
+        assert!(
+            spans.windows(2).any(|w| w[1].0 <= w[0].1),
+            "{bag}: no overlap"
+        );
         let (got, stats, issues) = read_all(&log, &MessageFilter::new());
         assert!(issues.is_empty(), "{bag}: {issues:?}");
         assert_eq!(got, want, "{bag}");
@@ -222,7 +263,9 @@ fn every_compression_reads_as_rosbags_does() {
 
 #[test]
 fn topic_and_time_filters_match_rosbags() {
-    let Some((dir, manifest)) = fixtures() else { return };
+    let Some((dir, manifest)) = fixtures() else {
+        return;
+    };
     let path = dir.join("lz4.bag");
     let log = Log::open(&path).expect("open");
     let (t0, t1) = log.time_range_ns().expect("range");
@@ -268,7 +311,11 @@ fn unindexed_bag_is_scanned_whole_and_partial() {
     let log = Log::open(&path).expect("open");
     let f = &log.files[0];
     assert_eq!(f.source, SummarySource::Scan);
-    assert!(matches!(f.truncation, Some(Cut::Ros1Index { .. })), "{:?}", f.truncation);
+    assert!(
+        matches!(f.truncation, Some(Cut::Ros1Index { .. })),
+        "{:?}",
+        f.truncation
+    );
     assert!(log.is_partial());
     assert_eq!(log.message_count(), 400);
     assert_eq!(log.channels.len(), 4);
@@ -277,7 +324,10 @@ fn unindexed_bag_is_scanned_whole_and_partial() {
     assert_eq!(got, want);
     let (code, _, stderr) = run(&["info"], &path);
     assert_eq!(code, 4, "{stderr}");
-    assert!(stderr.contains("index") && stderr.contains("unindexed.bag"), "{stderr}");
+    assert!(
+        stderr.contains("index") && stderr.contains("unindexed.bag"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -298,7 +348,10 @@ fn info_json_shows_what_rosbags_sees() {
                 .filter(|x| x["topic"] == *topic)
                 .collect();
             assert!(!rows.is_empty(), "{bag}: {topic}");
-            let count: u64 = rows.iter().map(|x| x["count"].as_u64().expect("count")).sum();
+            let count: u64 = rows
+                .iter()
+                .map(|x| x["count"].as_u64().expect("count"))
+                .sum();
             assert_eq!(Some(count), t["count"].as_u64(), "{bag}: {topic}");
             for x in rows {
                 assert_eq!(x["type"], t["types"][0], "{bag}: {topic}");
@@ -316,12 +369,18 @@ fn info_json_shows_what_rosbags_sees() {
 
 #[test]
 fn cut_at_every_byte_reads_what_is_there() {
-    let Some((dir, manifest)) = fixtures() else { return };
+    let Some((dir, manifest)) = fixtures() else {
+        return;
+    };
     let full = std::fs::read(dir.join("small.bag")).expect("small");
-    let all: BTreeSet<Msg> = ref_messages(&reference(&dir.join("small.bag"), &[])).into_iter().collect();
+    let all: BTreeSet<Msg> = ref_messages(&reference(&dir.join("small.bag"), &[]))
+        .into_iter()
+        .collect();
     let tmp = tempfile::tempdir().expect("tmp");
     let path = tmp.path().join("cut.bag");
-    let index_pos = manifest["small.bag"]["index_pos"].as_u64().expect("index_pos") as usize;
+    let index_pos = manifest["small.bag"]["index_pos"]
+        .as_u64()
+        .expect("index_pos") as usize;
     let first_chunk_end = chunks(manifest, "small.bag")[1] as usize;
     for cut in 13..full.len() {
         std::fs::write(&path, &full[..cut]).expect("write cut");
@@ -332,7 +391,10 @@ fn cut_at_every_byte_reads_what_is_there() {
         assert!(log.is_partial(), "cut at {cut}: not partial");
         let (got, stats, _) = read_all(&log, &MessageFilter::new());
         assert!(sorted_by_time(&got), "cut at {cut}");
-        assert!(got.iter().all(|m| all.contains(m)), "cut at {cut}: a message rosbags does not have");
+        assert!(
+            got.iter().all(|m| all.contains(m)),
+            "cut at {cut}: a message rosbags does not have"
+        );
         assert_eq!(got.len() as u64, log.message_count(), "cut at {cut}");
         assert!(stats.lost.is_empty(), "cut at {cut}");
         if cut >= first_chunk_end {
@@ -365,10 +427,17 @@ fn cut_at_every_byte_reads_what_is_there() {
 }
 
 /// The corrupt chunk is the second; its messages are counted as lost.
-fn check_corrupt_chunk(dir: &Path, manifest: &Value, bag: &str, flip: impl Fn(&mut Vec<u8>, usize)) {
+fn check_corrupt_chunk(
+    dir: &Path,
+    manifest: &Value,
+    bag: &str,
+    flip: impl Fn(&mut Vec<u8>, usize),
+) {
     let tmp = tempfile::tempdir().expect("tmp");
     let at = chunks(manifest, bag)[1];
-    let lost = manifest[bag]["chunk_messages"][at.to_string()].as_u64().expect("count");
+    let lost = manifest[bag]["chunk_messages"][at.to_string()]
+        .as_u64()
+        .expect("count");
     let path = patched(dir, bag, &tmp.path().join(bag), |b| flip(b, at as usize));
     let want = ref_messages(&reference(&dir.join(bag), &[]));
     let log = Log::open(&path).expect("open");
@@ -378,7 +447,9 @@ fn check_corrupt_chunk(dir: &Path, manifest: &Value, bag: &str, flip: impl Fn(&m
     assert_eq!(got.len() as u64, want.len() as u64 - lost, "{bag}");
     assert!(got.iter().all(|m| want.contains(m)), "{bag}");
     assert!(
-        issues.iter().any(|e| matches!(e, IngestError::BadChunk { offset, .. } if *offset == at)),
+        issues
+            .iter()
+            .any(|e| matches!(e, IngestError::BadChunk { offset, .. } if *offset == at)),
         "{bag}: {issues:?}"
     );
     let (code, _, stderr) = run(&["cat"], &path);
@@ -388,7 +459,9 @@ fn check_corrupt_chunk(dir: &Path, manifest: &Value, bag: &str, flip: impl Fn(&m
 
 #[test]
 fn corrupt_bz2_and_lz4_chunks_cost_only_their_messages() {
-    let Some((dir, manifest)) = fixtures() else { return };
+    let Some((dir, manifest)) = fixtures() else {
+        return;
+    };
     // bz2: bytes flipped mid-stream (its block CRC fails).
     check_corrupt_chunk(dir, manifest, "bz2.bag", |b, at| {
         let d = data_start(b, at);
@@ -406,7 +479,11 @@ fn corrupt_bz2_and_lz4_chunks_cost_only_their_messages() {
         let d = data_start(b, at);
         let len = u32_at(b, d - 4) as u32 + 1;
         let h = &mut b[at + 4..d - 4];
-        let k = h.windows(5).position(|w| w == b"size=").expect("size field") + 5;
+        let k = h
+            .windows(5)
+            .position(|w| w == b"size=")
+            .expect("size field")
+            + 5;
         h[k..k + 4].copy_from_slice(&len.to_le_bytes());
     });
     assert!(LARGEST.load(Ordering::Relaxed) < ALLOC_CAP);
@@ -414,10 +491,14 @@ fn corrupt_bz2_and_lz4_chunks_cost_only_their_messages() {
 
 #[test]
 fn huge_header_length_costs_one_chunk() {
-    let Some((dir, manifest)) = fixtures() else { return };
+    let Some((dir, manifest)) = fixtures() else {
+        return;
+    };
     let want = ref_messages(&reference(&dir.join("none.bag"), &[]));
     let at = chunks(manifest, "none.bag")[2] as usize;
-    let lost = manifest["none.bag"]["chunk_messages"][at.to_string()].as_u64().expect("n");
+    let lost = manifest["none.bag"]["chunk_messages"][at.to_string()]
+        .as_u64()
+        .expect("n");
     let tmp = tempfile::tempdir().expect("tmp");
     for bag in ["none.bag", "unindexed.bag"] {
         let path = patched(dir, bag, &tmp.path().join(bag), |b| {
@@ -427,7 +508,10 @@ fn huge_header_length_costs_one_chunk() {
         let f = &log.files[0];
         assert_eq!(f.source, SummarySource::Scan, "{bag}");
         assert!(log.is_partial());
-        assert_eq!(f.lost.messages, lost, "{bag}: counted from its index data records");
+        assert_eq!(
+            f.lost.messages, lost,
+            "{bag}: counted from its index data records"
+        );
         let w = log.warnings().join("\n");
         assert!(w.contains(&format!("offset {at}")), "{bag}: {w}");
         let (got, _, _) = read_all(&log, &MessageFilter::new());
@@ -443,7 +527,10 @@ fn huge_header_length_costs_one_chunk() {
     let log = Log::open(&path).expect("open");
     assert!(log.is_partial());
     assert_eq!(log.message_count(), 400);
-    assert!(log.files[0].truncation.is_none(), "the index records are there");
+    assert!(
+        log.files[0].truncation.is_none(),
+        "the index records are there"
+    );
     assert!(LARGEST.load(Ordering::Relaxed) < ALLOC_CAP);
 }
 
@@ -457,7 +544,11 @@ fn damage_connection(b: &mut [u8], ty: &str, from_end: bool) {
         .filter(|(_, w)| *w == pat.as_bytes())
         .map(|(i, _)| i)
         .collect();
-    let i = if from_end { *hits.last().expect("hit") } else { hits[0] };
+    let i = if from_end {
+        *hits.last().expect("hit")
+    } else {
+        hits[0]
+    };
     b[i + 1] = b'z';
 }
 
@@ -485,7 +576,10 @@ fn damaged_connection_records() {
     let f = &log.files[0];
     assert_eq!(log.channels.len(), 3);
     assert_eq!(f.lost.messages, 80);
-    assert!(f.issues.iter().any(|e| matches!(e, IngestError::UnknownChannel { count: 80, .. })));
+    assert!(f
+        .issues
+        .iter()
+        .any(|e| matches!(e, IngestError::UnknownChannel { count: 80, .. })));
     let (got, stats, _) = read_all(&log, &MessageFilter::new());
     let rest: Vec<Msg> = want.iter().filter(|m| m.0 != "/cmd_vel").cloned().collect();
     assert_eq!(got, rest);

@@ -178,7 +178,9 @@ mod tests {
     use std::io::Write;
 
     fn data() -> Vec<u8> {
-        (0..50_000u32).flat_map(|i| (i % 251).to_le_bytes()).collect()
+        (0..50_000u32)
+            .flat_map(|i| (i % 251).to_le_bytes())
+            .collect()
     }
 
     #[test]
@@ -197,7 +199,10 @@ mod tests {
             assert_eq!(decompress(c, src, size, 1 << 30, &mut out), Ok(true));
             assert_eq!(out, plain);
             // A header that says less or more than the data holds.
-            assert!(decompress(c, src, size - 1, 1 << 30, &mut out).is_err(), "{c:?}");
+            assert!(
+                decompress(c, src, size - 1, 1 << 30, &mut out).is_err(),
+                "{c:?}"
+            );
             assert!(decompress(c, src, size + 1, 1 << 30, &mut out).is_err());
             // A size above the limit is refused before anything is read.
             let e = decompress(c, src, u32::MAX, 1 << 20, &mut out).expect_err("limit");
@@ -206,7 +211,10 @@ mod tests {
             // Cut-off and flipped input.
             assert!(decompress(c, &src[..src.len() / 2], size, 1 << 30, &mut out).is_err());
         }
-        assert_eq!(decompress(Compression::None, &plain, size, 1 << 30, &mut out), Ok(false));
+        assert_eq!(
+            decompress(Compression::None, &plain, size, 1 << 30, &mut out),
+            Ok(false)
+        );
         assert!(decompress(Compression::None, &plain, size + 1, 1 << 30, &mut out).is_err());
     }
 
@@ -227,8 +235,20 @@ mod tests {
         }
         let t = [1u32.to_le_bytes(), 2u32.to_le_bytes()].concat();
         let mut d = Vec::new();
-        rec(&mut d, &[("op", &[OP_MESSAGE]), ("conn", &3u32.to_le_bytes()), ("time", &t)], b"hello");
-        rec(&mut d, &[("op", &[OP_CONNECTION]), ("conn", &3u32.to_le_bytes())], b"");
+        rec(
+            &mut d,
+            &[
+                ("op", &[OP_MESSAGE]),
+                ("conn", &3u32.to_le_bytes()),
+                ("time", &t),
+            ],
+            b"hello",
+        );
+        rec(
+            &mut d,
+            &[("op", &[OP_CONNECTION]), ("conn", &3u32.to_le_bytes())],
+            b"",
+        );
         let mut seen = Vec::new();
         walk(&d, |i| {
             if let Item::Message(m) = i {
@@ -242,7 +262,11 @@ mod tests {
         assert_eq!(&d[m.off as usize..(m.off + m.len) as usize], b"hello");
         // A message without its time field is an error naming the byte.
         let mut bad = d.clone();
-        rec(&mut bad, &[("op", &[OP_MESSAGE]), ("conn", &3u32.to_le_bytes())], b"x");
+        rec(
+            &mut bad,
+            &[("op", &[OP_MESSAGE]), ("conn", &3u32.to_le_bytes())],
+            b"x",
+        );
         let e = walk(&bad, |_| {}).expect_err("no time");
         assert!(e.contains(&format!("byte {}", d.len())), "{e}");
     }

@@ -16,7 +16,9 @@ use super::super::summary::{FileSummary, SummarySource};
 use super::super::ReadOptions;
 use super::conns::Connections;
 use super::read::{read_data, read_head, Fault};
-use super::records::{self, BagHeader, ChunkInfo, OP_CHUNK, OP_CHUNK_INFO, OP_CONNECTION, OP_INDEX_DATA};
+use super::records::{
+    self, BagHeader, ChunkInfo, OP_CHUNK, OP_CHUNK_INFO, OP_CONNECTION, OP_INDEX_DATA,
+};
 use super::{Compression, FIRST_RECORD};
 
 /// What the index gave.
@@ -47,7 +49,9 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
     while pos < len {
         let head = match read_head(file, pos, limit, &mut header)? {
             Ok(h) => h,
-            Err(Fault::Cut(cut)) => return bad(format!("the index is cut off: the file ends {cut}")),
+            Err(Fault::Cut(cut)) => {
+                return bad(format!("the index is cut off: the file ends {cut}"))
+            }
             Err(Fault::Bad { reason, .. }) => {
                 return bad(format!("index record at offset {pos}: {reason}"))
             }
@@ -83,10 +87,12 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
             infos.len()
         ));
     }
-    if let Some((conn, pos)) = infos
-        .iter()
-        .find_map(|i| i.counts.iter().find(|c| !conns.contains(c.0)).map(|c| (c.0, i.chunk_pos)))
-    {
+    if let Some((conn, pos)) = infos.iter().find_map(|i| {
+        i.counts
+            .iter()
+            .find(|c| !conns.contains(c.0))
+            .map(|c| (c.0, i.chunk_pos))
+    }) {
         return bad(format!(
             "the chunk info of the chunk at offset {pos} counts messages of connection {conn}, which the index does not define"
         ));
@@ -104,7 +110,14 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
                 info.chunk_pos
             ));
         };
-        let indexes = index_data_after(file, chunk.chunk_start_offset + chunk.chunk_length, info, index_pos, limit, &mut header)?;
+        let indexes = index_data_after(
+            file,
+            chunk.chunk_start_offset + chunk.chunk_length,
+            info,
+            index_pos,
+            limit,
+            &mut header,
+        )?;
         if let Some((offsets, length)) = indexes {
             chunk.message_index_offsets = offsets
                 .into_iter()

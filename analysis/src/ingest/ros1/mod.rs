@@ -95,7 +95,10 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
         Ok(h) if h.op == records::OP_BAG_HEADER => match records::bag_header(&header) {
             Ok(b) => (Some(b), h.end().max(FIRST_RECORD)),
             Err(e) => {
-                issues.push(bad(format!("{e}; records are read from offset {FIRST_RECORD}"), h.op));
+                issues.push(bad(
+                    format!("{e}; records are read from offset {FIRST_RECORD}"),
+                    h.op,
+                ));
                 (None, FIRST_RECORD)
             }
         },
@@ -121,7 +124,10 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
             (None, FIRST_RECORD)
         }
         Err(Fault::Bad { op, reason, .. }) => {
-            issues.push(bad(format!("{reason}; records are read from offset {FIRST_RECORD}"), op));
+            issues.push(bad(
+                format!("{reason}; records are read from offset {FIRST_RECORD}"),
+                op,
+            ));
             (None, FIRST_RECORD)
         }
     };

@@ -142,7 +142,9 @@ pub(super) fn resync(file: &mut McapFile, from: u64, limit: u64) -> Result<Optio
     let mut new_from = from;
     let field = OP_FIELD.len() + 1;
     while new_from + field as u64 <= len {
-        let start = new_from.saturating_sub((4 + MAX_BEFORE_OP) as u64).max(from);
+        let start = new_from
+            .saturating_sub((4 + MAX_BEFORE_OP) as u64)
+            .max(from);
         let n = (len - start).min(WINDOW as u64);
         file.seek(start)?;
         file.read_vec(n, &mut window)?;
@@ -162,8 +164,9 @@ pub(super) fn resync(file: &mut McapFile, from: u64, limit: u64) -> Result<Optio
                 if s + 4 > hit {
                     break;
                 }
-                let hl = u32::from_le_bytes([window[s], window[s + 1], window[s + 2], window[s + 3]])
-                    as usize;
+                let hl =
+                    u32::from_le_bytes([window[s], window[s + 1], window[s + 2], window[s + 3]])
+                        as usize;
                 if hl > WINDOW || s + 4 + hl < hit + field {
                     continue;
                 }
@@ -190,9 +193,8 @@ fn plausible(file: &mut McapFile, at: u64, limit: u64, header: &mut Vec<u8>) -> 
         return Ok(false);
     };
     Ok(match head.op {
-        OP_CHUNK => records::chunk_header(header).is_ok_and(|c| {
-            matches!(c.compression.as_str(), "none" | "bz2" | "lz4")
-        }),
+        OP_CHUNK => records::chunk_header(header)
+            .is_ok_and(|c| matches!(c.compression.as_str(), "none" | "bz2" | "lz4")),
         OP_INDEX_DATA => records::index_data_header(header).is_ok_and(|(_, count)| {
             u64::from(count) * records::INDEX_ENTRY as u64 == u64::from(head.data_len)
         }),

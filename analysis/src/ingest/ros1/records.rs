@@ -72,7 +72,9 @@ pub(super) fn each_field<'a>(
             })?;
         let field = &header[start..end];
         let Some(eq) = field.iter().position(|&b| b == b'=') else {
-            return Err(format!("header field at byte {pos} of the header has no `=`"));
+            return Err(format!(
+                "header field at byte {pos} of the header has no `=`"
+            ));
         };
         f(&field[..eq], &field[eq + 1..]);
         pos = end;
@@ -265,7 +267,14 @@ pub(super) fn connection(header: &[u8], data: &[u8]) -> Result<Connection, Strin
     let topic = String::from_utf8_lossy(h.bytes(1, "topic")?).into_owned();
     let d = find(
         data,
-        &[b"type", b"md5sum", b"message_definition", b"callerid", b"latching", b"topic"],
+        &[
+            b"type",
+            b"md5sum",
+            b"message_definition",
+            b"callerid",
+            b"latching",
+            b"topic",
+        ],
     )
     .map_err(|e| format!("connection header in the data: {e}"))?;
     let msg_type = String::from_utf8_lossy(d.bytes(0, "type")?).into_owned();
@@ -353,14 +362,20 @@ impl<'a> Iterator for RecordIter<'a> {
         let framed = (|| {
             let hl = u32_at(d, at).ok_or("its header length is cut off")? as usize;
             let hs = at + 4;
-            let he = hs.checked_add(hl).filter(|&e| e <= d.len()).ok_or_else(|| {
-                format!("its header declares {hl} bytes, {} are left", d.len() - hs)
-            })?;
+            let he = hs
+                .checked_add(hl)
+                .filter(|&e| e <= d.len())
+                .ok_or_else(|| {
+                    format!("its header declares {hl} bytes, {} are left", d.len() - hs)
+                })?;
             let dl = u32_at(d, he).ok_or("its data length is cut off")? as usize;
             let ds = he + 4;
-            let de = ds.checked_add(dl).filter(|&e| e <= d.len()).ok_or_else(|| {
-                format!("its data declares {dl} bytes, {} are left", d.len() - ds)
-            })?;
+            let de = ds
+                .checked_add(dl)
+                .filter(|&e| e <= d.len())
+                .ok_or_else(|| {
+                    format!("its data declares {dl} bytes, {} are left", d.len() - ds)
+                })?;
             Ok::<_, String>((&d[hs..he], &d[ds..de], de))
         })();
         match framed {
@@ -440,7 +455,9 @@ mod tests {
         let recs: Vec<_> = RecordIter::new(&d).collect();
         assert_eq!(recs.len(), 3);
         assert!(recs[0].is_ok() && recs[1].is_ok());
-        assert!(recs[2].as_ref().is_err_and(|e| e.contains("record at byte")));
+        assert!(recs[2]
+            .as_ref()
+            .is_err_and(|e| e.contains("record at byte")));
     }
 
     #[test]

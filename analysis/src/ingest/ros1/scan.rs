@@ -232,7 +232,11 @@ impl Scan<'_> {
 
     fn index_data(&mut self, head: &Head) {
         let Ok((conn, count)) = records::index_data_header(&self.header) else {
-            self.issue(head.offset, head.op, "its header does not parse; skipped".into());
+            self.issue(
+                head.offset,
+                head.op,
+                "its header does not parse; skipped".into(),
+            );
             return;
         };
         match self.after {
@@ -293,17 +297,16 @@ impl Scan<'_> {
         if let Err(e) = read_data(self.file, head, self.limit, &mut self.data)? {
             return Ok(Err(e));
         }
-        let in_out = match rchunk::decompress(
-            compression,
-            &self.data,
-            ch.size,
-            self.limit,
-            &mut self.out,
-        ) {
-            Ok(b) => b,
-            Err(e) => return Ok(Err(e)),
+        let in_out =
+            match rchunk::decompress(compression, &self.data, ch.size, self.limit, &mut self.out) {
+                Ok(b) => b,
+                Err(e) => return Ok(Err(e)),
+            };
+        let records = if in_out {
+            &self.out[..]
+        } else {
+            &self.data[..]
         };
-        let records = if in_out { &self.out[..] } else { &self.data[..] };
         let mut msgs: BTreeMap<u32, (u64, u64, u64)> = BTreeMap::new();
         let mut conns = Vec::new();
         let walked = rchunk::walk(records, |item| match item {
@@ -313,7 +316,9 @@ impl Scan<'_> {
                 e.1 = e.1.min(m.time_ns);
                 e.2 = e.2.max(m.time_ns);
             }
-            Item::Connection(at, h, d) => conns.push(records::connection(h, d).map_err(|e| (at, e))),
+            Item::Connection(at, h, d) => {
+                conns.push(records::connection(h, d).map_err(|e| (at, e)))
+            }
         });
         if let Err(e) = walked {
             return Ok(Err(e));

@@ -88,7 +88,7 @@ impl<'s> Ros1Stream<'s> {
             entry_pool: Vec::new(),
             raw: Vec::new(),
             header: Vec::new(),
-                unknown: BTreeMap::new(),
+            unknown: BTreeMap::new(),
             done: false,
         })
     }
@@ -110,7 +110,10 @@ impl<'s> Ros1Stream<'s> {
         issues: &mut Vec<IngestError>,
     ) -> Result<()> {
         let selected = |id: u16| {
-            !matches!(accept.get(id as usize).copied().unwrap_or(NO_CHANNEL), NO_CHANNEL | FILTERED)
+            !matches!(
+                accept.get(id as usize).copied().unwrap_or(NO_CHANNEL),
+                NO_CHANNEL | FILTERED
+            )
         };
         let out_of_range = filter.end_ns.is_some_and(|e| c.message_start_time >= e)
             || filter.start_ns.is_some_and(|s| c.message_end_time < s);
@@ -131,7 +134,9 @@ impl<'s> Ros1Stream<'s> {
             rchunk::walk(records, |item| {
                 let Item::Message(m) = item else { return };
                 let ch = conns.get(m.conn);
-                let a = ch.map_or(NO_CHANNEL, |id| accept.get(id as usize).copied().unwrap_or(NO_CHANNEL));
+                let a = ch.map_or(NO_CHANNEL, |id| {
+                    accept.get(id as usize).copied().unwrap_or(NO_CHANNEL)
+                });
                 if a == NO_CHANNEL {
                     let key = ch.unwrap_or_else(|| issue_channel(m.conn));
                     *unknown.entry(key).or_insert(0) += 1;
@@ -163,7 +168,10 @@ impl<'s> Ros1Stream<'s> {
         };
         stats.chunks_read += 1;
         for (key, n) in unknown {
-            self.unknown.entry(key).or_insert((c.chunk_start_offset, 0)).1 += n;
+            self.unknown
+                .entry(key)
+                .or_insert((c.chunk_start_offset, 0))
+                .1 += n;
         }
         if entries.is_empty() {
             self.pool.push(out);
@@ -196,7 +204,12 @@ impl<'s> Ros1Stream<'s> {
         c: &ChunkIndex,
         out: &mut Vec<u8>,
     ) -> Result<std::result::Result<bool, String>> {
-        let head = match read_head(&mut self.file, c.chunk_start_offset, self.limit, &mut self.header)? {
+        let head = match read_head(
+            &mut self.file,
+            c.chunk_start_offset,
+            self.limit,
+            &mut self.header,
+        )? {
             Ok(h) if h.op == OP_CHUNK => h,
             Ok(h) => {
                 return Ok(Err(format!(
@@ -257,14 +270,23 @@ impl<'s> Ros1Stream<'s> {
         }
         let mut n = 0u64;
         for (&id, &off) in &c.message_index_offsets {
-            if matches!(accept.get(id as usize).copied().unwrap_or(NO_CHANNEL), NO_CHANNEL | FILTERED) {
+            if matches!(
+                accept.get(id as usize).copied().unwrap_or(NO_CHANNEL),
+                NO_CHANNEL | FILTERED
+            ) {
                 continue;
             }
             let counted = match read_head(&mut self.file, off, self.limit, &mut self.header)? {
-                Ok(h) if h.op == OP_INDEX_DATA => match read_data(&mut self.file, &h, self.limit, &mut self.raw)? {
-                    Ok(()) => Some(records::index_times(&self.raw).filter(|&t| filter.in_range(t)).count()),
-                    Err(_) => None,
-                },
+                Ok(h) if h.op == OP_INDEX_DATA => {
+                    match read_data(&mut self.file, &h, self.limit, &mut self.raw)? {
+                        Ok(()) => Some(
+                            records::index_times(&self.raw)
+                                .filter(|&t| filter.in_range(t))
+                                .count(),
+                        ),
+                        Err(_) => None,
+                    }
+                }
                 _ => None,
             };
             match counted {
@@ -303,7 +325,9 @@ impl RawStream for Ros1Stream<'_> {
         loop {
             let mut best: Option<(u64, u64, usize)> = None;
             for (i, l) in self.active.iter().enumerate() {
-                let Some(e) = l.entries.get(l.cur) else { continue };
+                let Some(e) = l.entries.get(l.cur) else {
+                    continue;
+                };
                 if best.is_none_or(|b| (e.time_ns, l.seq) < (b.0, b.1)) {
                     best = Some((e.time_ns, l.seq, i));
                 }
