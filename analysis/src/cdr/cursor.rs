@@ -1,0 +1,385 @@
+//! The read position in one message and the wire reads every decoder
+//! shares: primitives, alignment, sequence lengths checked before any
+//! allocation, strings, and the internal error that collects a field path
+//! on its way up.
+
+use super::value::Value;
+use super::{CdrError, Result};
+use crate::ros2msg::{ArrayKind, ElementType, FieldType, Primitive, Schema};
+
+/// Size of the encapsulation header; alignment counts from its end.
+pub(super) const HEADER: usize = 4;
+
+// Cursor and internal errors.
+
+/// One step of a field path, recorded while an error travels up.
+#[derive(Debug)]
+pub(super) enum Seg {
+    Field(String),
+    Index(usize),
+}
+
+#[derive(Debug)]
+pub(super) enum FailKind {
+    Short {
+        needed: usize,
+        offset: usize,
+    },
+    TooLong {
+        declared: u32,
+        offset: usize,
+        needed: u64,
+        remaining: usize,
+    },
+    Bound {
+        declared: usize,
+        bound: usize,
+        offset: usize,
+    },
+}
+
+/// An error inside the message; the path is collected innermost first.
+#[derive(Debug)]
+pub(super) struct Fail {
+    kind: FailKind,
+    path: Vec<Seg>,
+}
+
+pub(super) type Res<T> = std::result::Result<T, Box<Fail>>;
+
+pub(super) fn fail(kind: FailKind) -> Box<Fail> {
+    Box::new(Fail {
+        kind,
+        path: Vec::new(),
+    })
+}
+
+impl Fail {
+    pub(super) fn in_field(mut self: Box<Self>, name: &str) -> Box<Self> {
+        self.path.push(Seg::Field(name.to_owned()));
+        self
+    }
+
+    pub(super) fn in_index(mut self: Box<Self>, i: usize) -> Box<Self> {
+        self.path.push(Seg::Index(i));
+        self
+    }
+
+    pub(super) fn finish(self, type_name: &str, len: usize) -> CdrError {
+        let mut path = String::new();
+        for seg in self.path.iter().rev() {
+            match seg {
+                Seg::Field(name) => {
+                    if !path.is_empty() {
+                        path.push('.');
+                    }
+                    path.push_str(name);
+                }
+                Seg::Index(i) => path.push_str(&format!("[{i}]")),
+            }
+        }
+        let type_name = type_name.to_owned();
+        match self.kind {
+            FailKind::Short { needed, offset } => CdrError::TooShort {
+                type_name,
+                path,
+                needed,
+                offset,
+                len,
+            },
+            FailKind::TooLong {
+                declared,
+                offset,
+                needed,
+                remaining,
+            } => CdrError::LengthTooLarge {
+                type_name,
+                path,
+                declared,
+                offset,
+                needed,
+                remaining,
+            },
+            FailKind::Bound {
+                declared,
+                bound,
+                offset,
+            } => CdrError::BoundExceeded {
+                type_name,
+                path,
+                declared,
+                bound,
+                offset,
+            },
+        }
+    }
+}
+
+/// Read position in one message.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Cursor<'a> {
+    pub(super) buf: &'a [u8],
+    pub(super) pos: usize,
+    pub(super) le: bool,
+}
+
+impl<'a> Cursor<'a> {
+    /// Check the encapsulation header and position after it.
+    pub(super) fn open(buf: &'a [u8]) -> Result<Self> {
+        let Some(&[a, b, _, _]) = buf.first_chunk::<HEADER>() else {
+            return Err(CdrError::NoHeader { len: buf.len() });
+        };
+        let le = match u16::from_be_bytes([a, b]) {
+            0x0000 => false,
+            0x0001 => true,
+            id => return Err(CdrError::UnsupportedEncapsulation { id }),
+        };
+        Ok(Self {
+            buf,
+            pos: HEADER,
+            le,
+        })
+    }
+
+    #[inline]
+    pub(super) fn align(&mut self, n: usize) {
+        let pad = self.pos.wrapping_sub(HEADER).wrapping_neg() & (n - 1);
+        self.pos = self.pos.saturating_add(pad);
+    }
+
+    #[inline]
+    pub(super) fn remaining(&self) -> usize {
+        self.buf.len().saturating_sub(self.pos)
+    }
+
+    #[inline]
+    pub(super) fn take(&mut self, n: usize) -> Res<&'a [u8]> {
+        let start = self.pos;
+        match start
+            .checked_add(n)
+            .and_then(|end| self.buf.get(start..end))
+        {
+            Some(s) => {
+                self.pos = start + n;
+                Ok(s)
+            }
+            None => Err(fail(FailKind::Short {
+                needed: n,
+                offset: start,
+            })),
+        }
+    }
+
+    #[inline]
+    pub(super) fn u32(&mut self) -> Res<u32> {
+        self.align(4);
+        let b = self.take(4)?;
+        Ok(load_u32(b, self.le))
+    }
+
+    /// One primitive of `size` bytes, aligned.
+    #[inline]
+    pub(super) fn prim(&mut self, size: usize) -> Res<&'a [u8]> {
+        self.align(size);
+        self.take(size)
+    }
+
+    /// `n` array elements of `size` bytes, aligned (unless `n` is 0). The
+    /// error names the first element that does not fit.
+    #[inline]
+    pub(super) fn block(&mut self, size: usize, n: usize) -> Res<&'a [u8]> {
+        if n == 0 {
+            return Ok(&[]);
+        }
+        self.align(size);
+        let fit = self.remaining() / size;
+        if fit < n {
+            let offset = self.pos.saturating_add(fit * size);
+            return Err(fail(FailKind::Short {
+                needed: size,
+                offset,
+            })
+            .in_index(fit));
+        }
+        self.take(n * size)
+    }
+
+    /// A single primitive (`count` `None`) or an array of them.
+    #[inline]
+    pub(super) fn prims(&mut self, size: usize, count: Option<usize>) -> Res<&'a [u8]> {
+        match count {
+            None => self.prim(size),
+            Some(n) => self.block(size, n),
+        }
+    }
+
+    /// Length of a sequence of `element`, checked against its bound and
+    /// against the bytes left before anything is allocated. A length that
+    /// even the whole message could not hold is [`CdrError::LengthTooLarge`];
+    /// a plausible one that the bytes left cannot hold is left to the
+    /// element reads, which name the first element that is cut off.
+    pub(super) fn seq_len(&mut self, schema: &Schema, ty: &FieldType) -> Res<usize> {
+        self.align(4);
+        let offset = self.pos;
+        let declared = self.u32()?;
+        let n = declared as usize;
+        if let ArrayKind::Bounded(bound) = ty.array {
+            if n > bound {
+                return Err(fail(FailKind::Bound {
+                    declared: n,
+                    bound,
+                    offset,
+                }));
+            }
+        }
+        let needed = u64::from(declared) * min_element_bytes(schema, &ty.element) as u64;
+        let remaining = self.remaining();
+        if needed > self.buf.len() as u64 {
+            return Err(fail(FailKind::TooLong {
+                declared,
+                offset,
+                needed,
+                remaining,
+            }));
+        }
+        Ok(n)
+    }
+
+    /// Start and length of a string's text (NUL excluded).
+    pub(super) fn string_span(&mut self, max_len: Option<usize>) -> Res<(usize, usize)> {
+        self.align(4);
+        let offset = self.pos;
+        let declared = self.u32()?;
+        let remaining = self.remaining();
+        if declared as usize > self.buf.len() {
+            return Err(fail(FailKind::TooLong {
+                declared,
+                offset,
+                needed: u64::from(declared),
+                remaining,
+            }));
+        }
+        let start = self.pos;
+        let raw = self.take(declared as usize)?;
+        let len = if raw.last() == Some(&0) {
+            raw.len() - 1
+        } else {
+            raw.len()
+        };
+        if let Some(bound) = max_len {
+            // rosidl bounds strings in characters: count UTF-8 lead bytes.
+            let chars = raw[..len].iter().filter(|&&b| b & 0xc0 != 0x80).count();
+            if chars > bound {
+                return Err(fail(FailKind::Bound {
+                    declared: chars,
+                    bound,
+                    offset,
+                }));
+            }
+        }
+        Ok((start, len))
+    }
+
+    pub(super) fn string(&mut self, max_len: Option<usize>) -> Res<String> {
+        let (start, len) = self.string_span(max_len)?;
+        Ok(String::from_utf8_lossy(&self.buf[start..start + len]).into_owned())
+    }
+
+    pub(super) fn wstring(&mut self, max_len: Option<usize>) -> Res<String> {
+        self.align(4);
+        let offset = self.pos;
+        let declared = self.u32()?;
+        let remaining = self.remaining();
+        let needed = u64::from(declared) * 2;
+        if needed > self.buf.len() as u64 {
+            return Err(fail(FailKind::TooLong {
+                declared,
+                offset,
+                needed,
+                remaining,
+            }));
+        }
+        let raw = self.block(2, declared as usize)?;
+        let le = self.le;
+        let mut units: Vec<u16> = raw.chunks_exact(2).map(|c| load_u16(c, le)).collect();
+        if units.last() == Some(&0) {
+            units.pop();
+        }
+        if let Some(bound) = max_len {
+            if units.len() > bound {
+                return Err(fail(FailKind::Bound {
+                    declared: units.len(),
+                    bound,
+                    offset,
+                }));
+            }
+        }
+        Ok(char::decode_utf16(units)
+            .map(|c| c.unwrap_or(char::REPLACEMENT_CHARACTER))
+            .collect())
+    }
+}
+
+/// Fewest bytes one element can take on the wire; at least 1, so that a
+/// declared length can be checked against the bytes left.
+pub(super) fn min_element_bytes(schema: &Schema, element: &ElementType) -> usize {
+    match element {
+        ElementType::Primitive(p) => p.size_bytes(),
+        ElementType::String { .. } | ElementType::WString { .. } => 4,
+        ElementType::Nested(id) => schema.get(*id).min_wire_bytes.max(1),
+    }
+}
+
+#[inline]
+pub(super) fn load<const N: usize>(b: &[u8], le: bool) -> [u8; N] {
+    let mut a = [0u8; N];
+    if let Some(src) = b.get(..N) {
+        a.copy_from_slice(src);
+    }
+    if !le {
+        a.reverse();
+    }
+    a
+}
+
+#[inline]
+pub(super) fn load_u16(b: &[u8], le: bool) -> u16 {
+    u16::from_le_bytes(load(b, le))
+}
+
+#[inline]
+pub(super) fn load_u32(b: &[u8], le: bool) -> u32 {
+    u32::from_le_bytes(load(b, le))
+}
+
+/// One primitive from exactly its bytes.
+#[inline]
+pub(super) fn prim_value(p: Primitive, b: &[u8], le: bool) -> Value {
+    match p {
+        Primitive::Bool => Value::Bool(b.first().is_some_and(|&x| x != 0)),
+        Primitive::Byte | Primitive::Char | Primitive::Uint8 => {
+            Value::U64(u64::from(load::<1>(b, le)[0]))
+        }
+        Primitive::Int8 => Value::I64(i64::from(i8::from_le_bytes(load(b, le)))),
+        Primitive::Int16 => Value::I64(i64::from(i16::from_le_bytes(load(b, le)))),
+        Primitive::Uint16 => Value::U64(u64::from(u16::from_le_bytes(load(b, le)))),
+        Primitive::Int32 => Value::I64(i64::from(i32::from_le_bytes(load(b, le)))),
+        Primitive::Uint32 => Value::U64(u64::from(u32::from_le_bytes(load(b, le)))),
+        Primitive::Int64 => Value::I64(i64::from_le_bytes(load(b, le))),
+        Primitive::Uint64 => Value::U64(u64::from_le_bytes(load(b, le))),
+        Primitive::Float32 => Value::F64(f64::from(f32::from_le_bytes(load(b, le)))),
+        Primitive::Float64 => Value::F64(f64::from_le_bytes(load(b, le))),
+    }
+}
+
+/// One primitive as `f64` (what [`Extractor`] yields).
+#[inline]
+pub(super) fn prim_f64(p: Primitive, b: &[u8], le: bool) -> f64 {
+    match p {
+        Primitive::Float64 => f64::from_le_bytes(load(b, le)),
+        Primitive::Float32 => f64::from(f32::from_le_bytes(load(b, le))),
+        Primitive::Int32 => f64::from(i32::from_le_bytes(load(b, le))),
+        Primitive::Uint32 => f64::from(u32::from_le_bytes(load(b, le))),
+        _ => prim_value(p, b, le).as_f64().unwrap_or(f64::NAN),
+    }
+}

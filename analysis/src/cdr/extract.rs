@@ -1,0 +1,357 @@
+//! The allocation-free fast path: [`Extractor`] reads a few numeric and
+//! string fields of each message, skipping the rest.
+
+use std::borrow::Cow;
+
+use super::cursor::{prim_f64, Cursor, Fail, Res, HEADER};
+use super::select::{add_path, plain_layouts, Pick, SelField, SelNode, SlotKind};
+use super::{CdrError, Result};
+use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId};
+
+/// Precompiled reader of a few fields: walks a message once, skipping
+/// unselected fields without allocating, and stops after the last selected
+/// top-level field (so bytes past it are not validated).
+///
+/// A path is field names joined by `.`, each optionally indexed: `[N]`
+/// takes element N, `[*]` or no index takes every element:
+/// `header.stamp.sec`, `position`, `position[2]`,
+/// `transforms[*].transform.translation.x`. It must end at a primitive or
+/// string field (or an array of them). An index past the end of a sequence
+/// yields no value.
+#[derive(Debug, Clone)]
+pub struct Extractor {
+    schema: Schema,
+    paths: Vec<String>,
+    slots: Vec<SlotKind>,
+    root: SelNode,
+    /// Wire size of field-only-primitive types by start phase (mod 8).
+    plain: Vec<Option<[usize; 8]>>,
+}
+
+/// Values found by [`Extractor::extract`], one slot per path. Reuse it across
+/// messages: the buffers keep their capacity.
+#[derive(Debug, Clone, Default)]
+pub struct Extracted {
+    nums: Vec<Vec<f64>>,
+    spans: Vec<Vec<(usize, usize)>>,
+}
+
+impl Extracted {
+    /// An empty set of slots.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Numbers of path `slot`, in message order (empty for text slots).
+    pub fn numbers(&self, slot: usize) -> &[f64] {
+        self.nums.get(slot).map_or(&[], Vec::as_slice)
+    }
+
+    /// The first number of path `slot`, NaN if there is none.
+    pub fn scalar(&self, slot: usize) -> f64 {
+        self.numbers(slot).first().copied().unwrap_or(f64::NAN)
+    }
+
+    /// Strings of path `slot`, read from `msg`: pass the message given to
+    /// [`Extractor::extract`]. Non-UTF-8 text is replaced lossily.
+    pub fn strings<'m>(
+        &'m self,
+        slot: usize,
+        msg: &'m [u8],
+    ) -> impl Iterator<Item = Cow<'m, str>> + 'm {
+        self.spans
+            .get(slot)
+            .map_or(&[][..], Vec::as_slice)
+            .iter()
+            .map(move |&(start, len)| {
+                String::from_utf8_lossy(msg.get(start..start + len).unwrap_or_default())
+            })
+    }
+
+    /// Number of slots.
+    pub fn len(&self) -> usize {
+        self.nums.len()
+    }
+
+    /// True before the first extraction.
+    pub fn is_empty(&self) -> bool {
+        self.nums.is_empty()
+    }
+
+    fn reset(&mut self, n: usize) {
+        self.nums.resize_with(n, Vec::new);
+        self.spans.resize_with(n, Vec::new);
+        self.nums.iter_mut().for_each(Vec::clear);
+        self.spans.iter_mut().for_each(Vec::clear);
+    }
+}
+
+/// Where extracted values go.
+pub(super) trait Sink {
+    fn num(&mut self, slot: usize, v: f64);
+    fn nums(&mut self, slot: usize, v: impl Iterator<Item = f64>);
+    fn text(&mut self, slot: usize, span: (usize, usize));
+}
+
+impl Sink for Extracted {
+    #[inline]
+    fn num(&mut self, slot: usize, v: f64) {
+        if let Some(out) = self.nums.get_mut(slot) {
+            out.push(v);
+        }
+    }
+
+    #[inline]
+    fn nums(&mut self, slot: usize, v: impl Iterator<Item = f64>) {
+        if let Some(out) = self.nums.get_mut(slot) {
+            out.extend(v);
+        }
+    }
+
+    #[inline]
+    fn text(&mut self, slot: usize, span: (usize, usize)) {
+        if let Some(out) = self.spans.get_mut(slot) {
+            out.push(span);
+        }
+    }
+}
+
+/// Scalar output: each slot keeps the last number found.
+pub(super) struct Scalars<'o>(&'o mut [f64]);
+
+impl Sink for Scalars<'_> {
+    #[inline]
+    fn num(&mut self, slot: usize, v: f64) {
+        if let Some(out) = self.0.get_mut(slot) {
+            *out = v;
+        }
+    }
+
+    #[inline]
+    fn nums(&mut self, slot: usize, v: impl Iterator<Item = f64>) {
+        if let Some(last) = v.last() {
+            self.num(slot, last);
+        }
+    }
+
+    #[inline]
+    fn text(&mut self, _: usize, _: (usize, usize)) {}
+}
+
+impl Extractor {
+    /// Compile `paths` against `schema`.
+    pub fn new<S: AsRef<str>>(schema: &Schema, paths: &[S]) -> Result<Self> {
+        let mut root = SelNode {
+            ty: schema.top_id(),
+            sels: Vec::new(),
+        };
+        let mut slots = Vec::with_capacity(paths.len());
+        for (slot, path) in paths.iter().enumerate() {
+            let path = path.as_ref();
+            let kind =
+                add_path(schema, &mut root, slot, path).map_err(|reason| CdrError::BadPath {
+                    type_name: schema.name().to_owned(),
+                    path: path.to_owned(),
+                    reason,
+                })?;
+            slots.push(kind);
+        }
+        let plain = plain_layouts(schema);
+        Ok(Self {
+            schema: schema.clone(),
+            paths: paths.iter().map(|p| p.as_ref().to_owned()).collect(),
+            slots,
+            root,
+            plain,
+        })
+    }
+
+    /// The paths, in slot order.
+    pub fn paths(&self) -> &[String] {
+        &self.paths
+    }
+
+    /// What each slot yields.
+    pub fn slot_kinds(&self) -> &[SlotKind] {
+        &self.slots
+    }
+
+    /// Read the selected fields of `msg` into `out` (cleared first).
+    pub fn extract(&self, msg: &[u8], out: &mut Extracted) -> Result<()> {
+        out.reset(self.slots.len());
+        self.run(msg, out)
+    }
+
+    /// Read one number per path into `out` (which must have one entry per
+    /// path): the last value found, or NaN when the message has none. Text
+    /// slots are left NaN.
+    pub fn extract_scalars(&self, msg: &[u8], out: &mut [f64]) -> Result<()> {
+        out.iter_mut().for_each(|v| *v = f64::NAN);
+        self.run(msg, &mut Scalars(out))
+    }
+
+    fn run(&self, msg: &[u8], sink: &mut impl Sink) -> Result<()> {
+        let mut cur = Cursor::open(msg)?;
+        self.walk(&self.root, &mut cur, sink, true)
+            .map_err(|f| f.finish(self.schema.name(), msg.len()))
+    }
+
+    fn walk(
+        &self,
+        node: &SelNode,
+        cur: &mut Cursor<'_>,
+        sink: &mut impl Sink,
+        top: bool,
+    ) -> Res<()> {
+        let ty = self.schema.get(node.ty);
+        if ty.fields.is_empty() {
+            cur.take(1)
+                .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+            return Ok(());
+        }
+        if top && node.sels.is_empty() {
+            return Ok(());
+        }
+        let mut sels = node.sels.iter().peekable();
+        for (i, f) in ty.fields.iter().enumerate() {
+            let result = match sels.next_if(|s| s.field == i) {
+                Some(sel) => self.visit(sel, f, cur, sink),
+                None => self.skip_field(f, cur),
+            };
+            result.map_err(|e| e.in_field(&f.name))?;
+            if top && sels.peek().is_none() {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    fn count(&self, f: &Field, cur: &mut Cursor<'_>) -> Res<Option<usize>> {
+        Ok(match f.ty.array {
+            ArrayKind::Single => None,
+            ArrayKind::Fixed(n) => Some(n),
+            ArrayKind::Bounded(_) | ArrayKind::Unbounded => Some(cur.seq_len(&self.schema, &f.ty)?),
+        })
+    }
+
+    fn visit(
+        &self,
+        sel: &SelField,
+        f: &Field,
+        cur: &mut Cursor<'_>,
+        sink: &mut impl Sink,
+    ) -> Res<()> {
+        let count = self.count(f, cur)?;
+        let n = count.unwrap_or(1);
+        match &f.ty.element {
+            ElementType::Primitive(p) => {
+                let size = p.size_bytes();
+                let le = cur.le;
+                let block = cur.prims(size, count)?;
+                for &(slot, pick) in &sel.captures {
+                    match pick {
+                        Pick::All => {
+                            sink.nums(slot, block.chunks_exact(size).map(|c| prim_f64(*p, c, le)))
+                        }
+                        Pick::At(k) => {
+                            let start = k.saturating_mul(size);
+                            if let Some(c) = block.get(start..start.saturating_add(size)) {
+                                sink.num(slot, prim_f64(*p, c, le));
+                            }
+                        }
+                    }
+                }
+            }
+            ElementType::String { max_len } => {
+                for i in 0..n {
+                    let span = cur
+                        .string_span(*max_len)
+                        .map_err(|e| at_index(e, count, i))?;
+                    for &(slot, pick) in &sel.captures {
+                        if pick.takes(i) {
+                            sink.text(slot, span);
+                        }
+                    }
+                }
+            }
+            ElementType::WString { max_len } => {
+                for i in 0..n {
+                    cur.wstring(*max_len).map_err(|e| at_index(e, count, i))?;
+                }
+            }
+            ElementType::Nested(id) => {
+                for i in 0..n {
+                    let mut end = None;
+                    for (pick, node) in &sel.descend {
+                        if pick.takes(i) {
+                            let mut c = *cur;
+                            self.walk(node, &mut c, sink, false)
+                                .map_err(|e| at_index(e, count, i))?;
+                            end = Some(c.pos);
+                        }
+                    }
+                    match end {
+                        Some(pos) => cur.pos = pos,
+                        None => self
+                            .skip_struct(*id, cur)
+                            .map_err(|e| at_index(e, count, i))?,
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn skip_field(&self, f: &Field, cur: &mut Cursor<'_>) -> Res<()> {
+        let count = self.count(f, cur)?;
+        let n = count.unwrap_or(1);
+        match &f.ty.element {
+            ElementType::Primitive(p) => {
+                cur.prims(p.size_bytes(), count)?;
+            }
+            ElementType::String { max_len } => {
+                for i in 0..n {
+                    cur.string_span(*max_len)
+                        .map_err(|e| at_index(e, count, i))?;
+                }
+            }
+            ElementType::WString { max_len } => {
+                for i in 0..n {
+                    cur.wstring(*max_len).map_err(|e| at_index(e, count, i))?;
+                }
+            }
+            ElementType::Nested(id) => {
+                for i in 0..n {
+                    self.skip_struct(*id, cur)
+                        .map_err(|e| at_index(e, count, i))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn skip_struct(&self, id: TypeId, cur: &mut Cursor<'_>) -> Res<()> {
+        if let Some(Some(sizes)) = self.plain.get(id.index()) {
+            let phase = cur.pos.wrapping_sub(HEADER) & 7;
+            cur.take(sizes[phase])?;
+            return Ok(());
+        }
+        let ty = self.schema.get(id);
+        if ty.fields.is_empty() {
+            cur.take(1)
+                .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+        }
+        for f in &ty.fields {
+            self.skip_field(f, cur).map_err(|e| e.in_field(&f.name))?;
+        }
+        Ok(())
+    }
+}
+
+pub(super) fn at_index(e: Box<Fail>, count: Option<usize>, i: usize) -> Box<Fail> {
+    if count.is_some() {
+        e.in_index(i)
+    } else {
+        e
+    }
+}
