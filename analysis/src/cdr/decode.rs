@@ -2,11 +2,10 @@
 
 use std::sync::Arc;
 
-use super::cursor::{prim_value, min_element_bytes, Cursor, Res};
+use super::cursor::{min_element_bytes, prim_value, Cursor, Res};
 use super::value::{Struct, Value};
 use super::Result;
 use crate::ros2msg::{ArrayKind, ElementType, Field, MessageType, Primitive, Schema, TypeId};
-
 
 /// Decode one CDR message (header included) of the schema's top-level type.
 pub fn decode(schema: &Schema, bytes: &[u8]) -> Result<Value> {
@@ -43,7 +42,11 @@ pub(super) fn decode_field(schema: &Schema, f: &Field, cur: &mut Cursor<'_>) -> 
     }
 }
 
-pub(super) fn decode_one(schema: &Schema, element: &ElementType, cur: &mut Cursor<'_>) -> Res<Value> {
+pub(super) fn decode_one(
+    schema: &Schema,
+    element: &ElementType,
+    cur: &mut Cursor<'_>,
+) -> Res<Value> {
     Ok(match element {
         ElementType::Primitive(p) => prim_value(*p, cur.prim(p.size_bytes())?, cur.le),
         ElementType::String { max_len } => Value::String(cur.string(*max_len)?),

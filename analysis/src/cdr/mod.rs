@@ -39,15 +39,14 @@
 //! the output is valid JSON. `float32` values are widened to `f64` exactly,
 //! as Python does.
 
-
 mod cursor;
 mod decode;
 mod extract;
 mod select;
-mod value;
-mod visit;
 #[cfg(test)]
 mod tests;
+mod value;
+mod visit;
 
 pub use decode::decode;
 pub use extract::{Extracted, Extractor};

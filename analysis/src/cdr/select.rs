@@ -4,7 +4,6 @@
 
 use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId};
 
-
 /// Which elements of an array a path takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Pick {
@@ -45,7 +44,6 @@ pub(super) struct SelField {
     /// Sub-selections for message fields.
     pub(super) descend: Vec<(Pick, SelNode)>,
 }
-
 
 /// For each type made of primitives and such types only (no strings or
 /// sequences), its wire size for each start phase modulo 8.

@@ -5,7 +5,6 @@ use super::cursor::{load, Cursor, Res};
 use super::Result;
 use crate::ros2msg::{ArrayKind, ElementType, Field, MessageType, Primitive, Schema, TypeId};
 
-
 /// Receives one message's values from [`visit`], in the order [`decode`]
 /// builds them (fields in schema order, elements in index order), without
 /// the tree being built.

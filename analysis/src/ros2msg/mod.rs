@@ -1,0 +1,301 @@
+//! Parser for the `ros2msg` schema encoding, as rosbag2 writes it into MCAP.
+//!
+//! Owns: turning a concatenated message definition (the top-level type's
+//! `.msg` text, then one section per dependency introduced by a line of `=`
+//! and `MSG: pkg/Type`) into a [`Schema`]: every type reachable from the top,
+//! with its fields resolved to primitives, strings or other types of the same
+//! schema. `builtin_interfaces/msg/Time`, `builtin_interfaces/msg/Duration`
+//! and `std_msgs/msg/Header` are known even when the text omits their section.
+//!
+//! Does not own: the wire format (see [`crate::cdr`]), `ros2idl` schemas,
+//! reading MCAP files.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::sync::Arc;
+
+mod error;
+mod lines;
+mod resolve;
+#[cfg(test)]
+mod tests;
+
+pub use error::SchemaError;
+use lines::{normalize_full_name, split_sections};
+use resolve::Resolver;
+
+/// Result of schema parsing.
+pub type Result<T, E = SchemaError> = std::result::Result<T, E>;
+
+/// Deepest chain of nested message types accepted. Real ROS 2 types nest
+/// fewer than ten levels; the limit bounds the recursion of every decoder.
+pub const MAX_NESTING: usize = 64;
+/// A fixed-size ROS 2 primitive type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Primitive {
+    /// `bool`, one byte, 0 or 1.
+    Bool,
+    /// `byte`, an unsigned octet.
+    Byte,
+    /// `char`, an unsigned 8-bit integer in ROS 2.
+    Char,
+    /// `int8`.
+    Int8,
+    /// `uint8`.
+    Uint8,
+    /// `int16`.
+    Int16,
+    /// `uint16`.
+    Uint16,
+    /// `int32`.
+    Int32,
+    /// `uint32`.
+    Uint32,
+    /// `int64`.
+    Int64,
+    /// `uint64`.
+    Uint64,
+    /// `float32`.
+    Float32,
+    /// `float64`.
+    Float64,
+}
+
+impl Primitive {
+    /// The primitive named `name` in `.msg` syntax, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match name {
+            "bool" => Self::Bool,
+            "byte" => Self::Byte,
+            "char" => Self::Char,
+            "int8" => Self::Int8,
+            "uint8" => Self::Uint8,
+            "int16" => Self::Int16,
+            "uint16" => Self::Uint16,
+            "int32" => Self::Int32,
+            "uint32" => Self::Uint32,
+            "int64" => Self::Int64,
+            "uint64" => Self::Uint64,
+            "float32" => Self::Float32,
+            "float64" => Self::Float64,
+            _ => return None,
+        })
+    }
+
+    /// The `.msg` name of the primitive.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Bool => "bool",
+            Self::Byte => "byte",
+            Self::Char => "char",
+            Self::Int8 => "int8",
+            Self::Uint8 => "uint8",
+            Self::Int16 => "int16",
+            Self::Uint16 => "uint16",
+            Self::Int32 => "int32",
+            Self::Uint32 => "uint32",
+            Self::Int64 => "int64",
+            Self::Uint64 => "uint64",
+            Self::Float32 => "float32",
+            Self::Float64 => "float64",
+        }
+    }
+
+    /// Size on the wire in bytes, which is also its CDR alignment.
+    pub fn size_bytes(self) -> usize {
+        match self {
+            Self::Bool | Self::Byte | Self::Char | Self::Int8 | Self::Uint8 => 1,
+            Self::Int16 | Self::Uint16 => 2,
+            Self::Int32 | Self::Uint32 | Self::Float32 => 4,
+            Self::Int64 | Self::Uint64 | Self::Float64 => 8,
+        }
+    }
+}
+
+/// Index of a message type inside one [`Schema`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TypeId(usize);
+
+impl TypeId {
+    /// Position in [`Schema::types`].
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+/// The type of one element of a field.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ElementType {
+    /// A fixed-size primitive.
+    Primitive(Primitive),
+    /// `string` or `string<=N` (`max_len` in characters, as rosidl counts).
+    String {
+        /// The bound, if any.
+        max_len: Option<usize>,
+    },
+    /// `wstring` or `wstring<=N` (`max_len` in characters).
+    WString {
+        /// The bound, if any.
+        max_len: Option<usize>,
+    },
+    /// Another message type of the same schema.
+    Nested(TypeId),
+}
+
+/// Whether and how a field repeats its element.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArrayKind {
+    /// A single element: `T name`.
+    Single,
+    /// Exactly N elements, no length on the wire: `T[N] name`.
+    Fixed(usize),
+    /// Up to N elements, length on the wire: `T[<=N] name`.
+    Bounded(usize),
+    /// Any number of elements, length on the wire: `T[] name`.
+    Unbounded,
+}
+
+/// Element type plus array kind.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FieldType {
+    /// Type of one element.
+    pub element: ElementType,
+    /// How the element repeats.
+    pub array: ArrayKind,
+}
+
+/// One field of a message type, as it appears on the wire.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Field {
+    /// Field name.
+    pub name: String,
+    /// Resolved type.
+    pub ty: FieldType,
+    /// Default value as written after the name, if any (not on the wire).
+    pub default: Option<String>,
+    /// 1-based line in the schema text (0 for built-in types).
+    pub line: usize,
+}
+
+/// A constant, `TYPE NAME=VALUE`: kept for reference, not on the wire.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Constant {
+    /// Constant name.
+    pub name: String,
+    /// Its type (a primitive or a string, never an array).
+    pub ty: FieldType,
+    /// The value as written, trimmed.
+    pub value: String,
+    /// 1-based line in the schema text.
+    pub line: usize,
+}
+
+/// One resolved message type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MessageType {
+    /// Full name, `pkg/msg/Type`.
+    pub name: String,
+    /// Fields in wire order. Empty for a type like `std_msgs/msg/Empty`,
+    /// which CDR still encodes as one dummy byte.
+    pub fields: Vec<Field>,
+    /// Constants in definition order.
+    pub constants: Vec<Constant>,
+    /// Field names shared by every decoded value of this type.
+    pub(crate) field_names: Arc<[String]>,
+    /// Fewest bytes one value can take on the wire (alignment ignored).
+    pub(crate) min_wire_bytes: usize,
+}
+
+impl MessageType {
+    /// The field called `name`, with its position.
+    pub fn field(&self, name: &str) -> Option<(usize, &Field)> {
+        self.fields.iter().enumerate().find(|(_, f)| f.name == name)
+    }
+}
+
+/// A parsed `ros2msg` schema: the top-level type and every type it uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schema {
+    top: TypeId,
+    types: Vec<MessageType>,
+    by_name: HashMap<String, TypeId>,
+}
+
+/// Another name for [`Schema`]: the registry of message types of one schema.
+pub type MessageRegistry = Schema;
+
+impl Schema {
+    /// Parse the schema text `text` whose top-level type is `type_name`
+    /// (the MCAP schema name: `pkg/msg/Type` or `pkg/Type`).
+    ///
+    /// Only types reachable from the top-level type are resolved; a section
+    /// nothing refers to may hold anything that parses line by line.
+    pub fn parse(type_name: &str, text: &str) -> Result<Self> {
+        let top_name =
+            normalize_full_name(type_name.trim()).ok_or_else(|| SchemaError::BadTypeName {
+                name: type_name.to_owned(),
+            })?;
+        let sections = split_sections(&top_name, text)?;
+        let mut resolver = Resolver::new(sections);
+        let top = resolver.resolve(0, &mut Vec::new())?;
+        Ok(resolver.finish(top))
+    }
+
+    /// The top-level type.
+    pub fn top(&self) -> &MessageType {
+        &self.types[self.top.0]
+    }
+
+    /// Id of the top-level type.
+    pub fn top_id(&self) -> TypeId {
+        self.top
+    }
+
+    /// Full name of the top-level type, `pkg/msg/Type`.
+    pub fn name(&self) -> &str {
+        &self.top().name
+    }
+
+    /// The type with id `id`.
+    ///
+    /// # Panics
+    /// If `id` comes from another schema and is out of range.
+    pub fn get(&self, id: TypeId) -> &MessageType {
+        &self.types[id.0]
+    }
+
+    /// Id of the type called `name` (`pkg/msg/Type` or `pkg/Type`).
+    pub fn lookup(&self, name: &str) -> Option<TypeId> {
+        let full = normalize_full_name(name)?;
+        self.by_name.get(&full).copied()
+    }
+
+    /// Every resolved type; dependencies come before the types using them.
+    pub fn types(&self) -> &[MessageType] {
+        &self.types
+    }
+}
+
+impl fmt::Display for FieldType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.element {
+            ElementType::Primitive(p) => f.write_str(p.name())?,
+            ElementType::String { max_len } => write_bounded(f, "string", *max_len)?,
+            ElementType::WString { max_len } => write_bounded(f, "wstring", *max_len)?,
+            ElementType::Nested(id) => write!(f, "<type {}>", id.0)?,
+        }
+        match self.array {
+            ArrayKind::Single => Ok(()),
+            ArrayKind::Fixed(n) => write!(f, "[{n}]"),
+            ArrayKind::Bounded(n) => write!(f, "[<={n}]"),
+            ArrayKind::Unbounded => f.write_str("[]"),
+        }
+    }
+}
+
+fn write_bounded(f: &mut fmt::Formatter<'_>, base: &str, max: Option<usize>) -> fmt::Result {
+    match max {
+        Some(n) => write!(f, "{base}<={n}"),
+        None => f.write_str(base),
+    }
+}
