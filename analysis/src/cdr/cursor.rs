@@ -1,150 +1,128 @@
 //! The read position in one message and the wire reads every decoder
 //! shares: primitives, alignment, sequence lengths checked before any
-//! allocation, strings, and the internal error that collects a field path
-//! on its way up.
+//! allocation, strings. The decoders are generic over the wire format
+//! ([`Format`]: [`CdrWire`] or [`Ros1Wire`]), so each is compiled once per
+//! format and the per-field reads carry no test of the format.
 
+use std::marker::PhantomData;
+
+pub(super) use super::fail::{fail, Fail, FailKind, Res};
 use super::value::Value;
 use super::{CdrError, Result};
 use crate::ros2msg::{ArrayKind, ElementType, FieldType, Primitive, Schema};
 
-/// Size of the encapsulation header; alignment counts from its end.
+/// Size of the CDR encapsulation header; alignment counts from its end.
 pub(super) const HEADER: usize = 4;
 
-// Cursor and internal errors.
+/// Empty messages (no fields) a ROS 1 message may hold beyond one per byte
+/// of it: they take no bytes, so without a limit a schema of nested or
+/// fixed arrays of them could make a tiny message cost any time.
+pub const EMPTIES_ALLOWED: usize = 4096;
 
-/// One step of a field path, recorded while an error travels up.
-#[derive(Debug)]
-pub(super) enum Seg {
-    Field(String),
-    Index(usize),
+/// One wire format, as constants the compiler folds.
+pub(super) trait Format: Copy + std::fmt::Debug {
+    /// Primitives are aligned to their size (CDR) or packed (ROS 1).
+    const ALIGN: bool;
+    /// Where the data starts, and alignment counts from.
+    const BASE: usize;
+    /// A string's length counts a NUL terminator (CDR), which is dropped.
+    const NUL: bool;
+    /// Bytes a message without fields takes.
+    const EMPTY: usize;
+    /// Check the start of `buf`; its byte order (true: little endian).
+    fn open(buf: &[u8]) -> Result<bool>;
 }
 
-#[derive(Debug)]
-pub(super) enum FailKind {
-    Short {
-        needed: usize,
-        offset: usize,
-    },
-    TooLong {
-        declared: u32,
-        offset: usize,
-        needed: u64,
-        remaining: usize,
-    },
-    Bound {
-        declared: usize,
-        bound: usize,
-        offset: usize,
-    },
-}
+/// XCDR1 with its 4-byte encapsulation header, both byte orders.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct CdrWire;
 
-/// An error inside the message; the path is collected innermost first.
-#[derive(Debug)]
-pub(super) struct Fail {
-    kind: FailKind,
-    path: Vec<Seg>,
-}
+/// ROS 1: no header, little endian, packed, strings without NUL.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Ros1Wire;
 
-pub(super) type Res<T> = std::result::Result<T, Box<Fail>>;
-
-pub(super) fn fail(kind: FailKind) -> Box<Fail> {
-    Box::new(Fail {
-        kind,
-        path: Vec::new(),
-    })
-}
-
-impl Fail {
-    pub(super) fn in_field(mut self: Box<Self>, name: &str) -> Box<Self> {
-        self.path.push(Seg::Field(name.to_owned()));
-        self
-    }
-
-    pub(super) fn in_index(mut self: Box<Self>, i: usize) -> Box<Self> {
-        self.path.push(Seg::Index(i));
-        self
-    }
-
-    pub(super) fn finish(self, type_name: &str, len: usize) -> CdrError {
-        let mut path = String::new();
-        for seg in self.path.iter().rev() {
-            match seg {
-                Seg::Field(name) => {
-                    if !path.is_empty() {
-                        path.push('.');
-                    }
-                    path.push_str(name);
-                }
-                Seg::Index(i) => path.push_str(&format!("[{i}]")),
-            }
+impl Format for CdrWire {
+    const ALIGN: bool = true;
+    const BASE: usize = HEADER;
+    const NUL: bool = true;
+    const EMPTY: usize = 1;
+    fn open(buf: &[u8]) -> Result<bool> {
+        let Some(&[a, b, _, _]) = buf.first_chunk::<HEADER>() else {
+            return Err(CdrError::NoHeader { len: buf.len() });
+        };
+        match u16::from_be_bytes([a, b]) {
+            0x0000 => Ok(false),
+            0x0001 => Ok(true),
+            id => Err(CdrError::UnsupportedEncapsulation { id }),
         }
-        let type_name = type_name.to_owned();
-        match self.kind {
-            FailKind::Short { needed, offset } => CdrError::TooShort {
-                type_name,
-                path,
-                needed,
-                offset,
-                len,
-            },
-            FailKind::TooLong {
-                declared,
-                offset,
-                needed,
-                remaining,
-            } => CdrError::LengthTooLarge {
-                type_name,
-                path,
-                declared,
-                offset,
-                needed,
-                remaining,
-            },
-            FailKind::Bound {
-                declared,
-                bound,
-                offset,
-            } => CdrError::BoundExceeded {
-                type_name,
-                path,
-                declared,
-                bound,
-                offset,
-            },
-        }
+    }
+}
+
+impl Format for Ros1Wire {
+    const ALIGN: bool = false;
+    const BASE: usize = 0;
+    const NUL: bool = false;
+    const EMPTY: usize = 0;
+    fn open(_: &[u8]) -> Result<bool> {
+        Ok(true)
     }
 }
 
 /// Read position in one message.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Cursor<'a> {
+pub(super) struct Cursor<'a, W> {
     pub(super) buf: &'a [u8],
     pub(super) pos: usize,
     pub(super) le: bool,
+    /// Empty messages read so far (ROS 1 only; see [`EMPTIES_ALLOWED`]).
+    empties: usize,
+    wire: PhantomData<W>,
 }
 
-impl<'a> Cursor<'a> {
-    /// Check the encapsulation header and position after it.
+impl<'a, W: Format> Cursor<'a, W> {
+    /// Check the start of the message and position after any header.
     pub(super) fn open(buf: &'a [u8]) -> Result<Self> {
-        let Some(&[a, b, _, _]) = buf.first_chunk::<HEADER>() else {
-            return Err(CdrError::NoHeader { len: buf.len() });
-        };
-        let le = match u16::from_be_bytes([a, b]) {
-            0x0000 => false,
-            0x0001 => true,
-            id => return Err(CdrError::UnsupportedEncapsulation { id }),
-        };
+        let le = W::open(buf)?;
         Ok(Self {
             buf,
-            pos: HEADER,
+            pos: W::BASE,
             le,
+            empties: 0,
+            wire: PhantomData,
         })
+    }
+
+    /// Offset from the start of the data, modulo 8 (alignment phase).
+    #[inline]
+    pub(super) fn phase(&self) -> usize {
+        self.pos.wrapping_sub(W::BASE) & 7
     }
 
     #[inline]
     pub(super) fn align(&mut self, n: usize) {
-        let pad = self.pos.wrapping_sub(HEADER).wrapping_neg() & (n - 1);
-        self.pos = self.pos.saturating_add(pad);
+        if W::ALIGN {
+            let pad = self.pos.wrapping_sub(W::BASE).wrapping_neg() & (n - 1);
+            self.pos = self.pos.saturating_add(pad);
+        }
+    }
+
+    /// A message without fields: CDR's dummy byte, nothing in ROS 1
+    /// (counted against [`EMPTIES_ALLOWED`]).
+    #[inline]
+    pub(super) fn empty(&mut self) -> Res<()> {
+        if W::EMPTY > 0 {
+            self.take(W::EMPTY)
+                .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+            return Ok(());
+        }
+        self.empties += 1;
+        if self.empties > self.buf.len().saturating_add(EMPTIES_ALLOWED) {
+            return Err(fail(FailKind::Empties {
+                count: self.empties,
+                offset: self.pos,
+            }));
+        }
+        Ok(())
     }
 
     #[inline]
@@ -261,7 +239,7 @@ impl<'a> Cursor<'a> {
         }
         let start = self.pos;
         let raw = self.take(declared as usize)?;
-        let len = if raw.last() == Some(&0) {
+        let len = if W::NUL && raw.last() == Some(&0) {
             raw.len() - 1
         } else {
             raw.len()

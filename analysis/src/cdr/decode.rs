@@ -2,24 +2,35 @@
 
 use std::sync::Arc;
 
-use super::cursor::{min_element_bytes, prim_value, Cursor, Res};
+use super::cursor::{min_element_bytes, prim_value, CdrWire, Cursor, Format, Res, Ros1Wire};
 use super::value::{Struct, Value};
 use super::Result;
-use crate::ros2msg::{ArrayKind, ElementType, Field, MessageType, Primitive, Schema, TypeId};
+use crate::ros2msg::{ArrayKind, ElementType, Field, MessageType, Primitive, Schema, TypeId, Wire};
 
-/// Decode one CDR message (header included) of the schema's top-level type.
+/// Decode one message of the schema's top-level type, in the schema's
+/// [`Wire`] format (a CDR message includes its encapsulation header).
 pub fn decode(schema: &Schema, bytes: &[u8]) -> Result<Value> {
-    let mut cur = Cursor::open(bytes)?;
+    match schema.wire() {
+        Wire::Cdr => decode_in::<CdrWire>(schema, bytes),
+        Wire::Ros1 => decode_in::<Ros1Wire>(schema, bytes),
+    }
+}
+
+fn decode_in<W: Format>(schema: &Schema, bytes: &[u8]) -> Result<Value> {
+    let mut cur = Cursor::<W>::open(bytes)?;
     decode_struct(schema, schema.top_id(), &mut cur)
         .map(Value::Struct)
         .map_err(|f| f.finish(schema.name(), bytes.len()))
 }
 
-pub(super) fn decode_struct(schema: &Schema, id: TypeId, cur: &mut Cursor<'_>) -> Res<Struct> {
+pub(super) fn decode_struct<W: Format>(
+    schema: &Schema,
+    id: TypeId,
+    cur: &mut Cursor<'_, W>,
+) -> Res<Struct> {
     let ty: &MessageType = schema.get(id);
     if ty.fields.is_empty() {
-        cur.take(1)
-            .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+        cur.empty()?;
     }
     let mut values = Vec::with_capacity(ty.fields.len());
     for f in &ty.fields {
@@ -31,7 +42,11 @@ pub(super) fn decode_struct(schema: &Schema, id: TypeId, cur: &mut Cursor<'_>) -
     })
 }
 
-pub(super) fn decode_field(schema: &Schema, f: &Field, cur: &mut Cursor<'_>) -> Res<Value> {
+pub(super) fn decode_field<W: Format>(
+    schema: &Schema,
+    f: &Field,
+    cur: &mut Cursor<'_, W>,
+) -> Res<Value> {
     match f.ty.array {
         ArrayKind::Single => decode_one(schema, &f.ty.element, cur),
         ArrayKind::Fixed(n) => decode_many(schema, &f.ty.element, n, cur),
@@ -42,10 +57,10 @@ pub(super) fn decode_field(schema: &Schema, f: &Field, cur: &mut Cursor<'_>) -> 
     }
 }
 
-pub(super) fn decode_one(
+pub(super) fn decode_one<W: Format>(
     schema: &Schema,
     element: &ElementType,
-    cur: &mut Cursor<'_>,
+    cur: &mut Cursor<'_, W>,
 ) -> Res<Value> {
     Ok(match element {
         ElementType::Primitive(p) => prim_value(*p, cur.prim(p.size_bytes())?, cur.le),
@@ -55,11 +70,11 @@ pub(super) fn decode_one(
     })
 }
 
-pub(super) fn decode_many(
+pub(super) fn decode_many<W: Format>(
     schema: &Schema,
     element: &ElementType,
     n: usize,
-    cur: &mut Cursor<'_>,
+    cur: &mut Cursor<'_, W>,
 ) -> Res<Value> {
     match element {
         ElementType::Primitive(Primitive::Uint8 | Primitive::Byte) => {

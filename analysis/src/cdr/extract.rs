@@ -3,10 +3,10 @@
 
 use std::borrow::Cow;
 
-use super::cursor::{prim_f64, Cursor, Fail, Res, HEADER};
+use super::cursor::{prim_f64, CdrWire, Cursor, Fail, Format, Res, Ros1Wire};
 use super::select::{add_path, plain_layouts, Pick, SelField, SelNode, SlotKind};
 use super::{CdrError, Result};
-use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId};
+use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId, Wire};
 
 /// Precompiled reader of a few fields: walks a message once, skipping
 /// unselected fields without allocating, and stops after the last selected
@@ -190,23 +190,31 @@ impl Extractor {
         self.run(msg, &mut Scalars(out))
     }
 
+    /// The one test of the wire format per message: each format has its
+    /// own compiled walk.
     fn run(&self, msg: &[u8], sink: &mut impl Sink) -> Result<()> {
-        let mut cur = Cursor::open(msg)?;
+        match self.schema.wire() {
+            Wire::Cdr => self.run_in::<CdrWire>(msg, sink),
+            Wire::Ros1 => self.run_in::<Ros1Wire>(msg, sink),
+        }
+    }
+
+    fn run_in<W: Format>(&self, msg: &[u8], sink: &mut impl Sink) -> Result<()> {
+        let mut cur = Cursor::<W>::open(msg)?;
         self.walk(&self.root, &mut cur, sink, true)
             .map_err(|f| f.finish(self.schema.name(), msg.len()))
     }
 
-    fn walk(
+    fn walk<W: Format>(
         &self,
         node: &SelNode,
-        cur: &mut Cursor<'_>,
+        cur: &mut Cursor<'_, W>,
         sink: &mut impl Sink,
         top: bool,
     ) -> Res<()> {
         let ty = self.schema.get(node.ty);
         if ty.fields.is_empty() {
-            cur.take(1)
-                .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+            cur.empty()?;
             return Ok(());
         }
         if top && node.sels.is_empty() {
@@ -226,7 +234,7 @@ impl Extractor {
         Ok(())
     }
 
-    fn count(&self, f: &Field, cur: &mut Cursor<'_>) -> Res<Option<usize>> {
+    fn count<W: Format>(&self, f: &Field, cur: &mut Cursor<'_, W>) -> Res<Option<usize>> {
         Ok(match f.ty.array {
             ArrayKind::Single => None,
             ArrayKind::Fixed(n) => Some(n),
@@ -234,11 +242,11 @@ impl Extractor {
         })
     }
 
-    fn visit(
+    fn visit<W: Format>(
         &self,
         sel: &SelField,
         f: &Field,
-        cur: &mut Cursor<'_>,
+        cur: &mut Cursor<'_, W>,
         sink: &mut impl Sink,
     ) -> Res<()> {
         let count = self.count(f, cur)?;
@@ -287,11 +295,11 @@ impl Extractor {
                             let mut c = *cur;
                             self.walk(node, &mut c, sink, false)
                                 .map_err(|e| at_index(e, count, i))?;
-                            end = Some(c.pos);
+                            end = Some(c);
                         }
                     }
                     match end {
-                        Some(pos) => cur.pos = pos,
+                        Some(c) => *cur = c,
                         None => self
                             .skip_struct(*id, cur)
                             .map_err(|e| at_index(e, count, i))?,
@@ -302,7 +310,7 @@ impl Extractor {
         Ok(())
     }
 
-    fn skip_field(&self, f: &Field, cur: &mut Cursor<'_>) -> Res<()> {
+    fn skip_field<W: Format>(&self, f: &Field, cur: &mut Cursor<'_, W>) -> Res<()> {
         let count = self.count(f, cur)?;
         let n = count.unwrap_or(1);
         match &f.ty.element {
@@ -330,16 +338,15 @@ impl Extractor {
         Ok(())
     }
 
-    fn skip_struct(&self, id: TypeId, cur: &mut Cursor<'_>) -> Res<()> {
+    fn skip_struct<W: Format>(&self, id: TypeId, cur: &mut Cursor<'_, W>) -> Res<()> {
         if let Some(Some(sizes)) = self.plain.get(id.index()) {
-            let phase = cur.pos.wrapping_sub(HEADER) & 7;
+            let phase = cur.phase();
             cur.take(sizes[phase])?;
             return Ok(());
         }
         let ty = self.schema.get(id);
         if ty.fields.is_empty() {
-            cur.take(1)
-                .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+            cur.empty()?;
         }
         for f in &ty.fields {
             self.skip_field(f, cur).map_err(|e| e.in_field(&f.name))?;

@@ -42,12 +42,15 @@
 mod cursor;
 mod decode;
 mod extract;
+mod fail;
 mod select;
 #[cfg(test)]
 mod tests;
 mod value;
 mod visit;
 
+pub use crate::ros2msg::Wire;
+pub use cursor::EMPTIES_ALLOWED;
 pub use decode::decode;
 pub use extract::{Extracted, Extractor};
 pub use select::SlotKind;
@@ -116,6 +119,21 @@ pub enum CdrError {
         bound: usize,
         /// Offset of the length.
         offset: usize,
+    },
+    /// A ROS 1 message holds more messages without fields (which take no
+    /// bytes) than [`EMPTIES_ALLOWED`] beyond one per byte of the message.
+    #[error("field `{path}` of {type_name}: more than {count} empty messages at offset {offset} in a message of {len} bytes (at most one per byte plus {EMPTIES_ALLOWED})")]
+    TooManyEmpty {
+        /// Top-level type.
+        type_name: String,
+        /// Field path.
+        path: String,
+        /// Empty messages read when the limit was passed.
+        count: usize,
+        /// Where.
+        offset: usize,
+        /// Message size.
+        len: usize,
     },
     /// An [`Extractor`] path does not name a decodable field.
     #[error("bad field path `{path}` for {type_name}: {reason}")]

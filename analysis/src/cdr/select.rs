@@ -2,7 +2,7 @@
 //! and checked against the schema into a tree of selected fields, and the
 //! fixed wire sizes of types made of primitives only (skipped in one step).
 
-use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId};
+use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId, Wire};
 
 /// Which elements of an array a path takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,6 +50,8 @@ pub(super) struct SelField {
 pub(super) fn plain_layouts(schema: &Schema) -> Vec<Option<[usize; 8]>> {
     // Dependencies come first in `types()`, so one pass suffices.
     let mut out: Vec<Option<[usize; 8]>> = Vec::with_capacity(schema.types().len());
+    // ROS 1 packs: every phase has the same sizes.
+    let align = schema.wire() == Wire::Cdr;
     for ty in schema.types() {
         let mut sizes = [0usize; 8];
         let mut plain = !ty.fields.is_empty();
@@ -69,7 +71,9 @@ pub(super) fn plain_layouts(schema: &Schema) -> Vec<Option<[usize; 8]>> {
                         let s = p.size_bytes();
                         // Saturated sizes (a type larger than memory) stay
                         // saturated: no read of that size can succeed.
-                        off = off.saturating_add(off.wrapping_neg() & (s - 1));
+                        if align {
+                            off = off.saturating_add(off.wrapping_neg() & (s - 1));
+                        }
                         off = off.saturating_add(s.saturating_mul(n));
                     }
                     ElementType::Nested(id) => match out.get(id.index()).copied().flatten() {

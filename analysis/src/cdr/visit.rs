@@ -1,9 +1,9 @@
 //! [`visit`]: one message's values handed to a [`Visitor`] in decode order,
 //! without building the tree (the export fast path).
 
-use super::cursor::{load, Cursor, Res};
+use super::cursor::{load, CdrWire, Cursor, Format, Res, Ros1Wire};
 use super::Result;
-use crate::ros2msg::{ArrayKind, ElementType, Field, MessageType, Primitive, Schema, TypeId};
+use crate::ros2msg::{ArrayKind, ElementType, Field, MessageType, Primitive, Schema, TypeId, Wire};
 
 /// Receives one message's values from [`visit`], in the order [`decode`]
 /// builds them (fields in schema order, elements in index order), without
@@ -53,25 +53,31 @@ fn prim_scalar(p: Primitive, b: &[u8], le: bool) -> Scalar {
     }
 }
 
-/// Walks one CDR message (header included) as [`decode`] does, calling
-/// `v` for each value: it fails exactly when [`decode`] fails, with the
-/// same error, and values reported before an error are to be discarded.
+/// Walks one message (in the schema's [`Wire`] format) as [`decode`] does,
+/// calling `v` for each value: it fails exactly when [`decode`] fails, with
+/// the same error, and values reported before an error are to be discarded.
 pub fn visit(schema: &Schema, bytes: &[u8], v: &mut impl Visitor) -> Result<()> {
-    let mut cur = Cursor::open(bytes)?;
+    match schema.wire() {
+        Wire::Cdr => visit_in::<CdrWire>(schema, bytes, v),
+        Wire::Ros1 => visit_in::<Ros1Wire>(schema, bytes, v),
+    }
+}
+
+fn visit_in<W: Format>(schema: &Schema, bytes: &[u8], v: &mut impl Visitor) -> Result<()> {
+    let mut cur = Cursor::<W>::open(bytes)?;
     visit_struct(schema, schema.top_id(), &mut cur, v)
         .map_err(|f| f.finish(schema.name(), bytes.len()))
 }
 
-fn visit_struct(
+fn visit_struct<W: Format>(
     schema: &Schema,
     id: TypeId,
-    cur: &mut Cursor<'_>,
+    cur: &mut Cursor<'_, W>,
     v: &mut impl Visitor,
 ) -> Res<()> {
     let ty: &MessageType = schema.get(id);
     if ty.fields.is_empty() {
-        cur.take(1)
-            .map_err(|e| e.in_field("structure_needs_at_least_one_member"))?;
+        cur.empty()?;
     }
     for f in &ty.fields {
         visit_field(schema, f, cur, v).map_err(|e| e.in_field(&f.name))?;
@@ -79,7 +85,12 @@ fn visit_struct(
     Ok(())
 }
 
-fn visit_field(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Visitor) -> Res<()> {
+fn visit_field<W: Format>(
+    schema: &Schema,
+    f: &Field,
+    cur: &mut Cursor<'_, W>,
+    v: &mut impl Visitor,
+) -> Res<()> {
     match f.ty.array {
         ArrayKind::Single => visit_one(schema, f, cur, v),
         ArrayKind::Fixed(n) => visit_many(schema, f, n, cur, v),
@@ -91,7 +102,12 @@ fn visit_field(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Vi
     }
 }
 
-fn visit_one(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Visitor) -> Res<()> {
+fn visit_one<W: Format>(
+    schema: &Schema,
+    f: &Field,
+    cur: &mut Cursor<'_, W>,
+    v: &mut impl Visitor,
+) -> Res<()> {
     match &f.ty.element {
         ElementType::Primitive(p) => v.prim(prim_scalar(*p, cur.prim(p.size_bytes())?, cur.le)),
         ElementType::String { max_len } => {
@@ -104,11 +120,11 @@ fn visit_one(schema: &Schema, f: &Field, cur: &mut Cursor<'_>, v: &mut impl Visi
     Ok(())
 }
 
-fn visit_many(
+fn visit_many<W: Format>(
     schema: &Schema,
     f: &Field,
     n: usize,
-    cur: &mut Cursor<'_>,
+    cur: &mut Cursor<'_, W>,
     v: &mut impl Visitor,
 ) -> Res<()> {
     match &f.ty.element {

@@ -1,10 +1,11 @@
 //! The line level of a schema text: comments, sections (`====` + `MSG:`),
 //! field and constant lines and type tokens, before any type is resolved.
 
-use super::{ArrayKind, ElementType, Primitive, Result, SchemaError};
+use super::{ArrayKind, ElementType, Primitive, Result, SchemaError, Wire};
 
-/// Built-in sections, used when the schema text does not carry them.
-pub(super) const BUILTINS: &[(&str, &str)] = &[
+/// Built-in sections of the ROS 2 grammar, used when the schema text does
+/// not carry them.
+const BUILTINS_ROS2: &[(&str, &str)] = &[
     ("builtin_interfaces/msg/Time", "int32 sec\nuint32 nanosec\n"),
     (
         "builtin_interfaces/msg/Duration",
@@ -14,7 +15,35 @@ pub(super) const BUILTINS: &[(&str, &str)] = &[
         "std_msgs/msg/Header",
         "builtin_interfaces/Time stamp\nstring frame_id\n",
     ),
+    (
+        "service_msgs/msg/ServiceEventInfo",
+        "uint8 REQUEST_SENT=0\nuint8 REQUEST_RECEIVED=1\nuint8 RESPONSE_SENT=2\n\
+         uint8 RESPONSE_RECEIVED=3\nuint8 event_type\nbuiltin_interfaces/Time stamp\n\
+         char[16] client_gid\nint64 sequence_number\n",
+    ),
 ];
+
+/// Built-in sections of the ROS 1 grammar: `time` and `duration` as rosbags
+/// reads them (see the [module docs](super#ros-1)), and ROS 1's Header.
+const BUILTINS_ROS1: &[(&str, &str)] = &[
+    ("builtin_interfaces/msg/Time", "int32 sec\nuint32 nanosec\n"),
+    (
+        "builtin_interfaces/msg/Duration",
+        "int32 sec\nuint32 nanosec\n",
+    ),
+    (
+        "std_msgs/msg/Header",
+        "uint32 seq\ntime stamp\nstring frame_id\n",
+    ),
+];
+
+/// The built-in sections of `wire`'s grammar.
+pub(super) fn builtins(wire: Wire) -> &'static [(&'static str, &'static str)] {
+    match wire {
+        Wire::Cdr => BUILTINS_ROS2,
+        Wire::Ros1 => BUILTINS_ROS1,
+    }
+}
 
 /// One line that defines a field or constant, before type resolution.
 #[derive(Debug)]
@@ -86,13 +115,78 @@ pub(super) fn is_identifier(s: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
-pub(super) fn split_sections(top_name: &str, text: &str) -> Result<Vec<Section>> {
-    let mut sections = vec![Section {
-        name: top_name.to_owned(),
+/// What a top-level name of the form `pkg/srv/Name_Suffix` asks of a
+/// service definition (request, `---`, response).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ServicePart {
+    /// `_Event`: the service event type built from both parts.
+    Event,
+    /// `_Request`: the part before `---`.
+    Request,
+    /// `_Response`: the part after `---`.
+    Response,
+}
+
+/// `pkg/srv/Name_Event` -> (`pkg/srv/Name`, Event), and so on.
+fn service_part(top_name: &str) -> Option<(&str, ServicePart)> {
+    let (_, sub, _) = split3(top_name)?;
+    if sub != "srv" {
+        return None;
+    }
+    [
+        ("_Event", ServicePart::Event),
+        ("_Request", ServicePart::Request),
+        ("_Response", ServicePart::Response),
+    ]
+    .into_iter()
+    .find_map(|(suffix, part)| top_name.strip_suffix(suffix).map(|base| (base, part)))
+}
+
+fn split3(name: &str) -> Option<(&str, &str, &str)> {
+    let mut it = name.split('/');
+    let r = (it.next()?, it.next()?, it.next()?);
+    it.next().is_none().then_some(r)
+}
+
+/// A ROS 1 string constant, `string NAME=VALUE`: the value is the rest of
+/// the line, `#` included, trimmed (as genmsg reads it).
+fn ros1_string_constant(raw: &str, line: usize) -> Option<RawLine> {
+    let rest = raw.trim_start().strip_prefix("string")?;
+    if !rest.starts_with(char::is_whitespace) {
+        return None;
+    }
+    let (name, value) = rest.split_once('=')?;
+    let name = name.trim();
+    if !is_identifier(name) || value.trim().is_empty() {
+        return None;
+    }
+    Some(RawLine {
+        ty: "string".into(),
+        name: name.to_owned(),
+        constant: Some(value.trim().to_owned()),
+        default: None,
+        line,
+    })
+}
+
+fn section(name: String) -> Section {
+    Section {
+        name,
         lines: Vec::new(),
         builtin: false,
-    }];
+    }
+}
+
+/// The sections of `text` whose top-level type is `top_name`, in `wire`'s
+/// grammar. Section 0 is the top-level type. A service definition (a top
+/// part with one `---` line) under a `pkg/srv/Name_Event`, `_Request` or
+/// `_Response` name gives that type (see the [module docs](super#services)).
+pub(super) fn split_sections(top_name: &str, text: &str, wire: Wire) -> Result<Vec<Section>> {
+    // Service events are a ROS 2 (rosbag2) thing.
+    let service = service_part(top_name).filter(|_| wire == Wire::Cdr);
+    let mut sections = vec![section(top_name.to_owned())];
     let mut awaiting_msg: Option<usize> = None; // line of the separator
+    let mut split: Option<usize> = None; // line of the service's `---`
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
         let code = strip_comment(raw).trim();
@@ -116,15 +210,44 @@ pub(super) fn split_sections(top_name: &str, text: &str) -> Result<Vec<Section>>
                     ),
                     text: code.to_owned(),
                 })?;
-            sections.push(Section {
-                name,
-                lines: Vec::new(),
-                builtin: false,
-            });
+            sections.push(section(name));
             continue;
         }
+        if code == "---" {
+            if let (Some((base, _)), None) = (service, split) {
+                if sections.len() == 1 {
+                    split = Some(line_no);
+                    sections[0].name = format!("{base}_Request");
+                    sections.push(section(format!("{base}_Response")));
+                    continue;
+                }
+            }
+            return Err(SchemaError::Syntax {
+                message: top_name.to_owned(),
+                line: line_no,
+                reason: match split {
+                    Some(first) => format!(
+                        "a second `---` (the first is on line {first}): a service definition \
+                         has one, between request and response"
+                    ),
+                    None if service.is_some() => {
+                        "`---` after the dependencies: a service's `---` comes before them".into()
+                    }
+                    None => format!(
+                        "`---` in a message definition (only `pkg/srv/Name_Event`, \
+                         `_Request` and `_Response` types are service definitions)"
+                    ),
+                },
+                text: code.to_owned(),
+            });
+        }
         let section = sections.len() - 1;
-        let parsed = parse_line(code, line_no).map_err(|reason| SchemaError::Syntax {
+        let parsed = match wire {
+            Wire::Ros1 => ros1_string_constant(raw, line_no).map(Ok),
+            Wire::Cdr => None,
+        }
+        .unwrap_or_else(|| parse_line(code, line_no, wire))
+        .map_err(|reason| SchemaError::Syntax {
             message: sections[section].name.clone(),
             line: line_no,
             reason,
@@ -140,12 +263,38 @@ pub(super) fn split_sections(top_name: &str, text: &str) -> Result<Vec<Section>>
             text: "=".repeat(3),
         });
     }
+    if let (Some((base, part)), Some(_)) = (service, split) {
+        match part {
+            ServicePart::Request => sections[0].name = top_name.to_owned(),
+            ServicePart::Response => sections.swap(0, 1),
+            ServicePart::Event => {
+                let field = |ty: String, name: &str| RawLine {
+                    ty,
+                    name: name.to_owned(),
+                    constant: None,
+                    default: None,
+                    line: 0,
+                };
+                let mut event = section(top_name.to_owned());
+                event.lines = vec![
+                    field("service_msgs/msg/ServiceEventInfo".into(), "info"),
+                    field(format!("{base}_Request[<=1]"), "request"),
+                    field(format!("{base}_Response[<=1]"), "response"),
+                ];
+                sections.insert(0, event);
+            }
+        }
+    }
     Ok(sections)
 }
 
 /// Parse `TYPE NAME`, `TYPE NAME DEFAULT` or `TYPE NAME=VALUE` (comment
 /// already removed, trimmed, non-empty).
-pub(super) fn parse_line(code: &str, line: usize) -> std::result::Result<RawLine, String> {
+pub(super) fn parse_line(
+    code: &str,
+    line: usize,
+    wire: Wire,
+) -> std::result::Result<RawLine, String> {
     let (ty, rest) = code
         .split_once(char::is_whitespace)
         .ok_or_else(|| "expected `TYPE NAME`".to_owned())?;
@@ -165,6 +314,10 @@ pub(super) fn parse_line(code: &str, line: usize) -> std::result::Result<RawLine
         (Some(value.trim().to_owned()), None)
     } else if after_trim.is_empty() {
         (None, None)
+    } else if after.starts_with(char::is_whitespace) && wire == Wire::Ros1 {
+        return Err(format!(
+            "unexpected `{after_trim}` after field name `{name}` (ROS 1 fields take no default)"
+        ));
     } else if after.starts_with(char::is_whitespace) {
         (None, Some(after_trim.to_owned()))
     } else {
@@ -191,6 +344,7 @@ pub(super) enum TypeToken<'a> {
 /// Split `base[...]` into element token and array kind.
 pub(super) fn parse_type_token(
     tok: &str,
+    wire: Wire,
 ) -> std::result::Result<(TypeToken<'_>, ArrayKind), String> {
     let (base, array) = match tok.find('[') {
         None => (tok, ArrayKind::Single),
@@ -201,6 +355,9 @@ pub(super) fn parse_type_token(
             let kind = if inner.is_empty() {
                 ArrayKind::Unbounded
             } else if let Some(n) = inner.strip_prefix("<=") {
+                if wire == Wire::Ros1 {
+                    return Err(format!("bounded sequence `{tok}` is not ROS 1 syntax"));
+                }
                 ArrayKind::Bounded(parse_count(n, tok)?)
             } else {
                 match parse_count(inner, tok)? {
@@ -216,10 +373,21 @@ pub(super) fn parse_type_token(
         }
     };
     let (base_name, bound) = match base.split_once("<=") {
+        Some(_) if wire == Wire::Ros1 => {
+            return Err(format!("bounded string `{tok}` is not ROS 1 syntax"))
+        }
         Some((b, n)) => (b, Some(parse_count(n, tok)?)),
         None => (base, None),
     };
     let element = match base_name {
+        // ROS 1 meanings: `byte` is signed, `char` unsigned (rosbags alike).
+        "byte" if wire == Wire::Ros1 => TypeToken::Element(ElementType::Primitive(Primitive::Int8)),
+        "char" if wire == Wire::Ros1 => {
+            TypeToken::Element(ElementType::Primitive(Primitive::Uint8))
+        }
+        "wstring" if wire == Wire::Ros1 => {
+            return Err(format!("`{tok}`: wstring is not a ROS 1 type"))
+        }
         "string" => TypeToken::Element(ElementType::String { max_len: bound }),
         "wstring" => TypeToken::Element(ElementType::WString { max_len: bound }),
         _ if bound.is_some() => {

@@ -1,4 +1,6 @@
-//! Parser for the `ros2msg` schema encoding, as rosbag2 writes it into MCAP.
+//! Parser for message schemas: the `ros2msg` encoding, as rosbag2 writes
+//! it into MCAP, and its ROS 1 dialect `ros1msg`, as a ROS 1 bag's
+//! connections carry it.
 //!
 //! Owns: turning a concatenated message definition (the top-level type's
 //! `.msg` text, then one section per dependency introduced by a line of `=`
@@ -6,9 +8,42 @@
 //! with its fields resolved to primitives, strings or other types of the same
 //! schema. `builtin_interfaces/msg/Time`, `builtin_interfaces/msg/Duration`
 //! and `std_msgs/msg/Header` are known even when the text omits their section.
+//! The schema records its [`Wire`] format, which the decoders of
+//! [`crate::cdr`] follow.
 //!
 //! Does not own: the wire format (see [`crate::cdr`]), `ros2idl` schemas,
-//! reading MCAP files.
+//! reading MCAP files or bags.
+//!
+//! # Names
+//! Every type is named `pkg/msg/Type` (`pkg/srv/Type` for services), also
+//! in ROS 1, whose `pkg/Type` names are normalized as rosbags does.
+//!
+//! # ROS 1
+//! [`Schema::parse_ros1`] reads the `ros1msg` grammar: primitives as in
+//! ROS 2, `byte` is `int8` and `char` is `uint8` (ROS 1's meanings, and
+//! rosbags'), no bounded strings or sequences, no `wstring`, no default
+//! values; a string constant `string NAME=VALUE` takes the rest of the line,
+//! `#` included, trimmed; a bare `Header` is `std_msgs/Header`, other bare
+//! names are looked up in the using type's package. `time` and `duration`
+//! are `builtin_interfaces/msg/Time` and `builtin_interfaces/msg/Duration`,
+//! each `int32 sec` then `uint32 nanosec`: what rosbags makes of them when
+//! it reads ROS 1 (the wire has the same two 4-byte words; ROS 1 time's
+//! `uint32 secs` reads as rosbags reads it, negative past 2038, and a
+//! normalized duration's `nsecs` is in 0..1e9). So `header.stamp.sec` and
+//! `header.stamp.nanosec` name the stamp in both ROS versions; ROS 1's
+//! `std_msgs/Header` has `uint32 seq` before them (built in too).
+//!
+//! # Services
+//! rosbag2 (Jazzy and later, `--services`) records `/NAME/_service_event`
+//! with schema name `pkg/srv/Name_Event` and the *service* definition as
+//! text: request fields, a line `---`, response fields, then `MSG:`
+//! sections. Such a text gives the event type as ROS 2 defines it:
+//! `service_msgs/msg/ServiceEventInfo info` (built in: `event_type` with
+//! its four constants, `stamp`, `char[16] client_gid`, `sequence_number`),
+//! `pkg/srv/Name_Request[<=1] request`, `pkg/srv/Name_Response[<=1]
+//! response`. Under a `pkg/srv/Name_Request` or `_Response` name the same
+//! text gives that part. A second `---` is an error; an `_Event` text
+//! without `---` is read as a message definition.
 
 use std::collections::HashMap;
 use std::fmt;
@@ -219,6 +254,18 @@ pub struct Schema {
     top: TypeId,
     types: Vec<MessageType>,
     by_name: HashMap<String, TypeId>,
+    wire: Wire,
+}
+
+/// The wire format of a schema's messages, which also decides the grammar
+/// its text is read in (see the [module docs](self#ros-1)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Wire {
+    /// ROS 2 CDR with a `ros2msg` schema.
+    #[default]
+    Cdr,
+    /// ROS 1 serialization with a `ros1msg` schema.
+    Ros1,
 }
 
 /// Another name for [`Schema`]: the registry of message types of one schema.
@@ -231,14 +278,31 @@ impl Schema {
     /// Only types reachable from the top-level type are resolved; a section
     /// nothing refers to may hold anything that parses line by line.
     pub fn parse(type_name: &str, text: &str) -> Result<Self> {
+        Self::parse_with(type_name, text, Wire::Cdr)
+    }
+
+    /// Parse a `ros1msg` schema (a ROS 1 connection's `message_definition`)
+    /// whose top-level type is `type_name` (`pkg/Type`), for messages in
+    /// the ROS 1 wire format.
+    pub fn parse_ros1(type_name: &str, text: &str) -> Result<Self> {
+        Self::parse_with(type_name, text, Wire::Ros1)
+    }
+
+    /// Parse `text` in the grammar of `wire`.
+    pub fn parse_with(type_name: &str, text: &str, wire: Wire) -> Result<Self> {
         let top_name =
             normalize_full_name(type_name.trim()).ok_or_else(|| SchemaError::BadTypeName {
                 name: type_name.to_owned(),
             })?;
-        let sections = split_sections(&top_name, text)?;
-        let mut resolver = Resolver::new(sections);
+        let sections = split_sections(&top_name, text, wire)?;
+        let mut resolver = Resolver::new(sections, wire);
         let top = resolver.resolve(0, &mut Vec::new())?;
         Ok(resolver.finish(top))
+    }
+
+    /// The wire format (and grammar) of this schema.
+    pub fn wire(&self) -> Wire {
+        self.wire
     }
 
     /// The top-level type.

@@ -6,12 +6,12 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use super::lines::{
-    is_identifier, normalize_full_name, parse_line, parse_type_token, RawLine, Section, TypeToken,
-    BUILTINS,
+    builtins, is_identifier, normalize_full_name, parse_line, parse_type_token, RawLine, Section,
+    TypeToken,
 };
 use super::{
     ArrayKind, Constant, ElementType, Field, FieldType, MessageType, Result, Schema, SchemaError,
-    TypeId, MAX_NESTING,
+    TypeId, Wire, MAX_NESTING,
 };
 
 pub(super) struct Resolver {
@@ -19,13 +19,17 @@ pub(super) struct Resolver {
     by_name: HashMap<String, usize>,
     done: Vec<Option<TypeId>>,
     types: Vec<MessageType>,
+    wire: Wire,
 }
 
 impl Resolver {
-    pub(super) fn new(mut sections: Vec<Section>) -> Self {
-        for (name, text) in BUILTINS {
+    pub(super) fn new(mut sections: Vec<Section>, wire: Wire) -> Self {
+        for (name, text) in builtins(wire) {
             if !sections.iter().any(|s| s.name == *name) {
-                let lines = text.lines().filter_map(|l| parse_line(l, 0).ok()).collect();
+                let lines = text
+                    .lines()
+                    .filter_map(|l| parse_line(l, 0, wire).ok())
+                    .collect();
                 sections.push(Section {
                     name: (*name).to_owned(),
                     lines,
@@ -44,6 +48,7 @@ impl Resolver {
             by_name,
             done,
             types: Vec::new(),
+            wire,
         }
     }
 
@@ -58,6 +63,7 @@ impl Resolver {
             top,
             types: self.types,
             by_name,
+            wire: self.wire,
         }
     }
 
@@ -91,7 +97,8 @@ impl Resolver {
         stack.pop();
         let (fields, constants) = result?;
         let min_wire_bytes = if fields.is_empty() {
-            1
+            // CDR's dummy byte; nothing in ROS 1.
+            usize::from(self.wire == Wire::Cdr)
         } else {
             fields.iter().fold(0usize, |acc, f| {
                 acc.saturating_add(self.min_field_bytes(&f.ty))
@@ -150,7 +157,7 @@ impl Resolver {
                 reason,
                 text: raw.ty.clone() + " " + &raw.name,
             };
-            let (token, array) = parse_type_token(&raw.ty).map_err(syntax)?;
+            let (token, array) = parse_type_token(&raw.ty, self.wire).map_err(syntax)?;
             if let Some(value) = &raw.constant {
                 let element = match token {
                     TypeToken::Element(
@@ -207,10 +214,12 @@ impl Resolver {
             line: raw.line,
         };
         let lookup = |full: &str| self.by_name.get(full).copied();
-        // ROS 1 aliases.
+        // ROS 1 aliases (accepted in both grammars); in ROS 1 a bare
+        // `Header` is always std_msgs/Header, as genmsg and rosbags read it.
         let aliased = match ty {
             "time" => Some("builtin_interfaces/msg/Time"),
             "duration" => Some("builtin_interfaces/msg/Duration"),
+            "Header" if self.wire == Wire::Ros1 => Some("std_msgs/msg/Header"),
             _ => None,
         };
         if let Some(full) = aliased {
