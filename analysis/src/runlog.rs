@@ -153,15 +153,15 @@ fn schema_of(log: &Log, ch: &Channel) -> Result<Schema> {
         ),
         None => bail!("{}: topic {topic} has no schema", log.path.display()),
     };
-    if s.encoding != "ros2msg" {
+    if s.encoding != "ros2msg" && s.encoding != "ros1msg" {
         bail!(
-            "{}: topic {topic} has schema encoding {:?}; analyze reads ros2msg (CDR) topics",
+            "{}: topic {topic} has schema encoding {:?}; analyze reads ros2msg (CDR) and ros1msg (ROS 1) topics",
             log.path.display(),
             s.encoding
         );
     }
-    let text = String::from_utf8_lossy(&s.data);
-    Schema::parse(&s.name, &text).map_err(|e| anyhow!("{}: topic {topic}: {e}", log.path.display()))
+    crate::ingest::channel_schema(ch)
+        .map_err(|e| anyhow!("{}: topic {topic}: {e}", log.path.display()))
 }
 
 /// The feed of `topic` in `role` from the first of its channels whose type

@@ -17,7 +17,7 @@ use anyhow::{bail, Context as _, Result};
 use super::Context;
 use crate::cli::Status;
 use crate::export::{Format, TopicWriter};
-use crate::ingest::{Decoded, DecoderKind, Decoders, IngestError, Log, MessageFilter};
+use crate::ingest::{Decoded, Decoders, IngestError, Log, MessageFilter};
 
 /// Arguments of `export`.
 #[derive(Debug, Clone, clap::Args)]
@@ -129,15 +129,17 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
             decoders.kind(m.channel),
             slot.and_then(|i| writers[i].as_mut()),
         ) {
-            (DecoderKind::Cdr(schema), Some(w)) if !args.generic => Some(
-                w.table
-                    .push_cdr(m.channel.id, schema, m.data, m.log_time_ns, t_s)
-                    .map_err(|e| IngestError::Decode {
-                        topic: topic.clone(),
-                        log_time_ns: m.log_time_ns,
-                        reason: e.to_string(),
-                    }),
-            ),
+            (kind, Some(w)) if !args.generic && kind.schema().is_some() => {
+                kind.schema().map(|schema| {
+                    w.table
+                        .push_cdr(m.channel.id, schema, m.data, m.log_time_ns, t_s)
+                        .map_err(|e| IngestError::Decode {
+                            topic: topic.clone(),
+                            log_time_ns: m.log_time_ns,
+                            reason: e.to_string(),
+                        })
+                })
+            }
             _ => None,
         };
         let decoded = match fast {
@@ -187,7 +189,7 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
             continue;
         };
         match &decoded {
-            Some(Decoded::Cdr(v)) => w.table.push(m.log_time_ns, t_s, v),
+            Some(Decoded::Cdr(v) | Decoded::Ros1(v)) => w.table.push(m.log_time_ns, t_s, v),
             Some(Decoded::Json(v)) => w.table.push_json(m.log_time_ns, t_s, v),
             None => {}
         }

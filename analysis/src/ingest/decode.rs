@@ -1,8 +1,10 @@
-//! Decoding messages by channel: `cdr` with a `ros2msg` schema through
-//! [`crate::ros2msg`] and [`crate::cdr`], `json` (with a `jsonschema` or
-//! no schema) through serde_json. The parsed schema is cached per channel;
-//! a channel that cannot be decoded is reported once (an issue naming its
-//! topic and the reason) and its messages are skipped.
+//! Decoding messages by channel: `cdr` with a `ros2msg` schema and `ros1`
+//! (ROS 1 bags) with a `ros1msg` schema through [`crate::ros2msg`] and
+//! [`crate::cdr`] (the parsed schema carries its [`Wire`] format, which the
+//! decoders follow), `json` (with a `jsonschema` or no schema) through
+//! serde_json. The parsed schema is cached per channel; a channel that
+//! cannot be decoded is reported once (an issue naming its topic and the
+//! reason) and its messages are skipped.
 
 use std::sync::Arc;
 
@@ -10,6 +12,7 @@ use serde::Serialize;
 
 use super::error::IngestError;
 use super::log::Channel;
+use crate::ros2msg::Wire;
 use crate::{cdr, ros2msg};
 
 /// A decoded message.
@@ -17,6 +20,8 @@ use crate::{cdr, ros2msg};
 pub enum Decoded {
     /// From CDR.
     Cdr(cdr::Value),
+    /// From the ROS 1 wire format.
+    Ros1(cdr::Value),
     /// From JSON.
     Json(serde_json::Value),
 }
@@ -25,8 +30,16 @@ impl Decoded {
     /// As a JSON value (CDR values in the conventions of [`crate::cdr`]).
     pub fn to_json(&self) -> serde_json::Value {
         match self {
-            Decoded::Cdr(v) => v.to_json(),
+            Decoded::Cdr(v) | Decoded::Ros1(v) => v.to_json(),
             Decoded::Json(v) => v.clone(),
+        }
+    }
+
+    /// The value tree of a message decoded with a schema (CDR or ROS 1).
+    pub fn value(&self) -> Option<&cdr::Value> {
+        match self {
+            Decoded::Cdr(v) | Decoded::Ros1(v) => Some(v),
+            Decoded::Json(_) => None,
         }
     }
 }
@@ -34,7 +47,7 @@ impl Decoded {
 impl Serialize for Decoded {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         match self {
-            Decoded::Cdr(v) => v.serialize(s),
+            Decoded::Cdr(v) | Decoded::Ros1(v) => v.serialize(s),
             Decoded::Json(v) => v.serialize(s),
         }
     }
@@ -45,10 +58,23 @@ impl Serialize for Decoded {
 pub enum DecoderKind {
     /// CDR with this parsed schema.
     Cdr(Arc<ros2msg::Schema>),
+    /// The ROS 1 wire format with this parsed (`ros1msg`) schema.
+    Ros1(Arc<ros2msg::Schema>),
     /// JSON.
     Json,
     /// Not decodable, and why.
     Unsupported(String),
+}
+
+impl DecoderKind {
+    /// The parsed schema of a CDR or ROS 1 channel, whose [`Wire`] the
+    /// decoders of [`crate::cdr`] follow.
+    pub fn schema(&self) -> Option<&Arc<ros2msg::Schema>> {
+        match self {
+            DecoderKind::Cdr(s) | DecoderKind::Ros1(s) => Some(s),
+            _ => None,
+        }
+    }
 }
 
 /// Per-channel decoders, built on first use.
@@ -100,6 +126,9 @@ impl Decoders {
             DecoderKind::Cdr(schema) => cdr::decode(schema, data)
                 .map(|v| Some(Decoded::Cdr(v)))
                 .map_err(|e| err(e.to_string())),
+            DecoderKind::Ros1(schema) => cdr::decode(schema, data)
+                .map(|v| Some(Decoded::Ros1(v)))
+                .map_err(|e| err(e.to_string())),
             DecoderKind::Json => serde_json::from_slice(data)
                 .map(|v| Some(Decoded::Json(v)))
                 .map_err(|e| err(format!("invalid JSON: {e}"))),
@@ -113,32 +142,54 @@ impl Decoders {
     }
 }
 
+/// The wire format a channel's `message_encoding` names, with the schema
+/// encoding it needs.
+fn wire_of(message_encoding: &str) -> Option<(Wire, &'static str)> {
+    match message_encoding {
+        "cdr" => Some((Wire::Cdr, "ros2msg")),
+        "ros1" => Some((Wire::Ros1, "ros1msg")),
+        _ => None,
+    }
+}
+
+/// The parsed schema of a `cdr` (`ros2msg`) or `ros1` (`ros1msg`) channel,
+/// or why there is none (a sentence naming the schema, not the topic).
+pub fn channel_schema(channel: &Channel) -> Result<ros2msg::Schema, String> {
+    let enc = channel.message_encoding.as_str();
+    let Some((wire, wanted)) = wire_of(enc) else {
+        return Err(format!(
+            "message encoding `{enc}` is not supported (cdr, ros1 and json are)"
+        ));
+    };
+    let Some(schema) = &channel.schema else {
+        return Err(if channel.schema_id != 0 {
+            format!(
+                "{enc} channel names schema {}, which the file does not define",
+                channel.schema_id
+            )
+        } else {
+            format!("{enc} channel without a schema")
+        });
+    };
+    if schema.encoding != wanted {
+        return Err(format!(
+            "schema encoding `{}` of {} is not supported for {enc} messages (only {wanted})",
+            schema.encoding, schema.name
+        ));
+    }
+    let text = String::from_utf8_lossy(&schema.data);
+    ros2msg::Schema::parse_with(&schema.name, &text, wire)
+        .map_err(|e| format!("schema {} does not parse: {e}", schema.name))
+}
+
 fn build(channel: &Channel) -> DecoderKind {
     let unsupported = |r: String| DecoderKind::Unsupported(r);
     match channel.message_encoding.as_str() {
-        "cdr" => {
-            let Some(schema) = &channel.schema else {
-                return unsupported(if channel.schema_id != 0 {
-                    format!(
-                        "cdr channel names schema {}, which the file does not define",
-                        channel.schema_id
-                    )
-                } else {
-                    "cdr channel without a schema".into()
-                });
-            };
-            if schema.encoding != "ros2msg" {
-                return unsupported(format!(
-                    "schema encoding `{}` of {} is not supported (only ros2msg)",
-                    schema.encoding, schema.name
-                ));
-            }
-            let text = String::from_utf8_lossy(&schema.data);
-            match ros2msg::Schema::parse(&schema.name, &text) {
-                Ok(s) => DecoderKind::Cdr(Arc::new(s)),
-                Err(e) => unsupported(format!("schema {} does not parse: {e}", schema.name)),
-            }
-        }
+        "cdr" | "ros1" => match channel_schema(channel) {
+            Ok(s) if s.wire() == Wire::Ros1 => DecoderKind::Ros1(Arc::new(s)),
+            Ok(s) => DecoderKind::Cdr(Arc::new(s)),
+            Err(reason) => unsupported(reason),
+        },
         "json" => match &channel.schema {
             None => DecoderKind::Json,
             Some(s) if s.encoding == "jsonschema" || s.encoding.is_empty() => DecoderKind::Json,
@@ -146,7 +197,7 @@ fn build(channel: &Channel) -> DecoderKind {
         },
         "" => unsupported("no message encoding".into()),
         other => unsupported(format!(
-            "message encoding `{other}` is not supported (cdr and json are)"
+            "message encoding `{other}` is not supported (cdr, ros1 and json are)"
         )),
     }
 }

@@ -69,7 +69,7 @@ mod sqlite;
 mod stream;
 mod summary;
 
-pub use decode::{Decoded, DecoderKind, Decoders};
+pub use decode::{channel_schema, Decoded, DecoderKind, Decoders};
 pub use error::{opcode_name, Cut, IngestError, Result};
 pub use format::Format;
 pub use log::{Channel, ChannelId, Log};
