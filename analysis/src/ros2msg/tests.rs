@@ -186,3 +186,94 @@ fn crlf_and_tabs() {
     assert_eq!(s.top().fields.len(), 2);
     assert_eq!(s.top().fields[1].name, "b");
 }
+
+fn ros1(text: &str) -> Schema {
+    Schema::parse_ros1("pumatest/Top", text).unwrap_or_else(|e| panic!("parse failed: {e}"))
+}
+
+#[test]
+fn ros1_primitives_byte_char_time_and_header() {
+    let s = ros1(
+        "byte a\nchar b\nbyte[] c\ntime t\nduration d\nHeader h\nPoint p\n\
+         ===\nMSG: pumatest/Point\nfloat64 x\n===\nMSG: std_msgs/Header\nuint32 seq\ntime stamp\nstring frame_id\n",
+    );
+    assert_eq!(s.wire(), Wire::Ros1);
+    assert_eq!(s.name(), "pumatest/msg/Top");
+    let shown: Vec<String> = s
+        .top()
+        .fields
+        .iter()
+        .take(3)
+        .map(|f| format!("{} {}", f.ty, f.name))
+        .collect();
+    assert_eq!(
+        shown,
+        ["int8 a", "uint8 b", "int8[] c"],
+        "ROS 1 meanings of byte and char"
+    );
+    let nested = |name: &str| match s.top().field(name).map(|(_, f)| &f.ty.element) {
+        Some(ElementType::Nested(id)) => s.get(*id),
+        other => panic!("{name}: {other:?}"),
+    };
+    assert_eq!(nested("t").name, "builtin_interfaces/msg/Time");
+    let time: Vec<String> = nested("t")
+        .fields
+        .iter()
+        .map(|f| format!("{} {}", f.ty, f.name))
+        .collect();
+    assert_eq!(
+        time,
+        ["int32 sec", "uint32 nanosec"],
+        "as rosbags reads ROS 1 time"
+    );
+    assert_eq!(nested("d").name, "builtin_interfaces/msg/Duration");
+    assert_eq!(nested("h").name, "std_msgs/msg/Header");
+    assert_eq!(nested("h").fields[0].name, "seq");
+    assert_eq!(nested("p").name, "pumatest/msg/Point");
+    // The ROS 1 Header is built in too, with its seq.
+    let s = ros1("Header header\n");
+    let h = field(&s, "std_msgs/msg/Header", "seq");
+    assert_eq!(h.ty.to_string(), "uint32");
+    // The same text in ROS 2 reads `byte` as an octet and has no seq.
+    let s2 =
+        Schema::parse("pumatest/Top", "byte a\nHeader header\n").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s2.wire(), Wire::Cdr);
+    assert_eq!(s2.top().fields[0].ty.to_string(), "byte");
+    assert!(s2
+        .lookup("std_msgs/Header")
+        .is_some_and(|id| s2.get(id).field("seq").is_none()));
+}
+
+#[test]
+fn ros1_constants_and_what_ros1_does_not_have() {
+    let s =
+        ros1("string GREETING=hello # world\nstring Q = \"a\" # b\nint32 N=7 # seven\nuint8 x\n");
+    let c: Vec<(&str, &str)> = s
+        .top()
+        .constants
+        .iter()
+        .map(|c| (c.name.as_str(), c.value.as_str()))
+        .collect();
+    assert_eq!(
+        c,
+        [
+            ("GREETING", "hello # world"),
+            ("Q", "\"a\" # b"),
+            ("N", "7")
+        ]
+    );
+    assert_eq!(s.top().fields.len(), 1);
+    for (text, want) in [
+        ("string<=5 s", "bounded string"),
+        ("int32[<=3] v", "bounded sequence"),
+        ("wstring w", "wstring is not a ROS 1 type"),
+        ("float64 x 1.5", "ROS 1 fields take no default"),
+    ] {
+        let err = Schema::parse_ros1("p/T", text).expect_err(text);
+        assert!(err.to_string().contains(want), "{text}: {err}");
+    }
+    // Service definitions are a ROS 2 thing: `---` stays an error in ROS 1.
+    assert!(Schema::parse_ros1("p/srv/S_Event", "int8 a\n---\nint8 b\n").is_err());
+    // An empty ROS 1 message takes no bytes.
+    assert_eq!(ros1("# nothing\n").top().min_wire_bytes, 0);
+}
