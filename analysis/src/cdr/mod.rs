@@ -1,13 +1,17 @@
 //! Decoding of ROS 2 CDR messages (XCDR1, as rmw implementations write it)
-//! for any parsed [`Schema`].
+//! and of ROS 1 messages, for any parsed [`Schema`](crate::ros2msg::Schema):
+//! the schema's [`Wire`] says which (see [`crate::ros2msg`]).
 //!
 //! Owns: the encapsulation header, alignment, the dynamic [`Value`] tree
-//! ([`decode`]), its JSON form ([`Value::to_json`]), and the allocation-free
-//! fast path for numeric and string fields ([`Extractor`]).
+//! ([`decode`]), its JSON form ([`Value::to_json`]), the allocation-free
+//! fast path for numeric and string fields ([`Extractor`]), and the walk
+//! that hands values to a [`Visitor`] ([`visit`]). Each of the three is
+//! generic over the wire format inside (`cursor`), so a message costs one
+//! test of the format and each field none.
 //!
-//! Does not own: schema text (see [`crate::ros2msg`]), MCAP records.
+//! Does not own: schema text (see [`crate::ros2msg`]), MCAP records, bags.
 //!
-//! # Wire format
+//! # Wire format: CDR ([`Wire::Cdr`])
 //! A message starts with a 4-byte encapsulation header: bytes 0-1 are the
 //! representation id, big endian (`0x0000` CDR big endian, `0x0001` CDR
 //! little endian; other ids are rejected), bytes 2-3 are options and are
@@ -16,11 +20,20 @@
 //! `uint32` length; a string's length counts its NUL terminator. A type with
 //! no fields is one dummy byte.
 //!
+//! # Wire format: ROS 1 ([`Wire::Ros1`])
+//! No header, little endian, no alignment. Sequences and strings carry a
+//! `uint32` length; a string's length counts its bytes only (a NUL in it is
+//! kept, as rosbags keeps it). `bool` is one byte, fixed arrays have no
+//! length. A type with no fields takes no bytes; since such values cost
+//! nothing to declare, a message may hold at most one per byte plus
+//! [`EMPTIES_ALLOWED`] of them ([`CdrError::TooManyEmpty`]).
+//!
 //! # Choices
 //! - Byte offsets in errors count from the start of the message, header
-//!   included.
+//!   included. Errors name the top-level type and the field path.
 //! - Strings that are not UTF-8 decode lossily (U+FFFD), never an error.
-//!   A missing NUL terminator is tolerated; a length of 0 is an empty string.
+//!   In CDR a missing NUL terminator is tolerated; a length of 0 is an
+//!   empty string.
 //! - Bounds are enforced: a bounded sequence or string (`string<=N` counts
 //!   characters, as rosidl defines it) longer than its bound is an error.
 //! - `wstring` is a `uint32` count of UTF-16 code units followed by the
