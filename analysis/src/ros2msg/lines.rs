@@ -233,10 +233,9 @@ pub(super) fn split_sections(top_name: &str, text: &str, wire: Wire) -> Result<V
                     None if service.is_some() => {
                         "`---` after the dependencies: a service's `---` comes before them".into()
                     }
-                    None => format!(
-                        "`---` in a message definition (only `pkg/srv/Name_Event`, \
-                         `_Request` and `_Response` types are service definitions)"
-                    ),
+                    None => "`---` in a message definition (only `pkg/srv/Name_Event`, \
+                             `_Request` and `_Response` types are service definitions)"
+                        .into(),
                 },
                 text: code.to_owned(),
             });
