@@ -17,7 +17,13 @@ Run from the repository root. Writes:
 - fuzz/seeds/ingest/: MCAP files: a pumalab recording (puma-record, a few
   ms of proj1), rosbag2 bags written by rosbags (plain and zstd chunks), a
   file from the `mcap` writer with lz4 chunks, a JSON channel, metadata and
-  an attachment, and truncated copies of each.
+  an attachment, and truncated copies of each;
+- fuzz/seeds/ingest_ros1/: small ROS 1 bags by rosbags (none, bz2, lz4
+  chunks; unindexed; cut), after their `#ROSBAG V2.0\\n` line;
+- fuzz/seeds/ingest_sqlite3/: small rosbag2 sqlite3 databases (with and
+  without message definitions), after the SQLite magic.
+
+`--only-new-formats` writes only the last two.
 
 Deterministic: seeded messages, fixed start times.
 Needs: pip install rosbags mcap mcap-ros2-support numpy
@@ -210,7 +216,97 @@ def ingest_seeds(ts, puma_record):
         truncate(f, d, [0.5, 0.9])
 
 
+def ros1_seeds():
+    """Small ROS 1 bags by rosbags (none, bz2, lz4 chunks; an unindexed
+    one), without their `#ROSBAG V2.0\\n` line (the target adds it), and cut
+    copies."""
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.typesys import Stores, get_typestore
+
+    d = fresh(FUZZ / "seeds" / "ingest_ros1")
+    ts1 = get_typestore(Stores.ROS1_NOETIC)
+    String = ts1.types["std_msgs/msg/String"]
+    JointState = ts1.types["sensor_msgs/msg/JointState"]
+    Header = ts1.types["std_msgs/msg/Header"]
+    Time = ts1.types["builtin_interfaces/msg/Time"]
+    import numpy as np
+
+    t0 = 1_700_000_000_000_000_000
+    with tempfile.TemporaryDirectory() as tmp:
+        for comp in ["none", "bz2", "lz4"]:
+            path = Path(tmp) / f"{comp}.bag"
+            w = Writer1(path)
+            if comp != "none":
+                w.set_compression(getattr(Writer1.CompressionFormat, comp.upper()))
+            w.chunk_threshold = 256
+            with w:
+                js = w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=ts1)
+                st = w.add_connection("/status", "std_msgs/msg/String", typestore=ts1, callerid="/a")
+                for k in range(6):
+                    t = t0 + (k * 7 % 6) * 1_000_000
+                    msg = JointState(
+                        header=Header(seq=k, stamp=Time(sec=t // 10**9, nanosec=t % 10**9), frame_id=""),
+                        name=["j1", "j2"],
+                        position=np.array([0.1 * k, -0.2]),
+                        velocity=np.array([], dtype=np.float64),
+                        effort=np.array([1.0, 2.0]),
+                    )
+                    w.write(js, t, ts1.serialize_ros1(msg, "sensor_msgs/msg/JointState"))
+                    w.write(st, t + 1, ts1.serialize_ros1(String(data=f"s{k}"), "std_msgs/msg/String"))
+            data = path.read_bytes()
+            assert data.startswith(b"#ROSBAG V2.0\n")
+            body = data[13:]
+            (d / f"rosbags-{comp}").write_bytes(body)
+            for f in [0.5, 0.9]:
+                (d / f"rosbags-{comp}-cut{int(f * 100)}").write_bytes(body[: int(len(body) * f)])
+            if comp == "none":
+                # Unindexed: cut where the index starts, index_pos zeroed.
+                index_pos = struct.unpack_from("<Q", data, data.index(b"index_pos=") + 10)[0]
+                cut = bytearray(data[:index_pos])
+                at = cut.index(b"index_pos=") + 10
+                cut[at : at + 8] = bytes(8)
+                (d / "rosbags-unindexed").write_bytes(bytes(cut[13:]))
+
+
+def sqlite3_seeds():
+    """A small rosbag2 sqlite3 database by rosbags (definitions in the bag)
+    and one without its message_definitions table (Humble), without the
+    SQLite magic (the target adds it)."""
+    import sqlite3
+
+    from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
+    from rosbags.typesys import Stores, get_typestore
+
+    d = fresh(FUZZ / "seeds" / "ingest_sqlite3")
+    ts2 = get_typestore(Stores.ROS2_JAZZY)
+    String = ts2.types["std_msgs/msg/String"]
+    t0 = 1_700_000_000_000_000_000
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / "bag"
+        with Writer2(bag, version=9, storage_plugin=StoragePlugin.SQLITE3) as w:
+            c = w.add_connection("/chatter", "std_msgs/msg/String", typestore=ts2)
+            for k in range(5):
+                w.write(c, t0 + k * 1_000_000, ts2.serialize_cdr(String(data=f"m{k}"), "std_msgs/msg/String"))
+        (db,) = bag.glob("*.db3")
+        con = sqlite3.connect(db)
+        con.execute("VACUUM")
+        con.close()
+        data = db.read_bytes()
+        assert data.startswith(b"SQLite format 3\0")
+        (d / "rosbags-v9").write_bytes(data[16:])
+        con = sqlite3.connect(db)
+        con.execute("DROP TABLE IF EXISTS message_definitions")
+        con.commit()
+        con.execute("VACUUM")
+        con.close()
+        (d / "rosbags-humble").write_bytes(db.read_bytes()[16:])
+
+
 def main():
+    if sys.argv[1:2] == ["--only-new-formats"]:
+        ros1_seeds()
+        sqlite3_seeds()
+        return
     puma_record = sys.argv[1] if len(sys.argv) > 1 else None
     ts = typestore()
     texts = schema_texts(ts)
@@ -220,6 +316,8 @@ def main():
     ros2msg_seeds(texts)
     cdr_seeds(ts, texts)
     ingest_seeds(ts, puma_record)
+    ros1_seeds()
+    sqlite3_seeds()
 
 
 if __name__ == "__main__":

@@ -168,7 +168,11 @@ fn write_log<W: Write + Seek>(
     let mut channel_ids: Vec<Option<u16>> = vec![None; log.channels.len()];
     let mut kept_topics = BTreeSet::new();
     for c in log.channels.iter().filter(|c| wanted(&c.topic)) {
-        let sid = match &c.schema {
+        let usable = c
+            .schema
+            .as_ref()
+            .filter(|s| !(s.encoding.is_empty() && needs_schema(&c.message_encoding)));
+        let sid = match usable {
             Some(s) => {
                 let key = (s.name.clone(), s.encoding.clone(), s.data.clone());
                 match schema_ids.get(&key) {

@@ -171,6 +171,12 @@ pub fn channel_schema(channel: &Channel) -> Result<ros2msg::Schema, String> {
             format!("{enc} channel without a schema")
         });
     };
+    if schema.encoding.is_empty() && schema.data.is_empty() {
+        return Err(format!(
+            "no definition of {} was found (pass --msg-path DIR)",
+            schema.name
+        ));
+    }
     if schema.encoding != wanted {
         return Err(format!(
             "schema encoding `{}` of {} is not supported for {enc} messages (only {wanted})",

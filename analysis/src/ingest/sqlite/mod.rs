@@ -74,7 +74,21 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
                     }),
                 );
             }
-            Err(reason) => no_definition.push((ty, reason)),
+            Err(reason) => {
+                // Named, without a definition (MCAP's empty schema
+                // encoding): `info` shows the type, decoders skip it.
+                schema_ids.insert(ty, id);
+                s.schemas.insert(
+                    id,
+                    Arc::new(Schema {
+                        id,
+                        name: ty.to_owned(),
+                        encoding: String::new(),
+                        data: Vec::new(),
+                    }),
+                );
+                no_definition.push((ty, reason));
+            }
         }
     }
     for (topic, &id) in t.topics.iter().zip(&ids) {
