@@ -119,6 +119,16 @@ fn seeds_ingest() {
     seeds("ingest", entry::ingest);
 }
 
+#[test]
+fn seeds_ingest_ros1() {
+    seeds("ingest_ros1", entry::ingest_ros1);
+}
+
+#[test]
+fn seeds_ingest_sqlite3() {
+    seeds("ingest_sqlite3", entry::ingest_sqlite3);
+}
+
 /// The seeds are real: each cdr_decode seed decodes, each ingest seed that
 /// is not a truncated copy opens whole. Guards against seeds that rot into
 /// inputs rejected at the first byte, which would fuzz nothing.
