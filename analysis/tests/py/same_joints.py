@@ -9,7 +9,9 @@ positions, velocities, accelerations, effort), with seeded tracking errors.
 analysis/tests/formats.rs checks that `analyze` gives the same numbers on
 all three and on their conversions.
 
-Usage: same_joints.py OUTDIR N
+Usage: same_joints.py OUTDIR N [--ros1-only]
+(SAME_JOINTS_ROS1_COMPRESSION=none writes the ROS 1 bag uncompressed;
+benches/formats_bench.py uses both.)
 Needs: pip install rosbags numpy
 """
 import math
@@ -76,14 +78,19 @@ def main():
     out = Path(sys.argv[1])
     N = int(sys.argv[2])
     ts1 = get_typestore(Stores.ROS1_NOETIC)
+    import os
+
     w = Writer1(out / "joints.bag")
-    w.set_compression(Writer1.CompressionFormat.LZ4)
+    if os.environ.get("SAME_JOINTS_ROS1_COMPRESSION", "lz4") == "lz4":
+        w.set_compression(Writer1.CompressionFormat.LZ4)
     with w:
         a = w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=ts1)
         r = w.add_connection("/joint_reference", "trajectory_msgs/msg/JointTrajectory", typestore=ts1)
         for stamp, js, jt in messages(ts1, True):
             w.write(a, stamp, ts1.serialize_ros1(js, "sensor_msgs/msg/JointState"))
             w.write(r, stamp, ts1.serialize_ros1(jt, "trajectory_msgs/msg/JointTrajectory"))
+    if "--ros1-only" in sys.argv[3:]:
+        return
     ts2 = get_typestore(Stores.ROS2_JAZZY)
     for name, plugin in [("joints_db3", StoragePlugin.SQLITE3), ("joints_mcap", StoragePlugin.MCAP)]:
         with Writer2(out / name, version=9, storage_plugin=plugin) as w:
