@@ -15,7 +15,14 @@
 //!
 //! What `tests/ingest.rs` already covers in depth is not repeated: `recover`
 //! at every cut, random damage through the library, `cat` on corrupt chunks
-//! of the mcap writer's fixtures.
+//! of the mcap writer's fixtures. The other formats have their tables of
+//! damage beside their readers' tests, with the same rules (exact status,
+//! file and offset or topic named, nothing lost without a word): ROS 1 bags
+//! in `tests/ros1.rs` (cut at every byte, corrupt bz2/lz4/uncompressed
+//! chunks, a lying header length, damaged connections, no index) and
+//! rosbag2 sqlite3 in `tests/sqlite.rs` (not SQLite, no rosbag2 tables, cut
+//! databases, rows naming no topic, bad timestamps, short blobs, a locked
+//! database, a read-only file).
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
