@@ -14,7 +14,7 @@ pub mod ingest;
 pub mod metrics;
 pub mod msgdefs;
 pub mod report;
-pub mod ros2msg;
+pub use pumalab::ros2::msg as ros2msg;
 pub mod runlog;
 pub mod series;
 pub mod sweep;

@@ -7,15 +7,19 @@
 //!   the ROS 2 Jazzy `.msg` files ([`builtin_interfaces`], [`std_msgs`],
 //!   [`geometry_msgs`], [`sensor_msgs`], [`trajectory_msgs`], [`tf2_msgs`],
 //!   [`rosgraph_msgs`]);
-//! - [`schema`]: schema texts built from `data/msgs/<pkg>/<Type>.msg`, the
-//!   same bytes Python `rosbags` generates, so `ros2 bag`, Foxglove,
-//!   `rosbags` and `mcap-ros2-support` read the bags natively;
+//! - [`msg`]: the one message-definition grammar (`ros2msg`, ROS 1
+//!   `ros1msg`, service texts) into a resolved [`msg::Schema`]; the
+//!   recorder's schema texts and every decoder of `puma-analyze` (as
+//!   `puma_analyze::ros2msg`) read definitions with it;
+//! - [`schema`]: schema texts built from `data/msgs/<pkg>/<Type>.msg` with
+//!   that grammar, the same bytes Python `rosbags` generates, so `ros2 bag`,
+//!   Foxglove, `rosbags` and `mcap-ros2-support` read the bags natively;
 //! - the [`RosMessage`] trait tying a struct to its type name, schema text
 //!   and encoding.
 //!
 //! It does not write MCAP files (the recorder does, with [`MessageSchema`]
-//! and [`CdrWriter::encode`]) and it does not decode (that is
-//! `puma-analyze`'s job).
+//! and [`CdrWriter::encode`]) and it does not decode messages (that is
+//! `puma-analyze`'s job, with [`msg`]'s schemas).
 //!
 //! ```
 //! use pumalab::ros2::{CdrWriter, RosMessage, sensor_msgs::JointState, std_msgs::Header};
@@ -35,6 +39,7 @@
 pub mod builtin_interfaces;
 pub mod cdr;
 pub mod geometry_msgs;
+pub mod msg;
 pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;

@@ -304,7 +304,7 @@ pub(super) fn min_element_bytes(schema: &Schema, element: &ElementType) -> usize
     match element {
         ElementType::Primitive(p) => p.size_bytes(),
         ElementType::String { .. } | ElementType::WString { .. } => 4,
-        ElementType::Nested(id) => schema.get(*id).min_wire_bytes.max(1),
+        ElementType::Nested(id) => schema.get(*id).min_wire_bytes().max(1),
     }
 }
 

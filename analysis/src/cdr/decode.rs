@@ -37,7 +37,7 @@ pub(super) fn decode_struct<W: Format>(
         values.push(decode_field(schema, f, cur).map_err(|e| e.in_field(&f.name))?);
     }
     Ok(Struct {
-        names: Arc::clone(&ty.field_names),
+        names: Arc::clone(ty.field_names()),
         values,
     })
 }

@@ -1,5 +1,5 @@
-//! Parser for message schemas: the `ros2msg` encoding, as rosbag2 writes
-//! it into MCAP, and its ROS 1 dialect `ros1msg`, as a ROS 1 bag's
+//! The one message-definition grammar: the `ros2msg` encoding, as rosbag2
+//! writes it into MCAP, and its ROS 1 dialect `ros1msg`, as a ROS 1 bag's
 //! connections carry it.
 //!
 //! Owns: turning a concatenated message definition (the top-level type's
@@ -8,11 +8,17 @@
 //! with its fields resolved to primitives, strings or other types of the same
 //! schema. `builtin_interfaces/msg/Time`, `builtin_interfaces/msg/Duration`
 //! and `std_msgs/msg/Header` are known even when the text omits their section.
-//! The schema records its [`Wire`] format, which the decoders of
-//! [`crate::cdr`] follow.
+//! The schema records its [`Wire`] format, which the decoders follow.
 //!
-//! Does not own: the wire format (see [`crate::cdr`]), `ros2idl` schemas,
-//! reading MCAP files or bags.
+//! Used by both crates: the recorder's schema texts
+//! ([`super::schema`] reads `data/msgs/*.msg` with this module's line
+//! level, crate-visible: `strip_comment`, `parse_line`, `parse_type_token`,
+//! `is_identifier`, `is_separator`) and every decoder of `puma-analyze`
+//! (re-exported there as `puma_analyze::ros2msg`).
+//!
+//! Does not own: the wire format (`puma-analyze`'s `cdr` decoders, this
+//! crate's [`super::cdr`] encoder), `ros2idl` schemas, reading MCAP files or
+//! bags, or the rosbag2 spelling of a schema text ([`super::schema`]).
 //!
 //! # Names
 //! Every type is named `pkg/msg/Type` (`pkg/srv/Type` for services), also
@@ -56,6 +62,9 @@ mod resolve;
 mod tests;
 
 pub use error::SchemaError;
+pub(crate) use lines::{
+    is_identifier, is_separator, parse_line, parse_type_token, strip_comment, TypeToken,
+};
 use lines::{normalize_full_name, split_sections};
 use resolve::Resolver;
 
@@ -236,15 +245,28 @@ pub struct MessageType {
     /// Constants in definition order.
     pub constants: Vec<Constant>,
     /// Field names shared by every decoded value of this type.
-    pub(crate) field_names: Arc<[String]>,
+    field_names: Arc<[String]>,
     /// Fewest bytes one value can take on the wire (alignment ignored).
-    pub(crate) min_wire_bytes: usize,
+    min_wire_bytes: usize,
 }
 
 impl MessageType {
     /// The field called `name`, with its position.
     pub fn field(&self, name: &str) -> Option<(usize, &Field)> {
         self.fields.iter().enumerate().find(|(_, f)| f.name == name)
+    }
+
+    /// The field names in wire order, one shared allocation that every
+    /// decoded value of this type can hold.
+    pub fn field_names(&self) -> &Arc<[String]> {
+        &self.field_names
+    }
+
+    /// Fewest bytes one value of this type can take on the wire (alignment
+    /// ignored): what a decoder checks a length field against before it
+    /// allocates.
+    pub fn min_wire_bytes(&self) -> usize {
+        self.min_wire_bytes
     }
 }
 

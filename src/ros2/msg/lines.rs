@@ -47,13 +47,13 @@ pub(super) fn builtins(wire: Wire) -> &'static [(&'static str, &'static str)] {
 
 /// One line that defines a field or constant, before type resolution.
 #[derive(Debug)]
-pub(super) struct RawLine {
-    pub(super) ty: String,
-    pub(super) name: String,
+pub(crate) struct RawLine {
+    pub(crate) ty: String,
+    pub(crate) name: String,
     /// `Some` for a constant.
-    pub(super) constant: Option<String>,
-    pub(super) default: Option<String>,
-    pub(super) line: usize,
+    pub(crate) constant: Option<String>,
+    pub(crate) default: Option<String>,
+    pub(crate) line: usize,
 }
 
 #[derive(Debug)]
@@ -74,13 +74,15 @@ pub(super) fn normalize_full_name(name: &str) -> Option<String> {
     }
 }
 
-pub(super) fn is_separator(line: &str) -> bool {
+/// Whether `line` (comment removed, trimmed) is a section separator: three
+/// or more `=` and nothing else.
+pub(crate) fn is_separator(line: &str) -> bool {
     line.len() >= 3 && line.bytes().all(|b| b == b'=')
 }
 
 /// Text before the comment of `line`. A `#` inside a quoted value (a quote
 /// opening right after whitespace, `=`, `[` or `,`) is not a comment.
-pub(super) fn strip_comment(line: &str) -> &str {
+pub(crate) fn strip_comment(line: &str) -> &str {
     let mut quote: Option<char> = None;
     let mut prev = ' ';
     let mut escaped = false;
@@ -109,7 +111,9 @@ pub(super) fn strip_comment(line: &str) -> &str {
     line
 }
 
-pub(super) fn is_identifier(s: &str) -> bool {
+/// Whether `s` is a field, constant or type-name part: ASCII letter or `_`,
+/// then letters, digits, `_`.
+pub(crate) fn is_identifier(s: &str) -> bool {
     let mut chars = s.chars();
     matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
@@ -289,7 +293,7 @@ pub(super) fn split_sections(top_name: &str, text: &str, wire: Wire) -> Result<V
 
 /// Parse `TYPE NAME`, `TYPE NAME DEFAULT` or `TYPE NAME=VALUE` (comment
 /// already removed, trimmed, non-empty).
-pub(super) fn parse_line(
+pub(crate) fn parse_line(
     code: &str,
     line: usize,
     wire: Wire,
@@ -335,13 +339,13 @@ pub(super) fn parse_line(
 }
 
 /// What a type token names before resolution.
-pub(super) enum TypeToken<'a> {
+pub(crate) enum TypeToken<'a> {
     Element(ElementType),
     Named(&'a str),
 }
 
 /// Split `base[...]` into element token and array kind.
-pub(super) fn parse_type_token(
+pub(crate) fn parse_type_token(
     tok: &str,
     wire: Wire,
 ) -> std::result::Result<(TypeToken<'_>, ArrayKind), String> {
