@@ -14,12 +14,22 @@
 //!   depth-first pre-order of first use: a line of 80 `=`, `MSG: pkg/Type`,
 //!   then its definition.
 //!
+//! The lines are read by the one message-definition grammar,
+//! [`super::msg`] (the same one every decoder of `puma-analyze` uses):
+//! comment stripping, `TYPE NAME[ DEFAULT]` / `TYPE NAME=VALUE`, type tokens
+//! and array kinds, identifiers, primitive names. This module keeps only
+//! what is specific to rosbag2's text: constant values canonicalized as
+//! rosbags writes them (a string constant's unquoted value runs to the end
+//! of the line, `#` included), the `pkg/Type` spelling and the dependency
+//! order.
+//!
 //! It does not parse CDR or check field values (see `cdr` and the message
-//! modules), and it is not a full `.msg` parser: it knows what pumalab's
-//! definitions use, and `tests/interop/check_msgdefs.py` checks the output
-//! against rosbags.
+//! modules); `tests/interop/check_msgdefs.py` checks the output against
+//! rosbags.
 
 use std::sync::OnceLock;
+
+use super::msg::{self, ArrayKind, FieldType, TypeToken, Wire};
 
 /// The `.msg` files pumalab ships, by full type name (`pkg/msg/Type`).
 const BUNDLED: &[(&str, &str)] = &[
@@ -101,12 +111,6 @@ const BUNDLED: &[(&str, &str)] = &[
 const SEPARATOR: &str =
     "================================================================================";
 
-/// Primitive type names of ROS 2 `.msg` files (bounded strings aside).
-const PRIMITIVES: &[&str] = &[
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
-    "uint32", "int64", "uint64", "string", "wstring",
-];
-
 /// Why a schema text could not be built.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -135,7 +139,7 @@ pub enum SchemaError {
         /// The line as written.
         text: String,
         /// What is wrong with it.
-        reason: &'static str,
+        reason: String,
     },
 }
 
@@ -255,67 +259,61 @@ fn denormalize(type_name: &str) -> String {
     }
 }
 
-/// Normalizes the `.msg` source of `type_name` as rosbags prints it.
+/// Normalizes the `.msg` source of `type_name` as rosbags prints it. The
+/// lines are read by the grammar of [`super::msg`] (comments, `TYPE NAME`,
+/// `TYPE NAME DEFAULT`, `TYPE NAME=VALUE`, type tokens); what is decided
+/// here is only the spelling of the result.
 fn normalize(type_name: &str, source: &str) -> Result<Definition, SchemaError> {
     let (pkg, _) = split_type_name(type_name)?;
     let mut constants = String::new();
     let mut fields = String::new();
     let mut deps = Vec::new();
     for (i, raw) in source.lines().enumerate() {
-        let bad = |reason| SchemaError::BadLine {
+        let line_no = i + 1;
+        let bad = |reason: String| SchemaError::BadLine {
             type_name: type_name.to_owned(),
-            line: i + 1,
+            line: line_no,
             text: raw.to_owned(),
             reason,
         };
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
+        let code = msg::strip_comment(raw).trim();
+        if code.is_empty() {
             continue;
         }
-        let (typ, rest) = line
-            .split_once(char::is_whitespace)
-            .ok_or_else(|| bad("a type without a name"))?;
-        let rest = rest.trim_start();
-        let name_len = rest
-            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-            .unwrap_or(rest.len());
-        let (name, after) = rest.split_at(name_len);
-        if name.is_empty() {
-            return Err(bad("a type without a name"));
+        if msg::is_separator(code) {
+            return Err(bad(
+                "a section separator: a .msg file defines one type, without `MSG:` sections"
+                    .to_owned(),
+            ));
         }
-        let (base, suffix) = typ.split_at(typ.find('[').unwrap_or(typ.len()));
-        let suffix = array_suffix(suffix)
-            .ok_or_else(|| bad("an array size that is not [], [N] or [<=N]"))?;
-
-        if let Some(value) = after.trim_start().strip_prefix('=') {
-            if !is_primitive(base) || !suffix.is_empty() {
-                return Err(bad("a constant whose type is not a primitive"));
+        let line = msg::parse_line(code, line_no, Wire::Cdr).map_err(bad)?;
+        let (token, array) = msg::parse_type_token(&line.ty, Wire::Cdr).map_err(bad)?;
+        let printed = match token {
+            TypeToken::Element(element) => FieldType { element, array }.to_string(),
+            TypeToken::Named(_) if line.constant.is_some() => {
+                return Err(bad("a constant whose type is not a primitive".to_owned()))
             }
-            constants.push_str(&format!("{base} {name}={}\n", constant_value(base, value)));
-            continue;
-        }
-
-        let printed = if is_primitive(base) {
-            base.to_owned()
-        } else {
-            let full = match base.split('/').collect::<Vec<_>>()[..] {
-                ["Header"] => "std_msgs/msg/Header".to_owned(),
-                [t] if !t.is_empty() => format!("{pkg}/msg/{t}"),
-                [p, t] if !p.is_empty() && !t.is_empty() => format!("{p}/msg/{t}"),
-                [p, "msg", t] if !p.is_empty() && !t.is_empty() => base.to_owned(),
-                _ => {
-                    return Err(bad(
-                        "a type name that is not Type, pkg/Type or pkg/msg/Type",
-                    ))
+            TypeToken::Named(base) => {
+                let full = full_type_name(pkg, base).ok_or_else(|| {
+                    bad("a type name that is not Type, pkg/Type or pkg/msg/Type".to_owned())
+                })?;
+                let printed = format!("{}{}", denormalize(&full), array_suffix(array));
+                if !deps.contains(&full) {
+                    deps.push(full);
                 }
-            };
-            let printed = denormalize(&full);
-            if !deps.contains(&full) {
-                deps.push(full);
+                printed
             }
-            printed
         };
-        fields.push_str(&format!("{printed}{suffix} {name}\n"));
+        match &line.constant {
+            Some(_) if array != ArrayKind::Single => {
+                return Err(bad("a constant whose type is an array".to_owned()))
+            }
+            Some(value) => {
+                let value = constant_value(&printed, value, raw);
+                constants.push_str(&format!("{printed} {}={value}\n", line.name));
+            }
+            None => fields.push_str(&format!("{printed} {}\n", line.name)),
+        }
     }
     constants.push_str(&fields);
     Ok(Definition {
@@ -324,62 +322,69 @@ fn normalize(type_name: &str, source: &str) -> Result<Definition, SchemaError> {
     })
 }
 
-/// Whether `base` (a type without array suffix) is a ROS 2 primitive.
-fn is_primitive(base: &str) -> bool {
-    PRIMITIVES.contains(&base)
-        || base
-            .strip_prefix("string<=")
-            .or_else(|| base.strip_prefix("wstring<="))
-            .is_some_and(|n| n.parse::<u64>().is_ok())
+/// The full name (`pkg/msg/Type`) of the message type `base` used in a
+/// definition of package `pkg`: a bare name is of the same package, bare
+/// `Header` is `std_msgs/msg/Header`.
+fn full_type_name(pkg: &str, base: &str) -> Option<String> {
+    let ok = |part: &str| msg::is_identifier(part);
+    match base.split('/').collect::<Vec<_>>()[..] {
+        ["Header"] => Some("std_msgs/msg/Header".to_owned()),
+        [t] if ok(t) => Some(format!("{pkg}/msg/{t}")),
+        [p, t] if ok(p) && ok(t) => Some(format!("{p}/msg/{t}")),
+        [p, "msg", t] if ok(p) && ok(t) => Some(base.to_owned()),
+        _ => None,
+    }
 }
 
-/// The canonical array suffix (``, `[]`, `[N]` or `[<=N]`), or `None` if
-/// `suffix` is none of them.
-fn array_suffix(suffix: &str) -> Option<String> {
-    if suffix.is_empty() {
-        return Some(String::new());
-    }
-    let inner = suffix.strip_prefix('[')?.strip_suffix(']')?.trim();
-    if inner.is_empty() {
-        Some("[]".to_owned())
-    } else if let Some(bound) = inner.strip_prefix("<=") {
-        Some(format!("[<={}]", bound.trim().parse::<u64>().ok()?))
-    } else {
-        Some(format!("[{}]", inner.parse::<u64>().ok()?))
+/// The canonical array suffix: ``, `[N]`, `[<=N]` or `[]`.
+fn array_suffix(array: ArrayKind) -> String {
+    match array {
+        ArrayKind::Single => String::new(),
+        ArrayKind::Fixed(n) => format!("[{n}]"),
+        ArrayKind::Bounded(n) => format!("[<={n}]"),
+        ArrayKind::Unbounded => "[]".to_owned(),
     }
 }
 
 /// A constant's value as rosbags prints it: strings unquoted and taken to
 /// the end of the line; booleans `True`/`False`; integers in decimal;
-/// floats as Python's `repr`.
-fn constant_value(base: &str, raw: &str) -> String {
-    let is_string = base == "string"
-        || base == "wstring"
-        || base.starts_with("string<=")
-        || base.starts_with("wstring<=");
-    if is_string {
-        let v = raw.trim();
+/// floats as Python's `repr`. `ty` is the printed type (`string`,
+/// `string<=N`, a primitive), `value` the grammar's value (comment removed,
+/// trimmed), `raw` the whole source line.
+fn constant_value(ty: &str, value: &str, raw: &str) -> String {
+    if ty == "string"
+        || ty == "wstring"
+        || ty.starts_with("string<=")
+        || ty.starts_with("wstring<=")
+    {
         for q in ['"', '\''] {
-            if v.len() >= 2 && v.starts_with(q) && v.ends_with(q) {
-                return v[1..v.len() - 1].to_owned();
+            if value.len() >= 2 && value.starts_with(q) && value.ends_with(q) {
+                return value[1..value.len() - 1].to_owned();
             }
         }
-        return v.to_owned();
+        // Unquoted, rosbags takes the rest of the line, `#` and all.
+        return string_constant_rest(raw).unwrap_or(value).to_owned();
     }
-    let v = raw.split('#').next().unwrap_or_default().trim();
-    match v {
+    match value {
         "true" | "True" => "True".to_owned(),
         "false" | "False" => "False".to_owned(),
         _ => {
-            if let Some(i) = parse_int(v) {
+            if let Some(i) = parse_int(value) {
                 i.to_string()
-            } else if let Ok(f) = v.parse::<f64>() {
+            } else if let Ok(f) = value.parse::<f64>() {
                 python_float_repr(f)
             } else {
-                v.to_owned()
+                value.to_owned()
             }
         }
     }
+}
+
+/// `VALUE` of the line `TYPE NAME=VALUE`, trimmed, comment included.
+fn string_constant_rest(raw: &str) -> Option<&str> {
+    let (_, rest) = raw.trim().split_once(char::is_whitespace)?;
+    let (_, value) = rest.split_once('=')?;
+    Some(value.trim())
 }
 
 /// Parses an integer literal: optional sign, then decimal digits or a
@@ -439,7 +444,7 @@ fn python_float_repr(x: f64) -> String {
 pub(crate) const FIXTURES: &[(&str, &str)] = &[
     (
         "pumalab_test_msgs/msg/Quirks",
-        "# a comment line\n   # an indented comment\n\nuint8 A=1\nfloat64 B = 1.50   # trailing comment\nint32 C=-007\nint32 H=0x10\nbool T=true\nbool F=False\nfloat64 TINY=1e-7\nfloat64 BIG=1e16\nfloat64 WHOLE=3\nfloat64 HALF=.5\nstring S=\"x#y\"\nstring U=  spaced out  \nbyte b  # trailing\nchar c\nInner inner\nHeader h\nstring<=5 s5\nfloat64[3] arr\nint32[<=4] bnd\nfloat64 d 1.5\nInner[] inners\npumalab_test_msgs/Leaf leaf\n",
+        "# a comment line\n   # an indented comment\n\nuint8 A=1\nfloat64 B = 1.50   # trailing comment\nint32 C=-007\nint32 H=0x10\nbool T=true\nbool F=False\nfloat64 TINY=1e-7\nfloat64 BIG=1e16\nfloat64 WHOLE=3\nfloat64 HALF=.5\nstring S=\"x#y\"\nstring U=  spaced out  \nbyte b  # trailing\nchar c\nInner inner\nHeader h\nstring<=5 s5\nfloat64[3] arr\nint32[<=4] bnd\nfloat64 d 1.5\nInner[] inners\npumalab_test_msgs/Leaf leaf\nstring Q=\"q#r\"  # a comment after a quoted value\nstring R=a # b\nstring<=05 s05\nfloat64[03] a3\n",
     ),
     (
         "pumalab_test_msgs/msg/Inner",
@@ -482,8 +487,10 @@ mod tests {
         // FIXTURES) with generate_msgdef(..., ros_version=2).
         let expected = "uint8 A=1\nfloat64 B=1.5\nint32 C=-7\nint32 H=16\nbool T=True\nbool F=False\n\
 float64 TINY=1e-07\nfloat64 BIG=1e+16\nfloat64 WHOLE=3\nfloat64 HALF=0.5\nstring S=x#y\nstring U=spaced out\n\
+string Q=q#r\nstring R=a # b\n\
 byte b\nchar c\npumalab_test_msgs/Inner inner\nstd_msgs/Header h\nstring<=5 s5\nfloat64[3] arr\n\
 int32[<=4] bnd\nfloat64 d\npumalab_test_msgs/Inner[] inners\npumalab_test_msgs/Leaf leaf\n\
+string<=5 s05\nfloat64[3] a3\n\
 ================================================================================\nMSG: pumalab_test_msgs/Inner\n\
 pumalab_test_msgs/Leaf leaf\nbuiltin_interfaces/Time t\n\
 ================================================================================\nMSG: pumalab_test_msgs/Leaf\n\
@@ -515,6 +522,25 @@ builtin_interfaces/Time stamp\nstring frame_id\n";
         match schema_text("a_msgs/msg/A", lookup) {
             Err(SchemaError::BadLine { line, .. }) => assert_eq!(line, 2),
             other => panic!("expected BadLine, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn lines_the_grammar_refuses_are_reported_with_their_number() {
+        for (src, line) in [
+            ("int32 a\nB X=1\n", 2),              // a constant of a message type
+            ("int32[2] X=1\n", 1),                // a constant array
+            ("int32 a\n===\nMSG: a_msgs/B\n", 2), // sections in one .msg file
+            ("int32 a\nfloat64[0] z\n", 2),       // an empty fixed array
+            ("int32 a;\n", 1),                    // junk after the name
+            ("int32 9a\n", 1),                    // not an identifier
+            ("a-b/C c\n", 1),                     // not a package name
+            ("a_msgs/srv/C c\n", 1),              // not a message type
+        ] {
+            match schema_text("a_msgs/msg/A", |_| Some(src)) {
+                Err(SchemaError::BadLine { line: got, .. }) => assert_eq!(got, line, "{src:?}"),
+                other => panic!("{src:?}: expected BadLine, got {other:?}"),
+            }
         }
     }
 
