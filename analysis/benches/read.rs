@@ -86,11 +86,26 @@ fn main() {
         }
     };
     let cases: Vec<Case> = vec![
-        ("mcap `MessageStream` over the bytes in memory (floor)", Box::new(stream_floor)),
-        ("`Log::messages`, every message, no read-ahead", Box::new(log_messages(0))),
-        ("`Log::messages`, every message, read-ahead 2", Box::new(log_messages(2))),
-        ("`analyze_log`, no read-ahead (one core)", Box::new(analyze(0))),
-        ("`analyze_log`, read-ahead 2 (the default)", Box::new(analyze(2))),
+        (
+            "mcap `MessageStream` over the bytes in memory (floor)",
+            Box::new(stream_floor),
+        ),
+        (
+            "`Log::messages`, every message, no read-ahead",
+            Box::new(log_messages(0)),
+        ),
+        (
+            "`Log::messages`, every message, read-ahead 2",
+            Box::new(log_messages(2)),
+        ),
+        (
+            "`analyze_log`, no read-ahead (one core)",
+            Box::new(analyze(0)),
+        ),
+        (
+            "`analyze_log`, read-ahead 2 (the default)",
+            Box::new(analyze(2)),
+        ),
     ];
     let mut best = vec![f64::INFINITY; cases.len()];
     let mut counts = vec![0u64; cases.len()];

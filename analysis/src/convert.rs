@@ -127,7 +127,13 @@ pub fn convert_with_progress(
         });
     }
     let out = AtomicFile::new(output)?;
-    let mut report = write_log(&log, BufWriter::new(out.try_clone()?), output, opts, progress)?;
+    let mut report = write_log(
+        &log,
+        BufWriter::new(out.try_clone()?),
+        output,
+        opts,
+        progress,
+    )?;
     report.output_size_bytes = out.commit(Replace::when(opts.force))?;
     Ok(report)
 }
@@ -306,14 +312,22 @@ fn read_attachment(
 ) -> std::result::Result<mcap::Attachment<'static>, String> {
     use std::io::{Read, SeekFrom};
     if idx.length > max {
-        return Err(format!("{} bytes, more than the record limit of {max}", idx.length));
+        return Err(format!(
+            "{} bytes, more than the record limit of {max}",
+            idx.length
+        ));
     }
     let mut file = std::fs::File::open(path).map_err(|e| e.to_string())?;
     let len = file.metadata().map_err(|e| e.to_string())?.len();
-    if idx.offset.checked_add(idx.length).is_none_or(|end| end > len) {
+    if idx
+        .offset
+        .checked_add(idx.length)
+        .is_none_or(|end| end > len)
+    {
         return Err("it runs past the end of the file".into());
     }
-    file.seek(SeekFrom::Start(idx.offset)).map_err(|e| e.to_string())?;
+    file.seek(SeekFrom::Start(idx.offset))
+        .map_err(|e| e.to_string())?;
     let mut buf = vec![0u8; idx.length as usize];
     file.read_exact(&mut buf).map_err(|e| e.to_string())?;
     let local = mcap::records::AttachmentIndex {

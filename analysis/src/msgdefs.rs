@@ -100,14 +100,18 @@ pub fn schema_for(type_name: &str, msg_path: &[PathBuf]) -> Result<String, Defin
 
 /// The source of `type_name` in the first directory of `msg_path` that has it.
 fn find_on_path(type_name: &str, msg_path: &[PathBuf]) -> Result<Option<String>, DefinitionError> {
-    let ident = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_');
+    let ident =
+        |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_');
     let (pkg, typ) = match type_name.split('/').collect::<Vec<_>>()[..] {
         [pkg, "msg", typ] if ident(pkg) && ident(typ) => (pkg, typ),
         _ => return Ok(None),
     };
     let file = format!("{typ}.msg");
     for dir in msg_path {
-        for candidate in [dir.join(pkg).join("msg").join(&file), dir.join(pkg).join(&file)] {
+        for candidate in [
+            dir.join(pkg).join("msg").join(&file),
+            dir.join(pkg).join(&file),
+        ] {
             if candidate.is_file() {
                 return read_limited(&candidate).map(Some);
             }
@@ -127,7 +131,9 @@ fn read_limited(path: &Path) -> Result<String, DefinitionError> {
         .read_to_end(&mut bytes)
         .map_err(|e| err(e.to_string()))?;
     if bytes.len() as u64 > MAX_MSG_BYTES {
-        return Err(err(format!("larger than {MAX_MSG_BYTES} bytes, not a .msg file")));
+        return Err(err(format!(
+            "larger than {MAX_MSG_BYTES} bytes, not a .msg file"
+        )));
     }
     String::from_utf8(bytes).map_err(|_| err("not UTF-8".into()))
 }
@@ -163,7 +169,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let share = dir.path().join("share");
         std::fs::create_dir_all(share.join("my_pkg/msg")).unwrap();
-        std::fs::write(share.join("my_pkg/msg/Thing.msg"), "std_msgs/Header header\nLocal l\n").unwrap();
+        std::fs::write(
+            share.join("my_pkg/msg/Thing.msg"),
+            "std_msgs/Header header\nLocal l\n",
+        )
+        .unwrap();
         let flat = dir.path().join("flat");
         std::fs::create_dir_all(flat.join("my_pkg")).unwrap();
         std::fs::write(flat.join("my_pkg/Local.msg"), "int8 x\n").unwrap();

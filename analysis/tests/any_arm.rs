@@ -39,17 +39,36 @@ const UR_A: [f64; 6] = [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0];
 const UR_ALPHA: [f64; 6] = [PI / 2.0, 0.0, 0.0, PI / 2.0, -PI / 2.0, 0.0];
 const PANDA_A: [f64; 7] = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088];
 const PANDA_D: [f64; 7] = [0.333, 0.0, 0.316, 0.0, 0.384, 0.0, 0.0];
-const PANDA_ALPHA: [f64; 7] = [0.0, -PI / 2.0, PI / 2.0, PI / 2.0, -PI / 2.0, PI / 2.0, PI / 2.0];
+const PANDA_ALPHA: [f64; 7] = [
+    0.0,
+    -PI / 2.0,
+    PI / 2.0,
+    PI / 2.0,
+    -PI / 2.0,
+    PI / 2.0,
+    PI / 2.0,
+];
 
 /// `<limit>` of joint i: (lower, upper, velocity, effort).
 type LimitOf<'a> = &'a dyn Fn(usize) -> (f64, f64, f64, f64);
 
 /// A URDF of revolute joints `names` with origins `origins` (xyz, rpy)
 /// and a fixed `tool0` joint at `tail`.
-fn urdf_of(robot: &str, names: &[String], origins: &[([f64; 3], [f64; 3])], tail: ([f64; 3], [f64; 3]), limit: LimitOf) -> String {
-    let mut s = format!("<?xml version=\"1.0\"?>\n<robot name=\"{robot}\">\n  <link name=\"base_link\"/>\n");
+fn urdf_of(
+    robot: &str,
+    names: &[String],
+    origins: &[([f64; 3], [f64; 3])],
+    tail: ([f64; 3], [f64; 3]),
+    limit: LimitOf,
+) -> String {
+    let mut s = format!(
+        "<?xml version=\"1.0\"?>\n<robot name=\"{robot}\">\n  <link name=\"base_link\"/>\n"
+    );
     let o = |(x, r): ([f64; 3], [f64; 3])| {
-        format!("<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>", x[0], x[1], x[2], r[0], r[1], r[2])
+        format!(
+            "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
+            x[0], x[1], x[2], r[0], r[1], r[2]
+        )
     };
     let mut parent = "base_link".to_string();
     for (i, name) in names.iter().enumerate() {
@@ -63,7 +82,12 @@ fn urdf_of(robot: &str, names: &[String], origins: &[([f64; 3], [f64; 3])], tail
 }
 
 fn ur_limit(i: usize) -> (f64, f64, f64, f64) {
-    (-2.0 * PI, 2.0 * PI, if i < 3 { PI } else { 2.0 * PI }, if i < 3 { 150.0 } else { 28.0 })
+    (
+        -2.0 * PI,
+        2.0 * PI,
+        if i < 3 { PI } else { 2.0 * PI },
+        if i < 3 { 150.0 } else { 28.0 },
+    )
 }
 
 /// The UR5e from standard DH: joint i's origin is row i-1's
@@ -81,11 +105,20 @@ fn panda_urdf() -> String {
     let origins: Vec<_> = (0..7)
         .map(|i| {
             let (s, c) = PANDA_ALPHA[i].sin_cos();
-            ([PANDA_A[i], -PANDA_D[i] * s, PANDA_D[i] * c], [PANDA_ALPHA[i], 0.0, 0.0])
+            (
+                [PANDA_A[i], -PANDA_D[i] * s, PANDA_D[i] * c],
+                [PANDA_ALPHA[i], 0.0, 0.0],
+            )
         })
         .collect();
     let names: Vec<String> = (1..=7).map(|i| format!("panda_joint{i}")).collect();
-    urdf_of("panda", &names, &origins, ([0.0, 0.0, 0.107], [0.0; 3]), &|_| (-2.8, 2.8, 2.1, 87.0))
+    urdf_of(
+        "panda",
+        &names,
+        &origins,
+        ([0.0, 0.0, 0.107], [0.0; 3]),
+        &|_| (-2.8, 2.8, 2.1, 87.0),
+    )
 }
 
 fn chain_of(text: &str, names: &[String]) -> Chain {
@@ -97,12 +130,19 @@ fn chain_of(text: &str, names: &[String]) -> Chain {
 }
 
 fn nums(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 /// Configurations of the UR5e where it is singular: the wrist (q5 = 0) and
 /// the stretched elbow (q3 = 0).
-const UR_SINGULAR: [[f64; 6]; 2] = [[0.4, -1.1, 1.3, -0.7, 0.0, 0.9], [0.4, -1.1, 0.0, -0.7, 1.2, 0.9]];
+const UR_SINGULAR: [[f64; 6]; 2] = [
+    [0.4, -1.1, 1.3, -0.7, 0.0, 0.9],
+    [0.4, -1.1, 0.0, -0.7, 1.2, 0.9],
+];
 
 #[test]
 fn ur5e_and_panda_fk_jacobian_and_manipulability_equal_robotics_toolbox() {
@@ -111,18 +151,29 @@ fn ur5e_and_panda_fk_jacobian_and_manipulability_equal_robotics_toolbox() {
     }
     let singular = serde_json::to_string(&UR_SINGULAR).unwrap();
     let out = python::command()
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/any_arm_rtb.py"))
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/py/any_arm_rtb.py"
+        ))
         .args(["7", "100", &singular])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     let ur_names: Vec<String> = UR_NAMES.iter().map(|s| s.to_string()).collect();
     let panda_names: Vec<String> = (1..=7).map(|i| format!("panda_joint{i}")).collect();
     let ur = chain_of(&ur5e_urdf(&ur_limit), &ur_names);
     let panda = chain_of(&panda_urdf(), &panda_names);
     assert!(ur.plane.is_none() && panda.plane.is_none());
-    for (key, chain, count) in [("ur5e", &ur, 100), ("panda", &panda, 100), ("ur5e_singular", &ur, 2)] {
+    for (key, chain, count) in [
+        ("ur5e", &ur, 100),
+        ("panda", &panda, 100),
+        ("ur5e_singular", &ur, 2),
+    ] {
         let arm = &v[key];
         let qs = arm["q"].as_array().unwrap();
         assert_eq!(qs.len(), count);
@@ -133,7 +184,12 @@ fn ur5e_and_panda_fk_jacobian_and_manipulability_equal_robotics_toolbox() {
             for r in 0..4 {
                 for c in 0..4 {
                     let d = (t[(r, c)] - t_rtb[4 * r + c]).abs();
-                    assert!(d < 1e-9, "{key} #{k}: T[{r}][{c}] {} vs RTB {}", t[(r, c)], t_rtb[4 * r + c]);
+                    assert!(
+                        d < 1e-9,
+                        "{key} #{k}: T[{r}][{c}] {} vs RTB {}",
+                        t[(r, c)],
+                        t_rtb[4 * r + c]
+                    );
                 }
             }
             let j = chain.jacobian(&q);
@@ -141,14 +197,25 @@ fn ur5e_and_panda_fk_jacobian_and_manipulability_equal_robotics_toolbox() {
             let n = q.len();
             for r in 0..6 {
                 for c in 0..n {
-                    assert!((j[(r, c)] - j_rtb[n * r + c]).abs() < 1e-9, "{key} #{k}: J[{r}][{c}]");
+                    assert!(
+                        (j[(r, c)] - j_rtb[n * r + c]).abs() < 1e-9,
+                        "{key} #{k}: J[{r}][{c}]"
+                    );
                 }
             }
             let m = chain.measures(&q);
             let m_rtb = arm["manipulability"][k].as_f64().unwrap();
-            assert!((m.manipulability - m_rtb).abs() < 1e-9, "{key} #{k}: manipulability {} vs RTB {m_rtb}", m.manipulability);
+            assert!(
+                (m.manipulability - m_rtb).abs() < 1e-9,
+                "{key} #{k}: manipulability {} vs RTB {m_rtb}",
+                m.manipulability
+            );
             let s_rtb = arm["sigma_min"][k].as_f64().unwrap();
-            assert!((m.sigma_min - s_rtb).abs() < 1e-9, "{key} #{k}: sigma_min {} vs {s_rtb}", m.sigma_min);
+            assert!(
+                (m.sigma_min - s_rtb).abs() < 1e-9,
+                "{key} #{k}: sigma_min {} vs {s_rtb}",
+                m.sigma_min
+            );
         }
     }
 }
@@ -159,7 +226,10 @@ fn ur5e_wrist_and_elbow_singularities_are_singular() {
     let ur = chain_of(&ur5e_urdf(&ur_limit), &names);
     for q in UR_SINGULAR {
         let m = ur.measures(&q);
-        assert!(m.sigma_min < 1e-9 && m.manipulability < 1e-9, "{q:?}: {m:?}");
+        assert!(
+            m.sigma_min < 1e-9 && m.manipulability < 1e-9,
+            "{q:?}: {m:?}"
+        );
         assert!(m.condition.is_infinite());
     }
     let m = ur.measures(&[0.4, -1.1, 1.3, -0.7, 1.2, 0.9]);
@@ -181,7 +251,10 @@ fn chains_refuse_what_they_cannot_follow_naming_the_joint_or_link() {
     );
     assert_ne!(mimic, text);
     let e = Chain::build(&urdf::parse(&mimic).unwrap(), &names, None).unwrap_err();
-    assert!(e.contains("shoulder_lift_joint") && e.contains("mimic"), "{e}");
+    assert!(
+        e.contains("shoulder_lift_joint") && e.contains("mimic"),
+        "{e}"
+    );
     // A branch: a second arm hanging off link2; its joint analyzed too.
     let branch = text.replace(
         "</robot>",
@@ -202,7 +275,11 @@ fn chains_refuse_what_they_cannot_follow_naming_the_joint_or_link() {
 fn run(args: &[&str]) -> (i32, Value, String) {
     let out = Command::new(BIN).args(args).output().unwrap();
     let v = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
-    (out.status.code().unwrap_or(-1), v, String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code().unwrap_or(-1),
+        v,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// A bag with `description` (or N bytes of it) on /robot_description; the script's JSON.
@@ -211,14 +288,21 @@ fn bag(dir: &Path, name: &str, description: &str, n_bytes: Option<usize>) -> (Pa
     std::fs::write(&desc, description).unwrap();
     let out_dir = dir.join(name);
     let mut cmd = python::command();
-    cmd.arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/any_arm_bag.py"))
-        .arg(&out_dir)
-        .arg(&desc);
+    cmd.arg(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/py/any_arm_bag.py"
+    ))
+    .arg(&out_dir)
+    .arg(&desc);
     if let Some(n) = n_bytes {
         cmd.arg(n.to_string());
     }
     let out = cmd.output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     (out_dir, serde_json::from_slice(&out.stdout).unwrap())
 }
 
@@ -240,7 +324,10 @@ fn a_ur5e_bag_gets_tool_space_error_limits_and_figures_from_its_urdf() {
         assert_eq!(t["samples"], e["samples"], "{axis}");
         for k in ["rms", "mean", "std", "max_abs", "final"] {
             let (got, want) = (t[k].as_f64().unwrap(), e[k].as_f64().unwrap());
-            assert!((got - want).abs() < 1e-9, "{axis} {k}: {got} vs numpy {want}");
+            assert!(
+                (got - want).abs() < 1e-9,
+                "{axis} {k}: {got} vs numpy {want}"
+            );
         }
     }
     assert!(expect["tool"]["position"]["rms"].as_f64().unwrap() > 1e-3);
@@ -248,16 +335,31 @@ fn a_ur5e_bag_gets_tool_space_error_limits_and_figures_from_its_urdf() {
         assert_eq!(v["limits_source"][k], "urdf", "{k}");
     }
     assert_eq!(v["limits_source"]["qdd_max"], Value::Null);
-    assert_eq!(nums(&v["limits"]["qd_max"]), (0..6).map(|i| ur_limit(i).2).collect::<Vec<_>>());
-    assert_eq!(nums(&v["limits"]["tau_max"]), (0..6).map(|i| ur_limit(i).3).collect::<Vec<_>>());
+    assert_eq!(
+        nums(&v["limits"]["qd_max"]),
+        (0..6).map(|i| ur_limit(i).2).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        nums(&v["limits"]["tau_max"]),
+        (0..6).map(|i| ur_limit(i).3).collect::<Vec<_>>()
+    );
     assert_eq!(v["kinematics"]["tip"], "tool0");
     assert_eq!(v["kinematics"]["root"], "base_link");
     let s = &v["singularity"];
     assert_eq!(s["source"], "urdf");
     assert_eq!(s["rows"], 6);
-    assert!(s["min_sigma"].as_f64().unwrap() > 0.0 && s["time_below_threshold_s"].as_f64().unwrap() == 0.0);
+    assert!(
+        s["min_sigma"].as_f64().unwrap() > 0.0
+            && s["time_below_threshold_s"].as_f64().unwrap() == 0.0
+    );
     // A threshold above every sigma_min: the whole run (3 s) is below it.
-    let (_, v, _) = run(&["analyze", "--json", "--sigma-min", "100", path.to_str().unwrap()]);
+    let (_, v, _) = run(&[
+        "analyze",
+        "--json",
+        "--sigma-min",
+        "100",
+        path.to_str().unwrap(),
+    ]);
     let below = v["singularity"]["time_below_threshold_s"].as_f64().unwrap();
     assert!((below - 3.0).abs() < 0.1 + 1e-9, "{below}");
     // A flag beats the URDF, and says so.
@@ -265,14 +367,31 @@ fn a_ur5e_bag_gets_tool_space_error_limits_and_figures_from_its_urdf() {
     assert_eq!(v["limits_source"]["qd_max"], "flag");
     assert_eq!(v["limits_source"]["tau_max"], "urdf");
     // The text output has the table.
-    let out = Command::new(BIN).args(["analyze", path.to_str().unwrap()]).output().unwrap();
+    let out = Command::new(BIN)
+        .args(["analyze", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("Tool-space tracking error from the URDF chain of tool0 in base_link"), "{text}");
+    assert!(
+        text.contains("Tool-space tracking error from the URDF chain of tool0 in base_link"),
+        "{text}"
+    );
     assert!(text.contains("Limits from: q_min urdf"), "{text}");
     let figs = dir.path().join("figs");
-    let (code, v, err) = run(&["figures", "--json", "-o", figs.to_str().unwrap(), path.to_str().unwrap()]);
+    let (code, v, err) = run(&[
+        "figures",
+        "--json",
+        "-o",
+        figs.to_str().unwrap(),
+        path.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
-    let files: Vec<&str> = v["figures"].as_array().unwrap().iter().map(|f| f["file"].as_str().unwrap()).collect();
+    let files: Vec<&str> = v["figures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["file"].as_str().unwrap())
+        .collect();
     for kind in ["singularity", "tool_path_xy", "tool_path_xz"] {
         let f = format!("ur5e_{kind}.png");
         assert!(files.contains(&f.as_str()), "{f} not in {files:?}");
@@ -296,12 +415,45 @@ fn bad_descriptions_cost_the_chain_not_the_joint_analysis() {
     // (name, description, or its size in bytes; exit status, words of the warning)
     type Case<'a> = (&'a str, String, Option<usize>, i32, &'a [&'a str]);
     let cases: [Case; 6] = [
-        ("malformed", good[..good.len() / 2].to_string(), None, 4, &["/robot_description", "not well-formed"]),
-        ("no_joints", good.replace("wrist_2_joint", "wrist_two"), None, 0, &["wrist_2_joint", "not in the URDF"]),
-        ("zero_limit", good.replacen("velocity=\"3.141592653589793\"", "velocity=\"0\"", 1), None, 0, &["joint shoulder_pan_joint", "velocity limit 0 is not positive"]),
+        (
+            "malformed",
+            good[..good.len() / 2].to_string(),
+            None,
+            4,
+            &["/robot_description", "not well-formed"],
+        ),
+        (
+            "no_joints",
+            good.replace("wrist_2_joint", "wrist_two"),
+            None,
+            0,
+            &["wrist_2_joint", "not in the URDF"],
+        ),
+        (
+            "zero_limit",
+            good.replacen("velocity=\"3.141592653589793\"", "velocity=\"0\"", 1),
+            None,
+            0,
+            &[
+                "joint shoulder_pan_joint",
+                "velocity limit 0 is not positive",
+            ],
+        ),
         ("cycle", cycle, None, 0, &["cycle", "link"]),
-        ("entities", entities, None, 4, &["/robot_description", "DTD"]),
-        ("big", String::new(), Some(200 << 20), 4, &["/robot_description", "more than the 16777216"]),
+        (
+            "entities",
+            entities,
+            None,
+            4,
+            &["/robot_description", "DTD"],
+        ),
+        (
+            "big",
+            String::new(),
+            Some(200 << 20),
+            4,
+            &["/robot_description", "more than the 16777216"],
+        ),
     ];
     for (name, text, n_bytes, want_code, words) in cases {
         let (path, _) = bag(dir.path(), name, &text, n_bytes);
@@ -309,12 +461,21 @@ fn bad_descriptions_cost_the_chain_not_the_joint_analysis() {
         let (code, v, err) = run(&["analyze", "--json", path.to_str().unwrap()]);
         let took = t0.elapsed();
         assert_eq!(code, want_code, "{name}: {err}");
-        let warnings: Vec<&str> = v["warnings"].as_array().unwrap().iter().filter_map(|w| w.as_str()).collect();
+        let warnings: Vec<&str> = v["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|w| w.as_str())
+            .collect();
         assert!(
             warnings.iter().any(|w| words.iter().all(|x| w.contains(x))),
             "{name}: no warning with {words:?} in {warnings:?}"
         );
-        assert_eq!(v["tracking"]["joint"].as_array().unwrap().len(), 6, "{name}");
+        assert_eq!(
+            v["tracking"]["joint"].as_array().unwrap().len(),
+            6,
+            "{name}"
+        );
         if name == "zero_limit" {
             let qd = &v["limits"]["qd_max"];
             assert_eq!(qd[0], Value::Null, "the zero limit is not used: {qd}");
@@ -330,9 +491,17 @@ fn bad_descriptions_cost_the_chain_not_the_joint_analysis() {
     let f = std::fs::File::create(&big).unwrap();
     f.set_len(200 << 20).unwrap();
     let (path, _) = bag(dir.path(), "flag", &good, None);
-    let (code, _, err) = run(&["analyze", "--urdf", big.to_str().unwrap(), path.to_str().unwrap()]);
+    let (code, _, err) = run(&[
+        "analyze",
+        "--urdf",
+        big.to_str().unwrap(),
+        path.to_str().unwrap(),
+    ]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("big.urdf") && err.contains("more than"), "{err}");
+    assert!(
+        err.contains("big.urdf") && err.contains("more than"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -366,11 +535,19 @@ fn a_pumalab_run_has_the_same_singularity_numbers_from_its_model_and_its_urdf() 
     assert_eq!(b.rows, 3, "pumalab's chain is planar");
     assert_eq!(chain_run.kinematics.as_ref().unwrap().tip, "tool0");
     for (what, x, y) in [
-        ("min manipulability", a.min_manipulability, b.min_manipulability),
+        (
+            "min manipulability",
+            a.min_manipulability,
+            b.min_manipulability,
+        ),
         ("t at it", a.t_min_manipulability, b.t_min_manipulability),
         ("min sigma", a.min_sigma, b.min_sigma),
         ("t at it", a.t_min_sigma, b.t_min_sigma),
-        ("time below", a.time_below_threshold_s, b.time_below_threshold_s),
+        (
+            "time below",
+            a.time_below_threshold_s,
+            b.time_below_threshold_s,
+        ),
     ] {
         assert!((x - y).abs() < 1e-9, "{what}: model {x} vs URDF chain {y}");
     }

@@ -118,7 +118,10 @@ fn an_mcap_recording_converts_to_the_same_messages_and_numbers() {
         assert_eq!(py["compressions"], serde_json::json!(["zstd"]));
         assert_eq!(py["decoded"], i_in["messages"]);
         let py_in = python_view(&input).unwrap();
-        assert_eq!(py["digest"], py_in["digest"], "message bytes or order differ");
+        assert_eq!(
+            py["digest"], py_in["digest"],
+            "message bytes or order differ"
+        );
     }
 }
 
@@ -211,7 +214,12 @@ fn a_truncated_input_converts_what_can_be_read_with_status_4() {
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
     let out = dir.path().join("from_cut.mcap");
     let (o, r) = convert(&cut, &out, &[]);
-    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(4),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert_eq!(r["partial"], true);
     let n = r["messages"].as_u64().unwrap();
     assert!(n > 0);
@@ -234,7 +242,11 @@ fn sqlite_fixtures(args: &[&str]) -> Option<String> {
     }
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/sqlite_bags.py");
     let o = python::command().arg(script).args(args).output().unwrap();
-    assert!(o.status.success(), "sqlite_bags.py {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "sqlite_bags.py {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     Some(String::from_utf8_lossy(&o.stdout).into_owned())
 }
 
@@ -250,18 +262,29 @@ fn sqlite3_bags_convert_with_the_ros2_profile_and_every_message_decodes() {
         let input = dir.path().join(bag);
         let out = dir.path().join(format!("{bag}.mcap"));
         let (o, r) = convert(&input, &out, &[]);
-        assert!(o.status.success(), "{bag}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{bag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         assert_eq!(r["input_format"], "sqlite3");
         assert_eq!(r["profile"], "ros2");
         let i_in = info(&input);
         assert_eq!(r["messages"], i_in["messages"], "{bag}");
         let py = python_view(&out).unwrap();
         assert_eq!(py["profile"], "ros2");
-        assert_eq!(py["decoded"], i_in["messages"], "{bag}: Python decodes every message");
+        assert_eq!(
+            py["decoded"], i_in["messages"],
+            "{bag}: Python decodes every message"
+        );
         assert_eq!(py["compressions"], serde_json::json!(["zstd"]));
         // The bag's own metadata comes along where it has one.
         if bag == "v9" {
-            assert!(py["metadata"].get("rosbag2").is_some(), "{}", py["metadata"]);
+            assert!(
+                py["metadata"].get("rosbag2").is_some(),
+                "{}",
+                py["metadata"]
+            );
         }
         // cat gives the same values from the MCAP as from the bag.
         let cat = |p: &Path| run(&["cat", s(p)]).stdout;
@@ -272,12 +295,26 @@ fn sqlite3_bags_convert_with_the_ros2_profile_and_every_message_decodes() {
     let custom = dir.path().join("custom");
     let out = dir.path().join("custom.mcap");
     let (o, r) = convert(&custom, &out, &[]);
-    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(4),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let skipped = r["skipped_topics"].as_object().unwrap();
     assert_eq!(skipped.len(), 1, "{r}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("--msg-path"));
     let msgs = dir.path().join("custom_msgs");
-    let o = run(&["--msg-path", s(&msgs), "convert", s(&custom), "-o", s(&out), "--force", "--json"]);
+    let o = run(&[
+        "--msg-path",
+        s(&msgs),
+        "convert",
+        s(&custom),
+        "-o",
+        s(&out),
+        "--force",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let py = python_view(&out).unwrap();
     assert_eq!(py["decoded"], info(&custom)["messages"]);

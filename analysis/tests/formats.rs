@@ -37,11 +37,20 @@ fn fixtures(n: usize) -> Option<tempfile::TempDir> {
         .arg(n.to_string())
         .output()
         .unwrap();
-    assert!(o.status.success(), "same_joints.py: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "same_joints.py: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     Some(dir)
 }
 
-const TOPICS: [&str; 4] = ["--actual", "/joint_states", "--reference", "/joint_reference"];
+const TOPICS: [&str; 4] = [
+    "--actual",
+    "/joint_states",
+    "--reference",
+    "/joint_reference",
+];
 
 /// `analyze --json` of `path` without the fields naming the file.
 fn analysis(path: &Path) -> Value {
@@ -69,7 +78,11 @@ fn the_same_joint_data_gives_the_same_numbers_in_every_format() {
     let mcap = analysis(&d.join("joints_mcap"));
     // Something was measured: the seeded errors are there.
     let rms = &mcap["tracking"]["joint"][0]["rms"];
-    assert!(rms.as_f64().is_some_and(|x| x > 1e-4), "{}", mcap["tracking"]);
+    assert!(
+        rms.as_f64().is_some_and(|x| x > 1e-4),
+        "{}",
+        mcap["tracking"]
+    );
     assert_eq!(mcap["tracking"]["joint"].as_array().unwrap().len(), 3);
     assert_eq!(analysis(&d.join("joints_db3")), mcap, "sqlite3");
     assert_eq!(analysis(&d.join("joints.bag")), mcap, "ROS 1");
@@ -105,7 +118,10 @@ fn a_ros1_bag_converts_to_an_mcap_that_python_decodes_whole() {
         assert_eq!(t["schema_encoding"], "ros1msg");
     }
     let cat = |p: &Path| run(&["cat", s(p)]).stdout;
-    assert!(cat(&out) == cat(&d.join("joints.bag")), "cat differs after convert");
+    assert!(
+        cat(&out) == cat(&d.join("joints.bag")),
+        "cat differs after convert"
+    );
 }
 
 #[test]
@@ -149,11 +165,17 @@ fn recover_says_it_repairs_mcap_only() {
         .map(|e| e.unwrap().path())
         .find(|p| p.extension().is_some_and(|e| e == "db3"))
         .unwrap();
-    for (input, what) in [(d.join("joints.bag"), "a ROS 1 bag"), (db3, "a SQLite database")] {
+    for (input, what) in [
+        (d.join("joints.bag"), "a ROS 1 bag"),
+        (db3, "a SQLite database"),
+    ] {
         let o = run(&["recover", s(&input), "-o", s(&d.join("r.mcap"))]);
         assert_eq!(o.status.code(), Some(1));
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains(what) && err.contains("recover repairs MCAP files only"), "{err}");
+        assert!(
+            err.contains(what) && err.contains("recover repairs MCAP files only"),
+            "{err}"
+        );
         assert!(err.contains("convert"), "{err}");
         assert!(!d.join("r.mcap").exists());
     }

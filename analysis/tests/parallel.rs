@@ -61,7 +61,11 @@ fn write(path: &Path, n: u64, chunk: u64, compression: Option<Compression>) {
     w.finish().unwrap();
 }
 
-type Seen = (Vec<(String, u64, u64, u32, Vec<u8>)>, StreamStats, Vec<String>);
+type Seen = (
+    Vec<(String, u64, u64, u32, Vec<u8>)>,
+    StreamStats,
+    Vec<String>,
+);
 
 fn read(path: &Path, depth: usize, filter: &MessageFilter) -> Seen {
     let log = Log::open_with(path, &ReadOptions::new().read_ahead(depth)).unwrap();

@@ -511,12 +511,15 @@ impl puma_analyze::feed::Sink for Samples {
 #[test]
 fn feed_reads_a_ros1_joint_state_unchanged() {
     use puma_analyze::feed::{Role, TopicFeed};
-    let s = Schema::parse_ros1("sensor_msgs/JointState", JOINT_STATE).unwrap_or_else(|e| panic!("{e}"));
+    let s =
+        Schema::parse_ros1("sensor_msgs/JointState", JOINT_STATE).unwrap_or_else(|e| panic!("{e}"));
     let joints = ["j2".to_string(), "j1".to_string()];
-    let mut feed = TopicFeed::new("/joint_states", &s, Role::Actual, &joints).unwrap_or_else(|e| panic!("{e}"));
+    let mut feed = TopicFeed::new("/joint_states", &s, Role::Actual, &joints)
+        .unwrap_or_else(|e| panic!("{e}"));
     let mut out = Samples::default();
     // Stamp 100 s + 5 ns; t0 = 99 s.
-    feed.feed(&mut out, &joint_state(), 0, 99_000_000_000).unwrap_or_else(|e| panic!("{e}"));
+    feed.feed(&mut out, &joint_state(), 0, 99_000_000_000)
+        .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(out.0.len(), 1);
     let (t, q, _) = &out.0[0];
     assert!((t - (1.0 + 5e-9)).abs() < 1e-12, "{t}");

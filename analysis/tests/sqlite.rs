@@ -20,7 +20,10 @@ mod python;
 const BIN: &str = env!("CARGO_BIN_EXE_puma-analyze");
 
 fn tmp() -> tempfile::TempDir {
-    tempfile::Builder::new().prefix("sqlite-test-").tempdir().expect("temp dir")
+    tempfile::Builder::new()
+        .prefix("sqlite-test-")
+        .tempdir()
+        .expect("temp dir")
 }
 
 struct Run {
@@ -30,7 +33,10 @@ struct Run {
 }
 
 fn run(args: &[&str]) -> Run {
-    let out = Command::new(BIN).args(args).output().expect("run puma-analyze");
+    let out = Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("run puma-analyze");
     Run {
         code: out.status.code().unwrap_or(-1),
         stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -47,7 +53,11 @@ fn py(args: &[&str]) -> Option<String> {
         return None;
     }
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/sqlite_bags.py");
-    let out = python::command().arg(script).args(args).output().expect("python");
+    let out = python::command()
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("python");
     assert!(
         out.status.success(),
         "sqlite_bags.py {args:?} failed:\n{}\n{}",
@@ -81,7 +91,8 @@ fn stream(path: &Path, opts: &ReadOptions, filter: &MessageFilter) -> Vec<(Strin
 fn rosbags_read(bag: &Path, extra: &[&str]) -> Vec<(String, u64, String)> {
     let mut a = vec!["read", s(bag)];
     a.extend_from_slice(extra);
-    let v: Vec<(String, u64, String)> = serde_json::from_str(&py(&a).expect("python")).expect("json");
+    let v: Vec<(String, u64, String)> =
+        serde_json::from_str(&py(&a).expect("python")).expect("json");
     v
 }
 
@@ -102,10 +113,26 @@ fn messages_equal_rosbags_reader_with_filters() {
     let p = dir.path().join("v9");
     let all = rosbags_read(&p, &[]);
     let (t0, t1) = (all[50].1, all[300].1);
-    let f = MessageFilter::new().topic("/joint_states").topic("/tf").start_ns(t0).end_ns(t1);
+    let f = MessageFilter::new()
+        .topic("/joint_states")
+        .topic("/tf")
+        .start_ns(t0)
+        .end_ns(t1);
     let ours = stream(&p, &opts, &f);
     let (a, b) = (t0.to_string(), t1.to_string());
-    let theirs = rosbags_read(&p, &["--topic", "/joint_states", "--topic", "/tf", "--start", &a, "--end", &b]);
+    let theirs = rosbags_read(
+        &p,
+        &[
+            "--topic",
+            "/joint_states",
+            "--topic",
+            "/tf",
+            "--start",
+            &a,
+            "--end",
+            &b,
+        ],
+    );
     assert!(!ours.is_empty() && ours.len() < all.len() / 2);
     assert_eq!(ours, theirs);
     // The bare .db3 reads the same as its directory.
@@ -141,14 +168,20 @@ fn cat_equals_rosbags_deserialization() {
     let r = run(&["cat", s(&custom)]);
     assert_eq!(r.code, 4, "{}", r.stderr);
     assert!(
-        r.stderr.contains("/thing") && r.stderr.contains("no definition for my_pkg/msg/Thing; pass --msg-path DIR"),
+        r.stderr.contains("/thing")
+            && r.stderr
+                .contains("no definition for my_pkg/msg/Thing; pass --msg-path DIR"),
         "{}",
         r.stderr
     );
     assert!(!r.stdout.contains("\"/thing\"") && r.stdout.contains("/chatter"));
     let r = run(&["info", "--json", s(&custom)]);
     let v: Value = serde_json::from_str(&r.stdout).unwrap();
-    assert!(v["topics"].as_array().unwrap().iter().any(|t| t["topic"] == "/thing" && t["count"] == 25));
+    assert!(v["topics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|t| t["topic"] == "/thing" && t["count"] == 25));
 }
 
 /// `info --json` on a bag and its bare .db3: storage, topics, types, counts
@@ -167,19 +200,38 @@ fn info_lists_storage_topics_types_counts_and_duration() {
         assert_eq!(r.code, 0, "{bag}: {}", r.stderr);
         let v: Value = serde_json::from_str(&r.stdout).unwrap();
         assert_eq!(v["bag"]["storage_identifier"], "sqlite3");
-        assert!(v["files"][0]["library"].as_str().unwrap().starts_with("rosbag2 sqlite3"));
+        assert!(v["files"][0]["library"]
+            .as_str()
+            .unwrap()
+            .starts_with("rosbag2 sqlite3"));
         assert_eq!(v["messages"].as_u64().unwrap(), all.len() as u64);
-        let (lo, hi) = (all.iter().map(|m| m.1).min().unwrap(), all.iter().map(|m| m.1).max().unwrap());
+        let (lo, hi) = (
+            all.iter().map(|m| m.1).min().unwrap(),
+            all.iter().map(|m| m.1).max().unwrap(),
+        );
         assert_eq!(v["duration_ns"].as_u64().unwrap(), hi - lo, "{bag}");
         let topics: BTreeMap<String, u64> = v["topics"]
             .as_array()
             .unwrap()
             .iter()
-            .map(|t| (t["topic"].as_str().unwrap().to_owned(), t["count"].as_u64().unwrap()))
+            .map(|t| {
+                (
+                    t["topic"].as_str().unwrap().to_owned(),
+                    t["count"].as_u64().unwrap(),
+                )
+            })
             .collect();
         assert_eq!(topics, counts, "{bag}");
-        let types: Vec<&str> = v["topics"].as_array().unwrap().iter().map(|t| t["type"].as_str().unwrap()).collect();
-        assert!(types.contains(&"control_msgs/msg/JointTrajectoryControllerState") && types.contains(&"tf2_msgs/msg/TFMessage"));
+        let types: Vec<&str> = v["topics"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t["type"].as_str().unwrap())
+            .collect();
+        assert!(
+            types.contains(&"control_msgs/msg/JointTrajectoryControllerState")
+                && types.contains(&"tf2_msgs/msg/TFMessage")
+        );
     }
     let db = dir.path().join("v9/v9.db3");
     let r = run(&["info", "--json", s(&db)]);
@@ -195,7 +247,11 @@ fn snapshot(dir: &Path) -> Vec<(String, u64, Vec<u8>)> {
         .map(|e| {
             let p = e.unwrap().path();
             let bytes = std::fs::read(&p).unwrap_or_default();
-            (p.file_name().unwrap().to_string_lossy().into_owned(), bytes.len() as u64, bytes)
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                bytes.len() as u64,
+                bytes,
+            )
         })
         .collect();
     v.sort();
@@ -214,7 +270,11 @@ fn reading_never_writes_beside_the_bag() {
             let mut a = cmd.to_vec();
             a.push(s(&p));
             let r = run(&a);
-            assert!(r.code == 0 || cmd[0] == "analyze", "{bag} {cmd:?}: {}", r.stderr);
+            assert!(
+                r.code == 0 || cmd[0] == "analyze",
+                "{bag} {cmd:?}: {}",
+                r.stderr
+            );
         }
         assert_eq!(snapshot(&p), before, "{bag}");
     }
@@ -247,7 +307,10 @@ fn analyze_of_sqlite_equals_analyze_of_mcap() {
     let mut a: Value = serde_json::from_str(&db3.stdout).unwrap();
     let mut b: Value = serde_json::from_str(&mcap.stdout).unwrap();
     assert_eq!(a["topics"]["actual"], "/controller_state");
-    assert!(a["messages"].as_u64().unwrap() >= 300 && a["tracking"]["joint"][0]["rms"].as_f64().unwrap() > 0.0);
+    assert!(
+        a["messages"].as_u64().unwrap() >= 300
+            && a["tracking"]["joint"][0]["rms"].as_f64().unwrap() > 0.0
+    );
     // Paths differ; every number must not.
     strip_paths(&mut a);
     strip_paths(&mut b);
@@ -256,7 +319,9 @@ fn analyze_of_sqlite_equals_analyze_of_mcap() {
 
 fn strip_paths(v: &mut Value) {
     match v {
-        Value::String(s) if s.contains("joints_db3") || s.contains("joints_mcap") => *s = String::new(),
+        Value::String(s) if s.contains("joints_db3") || s.contains("joints_mcap") => {
+            *s = String::new()
+        }
         Value::Array(a) => a.iter_mut().for_each(strip_paths),
         Value::Object(o) => o.values_mut().for_each(strip_paths),
         _ => {}
@@ -315,7 +380,10 @@ fn make_db(dir: &Path, name: &str, n: usize, sql: &str) -> std::path::PathBuf {
     for i in 0..n {
         tx.execute(
             "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, ?1, ?2)",
-            rusqlite::params![1_000_000_000i64 + i as i64 * 1_000_000, string_cdr(&format!("message {i} {}", "x".repeat(i % 50)))],
+            rusqlite::params![
+                1_000_000_000i64 + i as i64 * 1_000_000,
+                string_cdr(&format!("message {i} {}", "x".repeat(i % 50)))
+            ],
         )
         .unwrap();
     }
@@ -335,14 +403,22 @@ fn a_sqlite_file_without_rosbag2_tables_is_refused_naming_file_and_table() {
     let p = make_db(dir.path(), "other.db3", 3, "DROP TABLE topics;");
     let (code, _, err) = bin_run(&["info", s(&p)]);
     assert_eq!(code, 1);
-    assert!(err.contains("other.db3") && err.contains("table `topics`") && err.contains("not a rosbag2 database"), "{err}");
+    assert!(
+        err.contains("other.db3")
+            && err.contains("table `topics`")
+            && err.contains("not a rosbag2 database"),
+        "{err}"
+    );
     let mut garbage = b"SQLite format 3\0".to_vec();
     garbage.extend((0..8192u32).map(|i| (i * 7 + 3) as u8));
     let g = dir.path().join("garbage.db3");
     std::fs::write(&g, garbage).unwrap();
     let (code, _, err) = bin_run(&["cat", s(&g)]);
     assert_eq!(code, 1);
-    assert!(err.contains("garbage.db3") && err.contains("sqlite3 bag"), "{err}");
+    assert!(
+        err.contains("garbage.db3") && err.contains("sqlite3 bag"),
+        "{err}"
+    );
 }
 
 /// Rows naming no topic and rows with a NULL or negative timestamp are
@@ -362,8 +438,14 @@ fn orphan_rows_and_bad_timestamps_are_counted_and_skipped() {
     );
     let (code, out, err) = bin_run(&["info", s(&p)]);
     assert_eq!(code, 4, "{out}{err}");
-    assert!(err.contains("bad_rows.db3") && err.contains("2 row(s) name topic_id 99"), "{err}");
-    assert!(err.contains("2 row(s) whose timestamp is NULL, negative"), "{err}");
+    assert!(
+        err.contains("bad_rows.db3") && err.contains("2 row(s) name topic_id 99"),
+        "{err}"
+    );
+    assert!(
+        err.contains("2 row(s) whose timestamp is NULL, negative"),
+        "{err}"
+    );
     let (code, out, _) = bin_run(&["cat", s(&p)]);
     assert_eq!(code, 4);
     assert_eq!(cat_count(&out), 20);
@@ -377,11 +459,19 @@ fn orphan_rows_and_bad_timestamps_are_counted_and_skipped() {
 #[test]
 fn a_short_blob_is_a_decode_issue_naming_topic_and_time() {
     let dir = tmp();
-    let p = make_db(dir.path(), "short.db3", 5, "UPDATE messages SET data = x'000100000900' WHERE id = 3;");
+    let p = make_db(
+        dir.path(),
+        "short.db3",
+        5,
+        "UPDATE messages SET data = x'000100000900' WHERE id = 3;",
+    );
     let (code, out, err) = bin_run(&["cat", s(&p)]);
     assert_eq!(code, 4, "{err}");
     assert_eq!(cat_count(&out), 4);
-    assert!(err.contains("/chatter") && err.contains("1002000000 ns"), "{err}");
+    assert!(
+        err.contains("/chatter") && err.contains("1002000000 ns"),
+        "{err}"
+    );
 }
 
 /// A database cut off: what can be read is, the error names the file and
@@ -395,7 +485,10 @@ fn a_truncated_database_gives_what_it_can() {
         std::fs::write(&p, &bytes[..keep]).unwrap();
         let (code, out, err) = bin_run(&["cat", s(&p)]);
         assert!(code == 4 || code == 1, "cut at {keep}: {code} {err}");
-        assert!(err.contains("cut.db3") && !err.contains("panicked"), "{err}");
+        assert!(
+            err.contains("cut.db3") && !err.contains("panicked"),
+            "{err}"
+        );
         assert!(cat_count(&out) < 4000, "cut at {keep}");
     }
 }
@@ -408,10 +501,16 @@ fn a_locked_database_is_refused_and_a_read_only_one_read() {
     let dir = tmp();
     let p = make_db(dir.path(), "locked.db3", 10, "");
     let c = rusqlite::Connection::open(&p).unwrap();
-    c.execute_batch("BEGIN EXCLUSIVE; INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 5, x'00');").unwrap();
+    c.execute_batch(
+        "BEGIN EXCLUSIVE; INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 5, x'00');",
+    )
+    .unwrap();
     let (code, _, err) = bin_run(&["info", s(&p)]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("locked.db3") && err.contains("database is locked"), "{err}");
+    assert!(
+        err.contains("locked.db3") && err.contains("database is locked"),
+        "{err}"
+    );
     c.execute_batch("ROLLBACK").unwrap();
     drop(c);
     set_mode(&p, 0o444);

@@ -47,7 +47,10 @@ impl Chain {
         let mut t = Isometry3::identity();
         for j in &self.joints {
             t *= j.origin;
-            out.push((Point3::from(t.translation.vector), t.rotation * j.axis.into_inner()));
+            out.push((
+                Point3::from(t.translation.vector),
+                t.rotation * j.axis.into_inner(),
+            ));
             t *= Self::motion(j.kind, &j.axis, self.value(q, j.q_index));
         }
         t * self.tail

@@ -39,7 +39,11 @@ pub fn manipulability(j: &DMatrix<f64>) -> f64 {
     if m == n {
         return j.determinant().abs();
     }
-    let g = if m < n { j * j.transpose() } else { j.transpose() * j };
+    let g = if m < n {
+        j * j.transpose()
+    } else {
+        j.transpose() * j
+    };
     g.determinant().max(0.0).sqrt()
 }
 
@@ -129,7 +133,12 @@ impl Chain {
 }
 
 /// (linear, angular) column of one joint.
-fn column(kind: JointKind, o: &Point3<f64>, a: &Vector3<f64>, p: &Point3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+fn column(
+    kind: JointKind,
+    o: &Point3<f64>,
+    a: &Vector3<f64>,
+    p: &Point3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
     match kind {
         JointKind::Prismatic => (*a, Vector3::zeros()),
         _ => (a.cross(&(p - o)), *a),

@@ -102,7 +102,10 @@ fn parents(urdf: &Urdf) -> Result<BTreeMap<&str, usize>, String> {
             match state.get(at) {
                 Some(2) => break,
                 Some(_) => {
-                    return Err(format!("the links above {} form a cycle (through link {at})", j.child));
+                    return Err(format!(
+                        "the links above {} form a cycle (through link {at})",
+                        j.child
+                    ));
                 }
                 None => {}
             }
@@ -121,12 +124,18 @@ fn parents(urdf: &Urdf) -> Result<BTreeMap<&str, usize>, String> {
 }
 
 /// The joints from the root down to `link` (indices, root first).
-fn path_to(urdf: &Urdf, parent_of: &BTreeMap<&str, usize>, link: &str) -> Result<Vec<usize>, String> {
+fn path_to(
+    urdf: &Urdf,
+    parent_of: &BTreeMap<&str, usize>,
+    link: &str,
+) -> Result<Vec<usize>, String> {
     let mut path = Vec::new();
     let mut at = link;
     while let Some(&j) = parent_of.get(at) {
         if path.len() >= max_depth(urdf) {
-            return Err(format!("the links above {link} form a cycle (through link {at})"));
+            return Err(format!(
+                "the links above {link} form a cycle (through link {at})"
+            ));
         }
         path.push(j);
         at = urdf.joints[j].parent.as_str();
@@ -139,7 +148,11 @@ impl Chain {
     /// The chain through `joints` (the analyzed joints, in the order of the
     /// q vectors), to `tip` or the default tip; with the warnings about
     /// joints held at 0. Err: why no chain can be built, naming the joint or link.
-    pub fn build(urdf: &Urdf, joints: &[String], tip: Option<&str>) -> Result<(Chain, Vec<String>), String> {
+    pub fn build(
+        urdf: &Urdf,
+        joints: &[String],
+        tip: Option<&str>,
+    ) -> Result<(Chain, Vec<String>), String> {
         if joints.is_empty() {
             return Err("no joints to build a chain from".into());
         }
@@ -154,21 +167,32 @@ impl Chain {
                 "joint{} {} not in the URDF (it has: {})",
                 if missing.len() > 1 { "s" } else { "" },
                 missing.join(", "),
-                urdf.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+                urdf.joints
+                    .iter()
+                    .map(|j| j.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ));
         }
         for name in joints {
             let Some(j) = urdf.joint(name) else { continue };
             if let Some(m) = &j.mimic {
-                return Err(format!("joint {name} mimics joint {m}: mimic joints are not supported"));
+                return Err(format!(
+                    "joint {name} mimics joint {m}: mimic joints are not supported"
+                ));
             }
             if matches!(j.kind, JointKind::Fixed | JointKind::Other) {
-                return Err(format!("joint {name} is {} in the URDF, not revolute, continuous or prismatic", j.type_name));
+                return Err(format!(
+                    "joint {name} is {} in the URDF, not revolute, continuous or prismatic",
+                    j.type_name
+                ));
             }
         }
         let tip = match tip {
             Some(t) => {
-                if !urdf.links.iter().any(|l| l == t) && !urdf.joints.iter().any(|j| j.child == t || j.parent == t) {
+                if !urdf.links.iter().any(|l| l == t)
+                    && !urdf.joints.iter().any(|j| j.child == t || j.parent == t)
+                {
                     return Err(format!("--tip {t}: no such link in the URDF"));
                 }
                 t.to_string()
@@ -198,12 +222,18 @@ impl Chain {
                     continue;
                 }
                 JointKind::Other => {
-                    return Err(format!("joint {} on the chain from {root} to {tip} is {}: not supported", j.name, j.type_name));
+                    return Err(format!(
+                        "joint {} on the chain from {root} to {tip} is {}: not supported",
+                        j.name, j.type_name
+                    ));
                 }
                 _ => {}
             }
             if let Some(m) = &j.mimic {
-                return Err(format!("joint {} on the chain mimics joint {m}: mimic joints are not supported", j.name));
+                return Err(format!(
+                    "joint {} on the chain mimics joint {m}: mimic joints are not supported",
+                    j.name
+                ));
             }
             let q_index = joints.iter().position(|n| n == &j.name);
             if q_index.is_none() {
@@ -248,7 +278,10 @@ impl Chain {
             .map(|(_, (_, a))| *a)?;
         let mut n = first;
         // A canonical sign: the first nonzero of z, x, y positive.
-        let key = [n.z, n.x, n.y].into_iter().find(|c| c.abs() > 1e-12).unwrap_or(1.0);
+        let key = [n.z, n.x, n.y]
+            .into_iter()
+            .find(|c| c.abs() > 1e-12)
+            .unwrap_or(1.0);
         if key < 0.0 {
             n = -n;
         }
@@ -266,13 +299,21 @@ impl Chain {
         } else {
             Vector3::z().cross(&n).normalize()
         };
-        Some(Plane { e1, e2: n.cross(&e1), normal: n })
+        Some(Plane {
+            e1,
+            e2: n.cross(&e1),
+            normal: n,
+        })
     }
 }
 
 /// The child of the last analyzed joint (the one below all others), then on
 /// through single fixed child joints.
-fn default_tip(urdf: &Urdf, parent_of: &BTreeMap<&str, usize>, joints: &[String]) -> Result<String, String> {
+fn default_tip(
+    urdf: &Urdf,
+    parent_of: &BTreeMap<&str, usize>,
+    joints: &[String],
+) -> Result<String, String> {
     let mut best: Option<(String, Vec<usize>)> = None;
     for name in joints {
         let Some(j) = urdf.joint(name) else { continue };
@@ -284,7 +325,10 @@ fn default_tip(urdf: &Urdf, parent_of: &BTreeMap<&str, usize>, joints: &[String]
     let Some((mut tip, path)) = best else {
         return Err("no analyzed joint in the URDF".into());
     };
-    if let Some(off) = joints.iter().find(|n| !path.iter().any(|&j| &urdf.joints[j].name == *n)) {
+    if let Some(off) = joints
+        .iter()
+        .find(|n| !path.iter().any(|&j| &urdf.joints[j].name == *n))
+    {
         return Err(format!(
             "joint {off} is not on the chain to {tip}, the child of the deepest analyzed joint (a branch); pass --tip or --joints"
         ));

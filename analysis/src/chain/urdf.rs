@@ -138,7 +138,10 @@ pub fn parse(text: &str) -> Result<Urdf, String> {
 }
 
 fn joint(e: &roxmltree::Node) -> Result<UrdfJoint, String> {
-    let name = e.attribute("name").ok_or("a <joint> has no name")?.to_string();
+    let name = e
+        .attribute("name")
+        .ok_or("a <joint> has no name")?
+        .to_string();
     let type_name = e.attribute("type").unwrap_or("").to_string();
     let kind = match type_name.as_str() {
         "revolute" => JointKind::Revolute,
@@ -208,7 +211,9 @@ fn joint(e: &roxmltree::Node) -> Result<UrdfJoint, String> {
 fn number(s: &str, joint: &str, what: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(format!("joint {joint}: {what} {s:?} is not a finite number")),
+        _ => Err(format!(
+            "joint {joint}: {what} {s:?} is not a finite number"
+        )),
     }
 }
 
@@ -226,7 +231,9 @@ fn triple(s: Option<&str>, joint: &str, what: &str) -> Result<Vector3<f64>, Stri
         v[i] = number(p, joint, what)?;
     }
     if parts.next().is_some() {
-        return Err(format!("joint {joint}: {what} {s:?} has more than 3 numbers"));
+        return Err(format!(
+            "joint {joint}: {what} {s:?} has more than 3 numbers"
+        ));
     }
     Ok(v)
 }
@@ -237,21 +244,30 @@ mod tests {
 
     #[test]
     fn reads_joints_and_refuses_dtds() {
-        let u = parse(r#"<robot name="r"><link name="a"/><link name="b"/>
+        let u = parse(
+            r#"<robot name="r"><link name="a"/><link name="b"/>
             <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
             <origin xyz="1 0 0" rpy="0 0 1.5707963267948966"/><axis xyz="0 0 2"/>
-            <limit lower="-1" upper="1" velocity="2" effort="3"/></joint></robot>"#)
+            <limit lower="-1" upper="1" velocity="2" effort="3"/></joint></robot>"#,
+        )
         .unwrap();
         let j = u.joint("j").unwrap();
         assert_eq!(j.kind, JointKind::Revolute);
         assert_eq!(j.axis.into_inner(), Vector3::z());
         assert_eq!(j.limit.unwrap().effort, Some(3.0));
-        assert!((j.origin * nalgebra::Point3::new(1.0, 0.0, 0.0) - nalgebra::Point3::new(1.0, 1.0, 0.0)).norm() < 1e-12);
+        assert!(
+            (j.origin * nalgebra::Point3::new(1.0, 0.0, 0.0)
+                - nalgebra::Point3::new(1.0, 1.0, 0.0))
+            .norm()
+                < 1e-12
+        );
         let bomb = r#"<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaa"><!ENTITY b "&a;&a;&a;">]><robot name="&b;"/>"#;
         assert!(parse(bomb).unwrap_err().contains("DTD"));
-        assert!(parse("<robot><joint name=\"j\" type=\"revolute\"><parent link=\"a\"/></joint></robot>")
-            .unwrap_err()
-            .contains("joint j: no <child"));
+        assert!(parse(
+            "<robot><joint name=\"j\" type=\"revolute\"><parent link=\"a\"/></joint></robot>"
+        )
+        .unwrap_err()
+        .contains("joint j: no <child"));
         assert!(parse("<robot").unwrap_err().contains("not well-formed"));
     }
 }

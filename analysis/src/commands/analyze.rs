@@ -57,8 +57,7 @@ pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|e| {
                     (e.is_file()
-                        && e
-                            .extension()
+                        && e.extension()
                             .is_some_and(|x| x == "mcap" || x == "bag" || x == "db3"))
                         || (e.is_dir() && e.join("metadata.yaml").exists())
                 })

@@ -38,9 +38,11 @@ fn bar(quiet: bool) -> ProgressBar {
     }
     let b = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
     b.set_style(
-        ProgressStyle::with_template("convert [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "convert [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     b
 }

@@ -62,7 +62,10 @@ pub fn run(args: &ReportArgs, ctx: &Context) -> Result<Status> {
             let p = expand_paths(std::slice::from_ref(dir))?;
             if p.is_empty() || (p.len() == 1 && p[0] == *dir && !dir.join("metadata.yaml").exists())
             {
-                bail!("{}: no logs in it (.mcap, .bag or .db3 files, or bag directories)", dir.display());
+                bail!(
+                    "{}: no logs in it (.mcap, .bag or .db3 files, or bag directories)",
+                    dir.display()
+                );
             }
             p
         }

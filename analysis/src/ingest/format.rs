@@ -35,7 +35,9 @@ impl Format {
     /// The format whose magic `first` (a file's first bytes, at least 16
     /// when the file has them) starts with, if any.
     pub fn sniff(first: &[u8]) -> Option<Format> {
-        if first.starts_with(&mcap::MAGIC[..first.len().min(mcap::MAGIC.len())]) && !first.is_empty() {
+        if first.starts_with(&mcap::MAGIC[..first.len().min(mcap::MAGIC.len())])
+            && !first.is_empty()
+        {
             Some(Format::Mcap)
         } else if first.starts_with(b"#ROSBAG V2.0\n") {
             Some(Format::Ros1)

@@ -82,18 +82,16 @@ pub(crate) fn resolve(path: &Path, issues: &mut Vec<IngestError>) -> Result<Inpu
     found.sort_by(|a, b| natural_cmp(&a.to_string_lossy(), &b.to_string_lossy()));
     let meta_path = dir.join("metadata.yaml");
     let info = match std::fs::read_to_string(&meta_path) {
-        Ok(text) => {
-            match serde_saphyr::from_str::<MetadataFile>(&text) {
-                Ok(m) => Some(m.rosbag2_bagfile_information),
-                Err(e) => {
-                    issues.push(IngestError::BagMetadata {
+        Ok(text) => match serde_saphyr::from_str::<MetadataFile>(&text) {
+            Ok(m) => Some(m.rosbag2_bagfile_information),
+            Err(e) => {
+                issues.push(IngestError::BagMetadata {
                     path: meta_path.clone(),
                     reason: format!("not a rosbag2 metadata file ({e}); reading the .mcap and .db3 files in name order"),
                 });
-                    None
-                }
+                None
             }
-        }
+        },
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             if !found.is_empty() {
                 issues.push(IngestError::BagMetadata {

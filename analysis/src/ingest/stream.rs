@@ -35,9 +35,9 @@ use super::format::{Format, RawStream};
 use mcap::records::ChunkIndex;
 
 use super::layout::LooseOrder;
-use super::prefetch::Prefetch;
 use super::load::{skip_ranges, FileCtx, Loaded, Loader, Loose, FILTERED};
 use super::log::{Channel, Log, NO_CHANNEL};
+use super::prefetch::Prefetch;
 use super::records;
 use super::scan::{ScanOptions, Scanner};
 use super::summary::Lost;
@@ -299,7 +299,12 @@ impl<'log> Messages<'log> {
                 continue;
             };
             if let Some(raw) = fs.raw.as_mut() {
-                if raw.advance(&self.filter, &fs.ctx.accept, &mut self.stats, &mut self.issues)? {
+                if raw.advance(
+                    &self.filter,
+                    &fs.ctx.accept,
+                    &mut self.stats,
+                    &mut self.issues,
+                )? {
                     self.last = Last::Raw;
                     return Ok(true);
                 }

@@ -259,7 +259,10 @@ pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<Fi
 /// `recover`, which repairs MCAP only, says so for the other two.
 pub(crate) fn bad_magic(file: &mut McapFile, first: &[u8]) -> IngestError {
     let mut head = vec![0u8; file.len().min(16) as usize];
-    let sniffed = file.read_at(0, &mut head).ok().and_then(|_| Format::sniff(&head));
+    let sniffed = file
+        .read_at(0, &mut head)
+        .ok()
+        .and_then(|_| Format::sniff(&head));
     let known = match sniffed {
         Some(Format::Sqlite3) => {
             ": a SQLite database (rosbag2's sqlite3 storage): recover repairs MCAP files only; `puma-analyze convert` writes it as MCAP"

@@ -483,10 +483,7 @@ impl Analyzer {
             _ => Vec::new(),
         };
         let singularity = self.sing.and_then(SingularityTracker::finish);
-        let tool = self
-            .tool
-            .map(|t| t.finish(max_lag))
-            .unwrap_or_default();
+        let tool = self.tool.map(|t| t.finish(max_lag)).unwrap_or_default();
         let mut warnings = self.warnings;
         if self.backwards > 0 {
             warnings.push(format!(

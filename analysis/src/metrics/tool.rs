@@ -80,7 +80,8 @@ impl ToolTracker {
     /// A reference joint sample.
     pub fn reference(&mut self, t: f64, q: &[f64]) {
         let (c, e, s) = (&self.chain, &mut self.err, &mut self.series);
-        self.pairer.reference(t, q, &mut |p| Self::record(c, e, s, p));
+        self.pairer
+            .reference(t, q, &mut |p| Self::record(c, e, s, p));
     }
 
     /// The statistics per axis (empty when nothing paired).
@@ -96,7 +97,9 @@ impl ToolTracker {
                     None => Lag {
                         lag_s: None,
                         bound_s: None,
-                        reason: Some(format!("{axis} is a magnitude, not a signal the actual follows")),
+                        reason: Some(format!(
+                            "{axis} is a magnitude, not a signal the actual follows"
+                        )),
                     },
                 };
                 AxisStats {

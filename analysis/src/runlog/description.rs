@@ -62,16 +62,25 @@ pub(super) fn from_file(path: &Path) -> Result<Description> {
         .read_to_string(&mut text)
         .with_context(|| format!("--urdf {shown}: not UTF-8 text"))?;
     let urdf = urdf::parse(&text).map_err(|e| anyhow!("--urdf {shown}: {e}"))?;
-    Ok(Description { urdf, source: shown })
+    Ok(Description {
+        urdf,
+        source: shown,
+    })
 }
 
 /// The latest description on [`ROBOT_DESCRIPTION`], if the log has the
 /// topic; problems go to `warnings`, and `partial` is set for unreadable ones.
-pub(super) fn from_log(log: &Log, warnings: &mut Vec<String>, partial: &mut bool) -> Option<Description> {
+pub(super) fn from_log(
+    log: &Log,
+    warnings: &mut Vec<String>,
+    partial: &mut bool,
+) -> Option<Description> {
     let topic = ROBOT_DESCRIPTION;
     let ch = log.channels.iter().find(|c| c.topic == topic)?;
     let mut fail = |w: String| {
-        warnings.push(format!("{topic}: {w}; analyzing without the URDF (no chain, no URDF limits)"));
+        warnings.push(format!(
+            "{topic}: {w}; analyzing without the URDF (no chain, no URDF limits)"
+        ));
         *partial = true;
         None
     };
@@ -81,7 +90,12 @@ pub(super) fn from_log(log: &Log, warnings: &mut Vec<String>, partial: &mut bool
     };
     let ex = match Extractor::new(&schema, &["data"]) {
         Ok(x) => x,
-        Err(e) => return fail(format!("type {} has no string field data ({e})", schema.name())),
+        Err(e) => {
+            return fail(format!(
+                "type {} has no string field data ({e})",
+                schema.name()
+            ))
+        }
     };
     let mut stream = match log.messages(&MessageFilter::new().topic(topic)) {
         Ok(s) => s,
@@ -106,7 +120,10 @@ pub(super) fn from_log(log: &Log, warnings: &mut Vec<String>, partial: &mut bool
             match ex.extract(m.data, &mut out) {
                 Ok(()) => match out.strings(0, m.data).next() {
                     Some(s) => Ok(s.into_owned()),
-                    None => Err(format!("the message at log time {} ns has no data", m.log_time_ns)),
+                    None => Err(format!(
+                        "the message at log time {} ns has no data",
+                        m.log_time_ns
+                    )),
                 },
                 Err(e) => Err(format!(
                     "the message at log time {} ns does not decode: {e}",

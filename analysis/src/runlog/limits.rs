@@ -94,7 +94,9 @@ fn from_urdf(urdf: &Urdf, joints: &[String]) -> [(Option<Vec<f64>>, Vec<String>)
                     any[0] = true;
                     any[1] = true;
                 } else {
-                    let w = format!("joint {name}: URDF position limits lower {lo} >= upper {hi}; not used");
+                    let w = format!(
+                        "joint {name}: URDF position limits lower {lo} >= upper {hi}; not used"
+                    );
                     warn[0].push(w.clone());
                     warn[1].push(w);
                 }
@@ -137,7 +139,9 @@ pub(super) fn gather(
         Some(u) => from_urdf(u, joints),
         None => Default::default(),
     };
-    let mut used = |(v, w): (Option<Vec<f64>>, Vec<String>), flag: &Option<Vec<f64>>, meta: &Option<Vec<f64>>| {
+    let mut used = |(v, w): (Option<Vec<f64>>, Vec<String>),
+                    flag: &Option<Vec<f64>>,
+                    meta: &Option<Vec<f64>>| {
         if flag.is_none() && meta.as_ref().is_none_or(|m| m.len() != n) {
             for x in w {
                 if !warnings.contains(&x) {

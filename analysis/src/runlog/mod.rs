@@ -234,7 +234,10 @@ fn files_stage(
     log: &Log,
     opts: &AnalyzeOptions,
     early: &mut Early,
-) -> Result<(Option<pumalab::model::Model>, Option<pumalab::scenario::Scenario>)> {
+) -> Result<(
+    Option<pumalab::model::Model>,
+    Option<pumalab::scenario::Scenario>,
+)> {
     let mut read_attachment = |name: &str| match attachment(log, name) {
         Ok(a) => a,
         Err(e) => {
@@ -404,9 +407,9 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         &mut early.warnings,
     )?;
     let (model, scenario) = files_stage(log, opts, &mut early)?;
-    let chain = desc.as_ref().and_then(|d| {
-        description::chain_of(d, &joints, opts.tip.as_deref(), &mut early.warnings)
-    });
+    let chain = desc
+        .as_ref()
+        .and_then(|d| description::chain_of(d, &joints, opts.tip.as_deref(), &mut early.warnings));
     // The tool-space error and path from FK where the log has no tool poses.
     let no_poses = topics.pose.is_none() && topics.pose_reference.is_none();
     let tool_chain = chain.as_ref().filter(|_| no_poses).map(|(c, _)| c.clone());
@@ -425,9 +428,7 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
     for w in early.warnings {
         analyzer.warn(w);
     }
-    let twist = opts
-        .series_columns
-        .and_then(|_| twist_desired(&params));
+    let twist = opts.series_columns.and_then(|_| twist_desired(&params));
     let mut feeds = stream::feeds(log, &topics, &actual_topic, twist.as_deref(), &joints)?;
     let duration_s = end_ns.saturating_sub(start_ns) as f64 * 1e-9;
     let mut series = opts
@@ -469,7 +470,6 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         run,
     ))
 }
-
 
 /// A model by built-in name or path.
 pub fn load_model(spec: &str) -> Result<pumalab::model::Model> {

@@ -186,7 +186,10 @@ impl SeriesSink {
     }
 }
 
-pub(super) struct Tee<'a>(pub(super) &'a mut Analyzer, pub(super) Option<&'a mut SeriesSink>);
+pub(super) struct Tee<'a>(
+    pub(super) &'a mut Analyzer,
+    pub(super) Option<&'a mut SeriesSink>,
+);
 
 impl Sink for Tee<'_> {
     fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {

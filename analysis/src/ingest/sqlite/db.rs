@@ -34,7 +34,11 @@ pub(super) const BUSY_TIMEOUT: Duration = Duration::from_millis(1000);
 const CACHE_KIB: i64 = 8 * 1024;
 
 /// An [`IngestError::Sqlite`] for `path`.
-pub(super) fn error(path: &Path, what: impl Into<String>, e: impl std::fmt::Display) -> IngestError {
+pub(super) fn error(
+    path: &Path,
+    what: impl Into<String>,
+    e: impl std::fmt::Display,
+) -> IngestError {
     let mut reason = e.to_string();
     if reason.contains("database is locked") || reason.contains("database table is locked") {
         reason.push_str(" (another process holds a lock on it, e.g. a recorder still writing; retry when it is done, or read a copy)");
@@ -83,9 +87,11 @@ pub(super) fn open(path: &Path) -> Result<Db, IngestError> {
         uri_escape(path),
         if immutable { "&immutable=1" } else { "" }
     );
-    let flags =
-        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX | OpenFlags::SQLITE_OPEN_URI;
-    let conn = Connection::open_with_flags(&uri, flags).map_err(|e| error(path, "opening the database", e))?;
+    let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
+        | OpenFlags::SQLITE_OPEN_NO_MUTEX
+        | OpenFlags::SQLITE_OPEN_URI;
+    let conn = Connection::open_with_flags(&uri, flags)
+        .map_err(|e| error(path, "opening the database", e))?;
     conn.busy_timeout(BUSY_TIMEOUT)
         .map_err(|e| error(path, "opening the database", e))?;
     for (pragma, value) in [
@@ -139,6 +145,9 @@ mod tests {
 
     #[test]
     fn uri_escapes_what_sqlite_would_read_as_syntax() {
-        assert_eq!(uri_escape(Path::new("/a b/c?d#e%f.db3")), "/a%20b/c%3Fd%23e%25f.db3");
+        assert_eq!(
+            uri_escape(Path::new("/a b/c?d#e%f.db3")),
+            "/a%20b/c%3Fd%23e%25f.db3"
+        );
     }
 }

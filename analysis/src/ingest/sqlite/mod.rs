@@ -92,7 +92,10 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
         }
     }
     for (topic, &id) in t.topics.iter().zip(&ids) {
-        let schema_id = schema_ids.get(topic.type_name.as_str()).copied().unwrap_or(0);
+        let schema_id = schema_ids
+            .get(topic.type_name.as_str())
+            .copied()
+            .unwrap_or(0);
         if let Some((_, reason)) = no_definition.iter().find(|(n, _)| *n == topic.type_name) {
             issues.push(IngestError::NoDefinition {
                 path: path.to_owned(),
@@ -105,7 +108,11 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
         if let Some(q) = &topic.offered_qos_profiles {
             metadata.insert("offered_qos_profiles".to_owned(), q.clone());
         }
-        if let Some(h) = topic.type_description_hash.as_ref().filter(|h| !h.is_empty()) {
+        if let Some(h) = topic
+            .type_description_hash
+            .as_ref()
+            .filter(|h| !h.is_empty())
+        {
             metadata.insert("type_description_hash".to_owned(), h.clone());
         }
         s.channels.insert(
@@ -158,10 +165,16 @@ fn channel_ids(path: &Path, topics: &[tables::Topic]) -> Result<Vec<u16>> {
         return Err(db::error(
             path,
             "table `topics`",
-            format!("{} topics, more than the 65536 channels a log can have", topics.len()),
+            format!(
+                "{} topics, more than the 65536 channels a log can have",
+                topics.len()
+            ),
         ));
     }
-    if topics.iter().all(|t| (0..=i64::from(u16::MAX)).contains(&t.id)) {
+    if topics
+        .iter()
+        .all(|t| (0..=i64::from(u16::MAX)).contains(&t.id))
+    {
         return Ok(topics.iter().map(|t| t.id as u16).collect());
     }
     Ok((0..topics.len()).map(|i| i as u16).collect())
@@ -223,7 +236,9 @@ fn fill_statistics(
         issues.push(db::error(
             &s.path,
             "table `messages`",
-            format!("{bad_time} row(s) whose timestamp is NULL, negative or not an integer: not read"),
+            format!(
+                "{bad_time} row(s) whose timestamp is NULL, negative or not an integer: not read"
+            ),
         ));
     }
 }

@@ -97,7 +97,11 @@ impl<'s> SqliteStream<'s> {
             .channels
             .keys()
             .copied()
-            .filter(|&c| accept.get(usize::from(c)).is_some_and(|&a| a != FILTERED && a != NO_CHANNEL))
+            .filter(|&c| {
+                accept
+                    .get(usize::from(c))
+                    .is_some_and(|&a| a != FILTERED && a != NO_CHANNEL)
+            })
             .collect();
         let path = self.summary.path.clone();
         let start = filter.start_ns.map_or(0, |s| s.min(i64::MAX as u64) as i64);
@@ -280,7 +284,10 @@ impl Query {
              AND timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
         );
         let what = "table `messages`";
-        let mut st = db.conn.prepare(&sql).map_err(|e| db::error(path, what, e))?;
+        let mut st = db
+            .conn
+            .prepare(&sql)
+            .map_err(|e| db::error(path, what, e))?;
         let mut rows = st
             .query([self.start, self.end])
             .map_err(|e| db::error(path, what, e))?;
@@ -333,7 +340,11 @@ impl Query {
                 let e = db::error(
                     path,
                     format!("{what}, topic_id {topic_id}, timestamp {time_ns} ns"),
-                    format!("{} bytes of data, above the limit of {}: skipped", blob.len(), self.max_blob),
+                    format!(
+                        "{} bytes of data, above the limit of {}: skipped",
+                        blob.len(),
+                        self.max_blob
+                    ),
                 );
                 if tx.send(Event::Skipped(e)).is_err() {
                     return Ok(());
@@ -344,7 +355,10 @@ impl Query {
                 && (batch.rows.len() >= BATCH_ROWS || batch.data.len() + blob.len() > BATCH_BYTES)
             {
                 let next = spent.try_recv().unwrap_or_default();
-                if tx.send(Event::Rows(std::mem::replace(&mut batch, next))).is_err() {
+                if tx
+                    .send(Event::Rows(std::mem::replace(&mut batch, next)))
+                    .is_err()
+                {
                     return Ok(());
                 }
             }

@@ -98,7 +98,11 @@ fn require(path: &Path, table: &str, cols: &[String], wanted: &[&str]) -> Result
 
 /// Reads everything but `messages`. `Err` when the file is no SQLite
 /// database or lacks `topics`/`messages`; bad rows go to `issues`.
-pub(super) fn read(conn: &Connection, path: &Path, issues: &mut Vec<IngestError>) -> Result<Tables, IngestError> {
+pub(super) fn read(
+    conn: &Connection,
+    path: &Path,
+    issues: &mut Vec<IngestError>,
+) -> Result<Tables, IngestError> {
     let mut t = Tables::default();
     {
         let what = "the database (sqlite_master)";
@@ -133,7 +137,12 @@ pub(super) fn read(conn: &Connection, path: &Path, issues: &mut Vec<IngestError>
         }
     }
     let cols = columns(conn, path, "messages")?;
-    require(path, "messages", &cols, &["id", "topic_id", "timestamp", "data"])?;
+    require(
+        path,
+        "messages",
+        &cols,
+        &["id", "topic_id", "timestamp", "data"],
+    )?;
     read_topics(conn, path, &mut t, issues)?;
     if t.has("message_definitions") {
         read_definitions(conn, path, &mut t, issues);
@@ -143,7 +152,11 @@ pub(super) fn read(conn: &Connection, path: &Path, issues: &mut Vec<IngestError>
             "SELECT schema_version, ros_distro FROM schema LIMIT 1",
             [],
             |r| {
-                let v = r.get_ref(0).ok().and_then(|v| v.as_i64().ok()).unwrap_or(-1);
+                let v = r
+                    .get_ref(0)
+                    .ok()
+                    .and_then(|v| v.as_i64().ok())
+                    .unwrap_or(-1);
                 Ok((v, r.get_ref(1).ok().and_then(text).unwrap_or_default()))
             },
         );
@@ -176,7 +189,12 @@ fn read_topics(
 ) -> Result<(), IngestError> {
     let what = "table `topics`";
     let cols = columns(conn, path, "topics")?;
-    require(path, "topics", &cols, &["id", "name", "type", "serialization_format"])?;
+    require(
+        path,
+        "topics",
+        &cols,
+        &["id", "name", "type", "serialization_format"],
+    )?;
     let opt = |c: &str| {
         if cols.iter().any(|x| x == c) {
             c.to_owned()

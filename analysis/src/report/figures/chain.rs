@@ -16,7 +16,13 @@ pub(super) fn singularity_figure(
     gains: &str,
     out: &mut Out,
 ) -> Result<()> {
-    let Some(m) = series(run, "manipulability", "manipulability", SeriesStyle::Solid, 0) else {
+    let Some(m) = series(
+        run,
+        "manipulability",
+        "manipulability",
+        SeriesStyle::Solid,
+        0,
+    ) else {
         return Ok(());
     };
     let sing = analysis.and_then(|a| a.singularity.as_ref());
@@ -100,7 +106,10 @@ pub(super) fn tool_path_figures(
             color: Some(0),
         });
         let plot = XyPlot {
-            title: format!("{}: tool path in the {plane} plane (URDF root frame)", run.name),
+            title: format!(
+                "{}: tool path in the {plane} plane (URDF root frame)",
+                run.name
+            ),
             x_label: labels.0.into(),
             y_label: labels.1.into(),
             series: s,

@@ -2,7 +2,7 @@
 //! its reference, the torques with their limits, and the joint tracking
 //! errors of runs without tool poses.
 
-use super::{limit_lines, series, short, scaled, Out, Result};
+use super::{limit_lines, scaled, series, short, Out, Result};
 use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::metrics::Analysis;
 use crate::series::RunData;
@@ -204,4 +204,3 @@ pub(super) fn joint_error_figure(
         format!("Joint tracking error e_q = q_d - q per joint, in mrad.{rms} {gains}."),
     )
 }
-

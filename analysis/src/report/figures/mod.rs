@@ -26,9 +26,8 @@ use pumalab::kinematics::{self, display_from_base};
 use pumalab::model::{JointVector, Model};
 
 use crate::figures::{
-    render_arm, render_bars, render_figure, render_scatter, ArmDrawing, Arrow, BarChart,
-    BarGroup, Figure, FigureError, HLine, Polyline, ScatterPlot, ScatterPoint, Series,
-    SeriesStyle, VLine,
+    render_arm, render_bars, render_figure, render_scatter, ArmDrawing, Arrow, BarChart, BarGroup,
+    Figure, FigureError, HLine, Polyline, ScatterPlot, ScatterPoint, Series, SeriesStyle, VLine,
 };
 use crate::metrics::Analysis;
 use crate::series::RunData;

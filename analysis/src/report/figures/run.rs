@@ -17,9 +17,7 @@ use super::{
     focus_range, gains_caption, limit_lines, param_vec, report_figure, scaled, series, short, Out,
     Rendered, Result,
 };
-use crate::figures::{
-    render_xy, Figure, LinePlot, Series, SeriesStyle, XyPlot, XySeries,
-};
+use crate::figures::{render_xy, Figure, LinePlot, Series, SeriesStyle, XyPlot, XySeries};
 use crate::metrics::Analysis;
 use crate::series::RunData;
 
@@ -74,7 +72,12 @@ pub fn run_figures(
 }
 
 /// Joint angles against their references (B1: with the via points).
-fn joint_angles_figure(run: &RunData, analysis: Option<&Analysis>, gains: &str, out: &mut Out) -> Result<()> {
+fn joint_angles_figure(
+    run: &RunData,
+    analysis: Option<&Analysis>,
+    gains: &str,
+    out: &mut Out,
+) -> Result<()> {
     // Joint angles against their references (B1: with the via points).
     let mut angles = joint_panels(run, "q", Some("q_d"), "q", "rad", None, "");
     if let Some(Trajectory::Spline(sp)) = run.scenario.as_ref().map(|s| &s.trajectory) {
@@ -121,7 +124,12 @@ fn joint_angles_figure(run: &RunData, analysis: Option<&Analysis>, gains: &str, 
 }
 
 /// Joint velocities and accelerations with their limits.
-fn velocity_acceleration_figure(run: &RunData, lim: &FigureLimits, gains: &str, out: &mut Out) -> Result<()> {
+fn velocity_acceleration_figure(
+    run: &RunData,
+    lim: &FigureLimits,
+    gains: &str,
+    out: &mut Out,
+) -> Result<()> {
     let (qd_max, qdd_max) = (&lim.qd_max, &lim.qdd_max);
     let mut va = Vec::new();
     let mut clipped = false;
@@ -224,7 +232,12 @@ fn operational_figure(run: &RunData, gains: &str, out: &mut Out) -> Result<()> {
 }
 
 /// The operational tracking error (pose topics).
-fn position_error_figure(run: &RunData, analysis: Option<&Analysis>, gains: &str, out: &mut Out) -> Result<()> {
+fn position_error_figure(
+    run: &RunData,
+    analysis: Option<&Analysis>,
+    gains: &str,
+    out: &mut Out,
+) -> Result<()> {
     let axes = AXES;
     // Errors in mm and mrad: tick labels stay short.
     let milli = |unit: &str| if unit == "m" { "mm" } else { "mrad" };

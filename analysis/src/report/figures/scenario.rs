@@ -127,4 +127,3 @@ pub(super) fn timing_law(run: &RunData, out: &mut Out) -> Result<()> {
         cap,
     )
 }
-
