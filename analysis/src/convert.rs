@@ -33,7 +33,7 @@ use serde::Serialize;
 
 use crate::atomic::{AtomicFile, Replace};
 use crate::ingest::{
-    same_file, Format, IngestError, Log, Lost, MessageFilter, ReadOptions, Result,
+    read_attachment, same_file, Format, IngestError, Log, Lost, MessageFilter, ReadOptions, Result,
 };
 
 /// What to convert and how.
@@ -302,44 +302,4 @@ fn write_log<W: Write + Seek>(
         || !report.skipped_topics.is_empty()
         || issues.iter().any(IngestError::is_damage);
     Ok(report)
-}
-
-/// The attachment `idx` points at in `path`, read whole (at most `max` bytes).
-fn read_attachment(
-    path: &Path,
-    idx: &mcap::records::AttachmentIndex,
-    max: u64,
-) -> std::result::Result<mcap::Attachment<'static>, String> {
-    use std::io::{Read, SeekFrom};
-    if idx.length > max {
-        return Err(format!(
-            "{} bytes, more than the record limit of {max}",
-            idx.length
-        ));
-    }
-    let mut file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let len = file.metadata().map_err(|e| e.to_string())?.len();
-    if idx
-        .offset
-        .checked_add(idx.length)
-        .is_none_or(|end| end > len)
-    {
-        return Err("it runs past the end of the file".into());
-    }
-    file.seek(SeekFrom::Start(idx.offset))
-        .map_err(|e| e.to_string())?;
-    let mut buf = vec![0u8; idx.length as usize];
-    file.read_exact(&mut buf).map_err(|e| e.to_string())?;
-    let local = mcap::records::AttachmentIndex {
-        offset: 0,
-        ..idx.clone()
-    };
-    let a = mcap::read::attachment(&buf, &local).map_err(|e| e.to_string())?;
-    Ok(mcap::Attachment {
-        log_time: a.log_time,
-        create_time: a.create_time,
-        name: a.name,
-        media_type: a.media_type,
-        data: std::borrow::Cow::Owned(a.data.into_owned()),
-    })
 }

@@ -52,6 +52,7 @@
 //! # }
 //! ```
 
+mod attachment;
 mod chunk;
 mod decode;
 mod error;
@@ -70,6 +71,7 @@ mod sqlite;
 mod stream;
 mod summary;
 
+pub use attachment::read_attachment;
 pub use decode::{channel_schema, Decoded, DecoderKind, Decoders};
 pub use error::{opcode_name, Cut, IngestError, Result};
 pub use format::Format;

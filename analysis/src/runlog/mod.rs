@@ -18,10 +18,9 @@ mod stream;
 mod topics;
 
 use std::collections::BTreeMap;
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use serde::Serialize;
 
 use crate::chain::Chain;
@@ -132,35 +131,14 @@ pub fn attachment(log: &Log, name: &str) -> Result<Option<Vec<u8>>> {
         let Some(idx) = f.attachments.iter().find(|a| a.name == name) else {
             continue;
         };
-        if idx
-            .offset
-            .checked_add(idx.length)
-            .is_none_or(|end| end > f.size_bytes)
-        {
-            bail!(
-                "{}: attachment {name} at offset {} runs past the end of the file",
-                f.path.display(),
-                idx.offset
-            );
-        }
-        let mut file =
-            std::fs::File::open(&f.path).with_context(|| f.path.display().to_string())?;
-        file.seek(SeekFrom::Start(idx.offset))
-            .with_context(|| f.path.display().to_string())?;
-        let mut buf = vec![0u8; idx.length as usize];
-        file.read_exact(&mut buf)
-            .with_context(|| format!("{}: reading attachment {name}", f.path.display()))?;
-        let local = mcap::records::AttachmentIndex {
-            offset: 0,
-            ..idx.clone()
-        };
-        let a = mcap::read::attachment(&buf, &local).map_err(|e| {
-            anyhow!(
-                "{}: attachment {name} at offset {}: {e}",
-                f.path.display(),
-                idx.offset
-            )
-        })?;
+        let a = crate::ingest::read_attachment(&f.path, idx, log.options.max_record_bytes)
+            .map_err(|why| {
+                anyhow!(
+                    "{}: attachment {name} at offset {}: {why}",
+                    f.path.display(),
+                    idx.offset
+                )
+            })?;
         return Ok(Some(a.data.into_owned()));
     }
     Ok(None)
