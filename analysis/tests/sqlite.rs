@@ -523,3 +523,57 @@ fn bin_run(args: &[&str]) -> (i32, String, String) {
     let r = run(args);
     (r.code, r.stdout, r.stderr)
 }
+
+/// Messages come in (timestamp, id) order whether the rows are stored in
+/// time order (read in storage order), out of it (read through
+/// `timestamp_idx`), or out of it without the index; ties in row order;
+/// also with a time filter. The expected order is the table's rows sorted
+/// here.
+#[test]
+fn messages_come_in_time_order_however_the_rows_are_stored() {
+    let dir = tmp();
+    let late = "INSERT INTO messages (topic_id, timestamp, data) VALUES
+          (1, 1000000000, x'000100000200000041000000'),
+          (1, 1005000000, x'000100000200000042000000'),
+          (1, 1005000000, x'000100000200000043000000'),
+          (1, 999999999, x'000100000200000044000000');";
+    let cases = [
+        ("ordered.db3", ""),
+        ("unordered.db3", late),
+        ("no_index.db3", "DROP INDEX timestamp_idx;"),
+    ];
+    for (name, sql) in cases {
+        let sql = if name == "no_index.db3" {
+            format!("{late} {sql}")
+        } else {
+            sql.to_owned()
+        };
+        let p = make_db(dir.path(), name, 40, &sql);
+        let c = rusqlite::Connection::open(&p).unwrap();
+        let mut rows: Vec<(i64, i64, Vec<u8>)> = c
+            .prepare("SELECT id, timestamp, data FROM messages")
+            .unwrap()
+            .query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        drop(c);
+        rows.sort_by_key(|(id, t, _)| (*t, *id));
+        let hex = |d: &[u8]| d.iter().map(|b| format!("{b:02x}")).collect::<String>();
+        let want: Vec<(String, u64, String)> = rows
+            .iter()
+            .map(|(_, t, d)| ("/chatter".to_owned(), *t as u64, hex(d)))
+            .collect();
+        let opts = ReadOptions::default();
+        assert_eq!(stream(&p, &opts, &MessageFilter::new()), want, "{name}");
+        let (a, b) = (1_004_000_000u64, 1_010_000_000u64);
+        let f = MessageFilter::new().start_ns(a).end_ns(b);
+        let part: Vec<_> = want
+            .iter()
+            .filter(|m| m.1 >= a && m.1 < b)
+            .cloned()
+            .collect();
+        assert!(part.len() >= 5, "{name}");
+        assert_eq!(stream(&p, &opts, &f), part, "{name}, filtered");
+    }
+}

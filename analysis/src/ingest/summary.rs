@@ -109,6 +109,11 @@ pub struct FileSummary {
     pub(crate) data_end: u64,
     /// Offsets and lengths of the chunks a scan found corrupt.
     pub(crate) bad_chunks: Vec<(u64, u64)>,
+    /// Whether the file stores its messages in log-time order, so that a
+    /// stream may read them in storage order (sqlite3: the summary's scan
+    /// found the timestamps non-decreasing in `id` order). `false` when
+    /// unknown.
+    pub(crate) stored_in_time_order: bool,
 }
 
 impl FileSummary {
@@ -145,6 +150,7 @@ impl FileSummary {
             issues: Vec::new(),
             data_end: size_bytes,
             bad_chunks: Vec::new(),
+            stored_in_time_order: false,
         }
     }
 

@@ -8,10 +8,11 @@
 //!   row has one, `type_description_hash`), one `ros2msg` schema per type
 //!   (from `message_definitions`, Iron and later; else built from the
 //!   `--msg-path` directories and the bundled Jazzy set, [`crate::msgdefs`];
-//!   else none, with one issue), counts and time range from one `GROUP BY`
-//!   over `messages`, the `metadata` row as a `rosbag2` metadata record.
-//! - `open_stream` (`stream`): the rows in `ORDER BY timestamp, id`, topic
-//!   and time filter in the SQL, read on a thread in bounded batches.
+//!   else none, with one issue), counts and time range from one scan of
+//!   `messages`, the `metadata` row as a `rosbag2` metadata record.
+//! - `open_stream` (`stream`): the rows in `ORDER BY timestamp, id` (in
+//!   storage order when the summary found that to be the same), topic and
+//!   time filter in the SQL, read on a thread in bounded batches.
 //!
 //! Rows of `messages` whose `topic_id` no `topics` row has, and rows whose
 //! timestamp is not a non-negative integer, are counted here (the summary's
@@ -188,7 +189,10 @@ fn fill_statistics(
     issues: &mut Vec<IngestError>,
 ) {
     let stats = match tables::message_stats(conn, &s.path) {
-        Ok(st) => st,
+        Ok((st, ordered)) => {
+            s.stored_in_time_order = ordered;
+            st
+        }
         Err(e) => {
             issues.push(e);
             return;

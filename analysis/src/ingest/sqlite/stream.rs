@@ -3,7 +3,10 @@
 //! <= ? ORDER BY timestamp, id` (the `timestamp_idx` index serves the order
 //! when present; without it SQLite sorts in temporary files, its memory
 //! bounded by the page cache), run on a thread of its own so that SQLite's
-//! reading overlaps the caller's decoding.
+//! reading overlaps the caller's decoding. When the summary found the rows
+//! stored in time order and no time filter narrows the read, the same rows
+//! come from one sequential scan in `id` order instead (no index lookup per
+//! row: a third less SQLite time, BENCHMARKS.md "Every format").
 //!
 //! Rows go to the caller in batches (at most [`BATCH_ROWS`] rows or
 //! [`BATCH_BYTES`] of data, the blobs copied into one buffer), through a
@@ -116,6 +119,7 @@ impl<'s> SqliteStream<'s> {
         let (recycle, spent) = mpsc::sync_channel(IN_FLIGHT + 2);
         let (handle_tx, handle_rx) = mpsc::sync_channel(1);
         let max_blob = self.max_blob;
+        let in_storage_order = self.summary.stored_in_time_order && start == 0 && end == i64::MAX;
         let thread = std::thread::Builder::new()
             .name("sqlite-reader".into())
             .spawn(move || {
@@ -125,6 +129,7 @@ impl<'s> SqliteStream<'s> {
                     start,
                     end,
                     max_blob,
+                    in_storage_order,
                 };
                 q.run(&tx, &spent, &handle_tx)
             })
@@ -239,6 +244,8 @@ struct Query {
     start: i64,
     end: i64,
     max_blob: u64,
+    /// Read in `id` order (the rows are stored in time order).
+    in_storage_order: bool,
 }
 
 impl Query {
@@ -279,10 +286,17 @@ impl Query {
             .map(|k| k.to_string())
             .collect::<Vec<_>>()
             .join(",");
-        let sql = format!(
-            "SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN ({list}) \
-             AND timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
-        );
+        let sql = if self.in_storage_order {
+            format!(
+                "SELECT topic_id, timestamp, data FROM messages NOT INDEXED \
+                 WHERE topic_id IN ({list}) AND ?1 <= ?2 ORDER BY id"
+            )
+        } else {
+            format!(
+                "SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN ({list}) \
+                 AND timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
+            )
+        };
         let what = "table `messages`";
         let mut st = db
             .conn

@@ -3,7 +3,7 @@
 //! `message_definitions` rows, `schema` and `metadata`, and the per-topic
 //! counts and time range of `messages`. Bad rows are issues, not errors.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use rusqlite::types::ValueRef;
@@ -263,37 +263,51 @@ fn read_definitions(conn: &Connection, path: &Path, t: &mut Tables, issues: &mut
     }
 }
 
-/// Per-topic counts and time range of `messages`: one pass, no index.
+/// Per-topic counts and time range of `messages`, and whether the good
+/// timestamps are non-decreasing in `id` order: one sequential scan of
+/// `topic_id, timestamp` in `id` order (the table's own order: SQLite reads
+/// only the rows' first columns, never the blobs), aggregated here. A `GROUP BY` in SQL sorts every row in a
+/// temporary B-tree and its `CASE` per row cost more than the scan: 3x the
+/// time on a 2.4 M-row bag (BENCHMARKS.md, "Every format").
 /// A `topic_id` that is no integer (it can name no topic) is `i64::MIN`.
 pub(super) fn message_stats(
     conn: &Connection,
     path: &Path,
-) -> Result<BTreeMap<i64, TopicStats>, IngestError> {
+) -> Result<(BTreeMap<i64, TopicStats>, bool), IngestError> {
     let what = "table `messages` (counting)";
-    let good = "(typeof(timestamp) = 'integer' AND timestamp >= 0)";
-    let sql = format!(
-        "SELECT topic_id, COUNT(*), SUM(NOT {good}), MIN(CASE WHEN {good} THEN timestamp END), \
-         MAX(CASE WHEN {good} THEN timestamp END) FROM messages GROUP BY topic_id"
-    );
-    let mut st = conn.prepare(&sql).map_err(|e| error(path, what, e))?;
+    let mut st = conn
+        .prepare("SELECT topic_id, timestamp FROM messages NOT INDEXED ORDER BY id")
+        .map_err(|e| error(path, what, e))?;
     let mut rows = st.query([]).map_err(|e| error(path, what, e))?;
-    let mut out: BTreeMap<i64, TopicStats> = BTreeMap::new();
+    // Topics in first-seen order; the last one used is tried first.
+    let mut stats: Vec<(i64, TopicStats)> = Vec::new();
+    let mut slot: HashMap<i64, usize> = HashMap::new();
+    let mut last = usize::MAX;
+    let (mut ordered, mut latest) = (true, 0u64);
     while let Some(r) = rows.next().map_err(|e| error(path, what, e))? {
-        let int = |i| r.get_ref(i).ok().and_then(|v| v.as_i64().ok());
         let id = match r.get_ref(0) {
             Ok(ValueRef::Integer(i)) => i,
             _ => i64::MIN,
         };
-        let s = out.entry(id).or_default();
-        s.count += int(1).unwrap_or(0).max(0) as u64;
-        s.bad_time += int(2).unwrap_or(0).max(0) as u64;
-        if let (Some(lo), Some(hi)) = (int(3), int(4)) {
-            let (lo, hi) = (lo.max(0) as u64, hi.max(0) as u64);
-            s.range_ns = Some(match s.range_ns {
-                Some((a, b)) => (a.min(lo), b.max(hi)),
-                None => (lo, hi),
+        if stats.get(last).is_none_or(|(c, _)| *c != id) {
+            last = *slot.entry(id).or_insert_with(|| {
+                stats.push((id, TopicStats::default()));
+                stats.len() - 1
             });
         }
+        let Some((_, s)) = stats.get_mut(last) else {
+            continue;
+        };
+        s.count += 1;
+        match r.get_ref(1) {
+            Ok(ValueRef::Integer(t)) if t >= 0 => {
+                let t = t as u64;
+                ordered &= t >= latest;
+                latest = t;
+                s.range_ns = Some(s.range_ns.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
+            }
+            _ => s.bad_time += 1,
+        }
     }
-    Ok(out)
+    Ok((stats.into_iter().collect(), ordered))
 }
