@@ -102,24 +102,31 @@ impl Decompressor {
                 out.clear();
                 out.reserve(size.min(plausible(src.len())));
                 let mut input = src;
-                // A chunk may hold several lz4 frames: decode until the
-                // declared size is reached or the input runs out.
-                while out.len() < size && !input.is_empty() {
+                // A chunk may hold several lz4 frames: decode them all, up
+                // to one byte more than the declared size (more is an
+                // error, never silently cut off).
+                while !input.is_empty() {
                     let mut dec = lz4::Decoder::new(input)
                         .map_err(|e| ChunkFault::Bad(format!("lz4 init failed: {e}")))?;
-                    let want = (size - out.len()) as u64;
+                    let want = (size - out.len().min(size)) as u64 + 1;
                     (&mut dec)
                         .take(want)
                         .read_to_end(out)
                         .map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
-                    let (rest, res) = dec.finish();
-                    if out.len() < size {
-                        res.map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
+                    if out.len() > size {
+                        break;
                     }
-                    if rest.len() == input.len() {
+                    let (rest, res) = dec.finish();
+                    res.map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
+                    if rest.len() >= input.len() {
                         break;
                     }
                     input = rest;
+                }
+                if out.len() > size {
+                    return Err(ChunkFault::Bad(format!(
+                        "lz4 chunk decompresses to more than the {size} bytes its header says"
+                    )));
                 }
                 check_size(out.len(), size)?;
                 Ok(true)
@@ -243,4 +250,53 @@ pub(crate) fn complete_prefix(data: &[u8]) -> usize {
         end = at + super::records::RECORD_PREFIX + body.len();
     }
     end
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::Write;
+
+    use super::*;
+
+    fn lz4_header(uncompressed_size: u64) -> ChunkHeader {
+        ChunkHeader {
+            message_start_time: 0,
+            message_end_time: 0,
+            uncompressed_size,
+            uncompressed_crc: 0,
+            compression: "lz4".into(),
+            compressed_size: 0,
+        }
+    }
+
+    #[test]
+    fn lz4_output_must_match_the_declared_size() {
+        let plain: Vec<u8> = (0..10_000u32).map(|i| (i % 251) as u8).collect();
+        let mut enc = lz4::EncoderBuilder::new().build(Vec::new()).expect("lz4");
+        enc.write_all(&plain).expect("lz4");
+        let (frame, res) = enc.finish();
+        res.expect("lz4");
+        // Two frames back to back, as a chunk may hold.
+        let two = [frame.clone(), frame.clone()].concat();
+        let mut d = Decompressor::new();
+        let mut out = Vec::new();
+        let n = plain.len() as u64;
+        assert!(d
+            .decompress(&lz4_header(n), &frame, u64::MAX, &mut out)
+            .expect("exact"));
+        assert_eq!(out, plain);
+        assert!(d
+            .decompress(&lz4_header(2 * n), &two, u64::MAX, &mut out)
+            .expect("two"));
+        assert_eq!(out.len(), plain.len() * 2);
+        for (declared, input) in [(n - 1, &frame), (n, &two), (n + 1, &frame)] {
+            let e = d
+                .decompress(&lz4_header(declared), input, u64::MAX, &mut out)
+                .expect_err("a size that lies");
+            let ChunkFault::Bad(msg) = e else {
+                panic!("not Bad: {e:?}")
+            };
+            assert!(msg.contains(&declared.to_string()), "{msg}");
+        }
+    }
 }
