@@ -76,11 +76,15 @@ fn main() {
             n
         }
     };
-    let analyze = |depth: usize| {
+    let analyze = |depth: usize, decode_thread: bool| {
         let file = &file;
         move || {
             let log = Log::open_with(file, &ReadOptions::new().read_ahead(depth)).expect("open");
-            let (r, _) = analyze_log(&log, &AnalyzeOptions::default()).expect("analyze");
+            let opts = AnalyzeOptions {
+                decode_thread: Some(decode_thread),
+                ..Default::default()
+            };
+            let (r, _) = analyze_log(&log, &opts).expect("analyze");
             std::hint::black_box(&r);
             log.message_count()
         }
@@ -99,12 +103,20 @@ fn main() {
             Box::new(log_messages(2)),
         ),
         (
-            "`analyze_log`, no read-ahead (one core)",
-            Box::new(analyze(0)),
+            "`analyze_log`, no read-ahead, no decode thread (one core)",
+            Box::new(analyze(0, false)),
         ),
         (
-            "`analyze_log`, read-ahead 2 (the default)",
-            Box::new(analyze(2)),
+            "`analyze_log`, read-ahead 2, no decode thread",
+            Box::new(analyze(2, false)),
+        ),
+        (
+            "`analyze_log`, no read-ahead, decode thread",
+            Box::new(analyze(0, true)),
+        ),
+        (
+            "`analyze_log`, read-ahead 2, decode thread (the default)",
+            Box::new(analyze(2, true)),
         ),
     ];
     let mut best = vec![f64::INFINITY; cases.len()];

@@ -11,6 +11,11 @@
 //! bytes, order), the stream's counts and issues, and `analyze_log`'s
 //! report are identical with `read_ahead(0)` (no worker) and with depths 1,
 //! 2 and 8. Also: a stream dropped half-way ends its worker cleanly.
+//!
+//! Decoding on a thread of its own (`AnalyzeOptions::decode_thread`) must
+//! not change `analyze_log`'s report or figure series by a bit: on a whole
+//! recording, one cut off mid-chunk and one with a corrupt chunk (stream
+//! errors among the samples, their warnings in the same places).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -247,5 +252,68 @@ fn analyze_with_jobs_gives_the_same_output_in_path_order() {
             .unwrap();
         assert_eq!(o.status.code(), Some(1));
         assert!(String::from_utf8_lossy(&o.stderr).contains("bad.mcap"));
+    }
+}
+
+#[test]
+fn analyze_is_identical_with_and_without_a_decode_thread() {
+    use puma_analyze::runlog::{analyze_log, AnalyzeOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("run.mcap");
+    let sc = pumalab::scenario::Scenario::load("proj2_tuned", &["duration=6".into()]).unwrap();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    pumalab::record::record_to_path(
+        &sc,
+        &whole,
+        pumalab::record::RecordOptions::default(),
+        false,
+        &stop,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let bytes = std::fs::read(&whole).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 5]).unwrap();
+    let corrupt = dir.path().join("corrupt.mcap");
+    {
+        let log = Log::open(&whole).unwrap();
+        let chunks = log.files[0].chunks.clone();
+        assert!(chunks.len() > 4, "{} chunks", chunks.len());
+        let mut b = bytes.clone();
+        let c = &chunks[chunks.len() / 2];
+        let mid = (c.chunk_start_offset + c.chunk_length / 2) as usize;
+        b[mid] ^= 0x5a;
+        b[mid + 1] ^= 0xa5;
+        std::fs::write(&corrupt, &b).unwrap();
+    }
+    for (name, path) in [("whole", &whole), ("cut", &cut), ("corrupt", &corrupt)] {
+        let run = |decode_thread: bool, depth: usize| {
+            let log = Log::open_with(path, &ReadOptions::new().read_ahead(depth)).unwrap();
+            let opts = AnalyzeOptions {
+                decode_thread: Some(decode_thread),
+                series_columns: Some(400),
+                ..Default::default()
+            };
+            let (r, series) = analyze_log(&log, &opts).unwrap();
+            (serde_json::to_string(&r).unwrap(), format!("{series:?}"))
+        };
+        let (report, series) = run(false, 0);
+        let v: serde_json::Value = serde_json::from_str(&report).unwrap();
+        assert!(v["messages"].as_u64().unwrap() > 10_000, "{name}: {report}");
+        if name != "whole" {
+            assert_eq!(v["partial"], true, "{name}: {report}");
+            assert!(
+                !v["warnings"].as_array().unwrap().is_empty(),
+                "{name}: {report}"
+            );
+        }
+        for depth in [0, 2] {
+            let (r, s) = run(true, depth);
+            assert!(
+                r == report,
+                "{name}, read-ahead {depth}: the report differs"
+            );
+            assert!(s == series, "{name}, read-ahead {depth}: the series differ");
+        }
     }
 }

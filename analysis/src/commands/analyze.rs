@@ -84,12 +84,18 @@ fn analyze_all<'p>(
     ctx: &Context,
     jobs: usize,
 ) -> Vec<Result<(&'p PathBuf, RunReport)>> {
+    let jobs = jobs.clamp(1, paths.len().max(1));
+    // With logs on several threads the cores are taken: no decode thread
+    // per log on top.
+    let opts = &AnalyzeOptions {
+        decode_thread: opts.decode_thread.or((jobs > 1).then_some(false)),
+        ..opts.clone()
+    };
     let one = |p: &'p PathBuf| -> Result<(&'p PathBuf, RunReport)> {
         let log = Log::open_with(p, &ctx.read)?;
         let (r, _) = analyze_log(&log, opts)?;
         Ok((p, r))
     };
-    let jobs = jobs.clamp(1, paths.len().max(1));
     if jobs == 1 {
         let mut out = Vec::new();
         for p in paths {

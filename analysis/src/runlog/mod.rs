@@ -13,6 +13,7 @@
 
 mod description;
 mod limits;
+mod pipeline;
 mod sink;
 mod stream;
 mod topics;
@@ -64,6 +65,10 @@ pub struct AnalyzeOptions {
     pub tip: Option<String>,
     /// sigma_min threshold for the time near a singularity (None: 0.01).
     pub sigma_threshold: Option<f64>,
+    /// Decode on a thread of its own, the statistics on the calling one
+    /// (None: when the machine has more than one core). The results are
+    /// the same either way.
+    pub decode_thread: Option<bool>,
 }
 
 /// The topics analyzed.
@@ -419,6 +424,8 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         series.as_mut(),
         start_ns,
         &joints,
+        opts.decode_thread
+            .unwrap_or_else(pipeline::default_decode_thread),
     )?;
     let name = params.get("scenario").cloned().unwrap_or_else(|| {
         Path::new(&path)

@@ -2,12 +2,15 @@
 //! topic and role), every message fed to the [`Analyzer`] and, when asked,
 //! the [`SeriesSink`]; what could not be used (stream issues, undecodable
 //! messages, other types on an analyzed topic, unmatched joint names, the
-//! log's own warnings) becomes the analyzer's warnings.
+//! log's own warnings) becomes the analyzer's warnings. The loop runs here
+//! or, with more than one core, on a worker of its own ([`super::pipeline`]).
 
 use std::collections::BTreeMap;
+use std::sync::mpsc;
 
 use anyhow::{anyhow, Result};
 
+use super::pipeline::{self, Recorder, Target};
 use super::sink::{SeriesSink, Tee};
 use super::topics::feed_of;
 use super::TopicChoice;
@@ -53,37 +56,53 @@ pub(super) fn feeds(
     Ok(feeds)
 }
 
-/// Streams the feeds' topics into `analyzer` (and `series`); returns the
-/// messages fed and whether part of the input could not be read.
-pub(super) fn stream(
+/// What the decoding loop found besides the samples.
+struct Decoded {
+    messages: u64,
+    /// Part of the input could not be read.
+    partial: bool,
+    /// The stream's issues (after the loop).
+    issues: Vec<String>,
+    /// topic -> (messages that did not decode, the first error).
+    decode_errors: BTreeMap<String, (u64, String)>,
+    /// Messages on an analyzed topic of another type than the one analyzed:
+    /// (topic, their type) -> (count, the type analyzed).
+    other_types: BTreeMap<(String, String), (u64, String)>,
+}
+
+impl Target for Tee<'_> {
+    fn warn(&mut self, w: String) {
+        self.0.warn(w);
+    }
+}
+
+/// The decoding loop: every message of `wanted` through its feeds into `to`.
+fn decode(
     log: &Log,
+    wanted: Vec<String>,
     feeds: &mut [Feed],
-    analyzer: &mut Analyzer,
-    mut series: Option<&mut SeriesSink>,
+    to: &mut impl Target,
     start_ns: u64,
-    joints: &[String],
-) -> Result<(u64, bool)> {
-    let mut partial = false;
-    let mut wanted: Vec<String> = feeds.iter().map(|(f, _)| f.topic.clone()).collect();
-    wanted.dedup();
+) -> Result<Decoded> {
     let mut stream = log
         .messages(&MessageFilter::new().topics(wanted))
         .map_err(|e| anyhow!("{e}"))?;
-    let mut messages = 0u64;
-    let mut decode_errors: BTreeMap<String, (u64, String)> = BTreeMap::new();
-    // Messages on an analyzed topic of another type than the one analyzed:
-    // (topic, their type) -> (count, the type analyzed).
-    let mut other_types: BTreeMap<(String, String), (u64, String)> = BTreeMap::new();
+    let mut d = Decoded {
+        messages: 0,
+        partial: false,
+        issues: Vec::new(),
+        decode_errors: BTreeMap::new(),
+        other_types: BTreeMap::new(),
+    };
     while let Some(m) = stream.next() {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
-                partial = true;
-                analyzer.warn(e.to_string());
+                d.partial = true;
+                to.warn(e.to_string());
                 continue;
             }
         };
-        let mut tee = Tee(analyzer, series.as_deref_mut());
         let (mut fed, mut not_fed) = (false, None);
         for (f, ty) in feeds.iter_mut().filter(|(f, _)| f.topic == m.channel.topic) {
             if m.channel.type_name() != ty.as_deref() {
@@ -91,31 +110,96 @@ pub(super) fn stream(
                 continue;
             }
             fed = true;
-            if let Err(e) = f.feed(&mut tee, m.data, m.log_time_ns, start_ns) {
-                let entry = decode_errors
+            if let Err(e) = f.feed(to, m.data, m.log_time_ns, start_ns) {
+                let entry = d
+                    .decode_errors
                     .entry(f.topic.clone())
                     .or_insert_with(|| (0, format!("(log time {} ns): {e}", m.log_time_ns)));
                 entry.0 += 1;
             }
         }
         if fed {
-            messages += 1;
+            d.messages += 1;
         } else {
             let key = (
                 m.channel.topic.clone(),
                 m.channel.type_name().unwrap_or("(no schema)").to_string(),
             );
-            other_types
+            d.other_types
                 .entry(key)
                 .or_insert((0, not_fed.unwrap_or_default()))
                 .0 += 1;
         }
     }
-    for e in stream.take_issues() {
-        analyzer.warn(e.to_string());
-    }
+    d.issues = stream.take_issues().iter().map(|e| e.to_string()).collect();
     // A corrupt chunk found while reading (the summary looked fine).
-    partial |= !stream.stats().lost.is_empty();
+    d.partial |= !stream.stats().lost.is_empty();
+    Ok(d)
+}
+
+/// [`decode`] on a worker thread, replayed here into `to` (see
+/// [`super::pipeline`]).
+fn decode_on_worker(
+    log: &Log,
+    wanted: Vec<String>,
+    feeds: &mut [Feed],
+    to: &mut impl Target,
+    start_ns: u64,
+) -> Result<Decoded> {
+    let (tx, rx) = mpsc::sync_channel(pipeline::IN_FLIGHT);
+    let (back, spent) = mpsc::sync_channel(pipeline::IN_FLIGHT + 2);
+    std::thread::scope(|s| {
+        let worker = std::thread::Builder::new()
+            .name("decode".into())
+            .spawn_scoped(s, move || {
+                let mut rec = Recorder::new(tx, spent);
+                let d = decode(log, wanted, feeds, &mut rec, start_ns);
+                rec.flush();
+                d
+            })
+            .map_err(|e| anyhow!("cannot start the decoding thread: {e}"))?;
+        for mut batch in rx {
+            batch.replay(to);
+            pipeline::give_back(&back, batch);
+        }
+        worker
+            .join()
+            .map_err(|_| anyhow!("the decoding thread stopped"))?
+    })
+}
+
+/// Streams the feeds' topics into `analyzer` (and `series`), decoding on a
+/// thread of its own when `decode_thread`; returns the messages fed and
+/// whether part of the input could not be read.
+pub(super) fn stream(
+    log: &Log,
+    feeds: &mut [Feed],
+    analyzer: &mut Analyzer,
+    series: Option<&mut SeriesSink>,
+    start_ns: u64,
+    joints: &[String],
+    decode_thread: bool,
+) -> Result<(u64, bool)> {
+    let mut wanted: Vec<String> = feeds.iter().map(|(f, _)| f.topic.clone()).collect();
+    wanted.dedup();
+    let d = {
+        let mut tee = Tee(&mut *analyzer, series);
+        if decode_thread {
+            decode_on_worker(log, wanted, feeds, &mut tee, start_ns)?
+        } else {
+            decode(log, wanted, feeds, &mut tee, start_ns)?
+        }
+    };
+    let Decoded {
+        messages,
+        mut partial,
+        issues,
+        decode_errors,
+        other_types,
+    } = d;
+    for e in issues {
+        analyzer.warn(e);
+    }
     for ((topic, other), (count, ty)) in other_types {
         analyzer.warn(format!(
             "{count} messages on {topic} are {other}, not {ty}, and were skipped"
