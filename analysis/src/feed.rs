@@ -83,6 +83,8 @@ pub struct TopicFeed {
     out: Extracted,
     joints: Vec<String>,
     names_cache: Vec<String>,
+    /// The same names as bytes, as in the message.
+    names_raw: Vec<Vec<u8>>,
     map: Vec<Option<usize>>,
     last_alpha: Option<f64>,
     /// Messages fed.
@@ -217,6 +219,7 @@ impl TopicFeed {
             out: Extracted::new(),
             joints: joints.to_vec(),
             names_cache: Vec::new(),
+            names_raw: Vec::new(),
             map: Vec::new(),
             last_alpha: None,
             messages: 0,
@@ -240,15 +243,19 @@ impl TopicFeed {
         Some(out.strings(0, data).map(|s| s.into_owned()).collect())
     }
 
+    /// The joint map for this message's names: recomputed only when the
+    /// names differ from the last message's (compared as raw bytes, no
+    /// allocation per message).
     fn update_map(&mut self, data: &[u8]) {
-        let names: Vec<_> = self.out.strings(2, data).collect();
-        if names.len() == self.names_cache.len()
-            && names.iter().zip(&self.names_cache).all(|(a, b)| a == b)
+        let names = self.out.string_bytes(2, data);
+        if names.len() == self.names_raw.len()
             && !self.map.is_empty()
+            && names.zip(&self.names_raw).all(|(a, b)| a == b.as_slice())
         {
             return;
         }
-        self.names_cache = names.iter().map(|s| s.to_string()).collect();
+        self.names_raw = self.out.string_bytes(2, data).map(<[u8]>::to_vec).collect();
+        self.names_cache = self.out.strings(2, data).map(|s| s.into_owned()).collect();
         self.map = if self.names_cache.is_empty() {
             (0..self.joints.len()).map(Some).collect()
         } else {
@@ -277,7 +284,10 @@ impl TopicFeed {
         } else {
             log_time_ns as i128
         };
-        let t = (stamp_ns - t0_ns as i128) as f64 * 1e-9;
+        // i64 to f64 where it fits (the same rounding as i128's, without
+        // its software conversion).
+        let d = stamp_ns - t0_ns as i128;
+        let t = i64::try_from(d).map_or(d as f64, |d| d as f64) * 1e-9;
         if self.kind == Kind::Twist {
             a.twist_reference(
                 t,

@@ -68,6 +68,20 @@ impl Extracted {
             })
     }
 
+    /// The raw bytes of the strings of path `slot`, read from `msg` (no
+    /// UTF-8 check, no allocation: for comparing with what was seen before).
+    pub fn string_bytes<'m>(
+        &'m self,
+        slot: usize,
+        msg: &'m [u8],
+    ) -> impl ExactSizeIterator<Item = &'m [u8]> + 'm {
+        self.spans
+            .get(slot)
+            .map_or(&[][..], Vec::as_slice)
+            .iter()
+            .map(move |&(start, len)| msg.get(start..start + len).unwrap_or_default())
+    }
+
     /// Number of slots.
     pub fn len(&self) -> usize {
         self.nums.len()

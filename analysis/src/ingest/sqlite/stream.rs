@@ -19,7 +19,6 @@
 //! messages before it stand (a partial result). Dropping the stream
 //! interrupts the query and joins the thread.
 
-use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
@@ -272,18 +271,21 @@ impl Query {
         let mut ignored = Vec::new();
         let t = tables::read(&db.conn, path, &mut ignored)?;
         let ids = channel_ids(path, &t.topics)?;
-        let mut by_topic: HashMap<i64, u16> = HashMap::new();
+        // topic id -> channel, sorted by topic id (a binary search per
+        // row, no hashing).
+        let mut by_topic: Vec<(i64, u16)> = Vec::new();
         for (topic, &c) in t.topics.iter().zip(&ids) {
-            if self.wanted.binary_search(&c).is_ok() {
-                by_topic.entry(topic.id).or_insert(c);
+            if self.wanted.binary_search(&c).is_ok() && !by_topic.iter().any(|b| b.0 == topic.id) {
+                by_topic.push((topic.id, c));
             }
         }
+        by_topic.sort_unstable();
         if by_topic.is_empty() || self.start > self.end {
             return Ok(());
         }
         let list = by_topic
-            .keys()
-            .map(|k| k.to_string())
+            .iter()
+            .map(|(k, _)| k.to_string())
             .collect::<Vec<_>>()
             .join(",");
         let sql = if self.in_storage_order {
@@ -333,9 +335,10 @@ impl Query {
                 Ok(ValueRef::Integer(i)) if i >= 0 => i as u64,
                 _ => continue,
             };
-            let Some(&channel) = by_topic.get(&topic_id) else {
+            let Ok(k) = by_topic.binary_search_by_key(&topic_id, |b| b.0) else {
                 continue;
             };
+            let channel = by_topic[k].1;
             let blob = match r.get_ref(2) {
                 Ok(ValueRef::Blob(b)) | Ok(ValueRef::Text(b)) => b,
                 _ => {

@@ -263,41 +263,70 @@ fn read_definitions(conn: &Connection, path: &Path, t: &mut Tables, issues: &mut
     }
 }
 
+/// Whether `messages.id` is the table's rowid (`id INTEGER PRIMARY KEY`, as
+/// rosbag2 writes it): then `ORDER BY id` is the table's own order and an
+/// `id` range is a seek.
+pub(super) fn id_is_rowid(conn: &Connection) -> bool {
+    let q = || -> rusqlite::Result<bool> {
+        let mut st = conn.prepare("PRAGMA table_info(\"messages\")")?;
+        let mut rows = st.query([])?;
+        let (mut pk, mut id_pk) = (0, false);
+        while let Some(r) = rows.next()? {
+            if r.get_ref(5)?.as_i64().unwrap_or(0) > 0 {
+                pk += 1;
+                id_pk = r.get_ref(1).ok().and_then(text).as_deref() == Some("id")
+                    && r.get_ref(2)
+                        .ok()
+                        .and_then(text)
+                        .is_some_and(|t| t.eq_ignore_ascii_case("INTEGER"));
+            }
+        }
+        Ok(pk == 1 && id_pk)
+    };
+    q().unwrap_or(false)
+}
+
 /// Per-topic counts and time range of `messages`, and whether the good
-/// timestamps are non-decreasing in `id` order: one sequential scan of
-/// `topic_id, timestamp` in `id` order (the table's own order: SQLite reads
-/// only the rows' first columns, never the blobs), aggregated here. A `GROUP BY` in SQL sorts every row in a
-/// temporary B-tree and its `CASE` per row cost more than the scan: 3x the
-/// time on a 2.4 M-row bag (BENCHMARKS.md, "Every format").
+/// timestamps are non-decreasing in `id` order (only claimed when `id` is
+/// the rowid): one sequential scan of `topic_id, timestamp` in `id` order
+/// (the table's own order: SQLite reads only the rows' first columns,
+/// never the blobs), aggregated here. A `GROUP BY` in SQL sorts every row
+/// in a temporary B-tree, and its `CASE` per row cost more than the scan:
+/// 3x the time on a 2.4 M-row bag. Two threads scanning halves of the
+/// table (by `id` range) contended in the kernel's page cache and took
+/// twice the CPU for no gain (BENCHMARKS.md, "Every format").
 /// A `topic_id` that is no integer (it can name no topic) is `i64::MIN`.
 pub(super) fn message_stats(
     conn: &Connection,
     path: &Path,
 ) -> Result<(BTreeMap<i64, TopicStats>, bool), IngestError> {
     let what = "table `messages` (counting)";
+    let rowid = id_is_rowid(conn);
     let mut st = conn
         .prepare("SELECT topic_id, timestamp FROM messages NOT INDEXED ORDER BY id")
         .map_err(|e| error(path, what, e))?;
     let mut rows = st.query([]).map_err(|e| error(path, what, e))?;
-    // Topics in first-seen order; the last one used is tried first.
+    // Topics in first-seen order, found by a linear search while there are
+    // few (no hashing per row), through a map when there are many.
     let mut stats: Vec<(i64, TopicStats)> = Vec::new();
     let mut slot: HashMap<i64, usize> = HashMap::new();
-    let mut last = usize::MAX;
-    let (mut ordered, mut latest) = (true, 0u64);
+    let (mut ordered, mut latest) = (rowid, 0u64);
     while let Some(r) = rows.next().map_err(|e| error(path, what, e))? {
         let id = match r.get_ref(0) {
             Ok(ValueRef::Integer(i)) => i,
             _ => i64::MIN,
         };
-        if stats.get(last).is_none_or(|(c, _)| *c != id) {
-            last = *slot.entry(id).or_insert_with(|| {
-                stats.push((id, TopicStats::default()));
-                stats.len() - 1
-            });
-        }
-        let Some((_, s)) = stats.get_mut(last) else {
-            continue;
+        let k = if stats.len() <= 16 {
+            stats.iter().position(|(c, _)| *c == id)
+        } else {
+            slot.get(&id).copied()
         };
+        let k = k.unwrap_or_else(|| {
+            stats.push((id, TopicStats::default()));
+            slot.insert(id, stats.len() - 1);
+            stats.len() - 1
+        });
+        let s = &mut stats[k].1;
         s.count += 1;
         match r.get_ref(1) {
             Ok(ValueRef::Integer(t)) if t >= 0 => {
