@@ -288,7 +288,14 @@ impl Query {
             .map(|(k, _)| k.to_string())
             .collect::<Vec<_>>()
             .join(",");
-        let sql = if self.in_storage_order {
+        // Every topic wanted: no `IN` test per row in SQLite (rows of no
+        // topic are dropped below, by the lookup).
+        let every = by_topic.len() >= t.topics.len();
+        let sql = if self.in_storage_order && every {
+            "SELECT topic_id, timestamp, data FROM messages NOT INDEXED \
+             WHERE ?1 <= ?2 ORDER BY id"
+                .to_owned()
+        } else if self.in_storage_order {
             format!(
                 "SELECT topic_id, timestamp, data FROM messages NOT INDEXED \
                  WHERE topic_id IN ({list}) AND ?1 <= ?2 ORDER BY id"
