@@ -106,6 +106,13 @@ pub struct RecordOptions {
     pub chunk_size: u64,
     /// zstd level (0: the library default).
     pub zstd_level: u32,
+    /// zstd worker threads for the writer's chunks (0, the default:
+    /// compress in the writing thread). The file decodes to the same
+    /// records either way; its bytes depend on this setting. Measured
+    /// slower, not faster (`cargo bench --bench record`, BENCHMARKS.md):
+    /// the writer ends every chunk's zstd frame before going on, so the
+    /// workers never overlap the simulation.
+    pub compression_threads: u32,
 }
 
 impl Default for RecordOptions {
@@ -116,6 +123,7 @@ impl Default for RecordOptions {
             clock_rate_hz: 100.0,
             chunk_size: 1 << 20,
             zstd_level: 1,
+            compression_threads: 0,
         }
     }
 }
@@ -353,7 +361,7 @@ impl<W: Write + Seek> Recorder<W> {
             .library(format!("pumalab {VERSION} (mcap-rs)"))
             .compression(Some(Compression::Zstd))
             .compression_level(opts.zstd_level)
-            .compression_threads(0)
+            .compression_threads(opts.compression_threads)
             .chunk_size(Some(opts.chunk_size))
             .create(w)
             .map_err(mcap_err)?;
