@@ -15,14 +15,14 @@
 //!
 //! What `tests/ingest.rs` already covers in depth is not repeated: `recover`
 //! at every cut, random damage through the library, `cat` on corrupt chunks
-//! of the mcap writer's fixtures. The other formats have their tables of
-//! damage beside their readers' tests, with the same rules (exact status,
-//! file and offset or topic named, nothing lost without a word): ROS 1 bags
-//! in `tests/ros1.rs` (cut at every byte, corrupt bz2/lz4/uncompressed
-//! chunks, a lying header length, damaged connections, no index) and
-//! rosbag2 sqlite3 in `tests/sqlite.rs` (not SQLite, no rosbag2 tables, cut
-//! databases, rows naming no topic, bad timestamps, short blobs, a locked
-//! database, a read-only file).
+//! of the mcap writer's fixtures. ROS 1 bags and rosbag2 sqlite3 databases
+//! have rows here too (written in this file: a bag of `std_msgs/String`
+//! with [`ros1_bag`], the real recording's messages as a `.db3` with
+//! [`db3_of`]), and deeper tables beside their readers' tests, with the
+//! same rules: ROS 1 in `tests/ros1.rs` against rosbags (cut at every byte,
+//! corrupt bz2/lz4/uncompressed chunks, a lying header length, damaged
+//! connections, no index) and sqlite3 in `tests/sqlite.rs` (cut databases,
+//! a locked database, a read-only file, WAL files).
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -349,6 +349,65 @@ const CASES: &[Case] = &[
             run(INFO, 0, &[], Out::Has("std_msgs/msg/String")),
             run(&["cat", "{path}", "--topic", "/joint_actual"], 0, &[], Out::Has("\"type\":\"std_msgs/msg/String\"")),
             run(ANALYZE, 0, &["20 messages on /joint_actual are std_msgs/msg/String, not trajectory_msgs/msg/JointTrajectory, and were skipped"], Out::Json(complete)),
+        ],
+    },
+    // A ROS 1 recorder killed before it wrote the index (`rosbag record`
+    // writes it on close): the bag header's index_pos is 0. The chunks are
+    // found by a scan, every message read, and the result is partial (4)
+    // because nothing checks that all was found.
+    Case {
+        name: "ROS 1 bag without its index (recorder killed)",
+        build: ros1_unindexed,
+        runs: &[
+            run(INFO, 4, &["{path}: truncated at byte {size} after a complete record ending at byte {size}: the bag's index (connection and chunk info records) is missing"], Out::Has("messages:    {ros1_messages}\n")),
+            run(CAT, 4, &["{path}: "], Out::Has("\"data\":\"message 19\"")),
+        ],
+    },
+    // Bit rot inside a bz2 chunk of an indexed ROS 1 bag: that chunk's
+    // messages are lost, with its offset named; the other chunk is read.
+    Case {
+        name: "ROS 1 bag with a corrupt bz2 chunk",
+        build: ros1_corrupt_bz2,
+        runs: &[
+            run(INFO, 0, &[], Out::Has("messages:    {ros1_messages}\n")),
+            run(CAT, 4, &["{path}: bad chunk at offset {chunk}: bz2 decompression failed", "20 message(s) lost"], Out::Has("\"data\":\"message 20\"")),
+        ],
+    },
+    // A ROS 1 bag cut in the middle of its second chunk (a copy that did
+    // not finish): the first chunk is read, the cut is named.
+    Case {
+        name: "ROS 1 bag cut inside a chunk",
+        build: ros1_cut,
+        runs: &[
+            run(INFO, 4, &["{path}: unusable summary: the bag header's index_pos {index_pos} is outside the file's {size} bytes"], Out::Any),
+            run(CAT, 4, &["{path}: unusable summary: the bag header's index_pos"], Out::Has("\"data\":\"message 0\"")),
+        ],
+    },
+    // The real recording as a rosbag2 sqlite3 database (Iron and later:
+    // definitions in `message_definitions`): read as the MCAP is.
+    // Then rows a broken tool left: two naming no `topics` row, one with a
+    // NULL timestamp: counted, named by table, skipped; the rest analyzed.
+    // And a file named .db3 that is no database at all.
+    Case {
+        name: "rosbag2 sqlite3: whole, with orphan rows and NULL timestamps, and not SQLite",
+        build: db3_cases,
+        runs: &[
+            at(&["whole"], run(ANALYZE, 0, &[], Out::Json(complete))),
+            at(&["bad-rows"], run(INFO, 4, &["{path}: sqlite3 bag: table `messages`: 2 row(s) name topic_id 999, which no `topics` row defines: not read", "{path}: sqlite3 bag: table `messages`: 1 row(s) whose timestamp is NULL"], Out::Any)),
+            at(&["bad-rows"], run(ANALYZE, 4, &["2 row(s) name topic_id 999"], Out::Json(partial_with_all_samples))),
+            at(&["garbage"], run(INFO, 1, &["error: {path}: not an MCAP file: bad magic at byte 0 (found 74 68 69 73", "named .db3, but no SQLite database either"], Out::Any)),
+            at(&["garbage"], run(ANALYZE, 1, &["error: {path}: not an MCAP file: bad magic at byte 0", "named .db3, but no SQLite database either"], Out::Any)),
+        ],
+    },
+    // A blob cut short in the database (a writer that stored the wrong
+    // length): that message is skipped, named by topic and log time. (A
+    // `.db3` carries no pumalab metadata: `analyze` takes /joint_states.)
+    Case {
+        name: "rosbag2 sqlite3 with a message blob shorter than its type",
+        build: db3_short_blob,
+        runs: &[
+            run(CAT, 4, &["topic `/joint_states`: message at log time {t_bad} ns not decoded"], Out::Any),
+            run(ANALYZE, 4, &["1 messages on /joint_states could not be decoded and were skipped; the first (log time {t_bad} ns)"], Out::Json(partial_with_samples)),
         ],
     },
 ];
@@ -1246,4 +1305,297 @@ fn same_topic_two_types(fx: &Fixtures, dir: &Path) -> Vec<Input> {
             .chunk_size(Some(CHUNK_BYTES)),
     );
     vec![fx.input(dir, "twotypes.mcap", &b, "")]
+}
+
+// ---------------------------------------------------------------------------
+// ROS 1 bags (format 2.0) and rosbag2 sqlite3 databases.
+
+/// One ROS 1 record: header fields, then data.
+fn ros1_record(out: &mut Vec<u8>, fields: &[(&str, &[u8])], data: &[u8]) {
+    let mut h = Vec::new();
+    for (k, v) in fields {
+        h.extend_from_slice(&((k.len() + 1 + v.len()) as u32).to_le_bytes());
+        h.extend_from_slice(k.as_bytes());
+        h.push(b'=');
+        h.extend_from_slice(v);
+    }
+    out.extend_from_slice(&(h.len() as u32).to_le_bytes());
+    out.extend_from_slice(&h);
+    out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    out.extend_from_slice(data);
+}
+
+/// A ROS 1 bag of `std_msgs/String` on `/chatter`: `n` messages
+/// ("message K" at 1 s + K ms) in chunks of `per_chunk`, chunk data
+/// compressed with `compression` ("none" or "bz2"); with the index (the
+/// connection and chunk info records after the chunks) when `indexed`.
+/// Returns the bytes and the offset of each chunk record.
+fn ros1_bag(n: u32, per_chunk: u32, compression: &str, indexed: bool) -> (Vec<u8>, Vec<usize>) {
+    const DEF: &[u8] = b"string data\n";
+    const MD5: &[u8] = b"992ce8a1687cec8c8bd883ec73ca41d1";
+    let conn_data = |out: &mut Vec<u8>| {
+        let mut d = Vec::new();
+        for (k, v) in [
+            ("topic", &b"/chatter"[..]),
+            ("type", b"std_msgs/String"),
+            ("md5sum", MD5),
+            ("message_definition", DEF),
+        ] {
+            d.extend_from_slice(&((k.len() + 1 + v.len()) as u32).to_le_bytes());
+            d.extend_from_slice(k.as_bytes());
+            d.push(b'=');
+            d.extend_from_slice(v);
+        }
+        ros1_record(
+            out,
+            &[
+                ("op", &[0x07]),
+                ("conn", &0u32.to_le_bytes()),
+                ("topic", b"/chatter"),
+            ],
+            &d,
+        );
+    };
+    let time = |k: u32| {
+        let ns = 1_000_000_000u64 + u64::from(k) * 1_000_000;
+        let mut t = ((ns / 1_000_000_000) as u32).to_le_bytes().to_vec();
+        t.extend_from_slice(&((ns % 1_000_000_000) as u32).to_le_bytes());
+        t
+    };
+    let mut body = Vec::new();
+    let mut chunk_pos = Vec::new();
+    let mut infos = Vec::new();
+    let first_record = 13 + 4096;
+    let mut k = 0;
+    while k < n {
+        let m = per_chunk.min(n - k);
+        let mut plain = Vec::new();
+        conn_data(&mut plain);
+        let mut index = Vec::new();
+        for j in k..k + m {
+            let text = format!("message {j}");
+            let mut data = (text.len() as u32).to_le_bytes().to_vec();
+            data.extend_from_slice(text.as_bytes());
+            index.extend_from_slice(&time(j));
+            index.extend_from_slice(&(plain.len() as u32).to_le_bytes());
+            ros1_record(
+                &mut plain,
+                &[
+                    ("op", &[0x02]),
+                    ("conn", &0u32.to_le_bytes()),
+                    ("time", &time(j)),
+                ],
+                &data,
+            );
+        }
+        let stored = match compression {
+            "bz2" => {
+                use std::io::Write;
+                let mut e = bzip2::write::BzEncoder::new(Vec::new(), bzip2::Compression::best());
+                e.write_all(&plain).unwrap();
+                e.finish().unwrap()
+            }
+            _ => plain.clone(),
+        };
+        let pos = first_record + body.len();
+        chunk_pos.push(pos);
+        ros1_record(
+            &mut body,
+            &[
+                ("op", &[0x05]),
+                ("compression", compression.as_bytes()),
+                ("size", &(plain.len() as u32).to_le_bytes()),
+            ],
+            &stored,
+        );
+        ros1_record(
+            &mut body,
+            &[
+                ("op", &[0x04]),
+                ("ver", &1u32.to_le_bytes()),
+                ("conn", &0u32.to_le_bytes()),
+                ("count", &m.to_le_bytes()),
+            ],
+            &index,
+        );
+        infos.push((pos as u64, time(k), time(k + m - 1), m));
+        k += m;
+    }
+    let index_pos = first_record + body.len();
+    if indexed {
+        conn_data(&mut body);
+        for (pos, start, end, count) in &infos {
+            let mut d = 0u32.to_le_bytes().to_vec();
+            d.extend_from_slice(&count.to_le_bytes());
+            ros1_record(
+                &mut body,
+                &[
+                    ("op", &[0x06]),
+                    ("ver", &1u32.to_le_bytes()),
+                    ("chunk_pos", &pos.to_le_bytes()),
+                    ("start_time", start),
+                    ("end_time", end),
+                    ("count", &1u32.to_le_bytes()),
+                ],
+                &d,
+            );
+        }
+    }
+    let mut out = b"#ROSBAG V2.0\n".to_vec();
+    let mut header = Vec::new();
+    let index_pos = if indexed { index_pos as u64 } else { 0 };
+    ros1_record(
+        &mut header,
+        &[
+            ("op", &[0x03]),
+            ("index_pos", &index_pos.to_le_bytes()),
+            (
+                "conn_count",
+                &(if indexed { 1u32 } else { 0 }).to_le_bytes(),
+            ),
+            (
+                "chunk_count",
+                &(if indexed { infos.len() as u32 } else { 0 }).to_le_bytes(),
+            ),
+        ],
+        &[],
+    );
+    // The bag header record is padded to 4096 bytes.
+    let pad = 4096 - header.len();
+    header.truncate(header.len() - 4);
+    header.extend_from_slice(&(pad as u32).to_le_bytes());
+    header.extend(std::iter::repeat_n(b' ', pad));
+    out.extend_from_slice(&header);
+    assert_eq!(out.len(), first_record);
+    out.extend_from_slice(&body);
+    (out, chunk_pos)
+}
+
+fn ros1_unindexed(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    let (b, _) = ros1_bag(40, 10, "none", false);
+    vec![fx
+        .input(dir, "killed.bag", &b, "")
+        .var("ros1_messages", 40)
+        .var("size", b.len())]
+}
+
+fn ros1_corrupt_bz2(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    let (mut b, chunks) = ros1_bag(40, 20, "bz2", true);
+    // A byte in the middle of the first chunk's compressed data.
+    let mid = (chunks[0] + chunks[1]) / 2;
+    b[mid] ^= 0x5a;
+    b[mid + 1] ^= 0xa5;
+    vec![fx
+        .input(dir, "bitrot.bag", &b, "")
+        .var("ros1_messages", 40)
+        .var("chunk", chunks[0])]
+}
+
+fn ros1_cut(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    let (b, chunks) = ros1_bag(40, 20, "none", true);
+    let cut = chunks[1] + 200;
+    // The bag header's index_pos field.
+    let at = b.windows(10).position(|w| w == b"index_pos=").unwrap() + 10;
+    let index_pos = u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+    vec![fx
+        .input(dir, "cut.bag", &b[..cut], "")
+        .var("index_pos", index_pos)
+        .var("size", cut)]
+}
+
+/// The messages of `fx` as a rosbag2 sqlite3 database (schema version 9:
+/// `message_definitions` holds each type's text), then `sql` run on it.
+fn db3_of(fx: &Fixtures, path: &Path, sql: &str) {
+    let c = rusqlite::Connection::open(path).unwrap();
+    c.execute_batch(
+        "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+         INSERT INTO schema VALUES (9, 'jazzy');
+         CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, metadata TEXT NOT NULL);
+         CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+           serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL, type_description_hash TEXT NOT NULL);
+         CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL,
+           encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL, type_description_hash TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
+    )
+    .unwrap();
+    let tx = c.unchecked_transaction().unwrap();
+    let mut topics: Vec<String> = Vec::new();
+    let mut types: Vec<String> = Vec::new();
+    for m in &fx.msgs {
+        let Some((ty, enc, text)) = &m.schema else {
+            continue;
+        };
+        if !topics.contains(&m.topic) {
+            topics.push(m.topic.clone());
+            tx.execute(
+                "INSERT INTO topics VALUES (?1, ?2, ?3, 'cdr', '', '')",
+                rusqlite::params![topics.len() as i64, m.topic, ty],
+            )
+            .unwrap();
+        }
+        if !types.contains(ty) {
+            types.push(ty.clone());
+            tx.execute(
+                "INSERT INTO message_definitions (topic_type, encoding, encoded_message_definition, type_description_hash) VALUES (?1, ?2, ?3, '')",
+                rusqlite::params![ty, enc, String::from_utf8_lossy(text)],
+            )
+            .unwrap();
+        }
+        let id = topics.iter().position(|t| *t == m.topic).unwrap() as i64 + 1;
+        tx.execute(
+            "INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
+            rusqlite::params![id, m.log_time as i64, m.data],
+        )
+        .unwrap();
+    }
+    tx.commit().unwrap();
+    c.execute_batch(sql).unwrap();
+}
+
+fn db3_cases(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    let whole = dir.join("whole.db3");
+    db3_of(fx, &whole, "");
+    let bad = dir.join("bad_rows.db3");
+    // The NOT NULL constraint of rosbag2's table is what a broken tool
+    // ignores: a table without it.
+    db3_of(
+        fx,
+        &bad,
+        "INSERT INTO messages (topic_id, timestamp, data) VALUES (999, 1700000000000000001, x'00010000');
+         INSERT INTO messages (topic_id, timestamp, data) VALUES (999, 1700000000000000002, x'00010000');
+         CREATE TABLE m2(id INTEGER PRIMARY KEY, topic_id INTEGER, timestamp INTEGER, data BLOB);
+         INSERT INTO m2 SELECT * FROM messages;
+         INSERT INTO m2 (topic_id, timestamp, data) VALUES (1, NULL, x'00010000');
+         DROP TABLE messages;
+         ALTER TABLE m2 RENAME TO messages;
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
+    );
+    let garbage = dir.join("garbage.db3");
+    std::fs::write(&garbage, b"this is no database, whatever its name says\n").unwrap();
+    vec![
+        fx.input_at(whole, "whole"),
+        fx.input_at(bad, "bad-rows"),
+        fx.input_at(garbage, "garbage"),
+    ]
+}
+
+fn db3_short_blob(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    let p = dir.join("short_blob.db3");
+    let t_bad = fx
+        .msgs
+        .iter()
+        .filter(|m| m.topic == "/joint_states")
+        .nth(100)
+        .map(|m| m.log_time)
+        .unwrap();
+    db3_of(
+        fx,
+        &p,
+        &format!(
+            "UPDATE messages SET data = substr(data, 1, 12) WHERE timestamp = {t_bad} \
+             AND topic_id = (SELECT id FROM topics WHERE name = '/joint_states');"
+        ),
+    );
+    vec![fx.input_at(p, "").var("t_bad", t_bad)]
 }

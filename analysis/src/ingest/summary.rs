@@ -279,7 +279,13 @@ pub(crate) fn bad_magic(file: &mut McapFile, first: &[u8]) -> IngestError {
         _ if first.starts_with(&[0x28, 0xB5, 0x2F, 0xFD]) => {
             ": zstd-compressed (a rosbag2 file-compressed split?); decompress it first"
         }
-        _ => "",
+        _ => match file.path().extension().and_then(|e| e.to_str()) {
+            Some("db3") => {
+                ": named .db3, but no SQLite database either (one starts with `SQLite format 3`)"
+            }
+            Some("bag") => ": named .bag, but no ROS 1 bag either (one starts with `#ROSBAG V2.0`)",
+            _ => "",
+        },
     };
     let found = first
         .iter()
