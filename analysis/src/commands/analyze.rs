@@ -32,8 +32,10 @@ pub struct AnalyzeArgs {
     /// Exit with status 3 when any limit is violated.
     #[arg(long)]
     pub fail_on_violation: bool,
-    /// Logs analyzed at once (default: the number of cores). The output is
-    /// the same, in the order of the paths, whatever the number.
+    /// Logs analyzed at once (default: the number of cores). One log at a
+    /// time is decoded on a thread of its own beside its statistics; logs
+    /// side by side take one thread each. The output is the same, in the
+    /// order of the paths, whatever the number.
     #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub jobs: Option<u32>,
 }
