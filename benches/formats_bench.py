@@ -16,27 +16,12 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
+
+from benchlib import loadavg, run
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-
-
-def loadavg():
-    return " ".join(open("/proc/loadavg").read().split()[:3])
-
-
-def run(cmd):
-    """Runs cmd, returns (wall s, peak RSS MiB, user s)."""
-    t0 = time.perf_counter()
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    err = p.stderr.read()
-    _, status, ru = os.wait4(p.pid, 0)
-    dt = time.perf_counter() - t0
-    if os.waitstatus_to_exitcode(status) not in (0, 3):
-        sys.exit(f"{' '.join(map(str, cmd))} failed: {err.decode(errors='replace')}")
-    return dt, ru.ru_maxrss / 1024.0, ru.ru_utime
 
 
 BASELINE = r"""
@@ -104,7 +89,7 @@ def main():
     for name, path in inputs:
         cmd = [exe, "analyze", "--json", "--actual", "/joint_states",
                "--reference", "/joint_reference", str(path)]
-        best = min((run(cmd) for _ in range(3)), key=lambda r: r[0])
+        best = min((run(cmd, ok=(0, 3)) for _ in range(3)), key=lambda r: r.wall_s)
         py = None
         if not a.skip_python and "MCAP" not in name:
             py = run([sys.executable, "-c", BASELINE, str(path)])
@@ -113,10 +98,11 @@ def main():
     print(f"{msgs} messages per file ({a.n} per topic); load average {before} before, {loadavg()} after\n")
     print("| input | size | analyze wall (best of 3) | M msg/s | user s | peak RSS | rosbags read + deserialize | speed-up |")
     print("|---|---|---|---|---|---|---|---|")
-    for name, path, (wall, rss, user), py in rows:
+    for name, path, m, py in rows:
+        wall, rss, user = m.wall_s, m.rss_mib, m.user_s
         size = sum(f.stat().st_size for f in ([path] if path.is_file() else path.iterdir()))
-        pys = f"{py[0]:.1f} s, {py[1]:.0f} MiB" if py else "-"
-        ratio = f"{py[0] / wall:.0f}x" if py else "-"
+        pys = f"{py.wall_s:.1f} s, {py.rss_mib:.0f} MiB" if py else "-"
+        ratio = f"{py.wall_s / wall:.0f}x" if py else "-"
         print(f"| {name} | {size / 2**20:.0f} MiB | {wall:.2f} s | {msgs / wall / 1e6:.2f} | {user:.2f} | {rss:.0f} MiB | {pys} | {ratio} |")
 
 

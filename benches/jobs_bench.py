@@ -14,29 +14,13 @@ Usage: benches/jobs_bench.py [--bin DIR] [--files N] [--seconds S] [--work DIR]
   --seconds S  simulated seconds of the first log (default 20; log k has S + k/10)
 """
 import argparse
-import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
+from benchlib import loadavg, run
+
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def loadavg():
-    return " ".join(open("/proc/loadavg").read().split()[:3])
-
-
-def run(cmd):
-    """Runs cmd, returns (wall s, user + sys s, peak RSS MiB)."""
-    t0 = time.perf_counter()
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    err = p.stderr.read()
-    _, status, ru = os.wait4(p.pid, 0)
-    dt = time.perf_counter() - t0
-    if os.waitstatus_to_exitcode(status) != 0:
-        sys.exit(f"{' '.join(map(str, cmd))} failed: {err.decode(errors='replace')}")
-    return dt, ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 1024.0
 
 
 def main():
@@ -68,7 +52,7 @@ def main():
         for jobs in (1, 2):
             table = work / f"table{jobs}.csv"
             r = run([analyze, "analyze", "--jobs", str(jobs), "--table", str(table), str(runs)])
-            if jobs not in best or r[0] < best[jobs][0]:
+            if jobs not in best or r.wall_s < best[jobs].wall_s:
                 best[jobs] = r
             tables[jobs] = table.read_bytes()
     if tables[1] != tables[2]:
@@ -77,8 +61,9 @@ def main():
     print("| --jobs | wall s | CPU s | peak RSS | speed-up over --jobs 1 |")
     print("|---|---|---|---|---|")
     for jobs in (1, 2):
-        wall, cpu, rss = best[jobs]
-        print(f"| {jobs} | {wall:.2f} | {cpu:.2f} | {rss:.0f} MiB | {best[1][0] / wall:.2f}x |")
+        m = best[jobs]
+        wall = m.wall_s
+        print(f"| {jobs} | {wall:.2f} | {m.user_s + m.sys_s:.2f} | {m.rss_mib:.0f} MiB | {best[1].wall_s / wall:.2f}x |")
 
 
 if __name__ == "__main__":
