@@ -293,8 +293,9 @@ pub(super) fn id_is_rowid(conn: &Connection) -> bool {
 /// never the blobs), aggregated here. A `GROUP BY` in SQL sorts every row
 /// in a temporary B-tree, and its `CASE` per row cost more than the scan:
 /// 3x the time on a 2.4 M-row bag. Two threads scanning halves of the
-/// table (by `id` range) contended in the kernel's page cache and took
-/// twice the CPU for no gain (BENCHMARKS.md, "Every format").
+/// table (by `id` range) contended in the kernel (futex and scheduler
+/// time, also without SQLite's memory statistics) and took twice the CPU
+/// for no gain (BENCHMARKS.md, "Every format").
 /// A `topic_id` that is no integer (it can name no topic) is `i64::MIN`.
 pub(super) fn message_stats(
     conn: &Connection,
