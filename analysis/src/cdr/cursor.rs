@@ -197,9 +197,7 @@ impl<'a, W: Format> Cursor<'a, W> {
     /// a plausible one that the bytes left cannot hold is left to the
     /// element reads, which name the first element that is cut off.
     pub(super) fn seq_len(&mut self, schema: &Schema, ty: &FieldType) -> Res<usize> {
-        self.align(4);
-        let offset = self.pos;
-        let declared = self.u32()?;
+        let (offset, declared) = self.length_prefix()?;
         let n = declared as usize;
         if let ArrayKind::Bounded(bound) = ty.array {
             if n > bound {
@@ -210,33 +208,42 @@ impl<'a, W: Format> Cursor<'a, W> {
                 }));
             }
         }
-        let needed = u64::from(declared) * min_element_bytes(schema, &ty.element) as u64;
-        let remaining = self.remaining();
+        self.room_for(
+            offset,
+            declared,
+            min_element_bytes(schema, &ty.element) as u64,
+        )?;
+        Ok(n)
+    }
+
+    /// A `uint32` length prefix (aligned to 4): where it starts, and its value.
+    #[inline]
+    fn length_prefix(&mut self) -> Res<(usize, u32)> {
+        self.align(4);
+        let offset = self.pos;
+        Ok((offset, self.u32()?))
+    }
+
+    /// `Err` when `declared` elements of at least `element_bytes` each could
+    /// not fit even in the whole message (the prefix was at `offset`).
+    #[inline]
+    fn room_for(&self, offset: usize, declared: u32, element_bytes: u64) -> Res<()> {
+        let needed = u64::from(declared) * element_bytes;
         if needed > self.buf.len() as u64 {
             return Err(fail(FailKind::TooLong {
                 declared,
                 offset,
                 needed,
-                remaining,
+                remaining: self.remaining(),
             }));
         }
-        Ok(n)
+        Ok(())
     }
 
     /// Start and length of a string's text (NUL excluded).
     pub(super) fn string_span(&mut self, max_len: Option<usize>) -> Res<(usize, usize)> {
-        self.align(4);
-        let offset = self.pos;
-        let declared = self.u32()?;
-        let remaining = self.remaining();
-        if declared as usize > self.buf.len() {
-            return Err(fail(FailKind::TooLong {
-                declared,
-                offset,
-                needed: u64::from(declared),
-                remaining,
-            }));
-        }
+        let (offset, declared) = self.length_prefix()?;
+        self.room_for(offset, declared, 1)?;
         let start = self.pos;
         let raw = self.take(declared as usize)?;
         let len = if W::NUL && raw.last() == Some(&0) {
@@ -264,19 +271,8 @@ impl<'a, W: Format> Cursor<'a, W> {
     }
 
     pub(super) fn wstring(&mut self, max_len: Option<usize>) -> Res<String> {
-        self.align(4);
-        let offset = self.pos;
-        let declared = self.u32()?;
-        let remaining = self.remaining();
-        let needed = u64::from(declared) * 2;
-        if needed > self.buf.len() as u64 {
-            return Err(fail(FailKind::TooLong {
-                declared,
-                offset,
-                needed,
-                remaining,
-            }));
-        }
+        let (offset, declared) = self.length_prefix()?;
+        self.room_for(offset, declared, 2)?;
         let raw = self.block(2, declared as usize)?;
         let le = self.le;
         let mut units: Vec<u16> = raw.chunks_exact(2).map(|c| load_u16(c, le)).collect();
