@@ -19,6 +19,15 @@ use super::ReadOptions;
 /// A channel id filtered out by the topic filter.
 pub(super) const FILTERED: u32 = u32::MAX - 1;
 
+/// Whether file channel `id` is read: `accept` maps it to a log channel,
+/// neither [`NO_CHANNEL`] nor [`FILTERED`] (every format's stream asks).
+pub(super) fn selected(accept: &[u32], id: u16) -> bool {
+    !matches!(
+        accept.get(usize::from(id)).copied().unwrap_or(NO_CHANNEL),
+        NO_CHANNEL | FILTERED
+    )
+}
+
 /// One selected message of a loaded chunk.
 #[derive(Clone, Copy)]
 pub(super) struct Entry {
@@ -63,7 +72,7 @@ impl FileCtx {
     }
 
     fn selected(&self, id: u16) -> bool {
-        !matches!(self.channel(id), NO_CHANNEL | FILTERED)
+        selected(&self.accept, id)
     }
 }
 

@@ -14,7 +14,7 @@ use mcap::records::ChunkIndex;
 use super::super::error::{IngestError, Result};
 use super::super::file::McapFile;
 use super::super::format::{RawMessage, RawStream};
-use super::super::load::FILTERED;
+use super::super::load::{selected, FILTERED};
 use super::super::log::NO_CHANNEL;
 use super::super::stream::{MessageFilter, StreamStats};
 use super::super::summary::FileSummary;
@@ -109,16 +109,13 @@ impl<'s> Ros1Stream<'s> {
         stats: &mut StreamStats,
         issues: &mut Vec<IngestError>,
     ) -> Result<()> {
-        let selected = |id: u16| {
-            !matches!(
-                accept.get(id as usize).copied().unwrap_or(NO_CHANNEL),
-                NO_CHANNEL | FILTERED
-            )
-        };
         let out_of_range = filter.end_ns.is_some_and(|e| c.message_start_time >= e)
             || filter.start_ns.is_some_and(|s| c.message_end_time < s);
         let no_channel = !c.message_index_offsets.is_empty()
-            && !c.message_index_offsets.keys().any(|&id| selected(id));
+            && !c
+                .message_index_offsets
+                .keys()
+                .any(|&id| selected(accept, id));
         if out_of_range || no_channel {
             stats.chunks_skipped += 1;
             return Ok(());
@@ -270,10 +267,7 @@ impl<'s> Ros1Stream<'s> {
         }
         let mut n = 0u64;
         for (&id, &off) in &c.message_index_offsets {
-            if matches!(
-                accept.get(id as usize).copied().unwrap_or(NO_CHANNEL),
-                NO_CHANNEL | FILTERED
-            ) {
+            if !selected(accept, id) {
                 continue;
             }
             let counted = match read_head(&mut self.file, off, self.limit, &mut self.header)? {

@@ -26,8 +26,7 @@ use std::thread::JoinHandle;
 use rusqlite::types::ValueRef;
 
 use super::super::format::{RawMessage, RawStream};
-use super::super::load::FILTERED;
-use super::super::log::NO_CHANNEL;
+use super::super::load::selected;
 use super::super::stream::{MessageFilter, StreamStats};
 use super::super::summary::FileSummary;
 use super::super::{IngestError, ReadOptions, Result};
@@ -99,11 +98,7 @@ impl<'s> SqliteStream<'s> {
             .channels
             .keys()
             .copied()
-            .filter(|&c| {
-                accept
-                    .get(usize::from(c))
-                    .is_some_and(|&a| a != FILTERED && a != NO_CHANNEL)
-            })
+            .filter(|&c| selected(accept, c))
             .collect();
         let path = self.summary.path.clone();
         let start = filter.start_ns.map_or(0, |s| s.min(i64::MAX as u64) as i64);
