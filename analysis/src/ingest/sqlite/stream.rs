@@ -278,27 +278,23 @@ impl Query {
         if by_topic.is_empty() || self.start > self.end {
             return Ok(());
         }
-        let list = by_topic
-            .iter()
-            .map(|(k, _)| k.to_string())
-            .collect::<Vec<_>>()
-            .join(",");
         // Every topic wanted: no `IN` test per row in SQLite (rows of no
         // topic are dropped below, by the lookup).
-        let every = by_topic.len() >= t.topics.len();
-        let sql = if self.in_storage_order && every {
-            "SELECT topic_id, timestamp, data FROM messages NOT INDEXED \
-             WHERE ?1 <= ?2 ORDER BY id"
-                .to_owned()
-        } else if self.in_storage_order {
+        let topics = if by_topic.len() >= t.topics.len() {
+            String::new()
+        } else {
+            let list: Vec<String> = by_topic.iter().map(|(k, _)| k.to_string()).collect();
+            format!("topic_id IN ({}) AND ", list.join(","))
+        };
+        let sql = if self.in_storage_order {
             format!(
                 "SELECT topic_id, timestamp, data FROM messages NOT INDEXED \
-                 WHERE topic_id IN ({list}) AND ?1 <= ?2 ORDER BY id"
+                 WHERE {topics}?1 <= ?2 ORDER BY id"
             )
         } else {
             format!(
-                "SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN ({list}) \
-                 AND timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
+                "SELECT topic_id, timestamp, data FROM messages WHERE {topics}\
+                 timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
             )
         };
         let what = "table `messages`";
