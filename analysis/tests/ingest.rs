@@ -28,7 +28,6 @@ mod python;
 // ---------------------------------------------------------------------------
 // Harness.
 
-const BIN: &str = env!("CARGO_BIN_EXE_puma-analyze");
 const T0: u64 = 1_700_000_000_000_000_000;
 
 fn tmp() -> tempfile::TempDir {
@@ -38,23 +37,9 @@ fn tmp() -> tempfile::TempDir {
         .expect("temp dir")
 }
 
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Run {
-    let out = Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("run puma-analyze");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
+#[path = "../../tests/support/cli.rs"]
+mod cli;
+use cli::{run, Run, BIN};
 
 fn run_p(args: &[&str], paths: &[&Path]) -> Run {
     let mut all: Vec<String> = args.iter().map(|s| s.to_string()).collect();

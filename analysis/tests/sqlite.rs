@@ -9,15 +9,12 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
 
 use puma_analyze::ingest::{Log, MessageFilter, ReadOptions};
 use serde_json::Value;
 
 #[path = "../../tests/support/python.rs"]
 mod python;
-
-const BIN: &str = env!("CARGO_BIN_EXE_puma-analyze");
 
 fn tmp() -> tempfile::TempDir {
     tempfile::Builder::new()
@@ -26,23 +23,9 @@ fn tmp() -> tempfile::TempDir {
         .expect("temp dir")
 }
 
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Run {
-    let out = Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("run puma-analyze");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
+#[path = "../../tests/support/cli.rs"]
+mod cli;
+use cli::run;
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
