@@ -7,7 +7,10 @@
 //! messages that do not decode, a column first seen after the first batch),
 //! both paths write the same files for Parquet and CSV: the same bytes, the
 //! same frames read back (column names and order, dtypes, values, row
-//! order), the same `--json` report and the same warnings.
+//! order), the same `--json` report and the same warnings. The generic
+//! path runs on one thread and the fast path splits the topics over
+//! workers (on a machine of more than one core), so this also checks that
+//! the split changes nothing.
 
 #[path = "../../tests/support/python.rs"]
 mod python;

@@ -15,6 +15,9 @@
 use std::collections::HashMap;
 
 use polars::prelude::*;
+use polars_arrow::array::{BooleanArray, MutablePlString};
+use polars_arrow::bitmap::{Bitmap, MutableBitmap};
+use polars_arrow::datatypes::ArrowDataType;
 
 use super::flatten::{flatten, flatten_json, Cell};
 use super::shape::{Leaf, Scan};
@@ -43,17 +46,22 @@ impl Cell {
     }
 }
 
+/// A column's values; a null is stored as the type's default, marked in
+/// [`Column::valid`].
 enum Data {
-    F64(PrimitiveChunkedBuilder<Float64Type>),
-    I64(PrimitiveChunkedBuilder<Int64Type>),
-    U64(PrimitiveChunkedBuilder<UInt64Type>),
-    Bool(BooleanChunkedBuilder),
-    Str(StringChunkedBuilder),
+    F64(Vec<f64>),
+    I64(Vec<i64>),
+    U64(Vec<u64>),
+    Bool(MutableBitmap),
+    Str(MutablePlString),
 }
 
-/// One column: its values so far (`len` of them).
+/// One column: its values so far (`len` of them), and which are set
+/// (`None` while none is null).
 struct Column {
+    name: PlSmallStr,
     data: Data,
+    valid: Option<MutableBitmap>,
     len: usize,
 }
 
@@ -62,25 +70,37 @@ const CAPACITY: usize = 1024;
 
 impl Column {
     fn new(name: &str, first: CellRef<'_>) -> Self {
-        let n = PlSmallStr::from(name);
         let data = match first {
-            CellRef::F(_) => Data::F64(PrimitiveChunkedBuilder::new(n, CAPACITY)),
-            CellRef::I(_) => Data::I64(PrimitiveChunkedBuilder::new(n, CAPACITY)),
-            CellRef::U(_) => Data::U64(PrimitiveChunkedBuilder::new(n, CAPACITY)),
-            CellRef::B(_) => Data::Bool(BooleanChunkedBuilder::new(n, CAPACITY)),
-            CellRef::S(_) => Data::Str(StringChunkedBuilder::new(n, CAPACITY)),
+            CellRef::F(_) => Data::F64(Vec::with_capacity(CAPACITY)),
+            CellRef::I(_) => Data::I64(Vec::with_capacity(CAPACITY)),
+            CellRef::U(_) => Data::U64(Vec::with_capacity(CAPACITY)),
+            CellRef::B(_) => Data::Bool(MutableBitmap::with_capacity(CAPACITY)),
+            CellRef::S(_) => Data::Str(MutablePlString::with_capacity(CAPACITY)),
         };
-        Column { data, len: 0 }
+        Column {
+            name: PlSmallStr::from(name),
+            data,
+            valid: None,
+            len: 0,
+        }
     }
 
     fn null(&mut self) {
         match &mut self.data {
-            Data::F64(b) => b.append_null(),
-            Data::I64(b) => b.append_null(),
-            Data::U64(b) => b.append_null(),
-            Data::Bool(b) => b.append_null(),
-            Data::Str(b) => b.append_null(),
+            Data::F64(v) => v.push(0.0),
+            Data::I64(v) => v.push(0),
+            Data::U64(v) => v.push(0),
+            Data::Bool(v) => v.push(false),
+            Data::Str(v) => v.push_value_ignore_validity(""),
         }
+        let len = self.len;
+        self.valid
+            .get_or_insert_with(|| {
+                let mut m = MutableBitmap::with_capacity(len.max(CAPACITY));
+                m.extend_constant(len, true);
+                m
+            })
+            .push(false);
         self.len += 1;
     }
 
@@ -99,30 +119,41 @@ impl Column {
         }
         self.pad(row);
         match (&mut self.data, cell) {
-            (Data::F64(b), CellRef::F(x)) => b.append_value(x),
-            (Data::F64(b), CellRef::I(x)) => b.append_value(x as f64),
-            (Data::F64(b), CellRef::U(x)) => b.append_value(x as f64),
-            (Data::I64(b), CellRef::I(x)) => b.append_value(x),
-            (Data::U64(b), CellRef::U(x)) => b.append_value(x),
-            (Data::Bool(b), CellRef::B(x)) => b.append_value(x),
-            (Data::Str(b), CellRef::S(x)) => b.append_value(x),
+            (Data::F64(v), CellRef::F(x)) => v.push(x),
+            (Data::F64(v), CellRef::I(x)) => v.push(x as f64),
+            (Data::F64(v), CellRef::U(x)) => v.push(x as f64),
+            (Data::I64(v), CellRef::I(x)) => v.push(x),
+            (Data::U64(v), CellRef::U(x)) => v.push(x),
+            (Data::Bool(v), CellRef::B(x)) => v.push(x),
+            (Data::Str(v), CellRef::S(x)) => v.push_value_ignore_validity(x),
             _ => {
                 // type changed between messages: null
                 self.null();
                 return;
             }
         }
+        if let Some(valid) = &mut self.valid {
+            valid.push(true);
+        }
         self.len += 1;
     }
 
     fn finish(mut self, rows: usize) -> polars::prelude::Column {
         self.pad(rows);
+        let valid: Option<Bitmap> = self.valid.map(Into::into);
+        let name = self.name;
         let s = match self.data {
-            Data::F64(b) => b.finish().into_series(),
-            Data::I64(b) => b.finish().into_series(),
-            Data::U64(b) => b.finish().into_series(),
-            Data::Bool(b) => b.finish().into_series(),
-            Data::Str(b) => b.finish().into_series(),
+            Data::F64(v) => Float64Chunked::from_vec_validity(name, v, valid).into_series(),
+            Data::I64(v) => Int64Chunked::from_vec_validity(name, v, valid).into_series(),
+            Data::U64(v) => UInt64Chunked::from_vec_validity(name, v, valid).into_series(),
+            Data::Bool(v) => {
+                let a = BooleanArray::new(ArrowDataType::Boolean, v.into(), valid);
+                BooleanChunked::with_chunk(name, a).into_series()
+            }
+            Data::Str(v) => {
+                let a = v.freeze().with_validity(valid);
+                StringChunked::with_chunk(name, a).into_series()
+            }
         };
         s.into()
     }

@@ -136,6 +136,11 @@ impl Decoders {
         }
     }
 
+    /// Whether [`Decoders::take_issues`] has something to give.
+    pub fn has_issues(&self) -> bool {
+        !self.issues.is_empty()
+    }
+
     /// Channels found undecodable since the last call, one issue each.
     pub fn take_issues(&mut self) -> Vec<IngestError> {
         std::mem::take(&mut self.issues)

@@ -16,8 +16,14 @@ use anyhow::{bail, Context as _, Result};
 
 use super::Context;
 use crate::cli::Status;
-use crate::export::{Format, TopicWriter};
-use crate::ingest::{Decoded, Decoders, IngestError, Log, MessageFilter};
+use crate::export::Format;
+use crate::ingest::{IngestError, Log, MessageFilter};
+
+mod fanout;
+mod tables;
+
+use fanout::Fanout;
+use tables::{Row, Tables};
 
 /// Arguments of `export`.
 #[derive(Debug, Clone, clap::Args)]
@@ -67,6 +73,18 @@ pub fn file_stem(topic: &str) -> String {
     }
 }
 
+/// Threads that build tables: one when there is one core or one topic
+/// (or under `--generic`, the reference path), else two per core (the
+/// topics differ in cost, and more sets than cores even out the load),
+/// at most one per topic.
+fn worker_count(args: &ExportArgs, chosen: &[String]) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cores <= 1 || args.generic {
+        return 1;
+    }
+    (2 * cores).min(chosen.len()).min(8)
+}
+
 /// Runs `export`.
 pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     let log = Log::open_with(&args.path, &ctx.read)?;
@@ -101,123 +119,101 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         targets.insert(t.clone(), p);
     }
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
-    // Writers in creation order, found by topic and (per message) by channel.
-    let mut writers: Vec<Option<TopicWriter>> = Vec::new();
-    let mut by_topic: BTreeMap<String, usize> = BTreeMap::new();
-    let mut by_channel: Vec<Option<usize>> = Vec::new();
-    let mut decoders = Decoders::new();
+    let workers = worker_count(args, &chosen);
     let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
-    let mut failed: BTreeMap<String, u64> = BTreeMap::new();
     let mut read_error = false;
-    while let Some(m) = stream.next() {
-        let m = match m {
-            Ok(m) => m,
-            Err(e) => {
-                ctx.warn(&e);
-                warnings.push(e.to_string());
-                read_error = true;
-                continue;
+    let mut on_error = |e: IngestError| {
+        ctx.warn(&e);
+        warnings.push(e.to_string());
+        read_error = true;
+    };
+    let outcome = if workers <= 1 {
+        let mut tables = Tables::new(args, &targets, t0);
+        let mut index = 0u64;
+        while let Some(m) = stream.next() {
+            match m {
+                Ok(m) => tables.push(Row {
+                    index,
+                    channel: m.channel,
+                    log_time_ns: m.log_time_ns,
+                    data: m.data,
+                })?,
+                Err(e) => on_error(e),
             }
-        };
-        let topic = &m.channel.topic;
-        let t_s = (m.log_time_ns as i128 - t0 as i128) as f64 * 1e-9;
-        // The fast path reads CDR straight into the columns; the first
-        // message of a topic goes the generic way, so that a topic whose
-        // messages all fail to decode gets no file, as before.
-        let mut slot = by_channel.get(m.channel.id).copied().flatten();
-        let fast = match (
-            decoders.kind(m.channel),
-            slot.and_then(|i| writers[i].as_mut()),
-        ) {
-            (kind, Some(w)) if !args.generic && kind.schema().is_some() => {
-                kind.schema().map(|schema| {
-                    w.table
-                        .push_cdr(m.channel.id, schema, m.data, m.log_time_ns, t_s)
-                        .map_err(|e| IngestError::Decode {
-                            topic: topic.clone(),
-                            log_time_ns: m.log_time_ns,
-                            reason: e.to_string(),
-                        })
-                })
-            }
-            _ => None,
-        };
-        let decoded = match fast {
-            Some(Ok(())) => None,
-            Some(Err(e)) => Some(Err(e)),
-            None => match decoders.decode(m.channel, m.log_time_ns, m.data) {
-                Ok(Some(d)) => Some(Ok(d)),
-                Ok(None) => continue,
-                Err(e) => Some(Err(e)),
-            },
-        };
-        let decoded = match decoded {
-            Some(Err(e)) => {
-                if failed
-                    .insert(
-                        m.channel.topic.clone(),
-                        failed.get(&m.channel.topic).copied().unwrap_or(0) + 1,
-                    )
-                    .is_none()
-                {
-                    ctx.warn(&e);
-                }
-                continue;
-            }
-            Some(Ok(d)) => Some(d),
-            None => None,
-        };
-        if slot.is_none() {
-            let i = match by_topic.get(topic) {
-                Some(&i) => i,
-                None => {
-                    let Some(p) = targets.get(topic) else {
-                        continue;
-                    };
-                    writers.push(Some(TopicWriter::create(p, args.format)?));
-                    by_topic.insert(topic.clone(), writers.len() - 1);
-                    writers.len() - 1
-                }
-            };
-            if by_channel.len() <= m.channel.id {
-                by_channel.resize(m.channel.id + 1, None);
-            }
-            by_channel[m.channel.id] = Some(i);
-            slot = Some(i);
+            index += 1;
         }
-        let Some(w) = slot.and_then(|i| writers[i].as_mut()) else {
-            continue;
-        };
-        match &decoded {
-            Some(Decoded::Cdr(v) | Decoded::Ros1(v)) => w.table.push(m.log_time_ns, t_s, v),
-            Some(Decoded::Json(v)) => w.table.push_json(m.log_time_ns, t_s, v),
-            None => {}
+        tables.finish()?
+    } else {
+        // Topics by message count, split over the workers.
+        let mut weights: BTreeMap<&str, u64> = chosen.iter().map(|t| (t.as_str(), 0)).collect();
+        for c in &log.channels {
+            if let Some(n) = weights.get_mut(c.topic.as_str()) {
+                *n += c.message_count;
+            }
         }
-        w.maybe_flush()?;
+        let weights: Vec<(String, u64)> = weights
+            .into_iter()
+            .map(|(t, n)| (t.to_string(), n))
+            .collect();
+        let set = fanout::split_topics(&weights, workers);
+        let route = log
+            .channels
+            .iter()
+            .map(|c| {
+                weights
+                    .iter()
+                    .position(|(t, _)| *t == c.topic)
+                    .map(|i| set[i])
+            })
+            .collect();
+        let parts = (0..workers)
+            .map(|_| Tables::new(args, &targets, t0))
+            .collect();
+        let channels = &log.channels;
+        std::thread::scope(|s| {
+            let mut fan = Fanout::start(s, channels, parts, route);
+            let mut index = 0u64;
+            while let Some(m) = stream.next() {
+                match m {
+                    Ok(m) => {
+                        if fan
+                            .push(index, m.channel.id, m.log_time_ns, m.data)
+                            .is_err()
+                        {
+                            break; // a worker stopped: its error follows
+                        }
+                    }
+                    Err(e) => on_error(e),
+                }
+                index += 1;
+            }
+            fan.finish()
+        })?
+    };
+    for (_, e) in &outcome.failures {
+        ctx.warn(e);
     }
     for e in stream
         .take_issues()
         .into_iter()
-        .chain(decoders.take_issues())
+        .chain(outcome.issues.into_iter().map(|(_, e)| e))
     {
         ctx.warn(&e);
         warnings.push(e.to_string());
     }
     let mut written = Vec::new();
-    for (topic, i) in by_topic {
-        let Some(w) = writers[i].take() else {
-            continue;
-        };
+    for w in outcome.written {
+        let topic = &w.topic;
         if !w.dropped.is_empty() {
             let msg = format!("{topic}: columns that first appeared after the first {} rows were not exported: {}", crate::export::BATCH_ROWS, w.dropped.iter().cloned().collect::<Vec<_>>().join(", "));
             ctx.warn(&msg);
             warnings.push(msg);
         }
-        let path = targets.get(&topic).cloned().unwrap_or_default();
-        let rows = w.finish()?;
-        ctx.note(format!("{}: {rows} rows from {topic}", path.display()));
-        written.push(serde_json::json!({"topic": topic, "file": path, "rows": rows}));
+        let path = targets.get(topic).cloned().unwrap_or_default();
+        ctx.note(format!("{}: {} rows from {topic}", path.display(), w.rows));
+        written.push(serde_json::json!({"topic": topic, "file": path, "rows": w.rows}));
     }
+    let failed = outcome.failed;
     for (t, n) in &failed {
         let w = format!("{n} messages on {t} could not be decoded and were not exported");
         ctx.warn(&w);

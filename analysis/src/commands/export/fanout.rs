@@ -1,0 +1,221 @@
+//! Topic tables built on worker threads: topics are independent, so each
+//! worker owns the [`Tables`] of some topics (split by message count), and
+//! the reading thread copies each message into the batch of its topic's
+//! worker. A topic's rows keep stream order, so every file is the same as
+//! one thread writes; what the workers report carries stream indices and
+//! is merged in stream order ([`Outcome::merge`]).
+//!
+//! Memory stays bounded: at most [`IN_FLIGHT`] batches of [`BATCH_BYTES`]
+//! wait for each worker, and spent batches come back to be refilled.
+
+use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
+use std::thread::{Scope, ScopedJoinHandle};
+
+use anyhow::{anyhow, Result};
+
+use super::tables::{Outcome, Row, Tables};
+use crate::ingest::Channel;
+
+/// Messages in one batch, at most.
+const BATCH_MESSAGES: usize = 4096;
+/// Message bytes in one batch, about.
+const BATCH_BYTES: usize = 1 << 20;
+/// Batches queued for one worker at once.
+const IN_FLIGHT: usize = 2;
+
+/// One message in a batch; its bytes end at `end` in [`Batch::data`] and
+/// start where the previous one's end.
+#[derive(Debug, Clone, Copy)]
+struct Item {
+    index: u64,
+    channel: u32,
+    log_time_ns: u64,
+    end: usize,
+}
+
+#[derive(Debug, Default)]
+struct Batch {
+    data: Vec<u8>,
+    items: Vec<Item>,
+}
+
+impl Batch {
+    fn clear(&mut self) {
+        self.data.clear();
+        self.items.clear();
+    }
+}
+
+/// The topics of `weights` (topic, messages) split over `workers` sets of
+/// about equal message counts: the largest first, each to the lightest set.
+/// Returns each topic's set.
+pub(super) fn split_topics(weights: &[(String, u64)], workers: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..weights.len()).collect();
+    order.sort_by(|&a, &b| weights[b].1.cmp(&weights[a].1).then(a.cmp(&b)));
+    let mut load = vec![0u64; workers.max(1)];
+    let mut set = vec![0; weights.len()];
+    for i in order {
+        let lightest = (0..load.len()).min_by_key(|&w| (load[w], w)).unwrap_or(0);
+        load[lightest] += weights[i].1.max(1);
+        set[i] = lightest;
+    }
+    set
+}
+
+/// Workers building tables, fed by the reading thread.
+pub(super) struct Fanout<'scope> {
+    /// Channel id -> worker.
+    route: Vec<Option<usize>>,
+    filling: Vec<Batch>,
+    to: Vec<Option<SyncSender<Batch>>>,
+    back: Vec<Receiver<Batch>>,
+    handles: Vec<ScopedJoinHandle<'scope, Result<Outcome>>>,
+}
+
+impl<'scope> Fanout<'scope> {
+    /// Starts one worker per [`Tables`] in `scope`; `route` gives each
+    /// channel id's worker (`None`: not exported).
+    pub fn start<'env: 'scope>(
+        scope: &'scope Scope<'scope, 'env>,
+        channels: &'env [Channel],
+        parts: Vec<Tables<'env>>,
+        route: Vec<Option<usize>>,
+    ) -> Self {
+        let mut fan = Fanout {
+            route,
+            filling: Vec::new(),
+            to: Vec::new(),
+            back: Vec::new(),
+            handles: Vec::new(),
+        };
+        for tables in parts {
+            let (tx, rx) = mpsc::sync_channel::<Batch>(IN_FLIGHT);
+            let (back_tx, back_rx) = mpsc::channel::<Batch>();
+            fan.handles
+                .push(scope.spawn(move || work(tables, channels, rx, back_tx)));
+            fan.to.push(Some(tx));
+            fan.back.push(back_rx);
+            fan.filling.push(Batch::default());
+        }
+        fan
+    }
+
+    /// Queues one message for its topic's worker. `Err` when that worker
+    /// has stopped (its error comes from [`Fanout::finish`]).
+    pub fn push(
+        &mut self,
+        index: u64,
+        channel: usize,
+        log_time_ns: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        let Some(w) = self.route.get(channel).copied().flatten() else {
+            return Ok(());
+        };
+        let b = &mut self.filling[w];
+        b.data.extend_from_slice(data);
+        b.items.push(Item {
+            index,
+            channel: channel as u32,
+            log_time_ns,
+            end: b.data.len(),
+        });
+        if b.items.len() >= BATCH_MESSAGES || b.data.len() >= BATCH_BYTES {
+            self.send(w)?;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, w: usize) -> Result<()> {
+        let fresh = self.back[w].try_recv().unwrap_or_default();
+        let full = std::mem::replace(&mut self.filling[w], fresh);
+        match &self.to[w] {
+            Some(tx) => tx
+                .send(full)
+                .map_err(|_| anyhow!("an export worker stopped")),
+            None => Ok(()),
+        }
+    }
+
+    /// Sends what is buffered, waits for the workers to write their tables,
+    /// and returns their merged outcome, or the first worker's error.
+    pub fn finish(mut self) -> Result<Outcome> {
+        for w in 0..self.filling.len() {
+            if !self.filling[w].items.is_empty() {
+                // A stopped worker's error is returned below.
+                let _ = self.send(w);
+            }
+            self.to[w] = None;
+        }
+        let mut parts = Vec::new();
+        for h in self.handles {
+            match h.join() {
+                Ok(r) => parts.push(r?),
+                Err(p) => std::panic::resume_unwind(p),
+            }
+        }
+        Ok(Outcome::merge(parts))
+    }
+}
+
+/// A worker: pushes each batch's messages into its tables, then finishes
+/// them when the reading thread hangs up.
+fn work(
+    mut tables: Tables<'_>,
+    channels: &[Channel],
+    rx: Receiver<Batch>,
+    back: Sender<Batch>,
+) -> Result<Outcome> {
+    for mut batch in rx {
+        let mut start = 0;
+        for it in &batch.items {
+            let data = batch.data.get(start..it.end).unwrap_or_default();
+            start = it.end;
+            let Some(channel) = channels.get(it.channel as usize) else {
+                continue;
+            };
+            tables.push(Row {
+                index: it.index,
+                channel,
+                log_time_ns: it.log_time_ns,
+                data,
+            })?;
+        }
+        batch.clear();
+        // The reading thread may be done and gone.
+        let _ = back.send(batch);
+    }
+    tables.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_topics;
+
+    #[test]
+    fn topics_are_split_by_message_count() {
+        let w = |v: &[(&str, u64)]| -> Vec<(String, u64)> {
+            v.iter().map(|(t, n)| (t.to_string(), *n)).collect()
+        };
+        // Seven equal topics and two small ones over four workers: 2,2,2,1+small.
+        let topics = w(&[
+            ("a", 10),
+            ("b", 10),
+            ("c", 10),
+            ("d", 10),
+            ("e", 10),
+            ("f", 10),
+            ("g", 10),
+            ("h", 1),
+            ("i", 1),
+        ]);
+        let set = split_topics(&topics, 4);
+        let mut load = [0u64; 4];
+        for (i, s) in set.iter().enumerate() {
+            load[*s] += topics[i].1;
+        }
+        assert_eq!(load, [20, 20, 20, 12]);
+        // One worker takes everything.
+        assert_eq!(split_topics(&topics, 1), vec![0; 9]);
+    }
+}
