@@ -65,17 +65,17 @@ struct Column {
     len: usize,
 }
 
-/// Initial capacity of a column.
+/// Initial capacity of a column, unless the builder is given one.
 const CAPACITY: usize = 1024;
 
 impl Column {
-    fn new(name: &str, first: CellRef<'_>) -> Self {
+    fn new(name: &str, first: CellRef<'_>, capacity: usize) -> Self {
         let data = match first {
-            CellRef::F(_) => Data::F64(Vec::with_capacity(CAPACITY)),
-            CellRef::I(_) => Data::I64(Vec::with_capacity(CAPACITY)),
-            CellRef::U(_) => Data::U64(Vec::with_capacity(CAPACITY)),
-            CellRef::B(_) => Data::Bool(MutableBitmap::with_capacity(CAPACITY)),
-            CellRef::S(_) => Data::Str(MutablePlString::with_capacity(CAPACITY)),
+            CellRef::F(_) => Data::F64(Vec::with_capacity(capacity)),
+            CellRef::I(_) => Data::I64(Vec::with_capacity(capacity)),
+            CellRef::U(_) => Data::U64(Vec::with_capacity(capacity)),
+            CellRef::B(_) => Data::Bool(MutableBitmap::with_capacity(capacity)),
+            CellRef::S(_) => Data::Str(MutablePlString::with_capacity(capacity)),
         };
         Column {
             name: PlSmallStr::from(name),
@@ -182,6 +182,8 @@ pub struct TableBuilder {
     maps: Vec<Vec<u32>>,
     /// The last shape met and its map (most topics keep one shape).
     last: Option<(Vec<u8>, usize)>,
+    /// Rows a new column has room for (0: [`CAPACITY`]).
+    capacity: usize,
 }
 
 impl std::fmt::Debug for TableBuilder {
@@ -197,6 +199,15 @@ impl TableBuilder {
     /// An empty table.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An empty table whose columns are sized for `rows` rows from the
+    /// start (no regrowing while a batch of that size fills).
+    pub fn with_capacity(rows: usize) -> Self {
+        TableBuilder {
+            capacity: rows,
+            ..Self::default()
+        }
     }
 
     /// Rows so far.
@@ -307,7 +318,8 @@ impl TableBuilder {
                 Some(&c) => c,
                 None => {
                     let c = self.cols.len();
-                    self.cols.push(Column::new(k, cell.as_ref()));
+                    let capacity = if self.capacity > 0 { self.capacity } else { CAPACITY };
+                    self.cols.push(Column::new(k, cell.as_ref(), capacity));
                     self.names.push(k.clone());
                     self.index.insert(k.clone(), c);
                     c
@@ -318,9 +330,11 @@ impl TableBuilder {
         self.rows += 1;
     }
 
-    /// The rows so far as a DataFrame; the builder starts over empty.
+    /// The rows so far as a DataFrame; the builder starts over empty (with
+    /// the same capacity).
     pub fn take_frame(&mut self) -> PolarsResult<DataFrame> {
-        std::mem::take(self).into_frame()
+        let capacity = self.capacity;
+        std::mem::replace(self, Self::with_capacity(capacity)).into_frame()
     }
 
     /// The table as a polars DataFrame, columns in first-seen order.

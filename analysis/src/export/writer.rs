@@ -43,7 +43,7 @@ impl TopicWriter {
             path: path.to_path_buf(),
             tmp,
             format,
-            table: TableBuilder::new(),
+            table: TableBuilder::with_capacity(BATCH_ROWS),
             writer: None,
             dropped: Default::default(),
             rows: 0,
