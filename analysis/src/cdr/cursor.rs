@@ -4,6 +4,7 @@
 //! ([`Format`]: [`CdrWire`] or [`Ros1Wire`]), so each is compiled once per
 //! format and the per-field reads carry no test of the format.
 
+use std::cell::RefCell;
 use std::marker::PhantomData;
 
 pub(super) use super::fail::{fail, Fail, FailKind, Res};
@@ -76,7 +77,24 @@ pub(super) struct Cursor<'a, W> {
     pub(super) le: bool,
     /// Empty messages read so far (ROS 1 only; see [`EMPTIES_ALLOWED`]).
     empties: usize,
+    /// Where the bytes that steer the walk are noted, when a
+    /// [`super::plan::Plan`] is being made of it.
+    log: Option<&'a RefCell<Vec<Guard>>>,
     wire: PhantomData<W>,
+}
+
+/// Bytes of a message that steered its walk: another message of the same
+/// length with the same guards is walked the same way (same offsets, same
+/// values read, no error).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Guard {
+    /// A sequence or string length prefix at this offset, and its value.
+    Length { at: usize, value: u32 },
+    /// Whether the byte at this offset (a string's last) is NUL.
+    Nul { at: usize, nul: bool },
+    /// A read whose outcome depends on more than lengths (a bounded
+    /// string's characters): no plan can stand for it.
+    Never,
 }
 
 impl<'a, W: Format> Cursor<'a, W> {
@@ -88,8 +106,23 @@ impl<'a, W: Format> Cursor<'a, W> {
             pos: W::BASE,
             le,
             empties: 0,
+            log: None,
             wire: PhantomData,
         })
+    }
+
+    /// [`Cursor::open`], noting each [`Guard`] in `log`.
+    pub(super) fn open_logged(buf: &'a [u8], log: &'a RefCell<Vec<Guard>>) -> Result<Self> {
+        let mut cur = Self::open(buf)?;
+        cur.log = Some(log);
+        Ok(cur)
+    }
+
+    #[inline]
+    fn note(&self, g: Guard) {
+        if let Some(log) = self.log {
+            log.borrow_mut().push(g);
+        }
     }
 
     /// Offset from the start of the data, modulo 8 (alignment phase).
@@ -221,7 +254,9 @@ impl<'a, W: Format> Cursor<'a, W> {
     fn length_prefix(&mut self) -> Res<(usize, u32)> {
         self.align(4);
         let offset = self.pos;
-        Ok((offset, self.u32()?))
+        let value = self.u32()?;
+        self.note(Guard::Length { at: offset, value });
+        Ok((offset, value))
     }
 
     /// `Err` when `declared` elements of at least `element_bytes` each could
@@ -246,12 +281,20 @@ impl<'a, W: Format> Cursor<'a, W> {
         self.room_for(offset, declared, 1)?;
         let start = self.pos;
         let raw = self.take(declared as usize)?;
-        let len = if W::NUL && raw.last() == Some(&0) {
+        let nul = raw.last() == Some(&0);
+        if W::NUL && !raw.is_empty() {
+            self.note(Guard::Nul {
+                at: start + raw.len() - 1,
+                nul,
+            });
+        }
+        let len = if W::NUL && nul {
             raw.len() - 1
         } else {
             raw.len()
         };
         if let Some(bound) = max_len {
+            self.note(Guard::Never);
             // rosidl bounds strings in characters: count UTF-8 lead bytes.
             let chars = raw[..len].iter().filter(|&&b| b & 0xc0 != 0x80).count();
             if chars > bound {
@@ -280,6 +323,7 @@ impl<'a, W: Format> Cursor<'a, W> {
             units.pop();
         }
         if let Some(bound) = max_len {
+            self.note(Guard::Never);
             if units.len() > bound {
                 return Err(fail(FailKind::Bound {
                     declared: units.len(),

@@ -1,12 +1,16 @@
 //! The allocation-free fast path: [`Extractor`] reads a few numeric and
-//! string fields of each message, skipping the rest.
+//! string fields of each message, skipping the rest; a message of the
+//! layout met last is read from the offsets noted then ([`super::plan`]).
 
 use std::borrow::Cow;
+use std::cell::RefCell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-use super::cursor::{prim_f64, CdrWire, Cursor, Fail, Format, Res, Ros1Wire};
+use super::cursor::{prim_f64, CdrWire, Cursor, Fail, Format, Guard, Res, Ros1Wire};
+use super::plan::{Plan, Recording};
 use super::select::{add_path, plain_layouts, Pick, SelField, SelNode, SlotKind};
 use super::{CdrError, Result};
-use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId, Wire};
+use crate::ros2msg::{ArrayKind, ElementType, Field, Primitive, Schema, TypeId, Wire};
 
 /// Precompiled reader of a few fields: walks a message once, skipping
 /// unselected fields without allocating, and stops after the last selected
@@ -20,6 +24,9 @@ use crate::ros2msg::{ArrayKind, ElementType, Field, Schema, TypeId, Wire};
 /// yields no value.
 #[derive(Debug, Clone)]
 pub struct Extractor {
+    /// Tells apart the extractors whose [`Plan`]s an [`Extracted`] keeps
+    /// (a clone, being the same extractor, keeps the id).
+    id: u64,
     schema: Schema,
     paths: Vec<String>,
     slots: Vec<SlotKind>,
@@ -34,6 +41,8 @@ pub struct Extractor {
 pub struct Extracted {
     nums: Vec<Vec<f64>>,
     spans: Vec<Vec<(usize, usize)>>,
+    /// The layout of the last message walked into it.
+    plan: Plan,
 }
 
 impl Extracted {
@@ -92,6 +101,12 @@ impl Extracted {
         self.nums.is_empty()
     }
 
+    /// Whether `ex` would read `msg` from the layout kept here.
+    #[cfg(test)]
+    pub(super) fn has_plan_for(&self, ex: &Extractor, msg: &[u8]) -> bool {
+        self.plan.fits(ex.id, msg)
+    }
+
     fn reset(&mut self, n: usize) {
         self.nums.resize_with(n, Vec::new);
         self.spans.resize_with(n, Vec::new);
@@ -105,6 +120,10 @@ pub(super) trait Sink {
     fn num(&mut self, slot: usize, v: f64);
     fn nums(&mut self, slot: usize, v: impl Iterator<Item = f64>);
     fn text(&mut self, slot: usize, span: (usize, usize));
+    /// Where the values of the next `num`/`nums` call are read: `n`
+    /// primitives `p` from offset `at` (noted by [`Recording`]).
+    #[inline]
+    fn read_at(&mut self, _slot: usize, _p: Primitive, _at: usize, _n: usize) {}
 }
 
 impl Sink for Extracted {
@@ -171,7 +190,9 @@ impl Extractor {
             slots.push(kind);
         }
         let plain = plain_layouts(schema);
+        static NEXT_ID: AtomicU64 = AtomicU64::new(1);
         Ok(Self {
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             schema: schema.clone(),
             paths: paths.iter().map(|p| p.as_ref().to_owned()).collect(),
             slots,
@@ -190,10 +211,46 @@ impl Extractor {
         &self.slots
     }
 
-    /// Read the selected fields of `msg` into `out` (cleared first).
+    /// Read the selected fields of `msg` into `out` (cleared first). When
+    /// `msg` has the layout of the last message this extractor walked into
+    /// `out`, its values are read from the offsets found then.
     pub fn extract(&self, msg: &[u8], out: &mut Extracted) -> Result<()> {
         out.reset(self.slots.len());
-        self.run(msg, out)
+        let mut plan = std::mem::take(&mut out.plan);
+        if plan.fits(self.id, msg) {
+            plan.replay(msg, out);
+            out.plan = plan;
+            return Ok(());
+        }
+        plan.extractor = 0;
+        plan.reads.clear();
+        plan.guards.clear();
+        let log = RefCell::new(std::mem::take(&mut plan.guards));
+        let mut sink = Recording {
+            inner: out,
+            reads: &mut plan.reads,
+        };
+        let walked = match self.schema.wire() {
+            Wire::Cdr => self.run_in::<CdrWire>(msg, &mut sink, Some(&log)),
+            Wire::Ros1 => self.run_in::<Ros1Wire>(msg, &mut sink, Some(&log)),
+        };
+        plan.guards = log.into_inner();
+        let result = walked.map(|le| {
+            if plan.usable() {
+                plan.extractor = self.id;
+                plan.len = msg.len();
+                plan.le = le;
+                plan.head_len = match self.schema.wire() {
+                    Wire::Cdr => 2,
+                    Wire::Ros1 => 0,
+                };
+                for (h, b) in plan.head.iter_mut().zip(msg) {
+                    *h = *b;
+                }
+            }
+        });
+        out.plan = plan;
+        result
     }
 
     /// Read one number per path into `out` (which must have one entry per
@@ -208,15 +265,27 @@ impl Extractor {
     /// own compiled walk.
     fn run(&self, msg: &[u8], sink: &mut impl Sink) -> Result<()> {
         match self.schema.wire() {
-            Wire::Cdr => self.run_in::<CdrWire>(msg, sink),
-            Wire::Ros1 => self.run_in::<Ros1Wire>(msg, sink),
+            Wire::Cdr => self.run_in::<CdrWire>(msg, sink, None),
+            Wire::Ros1 => self.run_in::<Ros1Wire>(msg, sink, None),
         }
+        .map(|_| ())
     }
 
-    fn run_in<W: Format>(&self, msg: &[u8], sink: &mut impl Sink) -> Result<()> {
-        let mut cur = Cursor::<W>::open(msg)?;
+    /// Walks `msg` (noting its guards in `log`, if given); its byte order.
+    fn run_in<W: Format>(
+        &self,
+        msg: &[u8],
+        sink: &mut impl Sink,
+        log: Option<&RefCell<Vec<Guard>>>,
+    ) -> Result<bool> {
+        let mut cur = match log {
+            Some(log) => Cursor::<W>::open_logged(msg, log)?,
+            None => Cursor::<W>::open(msg)?,
+        };
+        let le = cur.le;
         self.walk(&self.root, &mut cur, sink, true)
-            .map_err(|f| f.finish(self.schema.name(), msg.len()))
+            .map_err(|f| f.finish(self.schema.name(), msg.len()))?;
+        Ok(le)
     }
 
     fn walk<W: Format>(
@@ -270,14 +339,17 @@ impl Extractor {
                 let size = p.size_bytes();
                 let le = cur.le;
                 let block = cur.prims(size, count)?;
+                let at = cur.pos - block.len();
                 for &(slot, pick) in &sel.captures {
                     match pick {
                         Pick::All => {
+                            sink.read_at(slot, *p, at, block.len() / size);
                             sink.nums(slot, block.chunks_exact(size).map(|c| prim_f64(*p, c, le)))
                         }
                         Pick::At(k) => {
                             let start = k.saturating_mul(size);
                             if let Some(c) = block.get(start..start.saturating_add(size)) {
+                                sink.read_at(slot, *p, at + start, 1);
                                 sink.num(slot, prim_f64(*p, c, le));
                             }
                         }

@@ -56,6 +56,7 @@ mod cursor;
 mod decode;
 mod extract;
 mod fail;
+mod plan;
 mod select;
 #[cfg(test)]
 mod tests;

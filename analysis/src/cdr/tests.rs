@@ -425,3 +425,185 @@ fn plain_layout_matches_walking() {
         Some(Value::F64(42.0))
     );
 }
+
+/// What one extraction gave: the error, or every slot's numbers (as bits,
+/// so that NaNs compare) and strings.
+fn extraction(
+    ex: &Extractor,
+    msg: &[u8],
+    out: &mut Extracted,
+) -> Result<Vec<(Vec<u64>, Vec<String>)>> {
+    ex.extract(msg, out)?;
+    Ok((0..ex.paths().len())
+        .map(|k| {
+            (
+                out.numbers(k).iter().map(|x| x.to_bits()).collect(),
+                out.strings(k, msg).map(|s| s.into_owned()).collect(),
+            )
+        })
+        .collect())
+}
+
+/// Every message extracted twice: into one reused [`Extracted`] (which
+/// keeps the layout of the last message walked, and reads messages of that
+/// layout from its offsets) and into a fresh one (a walk each time); both
+/// must give the same values or the same error. Returns how many messages
+/// the reused one read from a plan.
+fn plan_agrees_with_walking(ex: &Extractor, msgs: &[Vec<u8>]) -> usize {
+    let mut reused = Extracted::new();
+    let mut planned = 0;
+    for (i, msg) in msgs.iter().enumerate() {
+        planned += usize::from(reused.has_plan_for(ex, msg));
+        let a = extraction(ex, msg, &mut reused);
+        let b = extraction(ex, msg, &mut Extracted::new());
+        assert_eq!(a, b, "message {i}: {msg:?}");
+    }
+    planned
+}
+
+#[test]
+fn plans_read_what_walking_reads() {
+    let s = schema("sensor_msgs/msg/JointState", JOINT_STATE);
+    let ex = Extractor::new(
+        &s,
+        &[
+            "header.stamp.sec",
+            "header.frame_id",
+            "name",
+            "position",
+            "velocity[1]",
+            "effort",
+        ],
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let js = |frame: &str, names: &[&str], pos: &[f64], le: bool| {
+        let mut w = W::new(le);
+        w.i32(3).u32(9).str(frame).u32(names.len() as u32);
+        for n in names {
+            w.str(n);
+        }
+        w.f64s(pos).f64s(&[1.0, 2.0]).f64s(&[]).done()
+    };
+    let base = js("base", &["j1", "joint_two"], &[0.5, -1.25], true);
+    // The same length, other lengths inside: names of 2 + 9 bytes, then 3 + 8.
+    let shifted = js("base", &["j1x", "joint_tw"], &[0.5, -1.25], true);
+    assert_eq!(base.len(), shifted.len());
+    // The same bytes but a frame_id without its NUL (CDR tolerates it).
+    let mut no_nul = base.clone();
+    let frame_end = 4 + 8 + 4 + 4; // header, stamp, length, "base"
+    no_nul[frame_end] = b'!';
+    let mut msgs = vec![
+        base.clone(),
+        js("base", &["j1", "joint_two"], &[7.0, 8.0], true),
+        shifted.clone(),
+        base.clone(),
+        no_nul,
+        base.clone(),
+        js("base", &["j1", "joint_two"], &[0.5, -1.25], false),
+        base.clone(),
+        base[..base.len() - 1].to_vec(),
+        js("b", &["j1", "joint_two", "j3"], &[1.0, 2.0, 3.0], true),
+    ];
+    // Every single-byte change of the message, each after the original
+    // (so that a plan of the original stands when it comes).
+    let mut rng = 0x9e37_79b9_7f4a_7c15_u64;
+    for at in 0..base.len() {
+        for _ in 0..4 {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            let mut m = base.clone();
+            m[at] = match rng % 4 {
+                0 => 0,
+                1 => m[at].wrapping_add(1),
+                2 => m[at].wrapping_sub(1),
+                _ => (rng >> 8) as u8,
+            };
+            msgs.push(base.clone());
+            msgs.push(m);
+        }
+    }
+    let planned = plan_agrees_with_walking(&ex, &msgs);
+    assert!(
+        planned > msgs.len() / 2,
+        "only {planned} of {} messages read from a plan",
+        msgs.len()
+    );
+}
+
+#[test]
+fn plans_of_nested_sequences_and_ros1_read_what_walking_reads() {
+    let text = "Point[] points\nstring label\n===\nMSG: p/Point\nfloat64[] xs\nint32 id\n";
+    for (s, le) in [
+        (schema("p/msg/T", text), true),
+        (
+            Schema::parse_ros1("p/T", text).unwrap_or_else(|e| panic!("{e}")),
+            true,
+        ),
+    ] {
+        let ex = Extractor::new(&s, &["points[*].xs", "points[1].id", "label"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        let ros1 = s.wire() == crate::ros2msg::Wire::Ros1;
+        let make = |xs: &[&[f64]], label: &str| -> Vec<u8> {
+            let mut b: Vec<u8> = Vec::new();
+            if ros1 {
+                b.extend((xs.len() as u32).to_le_bytes());
+                for (k, x) in xs.iter().enumerate() {
+                    b.extend((x.len() as u32).to_le_bytes());
+                    x.iter().for_each(|v| b.extend(v.to_le_bytes()));
+                    b.extend((k as i32).to_le_bytes());
+                }
+                b.extend((label.len() as u32).to_le_bytes());
+                b.extend(label.as_bytes());
+                b
+            } else {
+                let mut w = W::new(le);
+                w.u32(xs.len() as u32);
+                for (k, x) in xs.iter().enumerate() {
+                    w.f64s(x).i32(k as i32);
+                }
+                w.str(label).done()
+            }
+        };
+        let base = make(&[&[1.0, 2.0], &[3.0]], "abc");
+        let mut msgs = vec![
+            base.clone(),
+            make(&[&[5.0, 6.0], &[7.0]], "xyz"),
+            make(&[&[1.0], &[2.0, 3.0]], "abc"),
+            base.clone(),
+            make(&[&[1.0, 2.0, 3.0]], "abcdefghijkl"),
+            base.clone(),
+        ];
+        for at in 0..base.len() {
+            for v in [0u8, 1, 0xff] {
+                let mut m = base.clone();
+                m[at] = v;
+                msgs.push(base.clone());
+                msgs.push(m);
+            }
+        }
+        let planned = plan_agrees_with_walking(&ex, &msgs);
+        assert!(
+            planned > msgs.len() / 3,
+            "{}: only {planned} planned",
+            s.name()
+        );
+    }
+}
+
+#[test]
+fn bounded_strings_are_always_walked() {
+    // A bounded string's check counts its characters: no plan stands for it.
+    let s = schema("p/msg/T", "string<=3 a\nfloat64 b\n");
+    let ex = Extractor::new(&s, &["b"]).unwrap_or_else(|e| panic!("{e}"));
+    let ok = W::new(true).str("abc").f64(1.0).done();
+    // "ab\u{e9}" is 4 bytes and 3 characters; the same 4 bytes as "abcd"
+    // are 4 characters, over the bound.
+    let three = W::new(true).str("ab\u{e9}").f64(2.0).done();
+    let mut four = three.clone();
+    four[4 + 4 + 2] = b'c';
+    four[4 + 4 + 3] = b'd';
+    assert_eq!(three.len(), four.len());
+    let planned = plan_agrees_with_walking(&ex, &[ok, three.clone(), four, three]);
+    assert_eq!(planned, 0);
+}

@@ -318,7 +318,11 @@ impl TableBuilder {
                 Some(&c) => c,
                 None => {
                     let c = self.cols.len();
-                    let capacity = if self.capacity > 0 { self.capacity } else { CAPACITY };
+                    let capacity = if self.capacity > 0 {
+                        self.capacity
+                    } else {
+                        CAPACITY
+                    };
                     self.cols.push(Column::new(k, cell.as_ref(), capacity));
                     self.names.push(k.clone());
                     self.index.insert(k.clone(), c);
