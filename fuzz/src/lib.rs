@@ -444,7 +444,49 @@ fn leaf_paths(
 /// Decode `msg` both ways. Both must return (errors are fine); when
 /// `decode` accepts it, the extractor must accept it too and find the same
 /// values.
+/// Every slot's numbers (as bits) and strings, or the error.
+fn extraction(
+    extractor: &Extractor,
+    msg: &[u8],
+    out: &mut Extracted,
+) -> Result<Vec<(Vec<u64>, Vec<String>)>, String> {
+    extractor.extract(msg, out).map_err(|e| e.to_string())?;
+    Ok((0..extractor.paths().len())
+        .map(|k| {
+            (
+                out.numbers(k).iter().map(|x| x.to_bits()).collect(),
+                out.strings(k, msg).map(|s| s.into_owned()).collect(),
+            )
+        })
+        .collect())
+}
+
+/// The layout an [`Extracted`] keeps after a walk, used for `msg` again and
+/// for `msg` with one byte changed: the same as walking afresh.
+fn check_plan(extractor: &Extractor, msg: &[u8]) {
+    let mut kept = Extracted::new();
+    let first = extraction(extractor, msg, &mut kept);
+    assert_eq!(
+        extraction(extractor, msg, &mut kept),
+        first,
+        "the same message read from its plan"
+    );
+    if msg.is_empty() {
+        return;
+    }
+    let at = usize::from(msg[msg.len() - 1]) * 31 % msg.len();
+    let mut changed = msg.to_vec();
+    changed[at] ^= 0x01;
+    let _ = extraction(extractor, msg, &mut kept);
+    assert_eq!(
+        extraction(extractor, &changed, &mut kept),
+        extraction(extractor, &changed, &mut Extracted::new()),
+        "byte {at} changed after a plan of the message"
+    );
+}
+
 fn check_message(schema: &Schema, extractor: &Extractor, msg: &[u8]) {
+    check_plan(extractor, msg);
     let decoded = cdr::decode(schema, msg);
     let mut out = Extracted::new();
     let extracted = extractor.extract(msg, &mut out);

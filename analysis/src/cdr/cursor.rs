@@ -118,8 +118,9 @@ impl<'a, W: Format> Cursor<'a, W> {
         Ok(cur)
     }
 
+    /// Notes `g` when a layout is being kept.
     #[inline]
-    fn note(&self, g: Guard) {
+    pub(super) fn note(&self, g: Guard) {
         if let Some(log) = self.log {
             log.borrow_mut().push(g);
         }

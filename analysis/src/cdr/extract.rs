@@ -104,7 +104,7 @@ impl Extracted {
     /// Whether `ex` would read `msg` from the layout kept here.
     #[cfg(test)]
     pub(super) fn has_plan_for(&self, ex: &Extractor, msg: &[u8]) -> bool {
-        self.plan.fits(ex.id, msg)
+        self.plan.layout.fits(ex.id, msg)
     }
 
     fn reset(&mut self, n: usize) {
@@ -217,15 +217,14 @@ impl Extractor {
     pub fn extract(&self, msg: &[u8], out: &mut Extracted) -> Result<()> {
         out.reset(self.slots.len());
         let mut plan = std::mem::take(&mut out.plan);
-        if plan.fits(self.id, msg) {
+        if plan.layout.fits(self.id, msg) {
             plan.replay(msg, out);
             out.plan = plan;
             return Ok(());
         }
-        plan.extractor = 0;
+        plan.layout.forget();
         plan.reads.clear();
-        plan.guards.clear();
-        let log = RefCell::new(std::mem::take(&mut plan.guards));
+        let log = RefCell::new(std::mem::take(&mut plan.layout.guards));
         let mut sink = Recording {
             inner: out,
             reads: &mut plan.reads,
@@ -234,21 +233,8 @@ impl Extractor {
             Wire::Cdr => self.run_in::<CdrWire>(msg, &mut sink, Some(&log)),
             Wire::Ros1 => self.run_in::<Ros1Wire>(msg, &mut sink, Some(&log)),
         };
-        plan.guards = log.into_inner();
-        let result = walked.map(|le| {
-            if plan.usable() {
-                plan.extractor = self.id;
-                plan.len = msg.len();
-                plan.le = le;
-                plan.head_len = match self.schema.wire() {
-                    Wire::Cdr => 2,
-                    Wire::Ros1 => 0,
-                };
-                for (h, b) in plan.head.iter_mut().zip(msg) {
-                    *h = *b;
-                }
-            }
-        });
+        plan.layout.guards = log.into_inner();
+        let result = walked.map(|le| plan.layout.keep(self.id, msg, le, self.schema.wire()));
         out.plan = plan;
         result
     }

@@ -69,7 +69,7 @@ pub use decode::decode;
 pub use extract::{Extracted, Extractor};
 pub use select::SlotKind;
 pub use value::{Struct, Value};
-pub use visit::{visit, Scalar, Visitor};
+pub use visit::{visit, visit_planned, Scalar, VisitPlan, Visitor};
 
 /// Result of decoding.
 pub type Result<T, E = CdrError> = std::result::Result<T, E>;

@@ -1,15 +1,17 @@
-//! The [`super::Extractor`]'s memo of one message layout. Messages of a
-//! topic mostly repeat one layout (the same string and sequence lengths),
-//! so after a walk the extractor keeps a [`Plan`]: the bytes that steered
+//! The memo of one message layout that [`super::Extractor`] and
+//! [`super::visit_planned`] keep. Messages of a topic mostly repeat one
+//! layout (the same string and sequence lengths), so after a walk they
+//! keep a [`Layout`]: the bytes that steered
 //! the walk (the [`Guard`]s: every length prefix, whether each string ends
 //! in NUL, the message's length and encapsulation id) and where each value
 //! was read. A later message whose guards hold is walked the same way by
 //! construction (same offsets, same values, no error), so the plan reads
-//! its values straight from those offsets; any other message is walked.
+//! its values straight from those offsets (the extractor's [`Plan`], the
+//! visit's events); any other message is walked.
 
 use super::cursor::{prim_f64, Guard};
 use super::extract::Sink;
-use crate::ros2msg::Primitive;
+use crate::ros2msg::{Primitive, Wire};
 
 /// One value read, in walk order.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,28 +27,29 @@ pub(super) enum Read {
     Text { slot: usize, span: (usize, usize) },
 }
 
-/// One walked layout (see the module docs).
+/// The bytes that steered one walk (see the module docs).
 #[derive(Debug, Clone, Default)]
-pub(super) struct Plan {
-    /// The extractor that made it ([`super::Extractor`] ids).
-    pub extractor: u64,
+pub(super) struct Layout {
+    /// What the walk was for (an extractor's id, a channel); 0: nothing
+    /// kept.
+    key: u64,
     /// The message's length in bytes.
-    pub len: usize,
+    len: usize,
     /// Its first bytes that the wire format checks (CDR's representation
     /// id; none in ROS 1).
-    pub head: [u8; 2],
-    pub head_len: usize,
+    head: [u8; 2],
+    head_len: usize,
     /// Byte order of the values.
     pub le: bool,
     pub guards: Vec<Guard>,
-    pub reads: Vec<Read>,
 }
 
-impl Plan {
-    /// Whether `msg` walks as the message the plan was made of did.
+impl Layout {
+    /// Whether `msg`, walked for `key`, walks as the message kept did.
     #[inline]
-    pub fn fits(&self, extractor: u64, msg: &[u8]) -> bool {
-        self.extractor == extractor
+    pub fn fits(&self, key: u64, msg: &[u8]) -> bool {
+        self.key != 0
+            && self.key == key
             && msg.len() == self.len
             && msg.get(..self.head_len) == self.head.get(..self.head_len)
             && self.guards.iter().all(|g| match *g {
@@ -67,15 +70,44 @@ impl Plan {
             })
     }
 
-    /// Whether a plan can stand for its walk (no [`Guard::Never`]).
-    pub fn usable(&self) -> bool {
-        !self.guards.contains(&Guard::Never)
+    /// Nothing kept (before a walk).
+    pub fn forget(&mut self) {
+        self.key = 0;
+        self.guards.clear();
     }
 
+    /// Keeps the walk of `msg` (whose guards are in `self.guards`) for
+    /// `key`, unless one of its reads depended on more than lengths.
+    pub fn keep(&mut self, key: u64, msg: &[u8], le: bool, wire: Wire) {
+        if self.guards.contains(&Guard::Never) {
+            return;
+        }
+        self.key = key;
+        self.len = msg.len();
+        self.le = le;
+        self.head_len = match wire {
+            Wire::Cdr => 2,
+            Wire::Ros1 => 0,
+        };
+        for (h, b) in self.head.iter_mut().zip(msg) {
+            *h = *b;
+        }
+    }
+}
+
+/// An extractor's walk of one layout: its guards, and where each value
+/// was read.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Plan {
+    pub layout: Layout,
+    pub reads: Vec<Read>,
+}
+
+impl Plan {
     /// Hands `msg`'s values to `sink` as the walk would (`msg` fits).
     #[inline]
     pub fn replay(&self, msg: &[u8], sink: &mut impl Sink) {
-        let le = self.le;
+        let le = self.layout.le;
         for r in &self.reads {
             match *r {
                 Read::Nums { slot, p, at, n } => {

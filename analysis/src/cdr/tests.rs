@@ -444,19 +444,60 @@ fn extraction(
         .collect())
 }
 
+/// The calls a [`visit`] made, values as bits (so that NaNs compare).
+#[derive(Debug, Default, PartialEq)]
+struct Calls(Vec<(u8, u64, String)>);
+
+impl Visitor for Calls {
+    fn prim(&mut self, v: Scalar) {
+        self.0.push(match v {
+            Scalar::Bool(b) => (0, u64::from(b), String::new()),
+            Scalar::I64(i) => (1, i as u64, String::new()),
+            Scalar::U64(u) => (2, u, String::new()),
+            Scalar::F64(f) => (3, f.to_bits(), String::new()),
+        });
+    }
+    fn text(&mut self, field: &crate::ros2msg::Field, s: &str) {
+        self.0.push((4, 0, format!("{}={s}", field.name)));
+    }
+    fn bytes(&mut self, len: usize) {
+        self.0.push((5, len as u64, String::new()));
+    }
+    fn seq(&mut self, len: usize) {
+        self.0.push((6, len as u64, String::new()));
+    }
+}
+
+fn visited(s: &Schema, msg: &[u8], plan: Option<&mut VisitPlan>) -> Result<Calls> {
+    let mut calls = Calls::default();
+    match plan {
+        Some(plan) => visit_planned(s, 7, msg, &mut calls, plan)?,
+        None => visit(s, msg, &mut calls)?,
+    }
+    Ok(calls)
+}
+
 /// Every message extracted twice: into one reused [`Extracted`] (which
 /// keeps the layout of the last message walked, and reads messages of that
 /// layout from its offsets) and into a fresh one (a walk each time); both
-/// must give the same values or the same error. Returns how many messages
-/// the reused one read from a plan.
-fn plan_agrees_with_walking(ex: &Extractor, msgs: &[Vec<u8>]) -> usize {
+/// must give the same values or the same error. The same for
+/// [`visit_planned`] with one reused plan against [`visit`]. Returns how
+/// many messages the reused [`Extracted`] and plan read from a layout.
+fn plan_agrees_with_walking(s: &Schema, ex: &Extractor, msgs: &[Vec<u8>]) -> (usize, usize) {
     let mut reused = Extracted::new();
-    let mut planned = 0;
+    let mut plan = VisitPlan::default();
+    let mut planned = (0, 0);
     for (i, msg) in msgs.iter().enumerate() {
-        planned += usize::from(reused.has_plan_for(ex, msg));
+        planned.0 += usize::from(reused.has_plan_for(ex, msg));
+        planned.1 += usize::from(plan.fits(7, msg));
         let a = extraction(ex, msg, &mut reused);
         let b = extraction(ex, msg, &mut Extracted::new());
         assert_eq!(a, b, "message {i}: {msg:?}");
+        assert_eq!(
+            visited(s, msg, Some(&mut plan)),
+            visited(s, msg, None),
+            "visit of message {i}: {msg:?}"
+        );
     }
     planned
 }
@@ -523,10 +564,21 @@ fn plans_read_what_walking_reads() {
             msgs.push(m);
         }
     }
-    let planned = plan_agrees_with_walking(&ex, &msgs);
+    // And the message cut at every length, each after the original.
+    for end in 0..base.len() {
+        msgs.push(base.clone());
+        msgs.push(base[..end].to_vec());
+    }
+    let (planned, visits) = plan_agrees_with_walking(&s, &ex, &msgs);
+    let half = msgs.len() / 2;
     assert!(
-        planned > msgs.len() / 2,
-        "only {planned} of {} messages read from a plan",
+        planned > half,
+        "only {planned} extractions of {} from a plan",
+        msgs.len()
+    );
+    assert!(
+        visits > half,
+        "only {visits} visits of {} from a plan",
         msgs.len()
     );
 }
@@ -582,12 +634,18 @@ fn plans_of_nested_sequences_and_ros1_read_what_walking_reads() {
                 msgs.push(m);
             }
         }
-        let planned = plan_agrees_with_walking(&ex, &msgs);
+        for end in 0..base.len() {
+            msgs.push(base.clone());
+            msgs.push(base[..end].to_vec());
+        }
+        let (planned, visits) = plan_agrees_with_walking(&s, &ex, &msgs);
+        let third = msgs.len() / 3;
         assert!(
-            planned > msgs.len() / 3,
-            "{}: only {planned} planned",
+            planned > third,
+            "{}: only {planned} extractions planned",
             s.name()
         );
+        assert!(visits > third, "{}: only {visits} visits planned", s.name());
     }
 }
 
@@ -604,6 +662,6 @@ fn bounded_strings_are_always_walked() {
     four[4 + 4 + 2] = b'c';
     four[4 + 4 + 3] = b'd';
     assert_eq!(three.len(), four.len());
-    let planned = plan_agrees_with_walking(&ex, &[ok, three.clone(), four, three]);
-    assert_eq!(planned, 0);
+    let planned = plan_agrees_with_walking(&s, &ex, &[ok, three.clone(), four, three]);
+    assert_eq!(planned, (0, 0));
 }

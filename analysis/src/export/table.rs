@@ -175,6 +175,8 @@ pub struct TableBuilder {
     rows: usize,
     row: Vec<(String, Cell)>,
     scan: Scan,
+    /// The layout of the last message scanned (most repeat it).
+    plan: crate::cdr::VisitPlan,
     /// Shape -> index in `maps`.
     shapes: HashMap<Vec<u8>, usize>,
     /// The column of each cell of a shape (`log_time_ns`, `t_s`, then the
@@ -244,7 +246,13 @@ impl TableBuilder {
         t_s: f64,
     ) -> Result<(), CdrError> {
         self.scan.reset(channel);
-        crate::cdr::visit(schema, data, &mut self.scan)?;
+        crate::cdr::visit_planned(
+            schema,
+            channel as u64 + 1,
+            data,
+            &mut self.scan,
+            &mut self.plan,
+        )?;
         let known = match &mut self.last {
             Some((shape, i)) if *shape == self.scan.shape => Some(*i),
             last => {
