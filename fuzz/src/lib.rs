@@ -461,9 +461,59 @@ fn extraction(
         .collect())
 }
 
-/// The layout an [`Extracted`] keeps after a walk, used for `msg` again and
-/// for `msg` with one byte changed: the same as walking afresh.
-fn check_plan(extractor: &Extractor, msg: &[u8]) {
+/// The calls a [`cdr::visit`] made (floats as bits).
+#[derive(Debug, Default, PartialEq)]
+struct Calls(Vec<String>);
+
+impl cdr::Visitor for Calls {
+    fn prim(&mut self, v: cdr::Scalar) {
+        self.0.push(match v {
+            cdr::Scalar::F64(f) => format!("f{}", f.to_bits()),
+            other => format!("{other:?}"),
+        });
+    }
+    fn text(&mut self, field: &puma_analyze::ros2msg::Field, s: &str) {
+        self.0.push(format!("{}={s}", field.name));
+    }
+    fn bytes(&mut self, len: usize) {
+        self.0.push(format!("bytes {len}"));
+    }
+    fn seq(&mut self, len: usize) {
+        self.0.push(format!("seq {len}"));
+    }
+}
+
+/// `msg` visited with `plan` (kept across calls), or afresh.
+fn visited(
+    schema: &Schema,
+    msg: &[u8],
+    plan: Option<&mut cdr::VisitPlan>,
+) -> Result<Calls, String> {
+    let mut calls = Calls::default();
+    match plan {
+        Some(plan) => cdr::visit_planned(schema, 1, msg, &mut calls, plan),
+        None => cdr::visit(schema, msg, &mut calls),
+    }
+    .map_err(|e| e.to_string())?;
+    Ok(calls)
+}
+
+/// The layout an [`Extracted`] and a [`cdr::VisitPlan`] keep after a walk,
+/// used for `msg` again and for `msg` with one byte changed: the same as
+/// walking afresh.
+fn check_plan(schema: &Schema, extractor: &Extractor, msg: &[u8]) {
+    let mut plan = cdr::VisitPlan::default();
+    let walked = visited(schema, msg, None);
+    assert_eq!(
+        visited(schema, msg, Some(&mut plan)),
+        walked,
+        "visit_planned, first"
+    );
+    assert_eq!(
+        visited(schema, msg, Some(&mut plan)),
+        walked,
+        "visit_planned, from its plan"
+    );
     let mut kept = Extracted::new();
     let first = extraction(extractor, msg, &mut kept);
     assert_eq!(
@@ -483,10 +533,15 @@ fn check_plan(extractor: &Extractor, msg: &[u8]) {
         extraction(extractor, &changed, &mut Extracted::new()),
         "byte {at} changed after a plan of the message"
     );
+    assert_eq!(
+        visited(schema, &changed, Some(&mut plan)),
+        visited(schema, &changed, None),
+        "visit: byte {at} changed after a plan of the message"
+    );
 }
 
 fn check_message(schema: &Schema, extractor: &Extractor, msg: &[u8]) {
-    check_plan(extractor, msg);
+    check_plan(schema, extractor, msg);
     let decoded = cdr::decode(schema, msg);
     let mut out = Extracted::new();
     let extracted = extractor.extract(msg, &mut out);
