@@ -85,6 +85,11 @@ pub struct TopicFeed {
     names_cache: Vec<String>,
     /// The same names as bytes, as in the message.
     names_raw: Vec<Vec<u8>>,
+    /// Where the names were in the last message, and its bytes from the
+    /// first name's start to the last one's end: a message with the same
+    /// spans and the same bytes there has the same names.
+    names_spans: Vec<(usize, usize)>,
+    names_block: Vec<u8>,
     map: Vec<Option<usize>>,
     last_alpha: Option<f64>,
     /// Messages fed.
@@ -220,6 +225,8 @@ impl TopicFeed {
             joints: joints.to_vec(),
             names_cache: Vec::new(),
             names_raw: Vec::new(),
+            names_spans: Vec::new(),
+            names_block: Vec::new(),
             map: Vec::new(),
             last_alpha: None,
             messages: 0,
@@ -247,6 +254,22 @@ impl TopicFeed {
     /// names differ from the last message's (compared as raw bytes, no
     /// allocation per message).
     fn update_map(&mut self, data: &[u8]) {
+        let spans = self.out.spans(2);
+        let block = match (spans.first(), spans.last()) {
+            (Some(&(start, _)), Some(&(last, len))) => data.get(start..last + len),
+            _ => Some(&[][..]),
+        };
+        if !self.map.is_empty()
+            && spans == self.names_spans.as_slice()
+            && block == Some(self.names_block.as_slice())
+        {
+            return;
+        }
+        self.names_spans.clear();
+        self.names_spans.extend_from_slice(spans);
+        self.names_block.clear();
+        self.names_block
+            .extend_from_slice(block.unwrap_or_default());
         let names = self.out.string_bytes(2, data);
         if names.len() == self.names_raw.len()
             && !self.map.is_empty()
@@ -279,15 +302,7 @@ impl TopicFeed {
             .map_err(|e| format!("topic {}: {e}", self.topic))?;
         self.messages += 1;
         let (sec, nsec) = (self.out.scalar(0), self.out.scalar(1));
-        let stamp_ns = if sec.is_finite() && nsec.is_finite() && (sec != 0.0 || nsec != 0.0) {
-            sec as i64 as i128 * 1_000_000_000 + nsec as i128
-        } else {
-            log_time_ns as i128
-        };
-        // i64 to f64 where it fits (the same rounding as i128's, without
-        // its software conversion).
-        let d = stamp_ns - t0_ns as i128;
-        let t = i64::try_from(d).map_or(d as f64, |d| d as f64) * 1e-9;
+        let t = seconds_since(sec, nsec, log_time_ns, t0_ns);
         if self.kind == Kind::Twist {
             a.twist_reference(
                 t,
@@ -382,5 +397,99 @@ impl TopicFeed {
             }
         }
         Ok(())
+    }
+}
+
+/// The time of a message in s since `t0_ns`: its header stamp (`sec`,
+/// `nsec`, as the extractor read them) when set and finite, else its log
+/// time. Computed in i64 where every step fits, which gives the same
+/// integer, so the same f64, as the i128 computation; i128 only otherwise.
+#[inline]
+fn seconds_since(sec: f64, nsec: f64, log_time_ns: u64, t0_ns: u64) -> f64 {
+    let stamped = sec.is_finite() && nsec.is_finite() && (sec != 0.0 || nsec != 0.0);
+    // Below 2^62 in magnitude, `as i64` truncates as `as i128` does.
+    const FITS: f64 = 4.6e18;
+    let fast = if stamped {
+        if nsec.abs() < FITS && sec.abs() < FITS {
+            (sec as i64)
+                .checked_mul(1_000_000_000)
+                .and_then(|s| s.checked_add(nsec as i64))
+        } else {
+            None
+        }
+    } else {
+        i64::try_from(log_time_ns).ok()
+    };
+    match (fast, i64::try_from(t0_ns)) {
+        (Some(ns), Ok(t0)) => match ns.checked_sub(t0) {
+            Some(d) => d as f64 * 1e-9,
+            None => seconds_since_wide(stamped, sec, nsec, log_time_ns, t0_ns),
+        },
+        _ => seconds_since_wide(stamped, sec, nsec, log_time_ns, t0_ns),
+    }
+}
+
+/// [`seconds_since`] in i128, for times i64 cannot hold.
+#[inline(never)]
+fn seconds_since_wide(stamped: bool, sec: f64, nsec: f64, log_time_ns: u64, t0_ns: u64) -> f64 {
+    let stamp_ns = if stamped {
+        sec as i64 as i128 * 1_000_000_000 + nsec as i128
+    } else {
+        log_time_ns as i128
+    };
+    (stamp_ns - t0_ns as i128) as f64 * 1e-9
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{seconds_since, seconds_since_wide};
+
+    #[test]
+    fn message_times_in_i64_are_those_in_i128() {
+        let secs = [
+            0.0,
+            1.0,
+            -1.0,
+            1.7e9,
+            9.2e9,
+            9.3e9,
+            -9.3e9,
+            4.6e18,
+            1e19,
+            f64::NAN,
+            f64::INFINITY,
+        ];
+        let nsecs = [
+            0.0,
+            5.0,
+            999_999_999.0,
+            1.5,
+            -3.0,
+            4.6e18,
+            9.3e18,
+            1e30,
+            f64::NAN,
+        ];
+        let times = [
+            0,
+            1,
+            1_700_000_000_000_000_000,
+            i64::MAX as u64,
+            i64::MAX as u64 + 1,
+            u64::MAX,
+        ];
+        for &sec in &secs {
+            for &nsec in &nsecs {
+                for &log in &times {
+                    for &t0 in &times {
+                        let stamped =
+                            sec.is_finite() && nsec.is_finite() && (sec != 0.0 || nsec != 0.0);
+                        let fast = seconds_since(sec, nsec, log, t0);
+                        let wide = seconds_since_wide(stamped, sec, nsec, log, t0);
+                        assert_eq!(fast.to_bits(), wide.to_bits(), "{sec} {nsec} {log} {t0}");
+                    }
+                }
+            }
+        }
     }
 }

@@ -91,6 +91,12 @@ impl Extracted {
             .map(move |&(start, len)| msg.get(start..start + len).unwrap_or_default())
     }
 
+    /// Where the strings of path `slot` are in the message: (start, length)
+    /// in bytes.
+    pub fn spans(&self, slot: usize) -> &[(usize, usize)] {
+        self.spans.get(slot).map_or(&[], Vec::as_slice)
+    }
+
     /// Number of slots.
     pub fn len(&self) -> usize {
         self.nums.len()

@@ -36,7 +36,7 @@ pub(super) struct Layout {
     /// The message's length in bytes.
     len: usize,
     /// Its first bytes that the wire format checks (CDR's representation
-    /// id; none in ROS 1).
+    /// id; none in ROS 1: `head_len` 0).
     head: [u8; 2],
     head_len: usize,
     /// Byte order of the values.
@@ -51,7 +51,7 @@ impl Layout {
         self.key != 0
             && self.key == key
             && msg.len() == self.len
-            && msg.get(..self.head_len) == self.head.get(..self.head_len)
+            && (self.head_len == 0 || msg.first_chunk::<2>() == Some(&self.head))
             && self.guards.iter().all(|g| match *g {
                 Guard::Length { at, value } => {
                     msg.get(at..at + 4)
