@@ -113,10 +113,16 @@ impl Plan {
                 Read::Nums { slot, p, at, n } => {
                     let size = p.size_bytes();
                     let block = msg.get(at..at + n * size).unwrap_or_default();
-                    if n == 1 {
-                        sink.num(slot, prim_f64(p, block, le));
-                    } else {
-                        sink.nums(slot, block.chunks_exact(size).map(|c| prim_f64(p, c, le)));
+                    match (p, le) {
+                        // The common case, without the per-value dispatch.
+                        (Primitive::Float64, true) => sink.nums(
+                            slot,
+                            block
+                                .chunks_exact(8)
+                                .map(|c| f64::from_le_bytes(c.try_into().unwrap_or_default())),
+                        ),
+                        _ if n == 1 => sink.num(slot, prim_f64(p, block, le)),
+                        _ => sink.nums(slot, block.chunks_exact(size).map(|c| prim_f64(p, c, le))),
                     }
                 }
                 Read::Text { slot, span } => sink.text(slot, span),
