@@ -205,3 +205,48 @@ fn fast_path_exports_a_foreign_bag_of_changing_shapes_as_the_generic_path_does()
             .any(|c| c.as_str() == "layout.dim.1.label"));
     }
 }
+
+/// A table that cannot be put in place (a non-empty directory where the
+/// file goes) stops the export with status 1 naming that file, whichever
+/// worker thread owned its topic, and the others are not left waiting.
+#[test]
+fn a_table_that_cannot_be_renamed_into_place_fails_the_export_naming_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = Scenario::load("proj2_tuned", &["duration=2".to_string()]).unwrap();
+    let rec = tmp.path().join("run.mcap");
+    record_to_path(
+        &s,
+        &rec,
+        RecordOptions::default(),
+        false,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let blocker = out.join("joint_states.parquet");
+    std::fs::create_dir_all(&blocker).unwrap();
+    std::fs::write(blocker.join("keep"), b"user data").unwrap();
+    let o = Command::new(BIN)
+        .arg("export")
+        .arg(&rec)
+        .arg("-o")
+        .arg(&out)
+        .arg("--force")
+        .output()
+        .expect("running puma-analyze export");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{}: renaming into place", blocker.display())),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(blocker.join("keep")).unwrap(), b"user data");
+    // No temporary file is left beside the tables.
+    let partial: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".partial"))
+        .collect();
+    assert!(partial.is_empty(), "{partial:?}");
+}
