@@ -502,6 +502,17 @@ fn plan_agrees_with_walking(s: &Schema, ex: &Extractor, msgs: &[Vec<u8>]) -> (us
     planned
 }
 
+/// Each of `variants`, then `base` cut at every length, each right after
+/// `base` itself (so that a layout of `base` stands when the variant comes).
+fn each_after(base: &[u8], variants: impl IntoIterator<Item = Vec<u8>>) -> Vec<Vec<u8>> {
+    let cuts = (0..base.len()).map(|end| base[..end].to_vec());
+    variants
+        .into_iter()
+        .chain(cuts)
+        .flat_map(|m| [base.to_vec(), m])
+        .collect()
+}
+
 #[test]
 fn plans_read_what_walking_reads() {
     let s = schema("sensor_msgs/msg/JointState", JOINT_STATE);
@@ -545,8 +556,8 @@ fn plans_read_what_walking_reads() {
         base[..base.len() - 1].to_vec(),
         js("b", &["j1", "joint_two", "j3"], &[1.0, 2.0, 3.0], true),
     ];
-    // Every single-byte change of the message, each after the original
-    // (so that a plan of the original stands when it comes).
+    // Every single-byte change of the message.
+    let mut changed = Vec::new();
     let mut rng = 0x9e37_79b9_7f4a_7c15_u64;
     for at in 0..base.len() {
         for _ in 0..4 {
@@ -560,15 +571,10 @@ fn plans_read_what_walking_reads() {
                 2 => m[at].wrapping_sub(1),
                 _ => (rng >> 8) as u8,
             };
-            msgs.push(base.clone());
-            msgs.push(m);
+            changed.push(m);
         }
     }
-    // And the message cut at every length, each after the original.
-    for end in 0..base.len() {
-        msgs.push(base.clone());
-        msgs.push(base[..end].to_vec());
-    }
+    msgs.extend(each_after(&base, changed));
     let (planned, visits) = plan_agrees_with_walking(&s, &ex, &msgs);
     let half = msgs.len() / 2;
     assert!(
@@ -626,18 +632,14 @@ fn plans_of_nested_sequences_and_ros1_read_what_walking_reads() {
             make(&[&[1.0, 2.0, 3.0]], "abcdefghijkl"),
             base.clone(),
         ];
-        for at in 0..base.len() {
-            for v in [0u8, 1, 0xff] {
+        let changed = (0..base.len()).flat_map(|at| {
+            [0u8, 1, 0xff].map(|v| {
                 let mut m = base.clone();
                 m[at] = v;
-                msgs.push(base.clone());
-                msgs.push(m);
-            }
-        }
-        for end in 0..base.len() {
-            msgs.push(base.clone());
-            msgs.push(base[..end].to_vec());
-        }
+                m
+            })
+        });
+        msgs.extend(each_after(&base, changed));
         let (planned, visits) = plan_agrees_with_walking(&s, &ex, &msgs);
         let third = msgs.len() / 3;
         assert!(
