@@ -8,6 +8,7 @@
 //! Memory stays bounded: at most [`IN_FLIGHT`] batches of [`BATCH_BYTES`]
 //! wait for each worker, and spent batches come back to be refilled.
 
+use std::collections::BTreeMap;
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::thread::{Scope, ScopedJoinHandle};
 
@@ -60,6 +61,32 @@ pub(super) fn split_topics(weights: &[(String, u64)], workers: usize) -> Vec<usi
         set[i] = lightest;
     }
     set
+}
+
+/// Each channel's worker (by index in `channels`; `None`: its topic is not
+/// in `chosen`): the chosen topics split over `workers` by their message
+/// counts.
+pub(super) fn route(channels: &[Channel], chosen: &[String], workers: usize) -> Vec<Option<usize>> {
+    let mut counts: BTreeMap<&str, u64> = chosen.iter().map(|t| (t.as_str(), 0)).collect();
+    for c in channels {
+        if let Some(n) = counts.get_mut(c.topic.as_str()) {
+            *n += c.message_count;
+        }
+    }
+    let weights: Vec<(String, u64)> = counts
+        .into_iter()
+        .map(|(t, n)| (t.to_string(), n))
+        .collect();
+    let set = split_topics(&weights, workers);
+    channels
+        .iter()
+        .map(|c| {
+            weights
+                .iter()
+                .position(|(t, _)| *t == c.topic)
+                .map(|i| set[i])
+        })
+        .collect()
 }
 
 /// Workers building tables, fed by the reading thread.

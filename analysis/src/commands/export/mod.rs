@@ -144,28 +144,7 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         }
         tables.finish()?
     } else {
-        // Topics by message count, split over the workers.
-        let mut weights: BTreeMap<&str, u64> = chosen.iter().map(|t| (t.as_str(), 0)).collect();
-        for c in &log.channels {
-            if let Some(n) = weights.get_mut(c.topic.as_str()) {
-                *n += c.message_count;
-            }
-        }
-        let weights: Vec<(String, u64)> = weights
-            .into_iter()
-            .map(|(t, n)| (t.to_string(), n))
-            .collect();
-        let set = fanout::split_topics(&weights, workers);
-        let route = log
-            .channels
-            .iter()
-            .map(|c| {
-                weights
-                    .iter()
-                    .position(|(t, _)| *t == c.topic)
-                    .map(|i| set[i])
-            })
-            .collect();
+        let route = fanout::route(&log.channels, &chosen, workers);
         let parts = (0..workers)
             .map(|_| Tables::new(args, &targets, t0))
             .collect();
