@@ -1,13 +1,13 @@
 //! The memo of one message layout that [`super::Extractor`] and
 //! [`super::visit_planned`] keep. Messages of a topic mostly repeat one
 //! layout (the same string and sequence lengths), so after a walk they
-//! keep a [`Layout`]: the bytes that steered
-//! the walk (the [`Guard`]s: every length prefix, whether each string ends
-//! in NUL, the message's length and encapsulation id) and where each value
-//! was read. A later message whose guards hold is walked the same way by
-//! construction (same offsets, same values, no error), so the plan reads
-//! its values straight from those offsets (the extractor's [`Plan`], the
-//! visit's events); any other message is walked.
+//! keep a [`Layout`]: the bytes that steered the walk (the [`Guard`]s:
+//! every length prefix, whether each string ends in NUL, the message's
+//! length and encapsulation id). A later message whose guards hold is
+//! walked the same way by construction (same offsets, same bounds checks
+//! passed, no error), so its values are read straight from the offsets the
+//! walk noted: the extractor's [`Plan`] of reads, the visit's events. Any
+//! other message is walked, and its layout kept instead.
 
 use super::cursor::{prim_f64, Guard};
 use super::extract::Sink;
