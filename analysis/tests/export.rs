@@ -55,6 +55,22 @@ fn export(input: &Path, out: &Path, format: &str, generic: bool) -> Run {
     }
 }
 
+/// `dir/run.mcap`: `seconds` of proj2_tuned, recorded with `options`.
+fn record(dir: &Path, seconds: u32, options: RecordOptions) -> PathBuf {
+    let s = Scenario::load("proj2_tuned", &[format!("duration={seconds}")]).unwrap();
+    let rec = dir.join("run.mcap");
+    record_to_path(
+        &s,
+        &rec,
+        options,
+        false,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    rec
+}
+
 fn files(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
@@ -108,17 +124,11 @@ fn both_ways(input: &Path, tmp: &Path, format: &str) -> (PathBuf, Vec<(String, D
 fn fast_path_exports_a_pumalab_recording_as_the_generic_path_does() {
     let tmp = tempfile::tempdir().unwrap();
     // 70 s at 1 kHz: 70 001 rows a topic, more than one batch.
-    let s = Scenario::load("proj2_tuned", &["duration=70".to_string()]).unwrap();
-    let rec = tmp.path().join("run.mcap");
-    record_to_path(
-        &s,
-        &rec,
+    let rec = record(
+        tmp.path(),
+        70,
         RecordOptions::default().start_time_ns(1_700_000_000_000_000_000),
-        false,
-        &AtomicBool::new(false),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    );
     for format in ["parquet", "csv"] {
         let (_, frames) = both_ways(&rec, tmp.path(), format);
         let (_, js) = frames
@@ -212,17 +222,7 @@ fn fast_path_exports_a_foreign_bag_of_changing_shapes_as_the_generic_path_does()
 #[test]
 fn a_table_that_cannot_be_renamed_into_place_fails_the_export_naming_it() {
     let tmp = tempfile::tempdir().unwrap();
-    let s = Scenario::load("proj2_tuned", &["duration=2".to_string()]).unwrap();
-    let rec = tmp.path().join("run.mcap");
-    record_to_path(
-        &s,
-        &rec,
-        RecordOptions::default(),
-        false,
-        &AtomicBool::new(false),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let rec = record(tmp.path(), 2, RecordOptions::default());
     let out = tmp.path().join("out");
     let blocker = out.join("joint_states.parquet");
     std::fs::create_dir_all(&blocker).unwrap();

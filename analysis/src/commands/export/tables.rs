@@ -192,8 +192,8 @@ impl<'a> Tables<'a> {
 
     /// Writes what is left of every table and renames the files into place.
     pub fn finish(mut self) -> Result<Outcome> {
-        for (topic, w) in self.writers {
-            let dropped = w.dropped.clone();
+        for (topic, mut w) in self.writers {
+            let dropped = std::mem::take(&mut w.dropped);
             let rows = w.finish()?;
             self.outcome.written.push(Written {
                 topic,
