@@ -33,7 +33,7 @@ use serde::Serialize;
 
 use crate::atomic::{AtomicFile, Replace};
 use crate::ingest::{
-    read_attachment, same_file, Format, IngestError, Log, Lost, MessageFilter, ReadOptions, Result,
+    same_file, Format, IngestError, Log, Lost, MessageFilter, ReadOptions, Result,
 };
 
 /// What to convert and how.
@@ -243,7 +243,7 @@ fn write_log<W: Write + Seek>(
     }
     for f in &log.files {
         for a in &f.attachments {
-            match read_attachment(&f.path, a, opts.read.max_record_bytes) {
+            match f.read_attachment(a, opts.read.max_record_bytes) {
                 Ok(att) => {
                     writer.attach(&att).map_err(werr)?;
                     report.attachments += 1;

@@ -21,7 +21,7 @@ use serde::Serialize;
 
 use super::{human_bytes, iso8601_ns, seconds_ns, Context};
 use crate::cli::Status;
-use crate::ingest::{Format, Input, Log, Lost, SummarySource};
+use crate::ingest::{CompressionMode, Format, Input, Log, Lost, SummarySource};
 
 /// Arguments of `info`.
 #[derive(Debug, clap::Args)]
@@ -78,6 +78,27 @@ pub struct FileInfo {
     pub truncation: Option<String>,
     /// What could not be read.
     pub lost: Lost,
+    /// rosbag2's own compression of the file, if any.
+    pub rosbag2_compression: Option<Rosbag2Compression>,
+}
+
+/// rosbag2's own compression (`ros2 bag record --compression-mode
+/// file|message --compression-format zstd`), as rosbag2 names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Rosbag2Compression {
+    /// `file` (each split one zstd stream) or `message` (each message a zstd frame).
+    pub mode: CompressionMode,
+    /// Always `zstd`, the one format rosbag2 writes.
+    pub format: &'static str,
+}
+
+impl Rosbag2Compression {
+    fn of(mode: Option<CompressionMode>) -> Option<Self> {
+        mode.map(|mode| Rosbag2Compression {
+            mode,
+            format: "zstd",
+        })
+    }
 }
 
 /// One channel.
@@ -162,6 +183,8 @@ pub struct InfoReport {
     pub chunks: u64,
     /// Chunks by compression (indexed or scanned chunks).
     pub compression: Vec<CompressionInfo>,
+    /// rosbag2's own compression (of the first file that has one).
+    pub rosbag2_compression: Option<Rosbag2Compression>,
     /// Metadata records.
     pub metadata: Vec<MetadataInfo>,
     /// Attachments.
@@ -199,6 +222,7 @@ pub fn report(log: &Log) -> InfoReport {
             end: f.time_range_ns().map(|r| Time::new(r.1)),
             truncation: f.truncation_error().map(|e| e.to_string()),
             lost: f.lost,
+            rosbag2_compression: Rosbag2Compression::of(f.compression),
         })
         .collect();
     let mut topics: Vec<TopicInfo> = log
@@ -266,6 +290,8 @@ pub fn report(log: &Log) -> InfoReport {
                     ("version", i.version.to_string()),
                     ("ros_distro", i.ros_distro.clone()),
                     ("message_count", i.message_count.to_string()),
+                    ("compression_mode", i.compression_mode.clone()),
+                    ("compression_format", i.compression_format.clone()),
                 ])
             }),
         ),
@@ -288,6 +314,7 @@ pub fn report(log: &Log) -> InfoReport {
             .map(|f| (f.chunks.len() as u64).max(u64::from(f.statistics.chunk_count)))
             .sum(),
         compression: comp.into_values().collect(),
+        rosbag2_compression: Rosbag2Compression::of(log.compression()),
         metadata,
         attachments,
         partial: log.is_partial(),
@@ -343,6 +370,22 @@ fn print_text(out: &mut impl Write, r: &InfoReport) -> std::io::Result<()> {
                 get("version"),
                 get("storage_identifier")
             ),
+        )?;
+    }
+    if let Some(c) = r.rosbag2_compression {
+        label(
+            out,
+            "compression",
+            &match c.mode {
+                CompressionMode::File => format!(
+                    "{}, file mode (rosbag2: each split one {0} stream, read from a private decompressed copy)",
+                    c.format
+                ),
+                CompressionMode::Message => format!(
+                    "{}, message mode (rosbag2: each message one {0} frame, decompressed as read)",
+                    c.format
+                ),
+            },
         )?;
     }
     if r.files.len() == 1 && r.kind == "file" {

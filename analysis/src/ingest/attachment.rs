@@ -4,10 +4,12 @@
 //! Used by `runlog` (the model and scenario a pumalab run carries) and by
 //! `convert` (attachments copied).
 
-use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use mcap::records::AttachmentIndex;
+
+use super::file::McapFile;
+use super::summary::FileSummary;
 
 /// The attachment `idx` points at in the MCAP file `path`, read whole (at
 /// most `max_bytes`); `Err` says why not, without the path or name, which
@@ -17,25 +19,44 @@ pub fn read_attachment(
     idx: &AttachmentIndex,
     max_bytes: u64,
 ) -> Result<mcap::Attachment<'static>, String> {
+    let file = McapFile::open(path).map_err(|e| e.to_string())?;
+    read_from(file, idx, max_bytes)
+}
+
+impl FileSummary {
+    /// [`read_attachment`] of this file (from its private copy, if it is
+    /// read from one).
+    pub fn read_attachment(
+        &self,
+        idx: &AttachmentIndex,
+        max_bytes: u64,
+    ) -> Result<mcap::Attachment<'static>, String> {
+        let file = self.open_file().map_err(|e| e.to_string())?;
+        read_from(file, idx, max_bytes)
+    }
+}
+
+fn read_from(
+    mut file: McapFile,
+    idx: &AttachmentIndex,
+    max_bytes: u64,
+) -> Result<mcap::Attachment<'static>, String> {
     if idx.length > max_bytes {
         return Err(format!(
             "{} bytes, more than the record limit of {max_bytes}",
             idx.length
         ));
     }
-    let mut file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let len = file.metadata().map_err(|e| e.to_string())?.len();
     if idx
         .offset
         .checked_add(idx.length)
-        .is_none_or(|end| end > len)
+        .is_none_or(|end| end > file.len())
     {
         return Err("it runs past the end of the file".into());
     }
-    file.seek(SeekFrom::Start(idx.offset))
-        .map_err(|e| e.to_string())?;
     let mut buf = vec![0u8; idx.length as usize];
-    file.read_exact(&mut buf).map_err(|e| e.to_string())?;
+    file.read_at(idx.offset, &mut buf)
+        .map_err(|e| e.to_string())?;
     let local = AttachmentIndex {
         offset: 0,
         ..idx.clone()

@@ -242,6 +242,31 @@ pub enum IngestError {
         /// SQLite's message or what is wrong.
         reason: String,
     },
+    /// rosbag2's own zstd compression is damaged: a whole-file stream
+    /// (`compression_mode: file`) that stops decompressing part way, or one
+    /// message's frame (`compression_mode: message`).
+    #[error("{}: {what}: {reason}", path.display())]
+    Compression {
+        /// The split.
+        path: PathBuf,
+        /// What was damaged: the whole-file compression, or `topic `T`:
+        /// message at log time N ns`.
+        what: String,
+        /// What is wrong and what was done about it.
+        reason: String,
+    },
+    /// A private temporary copy (a decompressed split, a database with its
+    /// WAL) could not be made: over the size limit, or the temporary
+    /// directory is not writable.
+    #[error("{}: {what}: {reason}", path.display())]
+    Scratch {
+        /// The file that could not be copied (the split, the `-wal`).
+        path: PathBuf,
+        /// What the copy was for.
+        what: String,
+        /// Why, and what was not read.
+        reason: String,
+    },
     /// A topic of a bag whose type has no definition in the bag, in the
     /// bundled set or on `--msg-path`: listed, not decoded.
     #[error("{}: topic `{topic}`: no definition for {type_name}; pass --msg-path DIR ({reason})", path.display())]
@@ -327,6 +352,8 @@ impl IngestError {
             | UnknownChannel { .. }
             | EmptyFile { .. }
             | BadMagic { .. }
+            | Compression { .. }
+            | Scratch { .. }
             | Sqlite { .. } => true,
             Io { .. }
             | NoMcapFiles { .. }

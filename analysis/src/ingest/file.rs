@@ -1,7 +1,9 @@
 //! The I/O adapter: a file read through a buffer, by offset, with every
 //! length checked against the file size before anything is allocated.
 //! Never memory-mapped: resident memory stays bounded by the largest record
-//! held at once.
+//! held at once. A file read from a private decompressed copy
+//! ([`Scratch::Unlinked`]) is read through a view of that handle, under the
+//! split's own name in every message.
 
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
@@ -9,13 +11,38 @@ use std::path::{Path, PathBuf};
 
 use super::error::{Cut, IngestError, Result};
 use super::records::RECORD_PREFIX;
+use super::scratch::{Scratch, View};
 
 const BUF_BYTES: usize = 64 * 1024;
+
+/// What a [`McapFile`] reads: the file itself, or a view of its private copy.
+enum Backing {
+    File(File),
+    View(View),
+}
+
+impl Read for Backing {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        match self {
+            Backing::File(f) => f.read(buf),
+            Backing::View(v) => v.read(buf),
+        }
+    }
+}
+
+impl Seek for Backing {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        match self {
+            Backing::File(f) => f.seek(to),
+            Backing::View(v) => v.seek(to),
+        }
+    }
+}
 
 /// An open MCAP file.
 pub(crate) struct McapFile {
     path: PathBuf,
-    r: BufReader<File>,
+    r: BufReader<Backing>,
     len: u64,
     /// Offset of the next byte `r` returns.
     pos: u64,
@@ -23,11 +50,34 @@ pub(crate) struct McapFile {
 
 impl McapFile {
     pub(crate) fn open(path: &Path) -> Result<Self> {
-        let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
-        let len = file.metadata().map_err(|e| IngestError::io(path, e))?.len();
+        Self::open_in(path, None)
+    }
+
+    /// Open `path`, or, when it has one, its private copy `scratch`
+    /// (errors still name `path`).
+    pub(crate) fn open_in(path: &Path, scratch: Option<&Scratch>) -> Result<Self> {
+        let io = |e| IngestError::io(path, e);
+        let (backing, len) = match scratch {
+            Some(Scratch::Unlinked(f)) => {
+                let v = View::of(f).map_err(io)?;
+                let len = v.len();
+                (Backing::View(v), len)
+            }
+            Some(s @ Scratch::Dir { .. }) => {
+                let p = s.db_path().unwrap_or(path);
+                let file = File::open(p).map_err(io)?;
+                let len = file.metadata().map_err(io)?.len();
+                (Backing::File(file), len)
+            }
+            None => {
+                let file = File::open(path).map_err(io)?;
+                let len = file.metadata().map_err(io)?.len();
+                (Backing::File(file), len)
+            }
+        };
         Ok(McapFile {
             path: path.to_owned(),
-            r: BufReader::with_capacity(BUF_BYTES, file),
+            r: BufReader::with_capacity(BUF_BYTES, backing),
             len,
             pos: 0,
         })

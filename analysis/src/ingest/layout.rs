@@ -13,7 +13,6 @@
 use mcap::records::{ChunkHeader, ChunkIndex};
 
 use super::error::Result;
-use super::file::McapFile;
 use super::load::skip_ranges;
 use super::scan::{Event, ScanOptions, Scanner};
 use super::summary::FileSummary;
@@ -64,7 +63,7 @@ pub(crate) fn discover(s: &FileSummary, opts: &ReadOptions) -> Result<Layout> {
         messages_only: true,
         salvage: false,
     };
-    let mut scanner = Scanner::new(McapFile::open(&s.path)?, scan_opts);
+    let mut scanner = Scanner::new(s.open_file()?, scan_opts);
     let mut layout = Layout::default();
     let mut starts = Vec::new();
     let mut runs = 0u64;

@@ -4,6 +4,7 @@
 
 use std::collections::{BTreeMap, BinaryHeap};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use mcap::records::{op, ChunkIndex};
 
@@ -13,7 +14,9 @@ use super::file::McapFile;
 use super::log::NO_CHANNEL;
 use super::records::{self, RecordIter, MESSAGE_HEADER, RECORD_PREFIX};
 use super::scan::{Event, ScanOptions, Scanner};
+use super::scratch::Scratch;
 use super::stream::{MessageFilter, StreamStats};
+use super::summary::FileSummary;
 use super::ReadOptions;
 
 /// A channel id filtered out by the topic filter.
@@ -350,9 +353,10 @@ impl Loose {
 
     /// All the messages outside chunks, sorted in windows of `budget`
     /// bytes; `opts` scans the whole data section.
-    pub fn sorted(path: PathBuf, opts: ScanOptions, budget: u64) -> Self {
+    pub fn sorted(summary: &FileSummary, opts: ScanOptions, budget: u64) -> Self {
         Self::with(Source::Window(Window {
-            path,
+            path: summary.path.clone(),
+            scratch: summary.scratch.clone(),
             opts,
             budget,
             after: None,
@@ -439,6 +443,8 @@ impl Loose {
 /// budget's worth of messages.
 struct Window {
     path: PathBuf,
+    /// The file's private copy, if it is read from one.
+    scratch: Option<Arc<Scratch>>,
     opts: ScanOptions,
     budget: u64,
     /// The key of the last message of the previous window.
@@ -496,7 +502,10 @@ impl Window {
         let first = self.passes == 0;
         self.passes += 1;
         stats.sort_passes += 1;
-        let mut scanner = Scanner::new(McapFile::open(&self.path)?, self.opts.clone());
+        let mut scanner = Scanner::new(
+            McapFile::open_in(&self.path, self.scratch.as_deref())?,
+            self.opts.clone(),
+        );
         let mut heap: BinaryHeap<Held> = BinaryHeap::new();
         let mut bytes = 0u64;
         let mut left_out = false;

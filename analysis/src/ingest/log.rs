@@ -7,6 +7,7 @@ use std::sync::{Arc, OnceLock};
 
 use super::error::{IngestError, Result};
 use super::layout::{self, Layout};
+use super::scratch::{self, CompressionMode};
 use super::source::{self, Input};
 use super::stream::{MessageFilter, Messages};
 use super::summary::{self, FileSummary, Lost, Schema};
@@ -84,7 +85,7 @@ impl Log {
         let mut first_err = None;
         let is_bag = matches!(input, Input::Bag { .. });
         for f in input.files() {
-            match summary::summarize(&f, options) {
+            match summarize_file(&f, options) {
                 Ok(s) => files.push(s),
                 Err(e) if is_bag && !matches!(e, IngestError::Io { .. }) => {
                     files_missing = true;
@@ -113,9 +114,34 @@ impl Log {
             channel_maps: Vec::new(),
             files_missing,
         };
+        log.note_message_compression();
         log.merge_channels();
         log.check_bag_counts();
         Ok(log)
+    }
+
+    /// Mark the files whose messages rosbag2 compressed one by one, as the
+    /// bag's `metadata.yaml` or the file's own `rosbag2` metadata says
+    /// (the stream tells each message by its zstd magic either way).
+    fn note_message_compression(&mut self) {
+        let bag_says = match &self.input {
+            Input::Bag { info: Some(i), .. } => source::compression_mode(&i.compression_mode),
+            _ => None,
+        };
+        for f in &mut self.files {
+            if f.compression.is_some() {
+                continue;
+            }
+            let file_says = f
+                .metadata
+                .iter()
+                .filter(|m| m.name == "rosbag2")
+                .filter_map(|m| m.metadata.get("serialized_metadata"))
+                .find_map(|text| source::serialized_compression_mode(text));
+            f.compression = file_says
+                .or(bag_says)
+                .filter(|m| *m == CompressionMode::Message);
+        }
     }
 
     fn merge_channels(&mut self) {
@@ -181,6 +207,12 @@ impl Log {
                 ),
             });
         }
+    }
+
+    /// rosbag2's compression of the log's files: the mode of the first
+    /// file that has one (a bag has one mode for all its splits).
+    pub fn compression(&self) -> Option<CompressionMode> {
+        self.files.iter().find_map(|f| f.compression)
     }
 
     /// Messages in all files (from their statistics).
@@ -267,4 +299,21 @@ impl Log {
         let l = layout::discover(&self.files[fi], &self.options)?;
         Ok(self.layouts[fi].get_or_init(|| l))
     }
+}
+
+/// The summary of one file, read from the private copy it needs, if any
+/// (a split rosbag2 compressed whole; a WAL database without its `-shm`),
+/// with what making the copy found first among its issues.
+fn summarize_file(path: &Path, options: &ReadOptions) -> Result<FileSummary> {
+    let prepared = scratch::prepare(path, options)?;
+    let copy = prepared.scratch.map(Arc::new);
+    let mut s = match summary::summarize(path, copy.as_deref(), options) {
+        Ok(s) => s,
+        // Nothing readable decompressed: the damage is the reason.
+        Err(e) => return Err(prepared.issues.into_iter().next().unwrap_or(e)),
+    };
+    s.scratch = copy;
+    s.compression = prepared.compression;
+    s.issues.splice(0..0, prepared.issues);
+    Ok(s)
 }

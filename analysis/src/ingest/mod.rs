@@ -58,6 +58,7 @@ mod decode;
 mod error;
 mod file;
 mod format;
+mod frames;
 mod layout;
 mod load;
 mod log;
@@ -66,6 +67,7 @@ mod records;
 mod recover;
 mod ros1;
 mod scan;
+mod scratch;
 mod source;
 mod sqlite;
 mod stream;
@@ -78,6 +80,7 @@ pub use format::Format;
 pub use log::{Channel, ChannelId, Log};
 pub(crate) use recover::same_file;
 pub use recover::{recover, RecoverOptions, RecoverReport};
+pub use scratch::{CompressionMode, DEFAULT_SCRATCH_BYTES};
 pub use source::{BagInfo, Input};
 pub use stream::{Message, MessageFilter, Messages, StreamStats};
 pub use summary::{FileSummary, Lost, Schema, SummarySource};
@@ -87,8 +90,9 @@ pub use summary::{FileSummary, Lost, Schema, SummarySource};
 pub struct ReadOptions {
     /// Check chunk and summary CRCs (default true).
     pub verify_crcs: bool,
-    /// Largest record (or uncompressed chunk) read into memory; larger
-    /// ones are reported and skipped (default 1 GiB).
+    /// Largest record (or uncompressed chunk, or message decompressed
+    /// from rosbag2's message compression) read into memory; larger ones
+    /// are reported and skipped (default 1 GiB).
     pub max_record_bytes: u64,
     /// Messages held at once to sort the messages outside chunks of a file
     /// that has them out of log-time order in more runs than are merged at
@@ -105,6 +109,11 @@ pub struct ReadOptions {
     /// that keep none (rosbag2 sqlite3, Humble and earlier). MCAP files
     /// carry their schemas and do not use it.
     pub msg_path: Vec<std::path::PathBuf>,
+    /// Most bytes of one private temporary copy in the system's temporary
+    /// directory (a split rosbag2 compressed whole, decompressed; a WAL
+    /// database with its `-wal`, copied to read the WAL without a `-shm`;
+    /// see `scratch`). Default [`DEFAULT_SCRATCH_BYTES`] (8 GiB).
+    pub scratch_bytes: u64,
 }
 
 impl Default for ReadOptions {
@@ -119,6 +128,7 @@ impl Default for ReadOptions {
                 0
             },
             msg_path: Vec::new(),
+            scratch_bytes: DEFAULT_SCRATCH_BYTES,
         }
     }
 }
@@ -150,6 +160,12 @@ impl ReadOptions {
     /// Also search `dir` for message definitions (after those added before).
     pub fn msg_path(mut self, dir: impl Into<std::path::PathBuf>) -> Self {
         self.msg_path.push(dir.into());
+        self
+    }
+
+    /// Set the size limit of a private temporary copy.
+    pub fn scratch_bytes(mut self, bytes: u64) -> Self {
+        self.scratch_bytes = bytes;
         self
     }
 

@@ -15,7 +15,6 @@
 //! (read in the caller's thread, as without read-ahead).
 
 use std::collections::BTreeMap;
-use std::path::Path;
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
 
@@ -25,6 +24,7 @@ use super::error::Result;
 use super::file::McapFile;
 use super::load::{FileCtx, Loaded, Loader};
 use super::stream::{MessageFilter, StreamStats};
+use super::summary::FileSummary;
 use super::{IngestError, ReadOptions};
 
 /// One chunk of the plan, loaded by the worker.
@@ -48,17 +48,18 @@ pub(super) struct Prefetch {
 }
 
 impl Prefetch {
-    /// Start loading `plan` (in this order) from `path` with the channel
-    /// map `accept`; at most `depth` loaded chunks wait.
+    /// Start loading `plan` (in this order) from the file of `summary`
+    /// with the channel map `accept`; at most `depth` loaded chunks wait.
     pub fn spawn(
-        path: &Path,
+        summary: &FileSummary,
         accept: Vec<u32>,
         plan: Vec<ChunkIndex>,
         filter: MessageFilter,
         options: &ReadOptions,
         depth: usize,
     ) -> Result<Prefetch> {
-        let file = McapFile::open(path)?;
+        let path = &summary.path;
+        let file = summary.open_file()?;
         let (tx, rx) = mpsc::sync_channel(depth.max(1));
         let (recycle, returned) = mpsc::channel();
         let options = options.clone();

@@ -1,8 +1,9 @@
 //! What a path names: a bare file (`.mcap`, `.bag`, `.db3`: the format is
 //! told by its first bytes), or a rosbag2 bag directory (or its
-//! `metadata.yaml`): the `.mcap` or `.db3` splits, read in the order the
-//! metadata lists them; without usable metadata, the `*.mcap` and `*.db3`
-//! files in natural order, `bag_2` before `bag_10`.
+//! `metadata.yaml`): the `.mcap` or `.db3` splits (or `.mcap.zstd`,
+//! `.db3.zstd`: rosbag2's whole-file compression, read through `scratch`),
+//! read in the order the metadata lists them; without usable metadata, the
+//! storage files in natural order, `bag_2` before `bag_10`.
 
 use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
@@ -10,6 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::error::{IngestError, Result};
+use super::scratch::CompressionMode;
 
 /// The parts of a rosbag2 `metadata.yaml` that the reader uses or shows.
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
@@ -133,12 +135,16 @@ fn listed_files(
             reason: format!("storage `{storage}`: mcap and sqlite3 bags are read"),
         });
     }
-    if bag.compression_mode.eq_ignore_ascii_case("file") {
+    let format = bag.compression_format.as_str();
+    if compression_mode(&bag.compression_mode).is_some()
+        && !format.is_empty()
+        && !format.eq_ignore_ascii_case("zstd")
+    {
         return Err(IngestError::UnsupportedBag {
             path: dir.to_owned(),
             reason: format!(
-                "whole-file {} compression: decompress the splits first (e.g. `ros2 bag decompress`)",
-                bag.compression_format
+                "compression format `{format}` ({} mode): zstd is read",
+                bag.compression_mode
             ),
         });
     }
@@ -179,15 +185,40 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// The files of a bag directory a storage plugin wrote: `*.mcap` and `*.db3`.
+/// rosbag2's `compression_mode` (`file`, `message`; any case), or `None`
+/// (empty, `none`, or unknown).
+pub(crate) fn compression_mode(mode: &str) -> Option<CompressionMode> {
+    if mode.eq_ignore_ascii_case("file") {
+        Some(CompressionMode::File)
+    } else if mode.eq_ignore_ascii_case("message") {
+        Some(CompressionMode::Message)
+    } else {
+        None
+    }
+}
+
+/// The `compression_mode` of a file's own `rosbag2` metadata (the
+/// `serialized_metadata` text rosbag2 keeps in MCAP files and the sqlite3
+/// `metadata` table: a `rosbag2_bagfile_information` body).
+pub(crate) fn serialized_compression_mode(text: &str) -> Option<CompressionMode> {
+    let info: BagInfo = serde_saphyr::from_str(text).ok()?;
+    compression_mode(&info.compression_mode)
+}
+
+/// The files of a bag directory a storage plugin wrote: `*.mcap` and
+/// `*.db3`, and the same compressed whole (`*.mcap.zstd`, `*.db3.zstd`).
 fn storage_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(|e| IngestError::io(dir, e))? {
         let entry = entry.map_err(|e| IngestError::io(dir, e))?;
         let p = entry.path();
-        let is_storage = p
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("mcap") || e.eq_ignore_ascii_case("db3"));
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let is_storage = [".mcap", ".db3", ".mcap.zstd", ".db3.zstd"]
+            .iter()
+            .any(|e| name.ends_with(e));
         if is_storage && p.is_file() {
             out.push(p);
         }

@@ -30,8 +30,8 @@
 use std::collections::BTreeMap;
 
 use super::error::{IngestError, Result};
-use super::file::McapFile;
 use super::format::{Format, RawStream};
+use super::frames::{self, Frames};
 use mcap::records::ChunkIndex;
 
 use super::layout::LooseOrder;
@@ -167,6 +167,37 @@ pub struct Messages<'log> {
     loader: Loader,
     stats: StreamStats,
     issues: Vec<IngestError>,
+    /// The message decompressed last (rosbag2 message compression).
+    frames: Frames,
+}
+
+/// The message `last` names in `fs`: log time, publish time, sequence,
+/// log channel, data as stored.
+fn current<'a>(fs: &'a FileStream<'_>, last: Last) -> Option<(u64, u64, u32, u32, &'a [u8])> {
+    match last {
+        Last::Chunk(i) => {
+            let l = fs.active.get(i)?;
+            let (h, data) = records::message(l.body())?;
+            Some((
+                h.log_time,
+                h.publish_time,
+                h.sequence,
+                l.entries[l.cur].channel,
+                data,
+            ))
+        }
+        Last::Loose(i) => {
+            let lo = fs.loose.get(i)?;
+            let (t, p, s, c) = lo.head?;
+            Some((t, p, s, c, &lo.data[..]))
+        }
+        Last::Raw => {
+            let m = fs.raw.as_ref()?.current();
+            let c = *fs.ctx.accept.get(m.channel as usize)?;
+            Some((m.log_time_ns, m.publish_time_ns, m.sequence, c, m.data))
+        }
+        Last::None => None,
+    }
 }
 
 impl<'log> Messages<'log> {
@@ -199,6 +230,7 @@ impl<'log> Messages<'log> {
             loader: Loader::new(&log.options),
             stats: StreamStats::default(),
             issues: Vec::new(),
+            frames: Frames::default(),
         })
     }
 
@@ -213,50 +245,56 @@ impl<'log> Messages<'log> {
     }
 
     /// The next message, `None` at the end. `Err` only for I/O errors.
+    ///
+    /// A message rosbag2 compressed (`compression_mode: message`: a zstd
+    /// frame on a `cdr` channel, see `frames`) comes out decompressed; a
+    /// damaged frame is an issue naming file, topic and log time, counted
+    /// in [`StreamStats::lost`] and skipped.
     #[allow(clippy::should_implement_trait)]
     pub fn next(&mut self) -> Option<Result<Message<'_>>> {
-        match self.advance() {
-            Ok(true) => {}
-            Ok(false) => return None,
-            Err(e) => {
-                self.cur = None;
-                self.next_file = self.log.files.len();
-                return Some(Err(e));
+        let decompressed = loop {
+            match self.advance() {
+                Ok(true) => {}
+                Ok(false) => return None,
+                Err(e) => {
+                    self.cur = None;
+                    self.next_file = self.log.files.len();
+                    return Some(Err(e));
+                }
             }
-        }
-        self.stats.messages += 1;
-        let fs = self.cur.as_ref()?;
-        let (log_time_ns, publish_time_ns, sequence, channel, data) = match self.last {
-            Last::Chunk(i) => {
-                let l = &fs.active[i];
-                let (h, data) = records::message(l.body())?;
-                (
-                    h.log_time,
-                    h.publish_time,
-                    h.sequence,
-                    l.entries[l.cur].channel,
-                    data,
-                )
+            let (log_time_ns, _, _, channel, data) = current(self.cur.as_ref()?, self.last)?;
+            let channel = self.log.channels.get(channel as usize)?;
+            if !frames::is_compressed(&channel.message_encoding, data) {
+                break false;
             }
-            Last::Loose(i) => {
-                let lo = fs.loose.get(i)?;
-                let (t, p, s, c) = lo.head?;
-                (t, p, s, c, &lo.data[..])
+            match self
+                .frames
+                .decompress(data, self.log.options.max_record_bytes)
+            {
+                Ok(()) => break true,
+                Err(reason) => {
+                    self.stats.lost.messages += 1;
+                    self.issues.push(IngestError::Compression {
+                        path: self.log.files[self.next_file - 1].path.clone(),
+                        what: format!(
+                            "topic `{}`: message at log time {log_time_ns} ns (rosbag2 message compression)",
+                            channel.topic
+                        ),
+                        reason: format!("{reason}; skipped"),
+                    });
+                }
             }
-            Last::Raw => {
-                let m = fs.raw.as_ref()?.current();
-                let c = *fs.ctx.accept.get(m.channel as usize)?;
-                (m.log_time_ns, m.publish_time_ns, m.sequence, c, m.data)
-            }
-            Last::None => return None,
         };
+        self.stats.messages += 1;
+        let (log_time_ns, publish_time_ns, sequence, channel, data) =
+            current(self.cur.as_ref()?, self.last)?;
         let channel = self.log.channels.get(channel as usize)?;
         Some(Ok(Message {
             channel,
             sequence,
             log_time_ns,
             publish_time_ns,
-            data,
+            data: if decompressed { &self.frames.out } else { data },
         }))
     }
 
@@ -414,7 +452,7 @@ impl<'log> Messages<'log> {
             return Ok(FileStream {
                 raw,
                 ctx: FileCtx {
-                    file: McapFile::open(&s.path)?,
+                    file: s.open_file()?,
                     accept,
                     unknown: BTreeMap::new(),
                 },
@@ -426,7 +464,7 @@ impl<'log> Messages<'log> {
             });
         }
         let layout = log.layout(fi)?;
-        let file = McapFile::open(&s.path)?;
+        let file = s.open_file()?;
         let mut plan: Vec<&ChunkIndex> = s.chunks.iter().chain(&layout.chunks).collect();
         plan.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
         let skip = skip_ranges(plan.iter().copied(), &s.bad_chunks);
@@ -445,20 +483,18 @@ impl<'log> Messages<'log> {
                 let mut runs = Vec::with_capacity(starts.len());
                 for (k, &start) in starts.iter().enumerate() {
                     let stop = starts.get(k + 1).copied().unwrap_or(s.data_end);
-                    let scanner = Scanner::new(McapFile::open(&s.path)?, opts(stop));
+                    let scanner = Scanner::new(s.open_file()?, opts(stop));
                     runs.push(Loose::run(scanner.start_at(start)));
                 }
                 runs
             }
-            LooseOrder::Unordered { .. } => vec![Loose::sorted(
-                s.path.clone(),
-                opts(s.data_end),
-                log.options.sort_bytes,
-            )],
+            LooseOrder::Unordered { .. } => {
+                vec![Loose::sorted(s, opts(s.data_end), log.options.sort_bytes)]
+            }
         };
         let ahead = if log.options.read_ahead > 0 && plan.len() >= 2 {
             Some(Prefetch::spawn(
-                &s.path,
+                s,
                 accept.clone(),
                 plan.iter().map(|c| (*c).clone()).collect(),
                 self.filter.clone(),

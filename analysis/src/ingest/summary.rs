@@ -15,6 +15,7 @@ use super::file::McapFile;
 use super::format::Format;
 use super::records::{self, RecordIter, FOOTER_BODY, RECORD_PREFIX};
 use super::scan::{self, Event, Finish, HeaderAt, ScanOptions, Scanner};
+use super::scratch::{CompressionMode, Scratch};
 use super::ReadOptions;
 
 const MAGIC_LEN: u64 = 8;
@@ -76,8 +77,12 @@ pub struct FileSummary {
     pub path: PathBuf,
     /// Its storage format.
     pub format: Format,
-    /// Its size.
+    /// Its size (of the decompressed copy, for a split rosbag2 compressed whole).
     pub size_bytes: u64,
+    /// rosbag2's own compression of the file (`file`: the split was one
+    /// zstd stream, read from a private decompressed copy; `message`: its
+    /// messages are zstd frames, decompressed as they are streamed).
+    pub compression: Option<CompressionMode>,
     /// The header record (empty strings if it could not be read).
     pub header: Header,
     /// Summary section or scan.
@@ -114,6 +119,9 @@ pub struct FileSummary {
     /// found the timestamps non-decreasing in `id` order). `false` when
     /// unknown.
     pub(crate) stored_in_time_order: bool,
+    /// The private copy the file is read from, if any (see `scratch`);
+    /// shared by every reader of the file, removed with the last.
+    pub(crate) scratch: Option<Arc<Scratch>>,
 }
 
 impl FileSummary {
@@ -151,7 +159,14 @@ impl FileSummary {
             data_end: size_bytes,
             bad_chunks: Vec::new(),
             stored_in_time_order: false,
+            compression: None,
+            scratch: None,
         }
+    }
+
+    /// The file opened for reading (its private copy, if it has one).
+    pub(crate) fn open_file(&self) -> Result<McapFile> {
+        McapFile::open_in(&self.path, self.scratch.as_deref())
     }
 
     /// Time range of the messages, `None` without messages.
@@ -222,8 +237,12 @@ impl FileSummary {
 }
 
 /// Read one file's summary: the index when it is usable, else a scan.
-pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<FileSummary> {
-    let mut file = McapFile::open(path)?;
+pub(crate) fn summarize(
+    path: &std::path::Path,
+    scratch: Option<&Scratch>,
+    opts: &ReadOptions,
+) -> Result<FileSummary> {
+    let mut file = McapFile::open_in(path, scratch)?;
     let len = file.len();
     if len == 0 {
         return Err(IngestError::EmptyFile {
@@ -233,8 +252,8 @@ pub(crate) fn summarize(path: &std::path::Path, opts: &ReadOptions) -> Result<Fi
     let mut head = vec![0u8; len.min(16) as usize];
     file.read_at(0, &mut head)?;
     match Format::sniff(&head) {
-        Some(Format::Ros1) => return super::ros1::summarize(path, opts),
-        Some(Format::Sqlite3) => return super::sqlite::summarize(path, opts),
+        Some(Format::Ros1) => return super::ros1::summarize(path, scratch, opts),
+        Some(Format::Sqlite3) => return super::sqlite::summarize(path, scratch, opts),
         _ => {}
     }
     let magic = &head[..len.min(MAGIC_LEN) as usize];

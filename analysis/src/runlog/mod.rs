@@ -136,7 +136,8 @@ pub fn attachment(log: &Log, name: &str) -> Result<Option<Vec<u8>>> {
         let Some(idx) = f.attachments.iter().find(|a| a.name == name) else {
             continue;
         };
-        let a = crate::ingest::read_attachment(&f.path, idx, log.options.max_record_bytes)
+        let a = f
+            .read_attachment(idx, log.options.max_record_bytes)
             .map_err(|why| {
                 anyhow!(
                     "{}: attachment {name} at offset {}: {why}",

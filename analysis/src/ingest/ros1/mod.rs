@@ -69,8 +69,12 @@ fn header_record() -> Header {
 }
 
 /// The summary of the bag at `path` (which starts with the magic).
-pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> {
-    let mut file = McapFile::open(path)?;
+pub(crate) fn summarize(
+    path: &Path,
+    scratch: Option<&crate::ingest::scratch::Scratch>,
+    opts: &ReadOptions,
+) -> Result<FileSummary> {
+    let mut file = McapFile::open_in(path, scratch)?;
     let len = file.len();
     let mut magic = [0u8; MAGIC.len()];
     if len < MAGIC.len() as u64 || {

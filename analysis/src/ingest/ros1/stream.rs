@@ -76,7 +76,7 @@ impl<'s> Ros1Stream<'s> {
         plan.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
         Ok(Ros1Stream {
             summary,
-            file: McapFile::open(&summary.path)?,
+            file: summary.open_file()?,
             conns: ConnMap::of(summary),
             limit: opts.max_record_bytes,
             plan,

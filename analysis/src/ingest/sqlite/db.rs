@@ -10,8 +10,15 @@
 //!   would create `-wal` and `-shm` files in the bag directory. With a
 //!   `-wal` and `-shm` (a recorder still writing, or one that died) it is
 //!   opened normally, using both, creating neither. With a `-wal` but no
-//!   `-shm`, SQLite would create the `-shm`: the database is read with
-//!   `immutable=1` and an issue says the WAL's frames are not read.
+//!   `-shm` (a copy from another machine; a recorder in exclusive locking
+//!   mode), SQLite would create the `-shm` beside the bag: the database and
+//!   its WAL are read from a private copy instead ([`wal_without_shm`] tells
+//!   `scratch` to make one), where SQLite makes its `-shm`. Where no copy
+//!   could be made (over the size limit, no writable temporary directory)
+//!   the database is read with `immutable=1`, without the WAL's frames, and
+//!   the issue `scratch` recorded makes the log partial.
+//! - A database decompressed from a whole-file zstd split is opened in its
+//!   private directory; errors still name the split.
 //! - Locks: a database another connection holds an exclusive lock on is
 //!   waited for [`BUSY_TIMEOUT`], then refused with an error naming the file.
 //!   Not `immutable=1`: a writer mid-transaction leaves pages half-written,
@@ -25,6 +32,7 @@ use std::time::Duration;
 
 use rusqlite::{Connection, OpenFlags};
 
+use crate::ingest::scratch::Scratch;
 use crate::ingest::IngestError;
 
 /// How long a locked database is waited for.
@@ -56,35 +64,42 @@ pub(super) struct Db {
     pub issues: Vec<IngestError>,
 }
 
-/// Opens `path` read-only (see the module doc).
-pub(super) fn open(path: &Path) -> Result<Db, IngestError> {
-    let mut issues = Vec::new();
-    let wal_mode = is_wal(path)?;
-    let side = |suffix: &str| {
-        let mut p = path.as_os_str().to_owned();
-        p.push(suffix);
-        PathBuf::from(p).exists()
-    };
+fn side(path: &Path, suffix: &str) -> PathBuf {
+    let mut p = path.as_os_str().to_owned();
+    p.push(suffix);
+    PathBuf::from(p)
+}
+
+/// The `-wal` of the database `path` when it is a WAL database whose
+/// `-wal` has no `-shm` beside it (reading its frames in place would
+/// create one); `None` for any other file.
+pub(crate) fn wal_without_shm(path: &Path) -> Result<Option<PathBuf>, IngestError> {
+    let wal = side(path, "-wal");
+    if !wal.is_file() || side(path, "-shm").exists() || !is_wal(path, path)? {
+        return Ok(None);
+    }
+    Ok(Some(wal))
+}
+
+/// Opens `path` read-only (see the module doc), or its private copy.
+pub(super) fn open(path: &Path, scratch: Option<&Scratch>) -> Result<Db, IngestError> {
+    let issues = Vec::new();
+    let file = scratch.and_then(Scratch::db_path).unwrap_or(path);
+    let wal_mode = is_wal(path, file)?;
     let immutable = if wal_mode {
-        match (side("-wal"), side("-shm")) {
+        match (side(file, "-wal").exists(), side(file, "-shm").exists()) {
             (false, _) => true,
             (true, true) => false,
-            (true, false) => {
-                issues.push(error(
-                    path,
-                    "the write-ahead log",
-                    "a -wal file without its -shm file: read without the -wal's \
-                     frames (reading them would create a -shm file beside the bag)",
-                ));
-                true
-            }
+            // A private copy: SQLite makes its -shm there. In place: the
+            // WAL is left unread (`scratch` said so; see the module doc).
+            (true, false) => scratch.is_none(),
         }
     } else {
         false
     };
     let uri = format!(
         "file:{}?mode=ro{}",
-        uri_escape(path),
+        uri_escape(file),
         if immutable { "&immutable=1" } else { "" }
     );
     let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
@@ -106,11 +121,12 @@ pub(super) fn open(path: &Path) -> Result<Db, IngestError> {
     Ok(Db { conn, issues })
 }
 
-/// Whether the header says WAL mode (file format read/write versions 2).
-fn is_wal(path: &Path) -> Result<bool, IngestError> {
+/// Whether the SQLite header of `file` (the database `path` or its
+/// private copy) says WAL mode (file format read/write versions 2).
+fn is_wal(path: &Path, file: &Path) -> Result<bool, IngestError> {
     use std::io::Read as _;
     let mut head = [0u8; 20];
-    let mut f = std::fs::File::open(path).map_err(|e| IngestError::io(path, e))?;
+    let mut f = std::fs::File::open(file).map_err(|e| IngestError::io(path, e))?;
     let mut n = 0;
     while n < head.len() {
         match f.read(&mut head[n..]) {
@@ -120,7 +136,7 @@ fn is_wal(path: &Path) -> Result<bool, IngestError> {
             Err(e) => return Err(IngestError::io(path, e)),
         }
     }
-    Ok(n == head.len() && head[18] == 2 && head[19] == 2)
+    Ok(n == head.len() && head.starts_with(b"SQLite format 3\0") && head[18] == 2 && head[19] == 2)
 }
 
 /// `path` as the path part of a `file:` URI: every byte but unreserved

@@ -22,6 +22,8 @@ mod db;
 mod stream;
 mod tables;
 
+pub(crate) use db::wal_without_shm;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -30,15 +32,20 @@ use mcap::records::{Channel, Header, Metadata};
 
 use super::error::{IngestError, Result};
 use super::format::{Format, RawStream};
+use super::scratch::Scratch;
 use super::summary::{FileSummary, Schema, SummarySource};
 use super::ReadOptions;
 
 /// The summary of the file at `path`.
-pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> {
-    let size = std::fs::metadata(path)
+pub(crate) fn summarize(
+    path: &Path,
+    scratch: Option<&Scratch>,
+    opts: &ReadOptions,
+) -> Result<FileSummary> {
+    let size = std::fs::metadata(scratch.and_then(Scratch::db_path).unwrap_or(path))
         .map_err(|e| IngestError::io(path, e))?
         .len();
-    let db = db::open(path)?;
+    let db = db::open(path, scratch)?;
     let mut issues = db.issues;
     let t = tables::read(&db.conn, path, &mut issues)?;
     let ids = channel_ids(path, &t.topics)?;

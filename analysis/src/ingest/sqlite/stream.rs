@@ -101,6 +101,7 @@ impl<'s> SqliteStream<'s> {
             .filter(|&c| selected(accept, c))
             .collect();
         let path = self.summary.path.clone();
+        let scratch = self.summary.scratch.clone();
         let start = filter.start_ns.map_or(0, |s| s.min(i64::MAX as u64) as i64);
         // `end_ns` is exclusive; past i64::MAX every timestamp is before it.
         let end = match filter.end_ns {
@@ -119,6 +120,7 @@ impl<'s> SqliteStream<'s> {
             .spawn(move || {
                 let q = Query {
                     path,
+                    scratch,
                     wanted,
                     start,
                     end,
@@ -234,6 +236,8 @@ impl Drop for SqliteStream<'_> {
 /// The query the thread runs.
 struct Query {
     path: PathBuf,
+    /// The database's private copy, if it is read from one.
+    scratch: Option<std::sync::Arc<crate::ingest::scratch::Scratch>>,
     wanted: Vec<u16>,
     start: i64,
     end: i64,
@@ -261,7 +265,7 @@ impl Query {
         handle_tx: &SyncSender<rusqlite::InterruptHandle>,
     ) -> Result<()> {
         let path = &self.path;
-        let db = db::open(path)?;
+        let db = db::open(path, self.scratch.as_deref())?;
         let _ = handle_tx.send(db.conn.get_interrupt_handle());
         let mut ignored = Vec::new();
         let t = tables::read(&db.conn, path, &mut ignored)?;
