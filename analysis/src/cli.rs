@@ -47,6 +47,13 @@ pub struct Cli {
     /// files carry their own.
     #[arg(long = "msg-path", value_name = "DIR", global = true)]
     pub msg_path: Vec<std::path::PathBuf>,
+    /// Most bytes of one private temporary copy made to read a file, in
+    /// the system's temporary directory (TMPDIR): a split rosbag2
+    /// compressed whole (`.mcap.zstd`, `.db3.zstd`), decompressed; a WAL
+    /// database without its -shm, copied with its -wal. Suffixes K, M, G
+    /// (powers of 1024). Default 8G.
+    #[arg(long = "scratch-limit", value_name = "BYTES", global = true, value_parser = parse_bytes)]
+    pub scratch_limit: Option<u64>,
     /// The subcommand.
     #[command(subcommand)]
     pub command: Command,
@@ -137,6 +144,9 @@ pub fn run(cli: &Cli) -> anyhow::Result<Status> {
         quiet: cli.quiet,
         read: crate::ingest::ReadOptions {
             msg_path: cli.msg_path.clone(),
+            scratch_bytes: cli
+                .scratch_limit
+                .unwrap_or(crate::ingest::DEFAULT_SCRATCH_BYTES),
             ..Default::default()
         },
     };
@@ -163,4 +173,20 @@ pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
             || c.downcast_ref::<serde_json::Error>()
                 .is_some_and(|e| e.io_error_kind() == Some(std::io::ErrorKind::BrokenPipe))
     })
+}
+
+/// A byte count: digits, optionally followed by K, M or G (powers of 1024).
+fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (digits, shift) = match t.char_indices().last() {
+        Some((i, 'k' | 'K')) => (&t[..i], 10),
+        Some((i, 'm' | 'M')) => (&t[..i], 20),
+        Some((i, 'g' | 'G')) => (&t[..i], 30),
+        _ => (t, 0),
+    };
+    let n: u64 = digits
+        .parse()
+        .map_err(|_| format!("`{s}` is no byte count (digits, then optionally K, M or G)"))?;
+    n.checked_mul(1u64 << shift)
+        .ok_or_else(|| format!("`{s}` is more bytes than fit in 64 bits"))
 }

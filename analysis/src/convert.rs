@@ -18,6 +18,11 @@
 //! pass through unchanged, so a message the input holds is the message the
 //! output holds.
 //!
+//! rosbag2's own compression is undone: a split compressed whole is read
+//! from its decompressed copy, and messages compressed one by one are
+//! written decompressed (the output's chunks are zstd-compressed); the
+//! `rosbag2` metadata copied says `compression_mode: ''` accordingly.
+//!
 //! What is not carried over is said, never dropped silently: a channel
 //! without a schema its encoding needs (a sqlite3 topic whose type no
 //! definition covers) is skipped with an issue and makes the result
@@ -100,6 +105,31 @@ fn profile_of(log: &Log) -> String {
 /// (`json` can; `cdr` and `ros1` need theirs to be read).
 fn needs_schema(encoding: &str) -> bool {
     matches!(encoding, "cdr" | "ros1" | "protobuf" | "flatbuffer")
+}
+
+/// rosbag2's serialized metadata `text` with its `compression_mode` and
+/// `compression_format` emptied (the converted messages are plain).
+fn without_compression(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        let key = line.trim_start();
+        let indent = &line[..line.len() - key.len()];
+        match ["compression_mode:", "compression_format:"]
+            .iter()
+            .find(|k| key.starts_with(*k))
+        {
+            Some(k) => {
+                out.push_str(indent);
+                out.push_str(k);
+                out.push_str(" ''");
+                if line.ends_with('\n') {
+                    out.push('\n');
+                }
+            }
+            None => out.push_str(line),
+        }
+    }
+    out
 }
 
 /// Convert `input` (any log [`Log::open`] reads) into the MCAP file `output`.
@@ -231,10 +261,16 @@ fn write_log<W: Write + Seek>(
                     .collect(),
             );
             if seen_metadata.insert(key) {
+                let mut metadata = m.metadata.clone();
+                if m.name == "rosbag2" && f.compression.is_some() {
+                    if let Some(text) = metadata.get_mut("serialized_metadata") {
+                        *text = without_compression(text);
+                    }
+                }
                 writer
                     .write_metadata(&Metadata {
                         name: m.name.clone(),
-                        metadata: m.metadata.clone(),
+                        metadata,
                     })
                     .map_err(werr)?;
                 report.metadata += 1;

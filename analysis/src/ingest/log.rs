@@ -313,7 +313,7 @@ fn summarize_file(path: &Path, options: &ReadOptions) -> Result<FileSummary> {
         Err(e) => return Err(prepared.issues.into_iter().next().unwrap_or(e)),
     };
     s.scratch = copy;
-    s.compression = prepared.compression;
+    s.compression = prepared.compression.or(s.compression);
     s.issues.splice(0..0, prepared.issues);
     Ok(s)
 }

@@ -32,7 +32,7 @@ use mcap::records::{Channel, Header, Metadata};
 
 use super::error::{IngestError, Result};
 use super::format::{Format, RawStream};
-use super::scratch::Scratch;
+use super::scratch::{CompressionMode, Scratch};
 use super::summary::{FileSummary, Schema, SummarySource};
 use super::ReadOptions;
 
@@ -141,8 +141,21 @@ pub(crate) fn summarize(
         });
     }
     fill_statistics(&mut s, &db.conn, &t.topics, &ids, &mut issues);
+    if first_message_is_a_frame(&db.conn) {
+        s.compression = Some(CompressionMode::Message);
+    }
     s.issues.extend(issues);
     Ok(s)
+}
+
+/// Whether the first row of `messages` holds a zstd frame (rosbag2's
+/// message compression), for `info` of a database without `metadata.yaml`;
+/// the stream tells each message by itself.
+fn first_message_is_a_frame(conn: &rusqlite::Connection) -> bool {
+    conn.query_row("SELECT substr(data, 1, 4) FROM messages LIMIT 1", [], |r| {
+        r.get::<_, Vec<u8>>(0)
+    })
+    .is_ok_and(|head| head == crate::ingest::scratch::ZSTD_MAGIC)
 }
 
 /// The `(encoding, text)` of `type_name`'s schema, or why there is none.
