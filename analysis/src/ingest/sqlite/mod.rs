@@ -22,6 +22,8 @@ mod db;
 mod stream;
 mod tables;
 
+pub(crate) use db::wal_without_shm;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -30,15 +32,20 @@ use mcap::records::{Channel, Header, Metadata};
 
 use super::error::{IngestError, Result};
 use super::format::{Format, RawStream};
+use super::scratch::{CompressionMode, Scratch};
 use super::summary::{FileSummary, Schema, SummarySource};
 use super::ReadOptions;
 
 /// The summary of the file at `path`.
-pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> {
-    let size = std::fs::metadata(path)
+pub(crate) fn summarize(
+    path: &Path,
+    scratch: Option<&Scratch>,
+    opts: &ReadOptions,
+) -> Result<FileSummary> {
+    let size = std::fs::metadata(scratch.and_then(Scratch::db_path).unwrap_or(path))
         .map_err(|e| IngestError::io(path, e))?
         .len();
-    let db = db::open(path)?;
+    let db = db::open(path, scratch)?;
     let mut issues = db.issues;
     let t = tables::read(&db.conn, path, &mut issues)?;
     let ids = channel_ids(path, &t.topics)?;
@@ -134,8 +141,21 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
         });
     }
     fill_statistics(&mut s, &db.conn, &t.topics, &ids, &mut issues);
+    if first_message_is_a_frame(&db.conn) {
+        s.compression = Some(CompressionMode::Message);
+    }
     s.issues.extend(issues);
     Ok(s)
+}
+
+/// Whether the first row of `messages` holds a zstd frame (rosbag2's
+/// message compression), for `info` of a database without `metadata.yaml`;
+/// the stream tells each message by itself.
+fn first_message_is_a_frame(conn: &rusqlite::Connection) -> bool {
+    conn.query_row("SELECT substr(data, 1, 4) FROM messages LIMIT 1", [], |r| {
+        r.get::<_, Vec<u8>>(0)
+    })
+    .is_ok_and(|head| head == crate::ingest::scratch::ZSTD_MAGIC)
 }
 
 /// The `(encoding, text)` of `type_name`'s schema, or why there is none.
