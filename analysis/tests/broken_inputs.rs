@@ -410,6 +410,33 @@ const CASES: &[Case] = &[
             run(ANALYZE, 4, &["1 messages on /joint_states could not be decoded and were skipped; the first (log time {t_bad} ns)"], Out::Json(partial_with_samples)),
         ],
     },
+    // rosbag2's message compression (Foxy to Humble: each message's data
+    // one zstd frame) with one frame damaged (bit rot, a copy cut short):
+    // that message is skipped, named by file, topic and log time; every
+    // other message decompressed and read (MCAP and sqlite3 storage).
+    Case {
+        name: "rosbag2 message compression with a damaged frame",
+        build: damaged_frame,
+        runs: &[
+            run(CAT, 4, &["{path}: topic `{topic}`: message at log time {t_bad} ns (rosbag2 message compression): damaged zstd frame"], Out::Has("\"log_time\":")),
+            at(&["mcap"], run(ANALYZE, 4, &["{path}: topic `{topic}`: message at log time {t_bad} ns"], Out::Json(partial_with_samples))),
+            at(&["db3"], run(INFO, 0, &[], Out::Has("compression: zstd, message mode"))),
+            at(&["db3"], run(EXPORT, 4, &["{path}: topic `{topic}`: message at log time {t_bad} ns"], Out::Any)),
+        ],
+    },
+    // A split rosbag2 compressed whole (`compression_mode: file`), cut
+    // short (a copy that did not finish): decompressed as far as it goes
+    // into the private copy, the damage named, and the copy read as a
+    // file cut there would be.
+    Case {
+        name: "rosbag2 whole-file compression cut short",
+        build: file_compression_cut,
+        runs: &[
+            run(INFO, 4, &["{path}: its whole-file zstd compression (rosbag2 `compression_mode: file`): the zstd stream is damaged after ", "read as far as it decompresses", "{path}: truncated at byte"], Out::Has("compression: zstd, file mode")),
+            run(CAT, 4, &["{path}: its whole-file zstd compression"], Out::Has("\"topic\":\"/joint_actual\"")),
+            run(ANALYZE, 4, &["the zstd stream is damaged after "], Out::Json(partial_with_samples)),
+        ],
+    },
 ];
 
 #[test]
@@ -1598,4 +1625,96 @@ fn db3_short_blob(fx: &Fixtures, dir: &Path) -> Vec<Input> {
         ),
     );
     vec![fx.input_at(p, "").var("t_bad", t_bad)]
+}
+
+/// `data` as one zstd frame (rosbag2's message compression).
+fn zstd_frame(data: &[u8]) -> Vec<u8> {
+    zstd::bulk::compress(data, 3).unwrap()
+}
+
+/// A frame cut to half its length and a byte flipped: damaged.
+fn damage(frame: &mut Vec<u8>) {
+    frame.truncate(frame.len() / 2 + 2);
+    let k = frame.len() - 1;
+    frame[k] ^= 0x5a;
+}
+
+fn damaged_frame(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    // MCAP: the recording with every message compressed, the 50th on the
+    // actual topic damaged.
+    let mut msgs = fx.msgs.clone();
+    let bad = msgs
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| m.topic == ACTUAL)
+        .nth(50)
+        .map(|(i, _)| i)
+        .unwrap();
+    for (i, m) in msgs.iter_mut().enumerate() {
+        m.data = zstd_frame(&m.data);
+        if i == bad {
+            damage(&mut m.data);
+        }
+    }
+    let t_mcap = msgs[bad].log_time;
+    let mcap = write_msgs(fx, &msgs, WriteOptions::new().profile("ros2"));
+    // sqlite3: the same as a .db3 without metadata.yaml, the 100th
+    // /joint_states message damaged.
+    let db = dir.join("frames.db3");
+    db3_of(fx, &db, "");
+    let c = rusqlite::Connection::open(&db).unwrap();
+    let rows: Vec<(i64, Vec<u8>)> = c
+        .prepare("SELECT id, data FROM messages ORDER BY id")
+        .unwrap()
+        .query_map([], |r| Ok((r.get(0)?, r.get(1)?)))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let (bad_id, t_db): (i64, i64) = c
+        .query_row(
+            "SELECT m.id, m.timestamp FROM messages m JOIN topics t ON t.id = m.topic_id \
+             WHERE t.name = '/joint_states' ORDER BY m.timestamp LIMIT 1 OFFSET 100",
+            [],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
+        .unwrap();
+    let tx = c.unchecked_transaction().unwrap();
+    for (id, data) in rows {
+        let mut frame = zstd_frame(&data);
+        if id == bad_id {
+            damage(&mut frame);
+        }
+        tx.execute(
+            "UPDATE messages SET data = ?1 WHERE id = ?2",
+            rusqlite::params![frame, id],
+        )
+        .unwrap();
+    }
+    tx.commit().unwrap();
+    drop(c);
+    vec![
+        fx.input(dir, "frames.mcap", &mcap, "mcap")
+            .var("topic", ACTUAL)
+            .var("t_bad", t_mcap),
+        fx.input_at(db, "db3")
+            .var("topic", "/joint_states")
+            .var("t_bad", t_db)
+            .var("out", dir.join("frames_tables").display()),
+    ]
+}
+
+fn file_compression_cut(fx: &Fixtures, dir: &Path) -> Vec<Input> {
+    // Uncompressed chunks, as rosbag2 writes them under file compression;
+    // cut after the first zstd blocks (128 KiB of data each).
+    let plain = write_msgs(
+        fx,
+        &fx.msgs,
+        WriteOptions::new()
+            .profile("ros2")
+            .compression(None)
+            .chunk_size(Some(CHUNK_BYTES)),
+    );
+    let whole = zstd::stream::encode_all(&plain[..], 3).unwrap();
+    let cut = &whole[..whole.len() * 6 / 10];
+    vec![fx.input(dir, "run_0.mcap.zstd", cut, "")]
 }
