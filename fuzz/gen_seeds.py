@@ -21,9 +21,15 @@ Run from the repository root. Writes:
 - fuzz/seeds/ingest_ros1/: small ROS 1 bags by rosbags (none, bz2, lz4
   chunks; unindexed; cut), after their `#ROSBAG V2.0\\n` line;
 - fuzz/seeds/ingest_sqlite3/: small rosbag2 sqlite3 databases (with and
-  without message definitions), after the SQLite magic.
+  without message definitions), after the SQLite magic;
+- rosbag2's own compression, by rosbags: in fuzz/seeds/ingest/, splits
+  compressed whole (`rosbags-file-mcap.mcap.zstd`, `rosbags-file-db3.db3.zstd`,
+  read through the private decompressed copy) and an MCAP file whose
+  messages are zstd frames (`rosbags-message.mcap`); in
+  fuzz/seeds/ingest_sqlite3/, a database whose messages are zstd frames
+  (`rosbags-message`).
 
-`--only-new-formats` writes only the last two.
+`--only-new-formats` writes only the last three; `--only-compression` the last.
 
 Deterministic: seeded messages, fixed start times.
 Needs: pip install rosbags mcap mcap-ros2-support numpy
@@ -302,10 +308,58 @@ def sqlite3_seeds():
         (d / "rosbags-humble").write_bytes(db.read_bytes()[16:])
 
 
+def compression_seeds():
+    """rosbag2's file and message compression of a few String and
+    JointState messages, written by rosbags; added to the seeds of
+    `ingest` and `ingest_sqlite3` (the files are replaced, the rest kept)."""
+    import numpy as np
+    from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+    from rosbags.typesys import Stores, get_typestore
+
+    ts2 = get_typestore(Stores.ROS2_JAZZY)
+    T = ts2.types
+    t0 = 1_700_000_000_000_000_000
+
+    def write(path, plugin, mode):
+        w = Writer2(path, version=9, storage_plugin=plugin)
+        w.set_compression(mode, CompressionFormat.ZSTD)
+        with w:
+            c = w.add_connection("/chatter", "std_msgs/msg/String", typestore=ts2)
+            js = w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=ts2)
+            for k in range(5):
+                t = t0 + k * 1_000_000
+                w.write(c, t, ts2.serialize_cdr(T["std_msgs/msg/String"](data=f"m{k}"), "std_msgs/msg/String"))
+                hdr = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=t // 10**9, nanosec=t % 10**9), frame_id="")
+                msg = T["sensor_msgs/msg/JointState"](header=hdr, name=["j1", "j2"], position=np.array([0.1 * k, -0.2]),
+                                                      velocity=np.array([0.0, 1.0]), effort=np.array([], dtype=np.float64))
+                w.write(js, t + 1, ts2.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+    ingest = FUZZ / "seeds" / "ingest"
+    sqlite = FUZZ / "seeds" / "ingest_sqlite3"
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        write(tmp / "fm", StoragePlugin.MCAP, CompressionMode.FILE)
+        shutil.copyfile(next((tmp / "fm").glob("*.mcap.zstd")), ingest / "rosbags-file-mcap.mcap.zstd")
+        truncate(ingest / "rosbags-file-mcap.mcap.zstd", ingest, [0.6])
+        write(tmp / "fd", StoragePlugin.SQLITE3, CompressionMode.FILE)
+        shutil.copyfile(next((tmp / "fd").glob("*.db3.zstd")), ingest / "rosbags-file-db3.db3.zstd")
+        write(tmp / "mm", StoragePlugin.MCAP, CompressionMode.MESSAGE)
+        shutil.copyfile(next((tmp / "mm").glob("*.mcap")), ingest / "rosbags-message.mcap")
+        write(tmp / "md", StoragePlugin.SQLITE3, CompressionMode.MESSAGE)
+        data = next((tmp / "md").glob("*.db3")).read_bytes()
+        assert data.startswith(b"SQLite format 3\0")
+        (sqlite / "rosbags-message").write_bytes(data[16:])
+
+
 def main():
+    if sys.argv[1:2] == ["--only-compression"]:
+        compression_seeds()
+        return
     if sys.argv[1:2] == ["--only-new-formats"]:
         ros1_seeds()
         sqlite3_seeds()
+        compression_seeds()
         return
     puma_record = sys.argv[1] if len(sys.argv) > 1 else None
     ts = typestore()
@@ -318,6 +372,7 @@ def main():
     ingest_seeds(ts, puma_record)
     ros1_seeds()
     sqlite3_seeds()
+    compression_seeds()
 
 
 if __name__ == "__main__":
