@@ -250,10 +250,16 @@ fn stream_into(
                 issues.push(IngestError::Compression {
                     path: path.to_owned(),
                     what: WHAT_FILE.into(),
-                    reason: format!(
-                        "the zstd stream is damaged after {total} decompressed bytes ({e}): \
-                         read as far as it decompresses"
-                    ),
+                    reason: if total == 0 {
+                        format!(
+                            "the zstd stream is damaged before its first decompressed byte ({e})"
+                        )
+                    } else {
+                        format!(
+                            "the zstd stream is damaged after {total} decompressed bytes ({e}): \
+                             read as far as it decompresses"
+                        )
+                    },
                 });
                 break;
             }
