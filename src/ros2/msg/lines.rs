@@ -111,6 +111,16 @@ pub(crate) fn strip_comment(line: &str) -> &str {
     line
 }
 
+/// Text before the first `#` of `line`, quoted or not: how rosidl's
+/// `parse_message_string` (and genmsg) cut a comment, so that
+/// `string S="a # b"` is the constant `"a`. rosbags keeps a `#` inside
+/// quotes; rosidl is followed here, as it builds the types rosbag2 records.
+/// (The rosbags spelling of [`super::super::schema`] keeps
+/// [`strip_comment`].)
+pub(crate) fn cut_comment(line: &str) -> &str {
+    line.split_once('#').map_or(line, |(code, _)| code)
+}
+
 /// Whether `s` is a field, constant or type-name part: ASCII letter or `_`,
 /// then letters, digits, `_`.
 pub(crate) fn is_identifier(s: &str) -> bool {
@@ -193,7 +203,7 @@ pub(super) fn split_sections(top_name: &str, text: &str, wire: Wire) -> Result<V
     let mut split: Option<usize> = None; // line of the service's `---`
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
-        let code = strip_comment(raw).trim();
+        let code = cut_comment(raw).trim();
         if code.is_empty() {
             continue;
         }
@@ -322,11 +332,26 @@ pub(crate) fn parse_line(
             "unexpected `{after_trim}` after field name `{name}` (ROS 1 fields take no default)"
         ));
     } else if after.starts_with(char::is_whitespace) {
+        if after_trim.contains('=') {
+            // rosidl reads every line with a `=` as a constant, named by
+            // what comes before it (rosbags takes it as a default).
+            return Err(format!(
+                "a `=` in the default of field `{name}`: rosidl reads the line as a constant \
+                 named `{}`",
+                format!("{name}{after}")
+                    .split('=')
+                    .next()
+                    .unwrap_or_default()
+                    .trim()
+            ));
+        }
         (None, Some(after_trim.to_owned()))
     } else {
         return Err(format!("unexpected `{after}` after field name `{name}`"));
     };
-    if constant.as_deref() == Some("") {
+    // `string S=` is the empty string in ROS 2, as rosidl reads it.
+    let may_be_empty = wire == Wire::Cdr && (ty == "string" || ty == "wstring");
+    if constant.as_deref() == Some("") && !may_be_empty {
         return Err(format!("constant `{name}` has no value"));
     }
     Ok(RawLine {
@@ -361,7 +386,7 @@ pub(crate) fn parse_type_token(
                 if wire == Wire::Ros1 {
                     return Err(format!("bounded sequence `{tok}` is not ROS 1 syntax"));
                 }
-                ArrayKind::Bounded(parse_count(n, tok)?)
+                ArrayKind::Bounded(parse_bound(n, tok)?)
             } else {
                 match parse_count(inner, tok)? {
                     0 => {
@@ -379,7 +404,7 @@ pub(crate) fn parse_type_token(
         Some(_) if wire == Wire::Ros1 => {
             return Err(format!("bounded string `{tok}` is not ROS 1 syntax"))
         }
-        Some((b, n)) => (b, Some(parse_count(n, tok)?)),
+        Some((b, n)) => (b, Some(parse_bound(n, tok)?)),
         None => (base, None),
     };
     let element = match base_name {
@@ -407,10 +432,21 @@ pub(crate) fn parse_type_token(
     Ok((element, array))
 }
 
+/// A bound `N` of `T[<=N]` or `string<=N`: at least 1, as rosidl requires.
+fn parse_bound(s: &str, tok: &str) -> std::result::Result<usize, String> {
+    match parse_count(s, tok)? {
+        0 => Err(format!("bound 0 in `{tok}`: a bound must be at least 1")),
+        n => Ok(n),
+    }
+}
+
+/// A size or bound in a type token: a decimal integer as Python's `int()`
+/// reads it, which rosidl uses (`[+3]`, `[03]`, `[1_0]`), at most 2^32-1.
 pub(super) fn parse_count(s: &str, tok: &str) -> std::result::Result<usize, String> {
-    s.trim()
-        .parse::<usize>()
-        .map_err(|_| format!("bad size `{s}` in type `{tok}`"))
+    super::literal::python_int(s, false)
+        .filter(|&n| n >= 0)
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or_else(|| format!("bad size `{s}` in type `{tok}`"))
         .and_then(|n| {
             u32::try_from(n)
                 .map(|_| n)

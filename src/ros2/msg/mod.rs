@@ -39,6 +39,34 @@
 //! `header.stamp.nanosec` name the stamp in both ROS versions; ROS 1's
 //! `std_msgs/Header` has `uint32 seq` before them (built in too).
 //!
+//! # Values and what rosidl refuses
+//! A ROS 2 text's constants and defaults are read as rosidl reads them
+//! ([`Literal`]; the differences with rosbags are listed in `literal.rs`):
+//! a value its type cannot hold is an error naming the line, as are a
+//! constant name that is not upper snake case (`^[A-Z]([A-Z0-9_]?[A-Z0-9]+)*$`,
+//! rosbags alike), a constant of type `string<=N` (rosidl's constants are
+//! unbounded), a default on a field of a message type or `time`/`duration`,
+//! a `=` in a default (rosidl reads such a line as a constant), and a bound
+//! `[<=0]` or `string<=0`. A comment starts at the first `#`, inside quotes
+//! too (rosidl; rosbags keeps a quoted `#`). Sizes and bounds are read by
+//! Python's `int()`, as rosidl does: `[1_0]` is 10.
+//!
+//! Left as lenient as rosbags, on purpose: field names need not be lower
+//! snake case (rosidl's rule) and type names need not be `UpperCamel`, and a
+//! line may be indented, since texts written by other tools than rosidl
+//! (ROS 1 names carried into ROS 2 bags, hand-written `--msg-path` files)
+//! have them and rosbags reads them: refusing those would lose data without
+//! changing what a message means.
+//!
+//! A bare `time` or `duration` in a ROS 2 text is
+//! `builtin_interfaces/msg/Time` or `Duration`, as rosbags reads it.
+//! rosidl's parser takes both as "compatibility" primitives but gives them no
+//! layout (its `.idl` conversion has no type for them and fails), so no
+//! rosidl-built type has one and rosbags' meaning is the only one there is.
+//!
+//! ROS 1 texts keep genmsg's rules, not checked here: their constants have
+//! no [`Constant::literal`].
+//!
 //! # Services
 //! rosbag2 (Jazzy and later, `--services`) records `/NAME/_service_event`
 //! with schema name `pkg/srv/Name_Event` and the *service* definition as
@@ -57,6 +85,7 @@ use std::sync::Arc;
 
 mod error;
 mod lines;
+mod literal;
 mod resolve;
 #[cfg(test)]
 mod tests;
@@ -66,6 +95,7 @@ pub(crate) use lines::{
     is_identifier, is_separator, parse_line, parse_type_token, strip_comment, TypeToken,
 };
 use lines::{normalize_full_name, split_sections};
+pub use literal::Literal;
 use resolve::Resolver;
 
 /// Result of schema parsing.
@@ -217,6 +247,9 @@ pub struct Field {
     pub ty: FieldType,
     /// Default value as written after the name, if any (not on the wire).
     pub default: Option<String>,
+    /// The default as rosidl reads it (see [`Literal`]); `Some` exactly when
+    /// [`Field::default`] is (ROS 1 fields take no default).
+    pub default_value: Option<Literal>,
     /// 1-based line in the schema text (0 for built-in types).
     pub line: usize,
 }
@@ -230,6 +263,9 @@ pub struct Constant {
     pub ty: FieldType,
     /// The value as written, trimmed.
     pub value: String,
+    /// The value as rosidl reads it (see [`Literal`]): always `Some` in a
+    /// ROS 2 text, `None` in ROS 1, whose constants follow genmsg's rules.
+    pub literal: Option<Literal>,
     /// 1-based line in the schema text.
     pub line: usize,
 }

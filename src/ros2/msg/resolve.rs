@@ -9,6 +9,7 @@ use super::lines::{
     builtins, is_identifier, normalize_full_name, parse_line, parse_type_token, RawLine, Section,
     TypeToken,
 };
+use super::literal::{is_constant_name, parse_value};
 use super::{
     ArrayKind, Constant, ElementType, Field, FieldType, MessageType, Result, Schema, SchemaError,
     TypeId, Wire, MAX_NESTING,
@@ -172,10 +173,38 @@ impl Resolver {
                         )))
                     }
                 };
+                let ty = FieldType { element, array };
+                // rosidl's rules for ROS 2 texts (see the module docs of
+                // `msg`); ROS 1 constants keep genmsg's.
+                let literal = if self.wire == Wire::Cdr {
+                    if !is_constant_name(&raw.name) {
+                        return Err(syntax(format!(
+                            "constant name `{}` is not upper snake case (A-Z, 0-9, single `_` \
+                             between them, as rosidl and rosbags require)",
+                            raw.name
+                        )));
+                    }
+                    if let ElementType::String { max_len: Some(_) }
+                    | ElementType::WString { max_len: Some(_) } = ty.element
+                    {
+                        return Err(syntax(format!(
+                            "constant `{}` has a bounded string type: rosidl's constants are \
+                             `string` or `wstring`",
+                            raw.name
+                        )));
+                    }
+                    let literal = parse_value(&ty, value).map_err(|e| {
+                        syntax(format!("bad value of constant `{}`: {e}", raw.name))
+                    })?;
+                    Some(literal)
+                } else {
+                    None
+                };
                 constants.push(Constant {
                     name: raw.name.clone(),
-                    ty: FieldType { element, array },
+                    ty,
                     value: value.clone(),
+                    literal,
                     line: raw.line,
                 });
                 continue;
@@ -194,10 +223,21 @@ impl Resolver {
                     ElementType::Nested(self.resolve(target, stack)?)
                 }
             };
+            let ty = FieldType { element, array };
+            // Only ROS 2 lines have defaults (`parse_line` refuses them in
+            // ROS 1); a message type (`time` included) takes none in rosidl.
+            let default_value = match &raw.default {
+                None => None,
+                Some(text) => Some(
+                    parse_value(&ty, text)
+                        .map_err(|e| syntax(format!("bad default of field `{}`: {e}", raw.name)))?,
+                ),
+            };
             fields.push(Field {
                 name: raw.name.clone(),
-                ty: FieldType { element, array },
+                ty,
                 default: raw.default.clone(),
+                default_value,
                 line: raw.line,
             });
         }

@@ -59,14 +59,20 @@ fn comments_constants_defaults() {
     let top = s.top();
     assert_eq!(top.fields.len(), 3);
     assert_eq!(top.fields[0].default.as_deref(), Some("1.5"));
-    assert_eq!(top.fields[1].default.as_deref(), Some("\"a # b\""));
+    // A comment starts at the first `#`, quoted or not, as rosidl reads it
+    // (rosbags would keep `"a # b"`): see `lines::cut_comment`.
+    assert_eq!(top.fields[1].default.as_deref(), Some("\"a"));
+    assert_eq!(
+        top.fields[1].default_value,
+        Some(Literal::Str("\"a".into()))
+    );
     assert_eq!(top.fields[2].default.as_deref(), Some("[1, 2]"));
     let c: Vec<(&str, &str)> = top
         .constants
         .iter()
         .map(|c| (c.name.as_str(), c.value.as_str()))
         .collect();
-    assert_eq!(c, [("A", "-1"), ("B", "7"), ("S", "\"x # not a comment\"")]);
+    assert_eq!(c, [("A", "-1"), ("B", "7"), ("S", "\"x")]);
     assert_eq!(top.constants[0].line, 3);
 }
 
@@ -276,4 +282,186 @@ fn ros1_constants_and_what_ros1_does_not_have() {
     assert!(Schema::parse_ros1("p/srv/S_Event", "int8 a\n---\nint8 b\n").is_err());
     // An empty ROS 1 message takes no bytes.
     assert_eq!(ros1("# nothing\n").top().min_wire_bytes, 0);
+}
+
+fn constant(text: &str) -> Literal {
+    let s = parse(text);
+    match &s.top().constants[..] {
+        [c] => c
+            .literal
+            .clone()
+            .unwrap_or_else(|| panic!("{text}: no literal")),
+        other => panic!("{text}: {other:?}"),
+    }
+}
+
+fn default(text: &str) -> Literal {
+    let s = parse(text);
+    match &s.top().fields[..] {
+        [f] => f
+            .default_value
+            .clone()
+            .unwrap_or_else(|| panic!("{text}: no default")),
+        other => panic!("{text}: {other:?}"),
+    }
+}
+
+#[test]
+fn integer_constants_as_rosidl_reads_them() {
+    use Literal::Int;
+    for (text, want) in [
+        // `int(s)` first: C-style octal is decimal to rosidl (15 to rosbags).
+        ("int32 A=017", 17),
+        ("int32 A=00", 0),
+        ("int32 A=0o17", 15),
+        ("int32 A=0O17", 15),
+        ("int32 A=-0o17", -15),
+        ("int32 A=0x1F", 31),
+        ("int32 A=-0x10", -16),
+        ("int32 A=0b101", 5),
+        ("int32 A=0B101", 5),
+        ("int32 A=1_000", 1000),
+        ("int32 A=0x_1f", 31),
+        ("int32 A=+5", 5),
+        ("int32 A = 5  # five", 5),
+        ("char A=0x41", 65),
+        ("byte A=255", 255),
+        ("uint64 A=18446744073709551615", 18_446_744_073_709_551_615),
+        ("int64 A=-9223372036854775808", -9_223_372_036_854_775_808),
+    ] {
+        assert_eq!(constant(text), Int(want), "{text}");
+    }
+}
+
+#[test]
+fn bool_float_and_string_constants() {
+    use Literal::{Bool, Float, Str};
+    for (text, want) in [
+        ("bool A=TRUE", Bool(true)),
+        ("bool A=tRuE", Bool(true)),
+        ("bool A=True", Bool(true)),
+        ("bool A=1", Bool(true)),
+        ("bool A=FALSE", Bool(false)),
+        ("bool A=fAlSe", Bool(false)),
+        ("bool A=0", Bool(false)),
+        ("float64 A=.5", Float(0.5)),
+        ("float64 A=5.", Float(5.0)),
+        ("float64 A=1_0.5", Float(10.5)),
+        ("float64 A=-Infinity", Float(f64::NEG_INFINITY)),
+        ("float32 A=1e39", Float(1e39)),
+        ("float64 A=nan", Float(f64::NAN)),
+        ("string A=", Str(String::new())),
+        ("string A=  x y  ", Str("x y".into())),
+        ("string A=1abc", Str("1abc".into())),
+        ("string A='x'", Str("x".into())),
+        ("string A=\"q\\\"x\"", Str("q\"x".into())),
+        ("wstring A=w", Str("w".into())),
+    ] {
+        assert_eq!(constant(text), want, "{text}");
+    }
+}
+
+#[test]
+fn defaults_as_rosidl_reads_them() {
+    use Literal::{Array, Bool, Int, Str};
+    assert_eq!(default("bool a FALSE"), Bool(false));
+    assert_eq!(default("bool a True"), Bool(true));
+    assert_eq!(default("int32 a\t0x10"), Int(16));
+    assert_eq!(
+        default("int32[3] a [1, 0o2, 3]"),
+        Array(vec![Int(1), Int(2), Int(3)])
+    );
+    assert_eq!(default("int32[] a []"), Array(vec![]));
+    assert_eq!(
+        default("bool[<=2] a [TRUE, 0]"),
+        Array(vec![Bool(true), Bool(false)])
+    );
+    assert_eq!(
+        default("string[] a [\"x,y\", 'z', w]"),
+        Array(vec![Str("x,y".into()), Str("z".into()), Str("w".into())])
+    );
+    assert_eq!(
+        default("string[] a ['a\\'b', \"c\"]"),
+        Array(vec![Str("a'b".into()), Str("c".into())])
+    );
+    assert_eq!(default("string[] a [a,]"), Array(vec![Str("a".into())]));
+    assert_eq!(default("string<=3 a \"abc\""), Str("abc".into()));
+}
+
+/// What rosidl refuses is an error naming the line and what is wrong with it.
+#[test]
+fn what_rosidl_refuses_is_an_error_naming_the_line() {
+    for (text, want) in [
+        (
+            "int8 A=-129",
+            "`-129` is not an integer in -128..=127 for int8",
+        ),
+        (
+            "uint8 A=256",
+            "`256` is not an integer in 0..=255 for uint8",
+        ),
+        ("uint64 A=18446744073709551616", "for uint64"),
+        ("int32 A=0x", "`0x` is not an integer"),
+        ("int32 A=5_", "`5_` is not an integer"),
+        ("int32 A=- 5", "`- 5` is not an integer"),
+        ("char A=a", "`a` is not an integer in 0..=255 for char"),
+        ("char A=-1", "for char"),
+        ("int32 A=٣", "is not an integer"),
+        ("bool A=2", "`2` is not a bool"),
+        ("bool A=yes", "`yes` is not a bool"),
+        ("float64 A=0x10", "`0x10` is not a floating-point number"),
+        ("float64 A=1__0", "is not a floating-point number"),
+        ("int32 A=", "constant `A` has no value"),
+        ("string A=\"a\"b\"", "unescaped \" inside the string"),
+        ("string A='it''s'", "unescaped ' inside the string"),
+        ("string<=3 A=ab", "bounded string type"),
+        ("int32 a=5", "constant name `a` is not upper snake case"),
+        ("int32 A_=5", "constant name `A_`"),
+        ("int32 A__B=5", "constant name `A__B`"),
+        (
+            "time t 5",
+            "only primitive and string fields take a default",
+        ),
+        (
+            "Foo f 1\n===\nMSG: p/Foo\nint8 x",
+            "only primitive and string fields",
+        ),
+        ("string s \"a=b\"", "a `=` in the default of field `s`"),
+        ("int32 a 5 6", "`5 6` is not an integer"),
+        ("int32[3] a [1, 2]", "exactly 3 elements, not 2"),
+        ("int32[<=2] a [1,2,3]", "at most 2 elements, not 3"),
+        ("int32[] a [1, 2,]", "element 2 of `[1, 2,]`"),
+        ("int32[] a 1", "must start with `[`"),
+        ("string[] a [,a]", "unexpected `,`"),
+        ("string<=2[] a [abc]", "longer than its bound of 2"),
+        ("string<=2 a abc", "longer than its bound of 2"),
+        ("int32[<=0] a", "bound 0 in `int32[<=0]`"),
+        ("string<=0 a", "bound 0 in `string<=0`"),
+    ] {
+        let text = format!("# line 1\n{text}\n");
+        let err = Schema::parse("p/msg/T", &text).expect_err(&text);
+        let shown = err.to_string();
+        assert!(shown.contains(want), "{text:?}: {shown}");
+        assert!(shown.contains("(line 2)"), "{text:?}: {shown}");
+    }
+}
+
+#[test]
+fn sizes_are_read_by_python_int_and_time_is_builtin_interfaces() {
+    let s = parse("int32[1_0] a\nstring<=+3 b\nint32[03] c\ntime t\nduration[] d\n");
+    let shown: Vec<String> = s.top().fields[..3]
+        .iter()
+        .map(|f| f.ty.to_string())
+        .collect();
+    assert_eq!(shown, ["int32[10]", "string<=3", "int32[3]"]);
+    let nested = |i: usize| match &s.top().fields[i].ty.element {
+        ElementType::Nested(id) => s.get(*id).name.clone(),
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(nested(3), "builtin_interfaces/msg/Time");
+    assert_eq!(nested(4), "builtin_interfaces/msg/Duration");
+    assert!(Schema::parse("p/msg/T", "int32[0x3] a\n").is_err());
+    // ROS 1 texts keep genmsg's rules: no literal, lower-case names pass.
+    let r = ros1("int32 lower=5\n");
+    assert_eq!(r.top().constants[0].literal, None);
 }
