@@ -8,7 +8,7 @@
 //! | code | meaning |
 //! |---|---|
 //! | 0 | success |
-//! | 1 | error: bad input (not MCAP, missing topic, ...), I/O |
+//! | 1 | error: bad input (not a log, missing topic, ...), I/O |
 //! | 2 | usage: bad arguments (from clap) |
 //! | 3 | a limit was violated (`analyze --fail-on-violation`) |
 //! | 4 | partial result: the output is complete for what could be read, but part of the input could not be (truncated file, corrupt chunks, messages that do not decode) |
@@ -26,14 +26,15 @@ use crate::commands::{self, Context};
 pub const EXIT_CODES_HELP: &str = "\
 Exit codes:
   0  success
-  1  error: bad input (not MCAP, missing topic, ...), I/O
+  1  error: bad input (not a log, missing topic, ...), I/O
   2  usage: bad arguments
   3  a limit was violated (analyze --fail-on-violation)
   4  partial result: part of the input could not be read (truncated file,
      corrupt chunks, undecodable messages); what could be read was output";
 
-/// Inspect, decode, analyze, export and plot ROS 2 MCAP logs (pumalab's
-/// and any other), without ROS.
+/// Inspect, decode, analyze, export and plot robot logs (pumalab's and any
+/// other), without ROS: MCAP files, rosbag2 bag directories (mcap or sqlite3
+/// storage), bare .db3 files and ROS 1 .bag files.
 #[derive(Debug, Parser)]
 #[command(name = "puma-analyze", version, about, after_help = EXIT_CODES_HELP)]
 pub struct Cli {
@@ -44,7 +45,7 @@ pub struct Cli {
     /// in order, before the bundled Jazzy set): `DIR/<pkg>/msg/<Type>.msg`
     /// (a ROS `share/` directory) or `DIR/<pkg>/<Type>.msg`. For rosbag2
     /// sqlite3 bags that keep no definitions (Humble and earlier); MCAP
-    /// files carry their own.
+    /// files and ROS 1 bags carry their own.
     #[arg(long = "msg-path", value_name = "DIR", global = true)]
     pub msg_path: Vec<std::path::PathBuf>,
     /// The subcommand.

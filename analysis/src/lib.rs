@@ -1,4 +1,5 @@
-//! puma-analyze: inspect, decode, analyze, export and plot ROS 2 MCAP logs.
+//! puma-analyze: inspect, decode, analyze, export and plot robot logs: MCAP
+//! files, rosbag2 bags (mcap or sqlite3 storage), bare .db3 files, ROS 1 bags.
 #![deny(missing_docs)]
 
 pub use pumalab::atomic;

@@ -98,7 +98,8 @@ pub fn parse_time(s: &str) -> Result<TimeArg, String> {
 /// Arguments of `cat`.
 #[derive(Debug, clap::Args)]
 pub struct CatArgs {
-    /// An .mcap file or a rosbag2 bag directory.
+    /// A log: an .mcap, .db3 (rosbag2 sqlite3) or .bag (ROS 1) file, or a
+    /// rosbag2 bag directory (mcap or sqlite3 storage).
     pub path: PathBuf,
     /// Only this topic (repeat for several).
     #[arg(long = "topic", short = 't', value_name = "TOPIC")]

@@ -26,7 +26,9 @@ use crate::sweep::run_metrics;
 /// Arguments of `compare`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct CompareArgs {
-    /// The runs A, B, C, ...: MCAP files, rosbag2 directories, or directories holding them (at least two runs).
+    /// The runs A, B, C, ... (at least two): MCAP files, ROS 1 bags, rosbag2
+    /// .db3 files or bag directories (mcap or sqlite3), or directories holding
+    /// any of them.
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Print JSON instead of markdown.

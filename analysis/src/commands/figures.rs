@@ -17,7 +17,8 @@ use crate::report::{analyze_runs, captions_markdown, render_all};
 /// Arguments of `figures`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FiguresArgs {
-    /// MCAP files, rosbag2 directories, or directories holding them.
+    /// Logs: MCAP files, ROS 1 bags, rosbag2 .db3 files or bag directories
+    /// (mcap or sqlite3), or directories holding any of them.
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Output directory (created if missing); figures in it are replaced.

@@ -22,7 +22,9 @@ use crate::runlog::AnalyzeOptions;
 /// Arguments of `report`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ReportArgs {
-    /// Use the recordings in this directory instead of recording the built-in scenarios.
+    /// Use the logs in this directory (.mcap, .bag (ROS 1) or .db3 files, or
+    /// rosbag2 bag directories with mcap or sqlite3 storage) instead of
+    /// recording the built-in scenarios.
     #[arg(long, value_name = "DIR")]
     pub runs: Option<PathBuf>,
     /// Output directory.

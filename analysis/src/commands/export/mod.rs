@@ -28,7 +28,8 @@ use tables::{Row, Tables};
 /// Arguments of `export`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ExportArgs {
-    /// An MCAP file or rosbag2 directory.
+    /// A log: an .mcap, .db3 (rosbag2 sqlite3) or .bag (ROS 1) file, or a
+    /// rosbag2 bag directory (mcap or sqlite3 storage).
     pub path: PathBuf,
     /// Output directory (created if missing).
     #[arg(short, long)]
