@@ -71,6 +71,12 @@ HANDWRITTEN = {
         "int32 A=1\nstring S='x # y'\nfloat64 F = 1e3\nbool flag true\nEmpty e\nEmpty[2] es\n"
         f"{SEP}\nMSG: pumatest/Empty\n",
     ),
+    "literals": (
+        "pumatest/msg/Literals",
+        "int32 A=017\nint32 B=0o17\nint32 C=-0x1F\nint32 D=0b1_01\nbool E=TRUE\nbool F=fAlSe\n"
+        "float64 G=nan\nstring H=\"q\\\"x\"\nstring I=\nbool flag FALSE\n"
+        "int32[<=3] v [1, 0x2, 0o3]\nstring[] s [\"a,b\", 'c', d]\ntime t\nduration[2] d\n",
+    ),
     "nested": (
         "pumatest/msg/A",
         f"B[<=2] b\nint64 x\n{SEP}\nMSG: pumatest/B\nC c\nfloat32[3] f\n"

@@ -29,6 +29,7 @@ fn pip_name(module: &str) -> &str {
         "mcap_ros1" => "mcap-ros1-support",
         "yaml" => "PyYAML",
         "roboticstoolbox" => "roboticstoolbox-python",
+        m if m.starts_with("rosidl_adapter") => "ros-jazzy-rosidl-adapter",
         m => m.split('.').next().unwrap_or(m),
     }
 }
