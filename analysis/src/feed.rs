@@ -110,14 +110,14 @@ pub const SUPPORTED: &[&str] = &[
     "geometry_msgs/msg/PoseStamped",
 ];
 
+/// The kind of `type_name`, either spelling (`pkg/msg/Type`, `pkg/Type`).
 fn kind_of(type_name: &str) -> Option<Kind> {
-    let t = type_name.replace("/msg/", "/");
-    match t.as_str() {
-        "sensor_msgs/JointState" => Some(Kind::JointState),
-        "trajectory_msgs/JointTrajectory" => Some(Kind::JointTrajectory),
-        "control_msgs/JointTrajectoryControllerState" => Some(Kind::ControllerState),
-        "geometry_msgs/PoseStamped" => Some(Kind::Pose),
-        "geometry_msgs/TwistStamped" => Some(Kind::Twist),
+    match crate::msgdefs::full_name(type_name).as_ref() {
+        "sensor_msgs/msg/JointState" => Some(Kind::JointState),
+        "trajectory_msgs/msg/JointTrajectory" => Some(Kind::JointTrajectory),
+        "control_msgs/msg/JointTrajectoryControllerState" => Some(Kind::ControllerState),
+        "geometry_msgs/msg/PoseStamped" => Some(Kind::Pose),
+        "geometry_msgs/msg/TwistStamped" => Some(Kind::Twist),
         _ => None,
     }
 }

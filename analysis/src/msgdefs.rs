@@ -10,10 +10,16 @@
 //!
 //! Does not own: parsing the text ([`crate::ros2msg`]).
 //!
+//! Also owns the one spelling of type names used for lookups and matching
+//! ([`full_name`]): rosbag2 bags from Dashing to Foxy name types `pkg/Type`,
+//! later ones `pkg/msg/Type`; both find the same definition, while every
+//! command prints the name as the bag has it.
+//!
 //! Type names come from the log (hostile): a name is looked up on disk only
 //! when its package and type are plain identifiers (`[A-Za-z0-9_]+`), and a
 //! file is read only up to [`MAX_MSG_BYTES`].
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -27,6 +33,18 @@ pub const MAX_MSG_BYTES: u64 = 1 << 20;
 
 /// Most distinct types one schema text may pull in (a bound on the lookups).
 const MAX_TYPES: usize = 4096;
+
+/// `type_name` as a full name: `pkg/Type` (Dashing to Foxy, ROS 1) is
+/// `pkg/msg/Type`; any other name (`pkg/msg/Type`, `pkg/srv/Type_Event`,
+/// something malformed) is returned as it is.
+pub fn full_name(type_name: &str) -> Cow<'_, str> {
+    let ident =
+        |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_');
+    match type_name.split_once('/') {
+        Some((pkg, ty)) if ident(pkg) && ident(ty) => Cow::Owned(format!("{pkg}/msg/{ty}")),
+        _ => Cow::Borrowed(type_name),
+    }
+}
 
 /// The bundled `.msg` source of `type_name` (`pkg/msg/Type`).
 pub fn bundled(type_name: &str) -> Option<&'static str> {
@@ -64,9 +82,12 @@ pub enum DefinitionError {
     },
 }
 
-/// The full `ros2msg` schema text of `type_name` (`pkg/msg/Type`): each
-/// definition from the first of `msg_path` that has it, else the bundled set.
+/// The full `ros2msg` schema text of `type_name` (`pkg/msg/Type`, or
+/// `pkg/Type` as the oldest bags spell it): each definition from the first
+/// of `msg_path` that has it, else the bundled set.
 pub fn schema_for(type_name: &str, msg_path: &[PathBuf]) -> Result<String, DefinitionError> {
+    let full = full_name(type_name);
+    let type_name = full.as_ref();
     if msg_path.is_empty() {
         return Ok(schema_text(type_name, bundled)?);
     }
@@ -162,6 +183,37 @@ mod tests {
                 "{name}"
             );
         }
+    }
+
+    #[test]
+    fn oldest_spelling_finds_the_same_definition() {
+        assert_eq!(
+            full_name("sensor_msgs/JointState"),
+            "sensor_msgs/msg/JointState"
+        );
+        for same in [
+            "sensor_msgs/msg/JointState",
+            "pkg/srv/X_Event",
+            "../x/y",
+            "a/",
+            "/b",
+        ] {
+            assert_eq!(full_name(same), same);
+        }
+        assert_eq!(
+            schema_for("sensor_msgs/JointState", &[]).unwrap(),
+            schema_for("sensor_msgs/msg/JointState", &[]).unwrap()
+        );
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("test_msgs/msg")).unwrap();
+        std::fs::write(
+            dir.path().join("test_msgs/msg/Basic.msg"),
+            "int8 x\ntest_msgs/Inner i\n",
+        )
+        .unwrap();
+        std::fs::write(dir.path().join("test_msgs/msg/Inner.msg"), "bool b\n").unwrap();
+        let text = schema_for("test_msgs/Basic", &[dir.path().to_owned()]).unwrap();
+        assert!(text.ends_with("MSG: test_msgs/Inner\nbool b\n"), "{text}");
     }
 
     #[test]

@@ -10,6 +10,7 @@ use anyhow::{anyhow, bail, Result};
 use super::{AnalyzeOptions, TopicChoice};
 use crate::feed::{Role, TopicFeed};
 use crate::ingest::{Channel, Log, MessageFilter};
+use crate::msgdefs::full_name;
 use crate::ros2msg::Schema;
 
 pub(super) fn schema_of(log: &Log, ch: &Channel) -> Result<Schema> {
@@ -65,13 +66,12 @@ pub(super) fn feed_of<'a>(
     }))
 }
 
-fn topics_of_type<'a>(log: &'a Log, suffix: &str) -> Vec<&'a str> {
+/// The topics of type `full` (`pkg/msg/Type`), however the log spells it
+/// (`pkg/Type` in Dashing to Foxy bags and ROS 1).
+fn topics_of_type<'a>(log: &'a Log, full: &str) -> Vec<&'a str> {
     log.channels
         .iter()
-        .filter(|c| {
-            c.type_name()
-                .is_some_and(|t| t.replace("/msg/", "/") == suffix)
-        })
+        .filter(|c| c.type_name().is_some_and(|t| full_name(t) == full))
         .map(|c| c.topic.as_str())
         .collect()
 }
@@ -108,10 +108,10 @@ pub fn choose_topics(
         "command",
         "setpoint",
     ];
-    let states = topics_of_type(log, "sensor_msgs/JointState");
-    let trajs = topics_of_type(log, "trajectory_msgs/JointTrajectory");
-    let ctrl = topics_of_type(log, "control_msgs/JointTrajectoryControllerState");
-    let poses = topics_of_type(log, "geometry_msgs/PoseStamped");
+    let states = topics_of_type(log, "sensor_msgs/msg/JointState");
+    let trajs = topics_of_type(log, "trajectory_msgs/msg/JointTrajectory");
+    let ctrl = topics_of_type(log, "control_msgs/msg/JointTrajectoryControllerState");
+    let poses = topics_of_type(log, "geometry_msgs/msg/PoseStamped");
     let actual = opts
         .actual
         .clone()

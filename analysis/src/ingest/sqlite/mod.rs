@@ -6,9 +6,11 @@
 //!   [`FileSummary`] as rosbag2's MCAP storage would write it: one channel
 //!   per `topics` row (`cdr`, metadata `offered_qos_profiles` and, where the
 //!   row has one, `type_description_hash`), one `ros2msg` schema per type
-//!   (from `message_definitions`, Iron and later; else built from the
+//!   (from `message_definitions`, Iron and later: the row of the topic's
+//!   hash, type or, for a service event, service; else built from the
 //!   `--msg-path` directories and the bundled Jazzy set, [`crate::msgdefs`];
-//!   else none, with one issue), counts and time range from one scan of
+//!   else none, with one issue), named as the bag names the type (`pkg/Type`
+//!   in Dashing to Foxy bags), counts and time range from one scan of
 //!   `messages`, the `metadata` row as a `rosbag2` metadata record.
 //! - `open_stream` (`stream`): the rows in `ORDER BY timestamp, id` (in
 //!   storage order when the summary found that to be the same), topic and
@@ -62,7 +64,7 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
             no_definition.push((ty, "more than 65535 types in one file".into()));
             continue;
         };
-        match schema_for(&t, ty, opts) {
+        match schema_for(&t, topic, opts) {
             Ok((encoding, data)) => {
                 schema_ids.insert(ty, id);
                 s.schemas.insert(
@@ -138,23 +140,19 @@ pub(crate) fn summarize(path: &Path, opts: &ReadOptions) -> Result<FileSummary> 
     Ok(s)
 }
 
-/// The `(encoding, text)` of `type_name`'s schema, or why there is none.
+/// The `(encoding, text)` of the schema of `topic`'s type, or why there is
+/// none: the bag's own definition ([`tables::Tables::definition_for`]), else
+/// the `--msg-path` directories and the bundled set (by the type's full
+/// name: `pkg/Type` is looked up as `pkg/msg/Type`).
 fn schema_for(
     t: &tables::Tables,
-    type_name: &str,
+    topic: &tables::Topic,
     opts: &ReadOptions,
 ) -> std::result::Result<(String, Vec<u8>), String> {
-    if let Some(d) = t.definitions.get(type_name) {
-        match d.encoding.as_str() {
-            "ros2msg" | "ros2idl" if !d.text.is_empty() => {
-                return Ok((d.encoding.clone(), d.text.clone().into_bytes()))
-            }
-            // rosbag2 writes `unknown` and an empty text for types it could
-            // not find when recording: look them up like a Humble bag's.
-            _ => {}
-        }
+    if let Some(d) = t.definition_for(&topic.type_name, topic.type_description_hash.as_deref()) {
+        return Ok((d.encoding.clone(), d.text.clone().into_bytes()));
     }
-    crate::msgdefs::schema_for(type_name, &opts.msg_path)
+    crate::msgdefs::schema_for(&topic.type_name, &opts.msg_path)
         .map(|text| ("ros2msg".to_owned(), text.into_bytes()))
         .map_err(|e| e.to_string())
 }

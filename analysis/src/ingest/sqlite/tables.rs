@@ -2,6 +2,11 @@
 //! `sqlite_master`, never guessed from a version), the `topics` rows, the
 //! `message_definitions` rows, `schema` and `metadata`, and the per-topic
 //! counts and time range of `messages`. Bad rows are issues, not errors.
+//!
+//! Also finds a topic's row of `message_definitions` as rosbag2 writes it
+//! ([`Tables::definition_for`]): by the topic's `type_description_hash`,
+//! else by its type (`pkg/Type` and `pkg/msg/Type` alike), else, for a
+//! service event type `pkg/srv/Name_Event`, under the service `pkg/srv/Name`.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
@@ -28,6 +33,17 @@ pub(super) struct Topic {
 pub(super) struct Definition {
     pub encoding: String,
     pub text: String,
+    /// `type_description_hash` (`RIHS01_...`), where the row has one.
+    pub hash: Option<String>,
+}
+
+impl Definition {
+    /// Whether the row holds a definition the decoders can be given: rosbag2
+    /// writes encoding `unknown` and an empty text for a type it could not
+    /// find while recording.
+    fn usable(&self) -> bool {
+        matches!(self.encoding.as_str(), "ros2msg" | "ros2idl") && !self.text.is_empty()
+    }
 }
 
 /// Per `topic_id` of `messages`: rows, rows whose timestamp is not a
@@ -45,6 +61,8 @@ pub(super) struct TopicStats {
 pub(super) struct Tables {
     pub names: Vec<String>,
     pub topics: Vec<Topic>,
+    /// By `topic_type` as a full name ([`crate::msgdefs::full_name`]); the
+    /// first row of a name counts.
     pub definitions: BTreeMap<String, Definition>,
     /// `schema`: (schema_version, ros_distro).
     pub schema: Option<(i64, String)>,
@@ -56,6 +74,33 @@ pub(super) struct Tables {
 impl Tables {
     pub fn has(&self, table: &str) -> bool {
         self.names.iter().any(|n| n == table)
+    }
+
+    /// The usable definition of a topic of type `type_name` whose row in
+    /// `topics` has `hash`, found as rosbag2 writes it: the one row that
+    /// carries the same hash (several rows with one hash, as a writer with
+    /// placeholder hashes makes, say nothing), else the row of the type,
+    /// else, for `pkg/srv/Name_Event`, the row of the service `pkg/srv/Name`
+    /// (rosbag2 keys a service event topic's definition, the `.srv` text,
+    /// by the service).
+    pub fn definition_for(&self, type_name: &str, hash: Option<&str>) -> Option<&Definition> {
+        if let Some(h) = hash.filter(|h| !h.is_empty()) {
+            let mut same = self
+                .definitions
+                .values()
+                .filter(|d| d.hash.as_deref() == Some(h) && d.usable());
+            if let (Some(d), None) = (same.next(), same.next()) {
+                return Some(d);
+            }
+        }
+        let full = crate::msgdefs::full_name(type_name);
+        if let Some(d) = self.definitions.get(full.as_ref()).filter(|d| d.usable()) {
+            return Some(d);
+        }
+        let service = full
+            .strip_suffix("_Event")
+            .filter(|s| s.split('/').nth(1) == Some("srv"))?;
+        self.definitions.get(service).filter(|d| d.usable())
     }
 }
 
@@ -244,22 +289,33 @@ fn read_topics(
 }
 
 fn read_definitions(conn: &Connection, path: &Path, t: &mut Tables, issues: &mut Vec<IngestError>) {
-    let sql = "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions ORDER BY id";
+    let what = "table `message_definitions`";
+    let hash = match columns(conn, path, "message_definitions") {
+        Ok(cols) if cols.iter().any(|c| c == "type_description_hash") => "type_description_hash",
+        Ok(_) => "NULL",
+        Err(e) => {
+            issues.push(e);
+            return;
+        }
+    };
+    let sql = format!("SELECT topic_type, encoding, encoded_message_definition, {hash} FROM message_definitions ORDER BY id");
     let result = (|| -> rusqlite::Result<()> {
-        let mut st = conn.prepare(sql)?;
+        let mut st = conn.prepare(&sql)?;
         let mut rows = st.query([])?;
         while let Some(r) = rows.next()? {
             let get = |i| r.get_ref(i).ok().and_then(text);
             let Some(name) = get(0) else { continue };
-            t.definitions.entry(name).or_insert(Definition {
+            let key = crate::msgdefs::full_name(&name).into_owned();
+            t.definitions.entry(key).or_insert(Definition {
                 encoding: get(1).unwrap_or_default(),
                 text: get(2).unwrap_or_default(),
+                hash: get(3).filter(|h| !h.is_empty()),
             });
         }
         Ok(())
     })();
     if let Err(e) = result {
-        issues.push(error(path, "table `message_definitions`", e));
+        issues.push(error(path, what, e));
     }
 }
 
@@ -340,4 +396,64 @@ pub(super) fn message_stats(
         }
     }
     Ok((stats.into_iter().collect(), ordered))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn def(text: &str, hash: &str) -> Definition {
+        Definition {
+            encoding: if text.is_empty() {
+                "unknown"
+            } else {
+                "ros2msg"
+            }
+            .into(),
+            text: text.into(),
+            hash: Some(hash.to_owned()).filter(|h| !h.is_empty()),
+        }
+    }
+
+    fn tables(rows: &[(&str, &str, &str)]) -> Tables {
+        let mut t = Tables::default();
+        for (name, text, hash) in rows {
+            t.definitions
+                .entry(crate::msgdefs::full_name(name).into_owned())
+                .or_insert(def(text, hash));
+        }
+        t
+    }
+
+    #[test]
+    fn a_definition_is_found_by_hash_type_or_service() {
+        let t = tables(&[
+            ("a/msg/A", "int8 a\n", "H1"),
+            ("b/B", "int8 b\n", "H2"),
+            ("c/msg/C", "int8 c\n", "SAME"),
+            ("d/msg/D", "int8 d\n", "SAME"),
+            ("s/srv/S", "int8 x\n---\nint8 y\n", "H3"),
+            ("u/msg/U", "", "H4"),
+        ]);
+        let text = |ty: &str, h: Option<&str>| t.definition_for(ty, h).map(|d| d.text.as_str());
+        // By hash, whatever the row's name.
+        assert_eq!(text("x/msg/Renamed", Some("H1")), Some("int8 a\n"));
+        // A hash two rows share says nothing: the name decides.
+        assert_eq!(text("d/msg/D", Some("SAME")), Some("int8 d\n"));
+        assert_eq!(text("e/msg/E", Some("SAME")), None);
+        // Both spellings of a name.
+        assert_eq!(text("b/msg/B", None), Some("int8 b\n"));
+        assert_eq!(text("a/A", Some("")), Some("int8 a\n"));
+        // A service event under its service, by hash or by name.
+        assert_eq!(text("s/srv/S_Event", Some("H3")), text("s/srv/S", None));
+        assert_eq!(text("s/srv/S_Event", None), Some("int8 x\n---\nint8 y\n"));
+        assert_eq!(
+            text("s/msg/S_Event", None),
+            None,
+            "only services have events"
+        );
+        assert_eq!(text("s/srv/S_Request", None), None);
+        // A row rosbag2 wrote without a definition is none.
+        assert_eq!(text("u/msg/U", Some("H4")), None);
+    }
 }
