@@ -69,8 +69,11 @@ pub(crate) struct RawMessage<'a> {
     pub publish_time_ns: u64,
     /// Sequence number (0 where the format keeps none).
     pub sequence: u32,
-    /// The serialized message, as stored.
+    /// The serialized message, as stored; empty when withheld (above the
+    /// filter's [`MessageFilter::max_data_bytes`], not read).
     pub data: &'a [u8],
+    /// The serialized message's length in the file, bytes.
+    pub size: u64,
 }
 
 /// A non-MCAP file's messages in log-time order (ties in file order).

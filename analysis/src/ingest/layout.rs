@@ -23,6 +23,10 @@ use super::ReadOptions;
 /// own scanner (a 64 KiB buffer and one message).
 pub(crate) const MAX_RUNS: usize = 64;
 
+/// Messages outside chunks with more data bytes than this are walked over
+/// by their record length, unread.
+const SKIP_DATA_ABOVE: u64 = 64 << 10;
+
 /// How the messages outside chunks are ordered.
 #[derive(Debug, Default, Clone, PartialEq, Eq)]
 pub(crate) enum LooseOrder {
@@ -64,7 +68,10 @@ pub(crate) fn discover(s: &FileSummary, opts: &ReadOptions) -> Result<Layout> {
         messages_only: true,
         salvage: false,
     };
-    let mut scanner = Scanner::new(McapFile::open(&s.path)?, scan_opts);
+    // Only the messages' headers are needed: a large one's data is jumped
+    // over, not read (a robot description of hundreds of MB, say).
+    let mut scanner =
+        Scanner::new(McapFile::open(&s.path)?, scan_opts).message_cap(Some(SKIP_DATA_ABOVE));
     let mut layout = Layout::default();
     let mut starts = Vec::new();
     let mut runs = 0u64;

@@ -333,7 +333,11 @@ pub(super) struct Loose {
     src: Source,
     /// The next selected message.
     pub head: Option<Head>,
+    /// The head's data: empty when withheld (above the filter's
+    /// [`MessageFilter::max_data_bytes`]; never copied).
     pub data: Vec<u8>,
+    /// The head's data length in the file, bytes.
+    pub size: u64,
     pub done: bool,
 }
 
@@ -367,6 +371,7 @@ impl Loose {
             src,
             head: None,
             data: Vec::new(),
+            size: 0,
             done: false,
         }
     }
@@ -389,6 +394,7 @@ impl Loose {
                     Some(m) => {
                         self.head = Some((m.key.0, m.publish_time, m.sequence, m.channel));
                         self.data = m.data;
+                        self.size = m.size;
                     }
                     None => self.done = true,
                 }
@@ -401,6 +407,7 @@ impl Loose {
                     header,
                     data,
                     offset,
+                    size,
                     ..
                 } => {
                     let c = fc.channel(header.channel_id);
@@ -412,7 +419,10 @@ impl Loose {
                         continue;
                     }
                     self.data.clear();
-                    self.data.extend_from_slice(data);
+                    if !filter.withholds(size) {
+                        self.data.extend_from_slice(data);
+                    }
+                    self.size = size;
                     self.head = Some((header.log_time, header.publish_time, header.sequence, c));
                     return Ok(());
                 }
@@ -459,7 +469,9 @@ struct Held {
     publish_time: u64,
     sequence: u32,
     channel: u32,
+    /// Empty when withheld (see [`Loose::data`]).
     data: Vec<u8>,
+    size: u64,
 }
 
 impl Held {
@@ -496,7 +508,8 @@ impl Window {
         let first = self.passes == 0;
         self.passes += 1;
         stats.sort_passes += 1;
-        let mut scanner = Scanner::new(McapFile::open(&self.path)?, self.opts.clone());
+        let mut scanner = Scanner::new(McapFile::open(&self.path)?, self.opts.clone())
+            .message_cap(filter.max_data_bytes);
         let mut heap: BinaryHeap<Held> = BinaryHeap::new();
         let mut bytes = 0u64;
         let mut left_out = false;
@@ -506,6 +519,7 @@ impl Window {
                     header,
                     data,
                     offset,
+                    size,
                     ..
                 } => {
                     let c = fc.channel(header.channel_id);
@@ -532,7 +546,12 @@ impl Window {
                         publish_time: header.publish_time,
                         sequence: header.sequence,
                         channel: c,
-                        data: data.to_vec(),
+                        data: if filter.withholds(size) {
+                            Vec::new()
+                        } else {
+                            data.to_vec()
+                        },
+                        size,
                     });
                     bytes += cost;
                     while bytes > self.budget && heap.len() > 1 {

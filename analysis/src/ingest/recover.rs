@@ -270,6 +270,7 @@ fn recover_into<W: Write + Seek>(
                 data,
                 offset,
                 chunk,
+                ..
             } => match channels.get(&header.channel_id) {
                 Some(&id) => {
                     let h = MessageHeader {

@@ -16,7 +16,7 @@ use mcap::records::{
 use super::chunk::{self, ChunkFault, Decompressor};
 use super::error::{opcode_name, Cut, IngestError, Result};
 use super::file::McapFile;
-use super::records::{self, Bytes, RecordIter, RECORD_PREFIX};
+use super::records::{self, Bytes, RecordIter, MESSAGE_HEADER, RECORD_PREFIX};
 
 /// Attachment headers longer than this are reported as bad records.
 const ATTACHMENT_PREFIX_MAX: u64 = 1 << 20;
@@ -88,11 +88,14 @@ pub(crate) enum Event<'a> {
         chunk: Option<u64>,
     },
     /// `offset` is the message record's offset, or its chunk's inside chunks.
+    /// `size` is the data's length in the file: `data` is empty when the
+    /// scanner withheld it ([`Scanner::message_cap`]).
     Message {
         header: MessageHeader,
         data: &'a [u8],
         offset: u64,
         chunk: Option<u64>,
+        size: u64,
     },
     ChunkStart(ChunkSeen),
     ChunkEnd,
@@ -166,6 +169,9 @@ pub(crate) struct Scanner {
     chunk_buf: Vec<u8>,
     decompressor: Decompressor,
     attachment: Option<PendingAttachment>,
+    /// Messages outside chunks with more data bytes than this are reported
+    /// without their data, which is not read.
+    message_cap: Option<u64>,
 }
 
 impl Scanner {
@@ -184,7 +190,16 @@ impl Scanner {
             chunk_buf: Vec::new(),
             decompressor: Decompressor::new(),
             attachment: None,
+            message_cap: None,
         }
+    }
+
+    /// Report messages outside chunks whose data is larger than `cap` bytes
+    /// with their header and size only: the data is jumped over, never read
+    /// (inside a chunk it is already in memory, and handed out as it is).
+    pub(crate) fn message_cap(mut self, cap: Option<u64>) -> Self {
+        self.message_cap = cap;
+        self
     }
 
     /// Start at `offset` (a record boundary) instead of after the magic.
@@ -266,6 +281,7 @@ impl Scanner {
                                 data,
                                 offset,
                                 chunk,
+                                size: data.len() as u64,
                             })
                         }
                         op::SCHEMA => {
@@ -448,6 +464,23 @@ impl Scanner {
                     });
                 }
                 op::ATTACHMENT => return self.attachment(pos, len),
+                op::MESSAGE
+                    if !too_large
+                        && self
+                            .message_cap
+                            .is_some_and(|c| len > c.saturating_add(MESSAGE_HEADER as u64)) =>
+                {
+                    let r = self.file.read_vec(MESSAGE_HEADER as u64, &mut self.body);
+                    self.check(r)?;
+                    let ev = records::message(&self.body).map(|(header, _)| Event::Message {
+                        header,
+                        data: &[],
+                        offset: pos,
+                        chunk: None,
+                        size: len - MESSAGE_HEADER as u64,
+                    });
+                    return Ok(ev.unwrap_or(Event::Other));
+                }
                 op::HEADER | op::SCHEMA | op::CHANNEL | op::MESSAGE | op::METADATA => {
                     if too_large {
                         return Ok(Event::BadRecord(too_large_err()));
@@ -472,6 +505,7 @@ impl Scanner {
                                 data,
                                 offset: pos,
                                 chunk: None,
+                                size: data.len() as u64,
                             })
                             .ok_or_else(|| "message record shorter than 22 bytes".to_owned()),
                         _ => records::metadata(body).map(Event::Metadata),

@@ -51,6 +51,12 @@ pub struct MessageFilter {
     pub start_ns: Option<u64>,
     /// Keep messages with `log_time < end_ns`.
     pub end_ns: Option<u64>,
+    /// Hand out messages with more data bytes than this without their data
+    /// ([`Message::withheld`]): their bytes are never copied, and where the
+    /// format allows not even read (sqlite3: `length(data)` in the query;
+    /// MCAP records outside chunks: the record's length). Inside an MCAP or
+    /// ROS 1 chunk the chunk is decompressed as for any message.
+    pub max_data_bytes: Option<u64>,
 }
 
 impl MessageFilter {
@@ -83,6 +89,18 @@ impl MessageFilter {
         self
     }
 
+    /// Hand out messages above `bytes` without their data (see
+    /// [`MessageFilter::max_data_bytes`]).
+    pub fn max_data_bytes(mut self, bytes: u64) -> Self {
+        self.max_data_bytes = Some(bytes);
+        self
+    }
+
+    /// Whether a message of `size` data bytes is withheld.
+    pub(crate) fn withholds(&self, size: u64) -> bool {
+        self.max_data_bytes.is_some_and(|c| size > c)
+    }
+
     pub(crate) fn in_range(&self, t: u64) -> bool {
         self.start_ns.is_none_or(|s| t >= s) && self.end_ns.is_none_or(|e| t < e)
     }
@@ -99,8 +117,19 @@ pub struct Message<'a> {
     pub log_time_ns: u64,
     /// Publish time.
     pub publish_time_ns: u64,
-    /// The serialized message.
+    /// The serialized message; empty when withheld.
     pub data: &'a [u8],
+    /// The serialized message's length in the file, bytes (`data.len()`
+    /// unless withheld).
+    pub size: u64,
+}
+
+impl Message<'_> {
+    /// Whether the data was withheld, being larger than the filter's
+    /// [`MessageFilter::max_data_bytes`].
+    pub fn withheld(&self) -> bool {
+        self.data.len() as u64 != self.size
+    }
 }
 
 /// Counts of a stream so far.
@@ -118,6 +147,11 @@ pub struct StreamStats {
     pub sort_passes: u64,
     /// What was unreadable.
     pub lost: Lost,
+    /// Messages handed out without their data, above the filter's
+    /// [`MessageFilter::max_data_bytes`], and their bytes (never copied).
+    pub withheld: u64,
+    /// See `withheld`.
+    pub withheld_bytes: u64,
 }
 
 impl StreamStats {
@@ -226,30 +260,32 @@ impl<'log> Messages<'log> {
         }
         self.stats.messages += 1;
         let fs = self.cur.as_ref()?;
-        let (log_time_ns, publish_time_ns, sequence, channel, data) = match self.last {
+        let (log_time_ns, publish_time_ns, sequence, channel, mut data, size) = match self.last {
             Last::Chunk(i) => {
                 let l = &fs.active[i];
                 let (h, data) = records::message(l.body())?;
-                (
-                    h.log_time,
-                    h.publish_time,
-                    h.sequence,
-                    l.entries[l.cur].channel,
-                    data,
-                )
+                let c = l.entries[l.cur].channel;
+                let size = data.len() as u64;
+                (h.log_time, h.publish_time, h.sequence, c, data, size)
             }
             Last::Loose(i) => {
                 let lo = fs.loose.get(i)?;
                 let (t, p, s, c) = lo.head?;
-                (t, p, s, c, &lo.data[..])
+                (t, p, s, c, &lo.data[..], lo.size)
             }
             Last::Raw => {
                 let m = fs.raw.as_ref()?.current();
                 let c = *fs.ctx.accept.get(m.channel as usize)?;
-                (m.log_time_ns, m.publish_time_ns, m.sequence, c, m.data)
+                let (t, p) = (m.log_time_ns, m.publish_time_ns);
+                (t, p, m.sequence, c, m.data, m.size)
             }
             Last::None => return None,
         };
+        if self.filter.withholds(size) {
+            data = &[];
+            self.stats.withheld += 1;
+            self.stats.withheld_bytes += size;
+        }
         let channel = self.log.channels.get(channel as usize)?;
         Some(Ok(Message {
             channel,
@@ -257,6 +293,7 @@ impl<'log> Messages<'log> {
             log_time_ns,
             publish_time_ns,
             data,
+            size,
         }))
     }
 
@@ -445,7 +482,8 @@ impl<'log> Messages<'log> {
                 let mut runs = Vec::with_capacity(starts.len());
                 for (k, &start) in starts.iter().enumerate() {
                     let stop = starts.get(k + 1).copied().unwrap_or(s.data_end);
-                    let scanner = Scanner::new(McapFile::open(&s.path)?, opts(stop));
+                    let scanner = Scanner::new(McapFile::open(&s.path)?, opts(stop))
+                        .message_cap(self.filter.max_data_bytes);
                     runs.push(Loose::run(scanner.start_at(start)));
                 }
                 runs

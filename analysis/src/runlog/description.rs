@@ -10,6 +10,11 @@
 //! does); one that reads but does not fit the joints (a joint not in it, a
 //! branch, a mimic joint) is a warning only. A `--urdf` file that cannot be
 //! read or parsed is an error.
+//!
+//! The size is checked before the bytes are read, as for `--urdf`: the
+//! stream hands out a description above the limit without its data
+//! ([`MessageFilter::max_data_bytes`]), so it is never copied (nor, in
+//! sqlite3 and MCAP records outside chunks, read from the file).
 
 use std::io::Read as _;
 use std::path::Path;
@@ -97,7 +102,9 @@ pub(super) fn from_log(
             ))
         }
     };
-    let mut stream = match log.messages(&MessageFilter::new().topic(topic)) {
+    // The CDR header and string length around the text.
+    let cap = MAX_DESCRIPTION_BYTES as u64 + 64;
+    let mut stream = match log.messages(&MessageFilter::new().topic(topic).max_data_bytes(cap)) {
         Ok(s) => s,
         Err(e) => return fail(e.to_string()),
     };
@@ -109,12 +116,10 @@ pub(super) fn from_log(
         if m.channel.id != ch.id {
             continue;
         }
-        latest = Some(if m.data.len() > MAX_DESCRIPTION_BYTES + 64 {
+        latest = Some(if m.size > cap {
             Err(format!(
                 "the latest robot description (log time {} ns) is {} bytes, more than the {} read",
-                m.log_time_ns,
-                m.data.len(),
-                MAX_DESCRIPTION_BYTES
+                m.log_time_ns, m.size, MAX_DESCRIPTION_BYTES
             ))
         } else {
             match ex.extract(m.data, &mut out) {

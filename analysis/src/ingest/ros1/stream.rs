@@ -372,6 +372,7 @@ impl RawStream for Ros1Stream<'_> {
             publish_time_ns: log_time_ns,
             sequence: 0,
             data,
+            size: data.len() as u64,
         }
     }
 }

@@ -14,6 +14,12 @@
 //! so memory stays at a few batches whatever the file's size. The query
 //! starts on the first `advance`, when the wanted channels are known.
 //!
+//! With a [`MessageFilter::max_data_bytes`] cap the query selects
+//! `CASE WHEN length(data) <= cap THEN data END, length(data)`: SQLite
+//! takes a blob's length from the record header, so a larger blob is
+//! never read (its overflow pages stay on disk) nor copied; the row comes
+//! out withheld, with its size. Without a cap the query is the one above.
+//!
 //! A database error mid-stream ("database disk image is malformed") ends
 //! the file with an issue naming it and the last good timestamp; the
 //! messages before it stand (a partial result). Dropping the stream
@@ -39,13 +45,15 @@ const BATCH_BYTES: usize = 4 << 20;
 /// Batches on their way to the caller at once.
 const IN_FLIGHT: usize = 2;
 
-/// One row: channel, timestamp (ns), where its blob is in the batch's data.
+/// One row: channel, timestamp (ns), where its blob is in the batch's data
+/// (`len` 0 when withheld), its size in the database (bytes).
 #[derive(Debug, Clone, Copy)]
 struct Row {
     channel: u16,
     time_ns: u64,
     start: usize,
     len: usize,
+    size: u64,
 }
 
 #[derive(Debug, Default)]
@@ -113,6 +121,7 @@ impl<'s> SqliteStream<'s> {
         let (recycle, spent) = mpsc::sync_channel(IN_FLIGHT + 2);
         let (handle_tx, handle_rx) = mpsc::sync_channel(1);
         let max_blob = self.max_blob;
+        let cap = filter.max_data_bytes.map(|c| c.min(i64::MAX as u64) as i64);
         let in_storage_order = self.summary.stored_in_time_order && start == 0 && end == i64::MAX;
         let thread = std::thread::Builder::new()
             .name("sqlite-reader".into())
@@ -123,6 +132,7 @@ impl<'s> SqliteStream<'s> {
                     start,
                     end,
                     max_blob,
+                    cap,
                     in_storage_order,
                 };
                 q.run(&tx, &spent, &handle_tx)
@@ -200,6 +210,7 @@ impl RawStream for SqliteStream<'_> {
                 time_ns: 0,
                 start: 0,
                 len: 0,
+                size: 0,
             });
         let data = self
             .batch
@@ -212,6 +223,7 @@ impl RawStream for SqliteStream<'_> {
             publish_time_ns: row.time_ns,
             sequence: 0,
             data,
+            size: row.size,
         }
     }
 }
@@ -238,6 +250,8 @@ struct Query {
     start: i64,
     end: i64,
     max_blob: u64,
+    /// Blobs above this many bytes are not read (the filter's cap).
+    cap: Option<i64>,
     /// Read in `id` order (the rows are stored in time order).
     in_storage_order: bool,
 }
@@ -286,14 +300,18 @@ impl Query {
             let list: Vec<String> = by_topic.iter().map(|(k, _)| k.to_string()).collect();
             format!("topic_id IN ({}) AND ", list.join(","))
         };
+        let data = match self.cap {
+            Some(c) => format!("CASE WHEN length(data) <= {c} THEN data END, length(data)"),
+            None => "data".to_owned(),
+        };
         let sql = if self.in_storage_order {
             format!(
-                "SELECT topic_id, timestamp, data FROM messages NOT INDEXED \
+                "SELECT topic_id, timestamp, {data} FROM messages NOT INDEXED \
                  WHERE {topics}?1 <= ?2 ORDER BY id"
             )
         } else {
             format!(
-                "SELECT topic_id, timestamp, data FROM messages WHERE {topics}\
+                "SELECT topic_id, timestamp, {data} FROM messages WHERE {topics}\
                  timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
             )
         };
@@ -337,7 +355,13 @@ impl Query {
                 continue;
             };
             let channel = by_topic[k].1;
+            // Above the cap: only the length was read (NULL data is not).
+            let withheld = match (self.cap, r.get_ref(2), r.get_ref(3)) {
+                (Some(_), Ok(ValueRef::Null), Ok(ValueRef::Integer(n))) => Some(n.max(0) as u64),
+                _ => None,
+            };
             let blob = match r.get_ref(2) {
+                _ if withheld.is_some() => &[][..],
                 Ok(ValueRef::Blob(b)) | Ok(ValueRef::Text(b)) => b,
                 _ => {
                     let e = db::error(
@@ -351,13 +375,13 @@ impl Query {
                     continue;
                 }
             };
-            if blob.len() as u64 > self.max_blob {
+            let size = withheld.unwrap_or(blob.len() as u64);
+            if size > self.max_blob {
                 let e = db::error(
                     path,
                     format!("{what}, topic_id {topic_id}, timestamp {time_ns} ns"),
                     format!(
-                        "{} bytes of data, above the limit of {}: skipped",
-                        blob.len(),
+                        "{size} bytes of data, above the limit of {}: skipped",
                         self.max_blob
                     ),
                 );
@@ -382,6 +406,7 @@ impl Query {
                 time_ns,
                 start: batch.data.len(),
                 len: blob.len(),
+                size,
             });
             batch.data.extend_from_slice(blob);
             last_good = Some(time_ns);
