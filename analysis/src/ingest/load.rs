@@ -336,7 +336,11 @@ pub(super) struct Loose {
     src: Source,
     /// The next selected message.
     pub head: Option<Head>,
+    /// The head's data: empty when withheld (above the filter's
+    /// [`MessageFilter::max_data_bytes`]; never copied).
     pub data: Vec<u8>,
+    /// The head's data length in the file, bytes.
+    pub size: u64,
     pub done: bool,
 }
 
@@ -371,6 +375,7 @@ impl Loose {
             src,
             head: None,
             data: Vec::new(),
+            size: 0,
             done: false,
         }
     }
@@ -393,6 +398,7 @@ impl Loose {
                     Some(m) => {
                         self.head = Some((m.key.0, m.publish_time, m.sequence, m.channel));
                         self.data = m.data;
+                        self.size = m.size;
                     }
                     None => self.done = true,
                 }
@@ -405,6 +411,7 @@ impl Loose {
                     header,
                     data,
                     offset,
+                    size,
                     ..
                 } => {
                     let c = fc.channel(header.channel_id);
@@ -416,7 +423,10 @@ impl Loose {
                         continue;
                     }
                     self.data.clear();
-                    self.data.extend_from_slice(data);
+                    if !filter.withholds(size) {
+                        self.data.extend_from_slice(data);
+                    }
+                    self.size = size;
                     self.head = Some((header.log_time, header.publish_time, header.sequence, c));
                     return Ok(());
                 }
@@ -465,7 +475,9 @@ struct Held {
     publish_time: u64,
     sequence: u32,
     channel: u32,
+    /// Empty when withheld (see [`Loose::data`]).
     data: Vec<u8>,
+    size: u64,
 }
 
 impl Held {
@@ -505,7 +517,8 @@ impl Window {
         let mut scanner = Scanner::new(
             McapFile::open_in(&self.path, self.scratch.as_deref())?,
             self.opts.clone(),
-        );
+        )
+        .message_cap(filter.max_data_bytes);
         let mut heap: BinaryHeap<Held> = BinaryHeap::new();
         let mut bytes = 0u64;
         let mut left_out = false;
@@ -515,6 +528,7 @@ impl Window {
                     header,
                     data,
                     offset,
+                    size,
                     ..
                 } => {
                     let c = fc.channel(header.channel_id);
@@ -541,7 +555,12 @@ impl Window {
                         publish_time: header.publish_time,
                         sequence: header.sequence,
                         channel: c,
-                        data: data.to_vec(),
+                        data: if filter.withholds(size) {
+                            Vec::new()
+                        } else {
+                            data.to_vec()
+                        },
+                        size,
                     });
                     bytes += cost;
                     while bytes > self.budget && heap.len() > 1 {
