@@ -13,6 +13,7 @@ pub mod figures;
 pub mod ingest;
 pub mod metrics;
 pub mod msgdefs;
+pub mod names;
 pub mod report;
 pub use pumalab::ros2::msg as ros2msg;
 pub mod runlog;

@@ -3,12 +3,16 @@
 //! ns and in s), written as Parquet or CSV through polars in bounded
 //! batches, each file renamed into place when complete.
 //!
+//! Each topic's file is named one-to-one from the topic, and
+//! `manifest.json` beside the tables says which file holds which topic
+//! ([`manifest`]).
+//!
 //! What was found damaged or not decoded is printed on stderr and, with
-//! `--json`, in the object printed (`{"files": [{"topic", "file", "rows"}],
-//! "partial": bool, "warnings": [...]}`); the status is 4 when part of the
-//! input could not be read or decoded.
+//! `--json`, in the object printed (`{"files": [{"topic", "type", "file",
+//! "rows"}], "partial": bool, "warnings": [...]}`, the files as in the
+//! manifest, by their path); the status is 4 when part of the input could
+//! not be read or decoded.
 
-use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::PathBuf;
 
@@ -20,6 +24,7 @@ use crate::export::Format;
 use crate::ingest::{IngestError, Log, MessageFilter};
 
 mod fanout;
+pub mod manifest;
 mod tables;
 
 use fanout::Fanout;
@@ -52,27 +57,6 @@ pub struct ExportArgs {
     pub generic: bool,
 }
 
-/// `/joint_states` -> `joint_states`; other characters that don't belong in
-/// a file name become `_`.
-pub fn file_stem(topic: &str) -> String {
-    let s: String = topic
-        .trim_start_matches('/')
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() {
-        "root".into()
-    } else {
-        s
-    }
-}
-
 /// Threads that build tables: one when there is one core or one topic
 /// (or under `--generic`, the reference path), else two per core (the
 /// topics differ in cost, and more sets than cores even out the load),
@@ -102,22 +86,16 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
             );
         }
     }
-    let chosen: Vec<String> = if args.topics.is_empty() {
+    let mut chosen: Vec<String> = if args.topics.is_empty() {
         topics.clone()
     } else {
         args.topics.clone()
     };
+    // A topic given twice is one table.
+    let mut seen = std::collections::BTreeSet::new();
+    chosen.retain(|t| seen.insert(t.clone()));
     std::fs::create_dir_all(&args.output).with_context(|| args.output.display().to_string())?;
-    let mut targets = BTreeMap::new();
-    for t in &chosen {
-        let p = args
-            .output
-            .join(format!("{}.{}", file_stem(t), args.format.extension()));
-        if p.exists() && !args.force {
-            bail!("{}: exists; pass --force to replace it", p.display());
-        }
-        targets.insert(t.clone(), p);
-    }
+    let targets = manifest::targets(&args.output, &chosen, args.format, args.force)?;
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
     let workers = worker_count(args, &chosen);
     let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
@@ -181,6 +159,7 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         warnings.push(e.to_string());
     }
     let mut written = Vec::new();
+    let mut tables = Vec::new();
     for w in outcome.written {
         let topic = &w.topic;
         if !w.dropped.is_empty() {
@@ -190,8 +169,21 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         }
         let path = targets.get(topic).cloned().unwrap_or_default();
         ctx.note(format!("{}: {} rows from {topic}", path.display(), w.rows));
-        written.push(serde_json::json!({"topic": topic, "file": path, "rows": w.rows}));
+        let type_name = manifest::topic_type(&log.channels, topic);
+        written.push(
+            serde_json::json!({"topic": topic, "type": type_name, "file": path, "rows": w.rows}),
+        );
+        tables.push(manifest::Table {
+            topic: topic.clone(),
+            type_name,
+            file: path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            rows: w.rows,
+        });
     }
+    manifest::write(&args.output, &args.path, args.format, &tables)?;
     let failed = outcome.failed;
     for (t, n) in &failed {
         let w = format!("{n} messages on {t} could not be decoded and were not exported");
