@@ -15,7 +15,7 @@
 //!   case (`/a/b`, `/a_b`, `/a/B`), every stem longer than [`STEM_MAX`]
 //!   (cut to fit) and every stem Windows reserves (`con`, `nul`, `com1`...)
 //!   gets the disambiguator `~` and the CRC-32 of its key in 8 lowercase
-//!   hex digits (`a_b~7c9a1b2e`). The plain stems never hold `~`, so these
+//!   hex digits (`/a/b` -> `a_b~21a0f97a`). The plain stems never hold `~`, so these
 //!   cannot meet a plain stem; should two keys of a set share a CRC (or a
 //!   key be given twice), the later ones in key order get `~2`, `~3`...
 //!   besides;

@@ -184,3 +184,94 @@ fn figures_of_a_file_with_a_damaged_header_say_so_and_exit_4() {
         "the figures are still drawn"
     );
 }
+
+/// Records `seconds` of proj2_tuned at `path`.
+fn record_at(path: &Path, seconds: u32) {
+    use pumalab::record::{record_to_path, RecordOptions};
+    let s =
+        pumalab::scenario::Scenario::load("proj2_tuned", &[format!("duration={seconds}")]).unwrap();
+    let opts = RecordOptions::default().start_time_ns(1_700_000_000_000_000_000);
+    record_to_path(
+        &s,
+        path,
+        opts,
+        false,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    )
+    .unwrap();
+}
+
+/// Two logs of one name (`a/run.mcap` and `b/run.mcap`, both recordings
+/// of proj2_tuned) once drew their figures into the same files, the second
+/// replacing the first, while the JSON and CAPTIONS.md listed both.
+#[test]
+fn two_logs_of_one_name_get_figures_of_their_own() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a/run.mcap"), tmp.path().join("b/run.mcap"));
+    record_at(&a, 2);
+    record_at(&b, 3);
+    let out = tmp.path().join("f");
+    let o = Command::new(BIN)
+        .arg("figures")
+        .arg(&a)
+        .arg(&b)
+        .arg("-o")
+        .arg(&out)
+        .arg("--json")
+        .output()
+        .expect("running puma-analyze figures");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let files: Vec<&str> = v["figures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["file"].as_str().unwrap())
+        .collect();
+    let lower: std::collections::BTreeSet<String> =
+        files.iter().map(|f| f.to_lowercase()).collect();
+    assert_eq!(lower.len(), files.len(), "a file listed twice: {files:?}");
+    let captions = std::fs::read_to_string(out.join("CAPTIONS.md")).unwrap();
+    for f in &files {
+        assert!(out.join(f).is_file(), "{f}");
+        assert!(
+            captions.contains(&format!("| {f} |")),
+            "{f} not in CAPTIONS.md"
+        );
+    }
+    // Which stem is which run, in input order; the figures of each differ.
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    let stem = |i: usize| runs[i]["stem"].as_str().unwrap();
+    assert_eq!(runs[0]["source"], a.display().to_string());
+    assert_eq!(runs[1]["source"], b.display().to_string());
+    assert_eq!(runs[0]["name"], "proj2_tuned");
+    assert_eq!(runs[1]["name"], "proj2_tuned");
+    assert_ne!(stem(0).to_lowercase(), stem(1).to_lowercase());
+    let torques = |i: usize| std::fs::read(out.join(format!("{}_torques.png", stem(i)))).unwrap();
+    assert!(
+        torques(0) != torques(1),
+        "the two runs' torque figures are one"
+    );
+    assert!(files.contains(&format!("{}_torques.png", stem(0)).as_str()));
+    assert!(files.contains(&format!("{}_torques.png", stem(1)).as_str()));
+    // The same names on a second run.
+    let again = Command::new(BIN)
+        .arg("figures")
+        .arg(&a)
+        .arg(&b)
+        .arg("-o")
+        .arg(tmp.path().join("f2"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    let w: Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(w["runs"], v["runs"]);
+    assert_eq!(w["figures"].as_array().unwrap().len(), files.len());
+}

@@ -243,3 +243,51 @@ fn report_never_overwrites_a_file_it_did_not_write() {
     // The recordings it was given are untouched and nothing else is in runs/.
     assert_eq!(std::fs::read_dir(&runs).unwrap().count(), 1);
 }
+
+/// Two recordings of one scenario in `--runs` once drew their figures into
+/// the same staging files, and moving the second into place failed.
+#[test]
+fn two_recordings_of_one_scenario_each_get_their_figures_in_the_report() {
+    use std::sync::atomic::AtomicBool;
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs");
+    for (file, duration) in [("a.mcap", "duration=0.5"), ("b.mcap", "duration=0.7")] {
+        let s = pumalab::scenario::Scenario::load("proj1", &[duration.into()]).unwrap();
+        pumalab::record::record_to_path(
+            &s,
+            &runs.join(file),
+            pumalab::record::RecordOptions::default(),
+            false,
+            &AtomicBool::new(false),
+            &mut |_, _| {},
+        )
+        .unwrap();
+    }
+    let out = tmp.path().join("r");
+    let o = bin()
+        .args(["report", "-q", "--runs"])
+        .arg(&runs)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    let sections: Vec<&str> = md.split("\n## proj1\n").skip(1).collect();
+    assert_eq!(sections.len(), 2, "{md}");
+    // Each section shows its own run's figures, which exist, and no two
+    // sections one figure.
+    let mut seen = std::collections::BTreeSet::new();
+    for s in &sections {
+        let figs: Vec<&str> = s
+            .split("](figures/")
+            .skip(1)
+            .map(|r| &r[..r.find(')').unwrap()])
+            .collect();
+        assert!(figs.iter().any(|f| f.ends_with("_torques.png")), "{figs:?}");
+        for f in figs {
+            assert!(out.join("figures").join(f).is_file(), "{f}");
+            assert!(seen.insert(f.to_lowercase()), "{f} shown twice");
+        }
+    }
+}

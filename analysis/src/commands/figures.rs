@@ -26,7 +26,9 @@ pub struct FiguresArgs {
     /// Worker threads (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Print JSON: the figures (file, caption, report figure), `partial` and the `warnings`.
+    /// Print JSON: the figures (file, caption, report figure), the `runs`
+    /// (source, name and the stem their figures are named after), `partial`
+    /// and the `warnings`.
     #[arg(long)]
     pub json: bool,
     /// Topics, joints, limits and model, as for `analyze`.
@@ -63,7 +65,13 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
     )?;
     let mut stdout = std::io::stdout().lock();
     if args.json {
-        let out = serde_json::json!({ "figures": figs, "partial": partial, "warnings": warnings });
+        // Which run each stem is: figures are named `{stem}_{kind}.png`.
+        let named: Vec<_> = runs
+            .iter()
+            .zip(crate::report::run_stems(&runs))
+            .map(|(r, stem)| serde_json::json!({"source": r.report.source, "name": r.report.name, "stem": stem}))
+            .collect();
+        let out = serde_json::json!({ "figures": figs, "runs": named, "partial": partial, "warnings": warnings });
         writeln!(stdout, "{}", serde_json::to_string_pretty(&out)?)?;
     } else {
         for f in &figs {

@@ -78,9 +78,23 @@ pub fn analyze_runs(
         .collect()
 }
 
-/// Renders every run's figures and the comparisons into `dir`.
+/// Each run's file stem: its name made one-to-one by [`crate::names`], the
+/// log's path as given the key (two logs of one name, `a/run.mcap` and
+/// `b/run.mcap` or two recordings of one scenario, get `run~1a2b3c4d` and
+/// `run~5e6f7a8b`; a name of its own stays as it is).
+pub fn run_stems(runs: &[AnalyzedRun]) -> Vec<String> {
+    let entries: Vec<(&str, &str)> = runs
+        .iter()
+        .map(|r| (r.report.source.as_str(), r.report.name.as_str()))
+        .collect();
+    crate::names::unique_stems(&entries)
+}
+
+/// Renders every run's figures and the comparisons into `dir`, each run's
+/// named after its stem ([`run_stems`]).
 pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<Rendered>> {
     std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    let stems = run_stems(runs);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let out: std::sync::Mutex<Vec<(usize, Result<Vec<Rendered>>)>> =
         std::sync::Mutex::new(Vec::new());
@@ -89,7 +103,7 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
             s.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(r) = runs.get(i) else { break };
-                let res = figures::run_figures(&r.data, Some(&r.report.analysis), dir)
+                let res = figures::run_figures(&r.data, Some(&r.report.analysis), dir, &stems[i])
                     .map_err(anyhow::Error::from);
                 if let Ok(mut o) = out.lock() {
                     o.push((i, res));
@@ -108,10 +122,11 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
     for (_, r) in per_run {
         all.extend(r?);
     }
-    for r in runs {
+    for (r, stem) in runs.iter().zip(&stems) {
         if !r.report.analysis.tf.is_empty() && r.report.name == "proj1" {
             all.extend(figures::tf_methods_figure(
                 &r.report.name,
+                stem,
                 &r.report.analysis,
                 dir,
             )?);
@@ -129,6 +144,16 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
             &proj2,
             dir,
         )?);
+    }
+    // No two figures share a file, on any file system.
+    let mut taken = std::collections::BTreeMap::new();
+    for f in &all {
+        if let Some(other) = taken.insert(f.file.to_lowercase(), &f.file) {
+            bail!(
+                "two figures named {other} and {}: a figure was lost",
+                f.file
+            );
+        }
     }
     Ok(all)
 }
@@ -179,7 +204,8 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
             figure_markdown(&mut s, f, figures_rel);
         }
     }
-    for r in runs {
+    let stems = run_stems(runs);
+    for (r, stem) in runs.iter().zip(&stems) {
         let rep = &r.report;
         let p = &rep.parameters;
         let _ = writeln!(s, "## {}\n", rep.name);
@@ -219,8 +245,9 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
         };
         let _ = writeln!(s, "- limits: qd_max [rad/s] {}; qdd_max [rad/s^2] {}; tau_max [N m] {}; range [rad] min {} / max {}\n", fmt(&l.qd_max), fmt(&l.qdd_max), fmt(&l.tau_max), fmt(&l.q_min), fmt(&l.q_max));
         s.push_str(&tables::metric_tables(rep));
-        let prefix = format!("{}_", rep.name);
-        for f in figs.iter().filter(|f| f.file.starts_with(&prefix)) {
+        // A run's figures are those of its stem, not of a longer stem it
+        // begins (`a` and `a_b`).
+        for f in figs.iter().filter(|f| owner(&stems, &f.file) == Some(stem)) {
             figure_markdown(&mut s, f, figures_rel);
         }
     }
@@ -235,6 +262,18 @@ pub fn report_markdown(runs: &[AnalyzedRun], figs: &[Rendered], figures_rel: &st
         }
     }
     s
+}
+
+/// The stem of `stems` that `file` (`{stem}_{kind}.png`) is named after:
+/// the longest that it begins with and `_`.
+fn owner<'s>(stems: &'s [String], file: &str) -> Option<&'s String> {
+    stems
+        .iter()
+        .filter(|s| {
+            file.strip_prefix(s.as_str())
+                .is_some_and(|rest| rest.starts_with('_'))
+        })
+        .max_by_key(|s| s.len())
 }
 
 /// The files a report directory's earlier runs wrote (`.pumalab-report`),

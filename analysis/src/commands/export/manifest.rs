@@ -8,7 +8,7 @@
 //! ```json
 //! {"source": "run.mcap", "format": "parquet",
 //!  "tables": [{"topic": "/a/b", "type": "std_msgs/msg/String",
-//!              "file": "a_b~1a2b3c4d.parquet", "rows": 3}]}
+//!              "file": "a_b~21a0f97a.parquet", "rows": 3}]}
 //! ```
 //!
 //! `file` is relative to the manifest's directory; the tables are in topic

@@ -235,13 +235,16 @@ pub fn gains_caption(run: &RunData) -> String {
 
 struct Out<'a> {
     dir: &'a Path,
+    /// The run's name (what the titles say, and the lab report's key).
     run: &'a str,
+    /// The run's file stem ([`crate::names`]).
+    stem: &'a str,
     done: Vec<Rendered>,
 }
 
 impl Out<'_> {
     fn file(&self, kind: &str) -> (String, std::path::PathBuf) {
-        let f = format!("{}_{kind}.png", self.run);
+        let f = format!("{}_{kind}.png", self.stem);
         let p = self.dir.join(&f);
         (f, p)
     }
@@ -328,8 +331,14 @@ pub fn configuration_figures(model: &Model, dir: &Path) -> Result<Vec<Rendered>>
     Ok(done)
 }
 
-/// t_f of each method side by side for one run's moves (the report lacks it).
-pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<Rendered>> {
+/// t_f of each method side by side for one run's moves (the report lacks
+/// it), as `{stem}_tf_methods.png`.
+pub fn tf_methods_figure(
+    name: &str,
+    stem: &str,
+    a: &Analysis,
+    dir: &Path,
+) -> Result<Option<Rendered>> {
     let rows: Vec<_> = a.tf.iter().filter(|r| r.move_index == 0).collect();
     if rows.is_empty() {
         return Ok(None);
@@ -372,7 +381,7 @@ pub fn tf_methods_figure(name: &str, a: &Analysis, dir: &Path) -> Result<Option<
         )),
         ..BarChart::default()
     };
-    let f = format!("{name}_tf_methods.png");
+    let f = format!("{stem}_tf_methods.png");
     render_bars(&chart, &dir.join(&f))?;
     Ok(Some(Rendered { file: f, caption: "t_f per joint by method: the cubic's velocity and acceleration bounds, the trapezoid, the jerk-limited profile, and the recorded move.".into(), report_figure: None }))
 }

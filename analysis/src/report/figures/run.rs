@@ -41,15 +41,18 @@ fn figure_limits(run: &RunData) -> FigureLimits {
     }
 }
 
-/// The generic set plus the scenario's own figures, into `dir`.
+/// The generic set plus the scenario's own figures, into `dir`, named
+/// `{stem}_{kind}.png` (`stem`: the run's from [`super::super::run_stems`]).
 pub fn run_figures(
     run: &RunData,
     analysis: Option<&Analysis>,
     dir: &Path,
+    stem: &str,
 ) -> Result<Vec<Rendered>> {
     let mut out = Out {
         dir,
         run: &run.name,
+        stem,
         done: Vec::new(),
     };
     let gains = gains_caption(run);
