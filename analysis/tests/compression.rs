@@ -374,8 +374,22 @@ fn strip_paths(v: &mut Value) {
     }
 }
 
+/// The tables `export` wrote into `dir`, by file name (the manifest, which
+/// names the source bag, is compared apart).
 fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    snapshot(dir).into_iter().collect()
+    snapshot(dir)
+        .into_iter()
+        .filter(|(name, _)| name != "manifest.json")
+        .collect()
+}
+
+/// `export`'s manifest in `dir` without its `source` (the bag's path).
+fn manifest_of(dir: &Path) -> Value {
+    let text =
+        std::fs::read_to_string(dir.join("manifest.json")).expect("export writes manifest.json");
+    let mut v: Value = serde_json::from_str(&text).expect("manifest.json is JSON");
+    v.as_object_mut().map(|o| o.remove("source"));
+    v
 }
 
 /// The six bags rosbags writes (sqlite3 and mcap storage; compression
@@ -477,6 +491,11 @@ fn every_kind_reads_as_rosbags_reads_it() {
             );
             assert_eq!(r.code, 0, "{name}: {}", r.stderr);
             assert_eq!(files_of(&tables), files_of(&none_tables), "{name}: export");
+            assert_eq!(
+                manifest_of(&tables),
+                manifest_of(&none_tables),
+                "{name}: manifest"
+            );
 
             let out = dir.path().join(format!("{name}.converted.mcap"));
             let r = run_in(scratch.path(), &["convert", s(&bag), "-o", s(&out)]);

@@ -207,10 +207,7 @@ pub struct Messages<'log> {
 
 /// The message `last` names in `fs`: log time, publish time, sequence,
 /// log channel, data as stored.
-fn current<'a>(
-    fs: &'a FileStream<'_>,
-    last: Last,
-) -> Option<(u64, u64, u32, u32, &'a [u8], u64)> {
+fn current<'a>(fs: &'a FileStream<'_>, last: Last) -> Option<(u64, u64, u32, u32, &'a [u8], u64)> {
     match last {
         Last::Chunk(i) => {
             let l = fs.active.get(i)?;
@@ -233,7 +230,14 @@ fn current<'a>(
         Last::Raw => {
             let m = fs.raw.as_ref()?.current();
             let c = *fs.ctx.accept.get(m.channel as usize)?;
-            Some((m.log_time_ns, m.publish_time_ns, m.sequence, c, m.data, m.size))
+            Some((
+                m.log_time_ns,
+                m.publish_time_ns,
+                m.sequence,
+                c,
+                m.data,
+                m.size,
+            ))
         }
         Last::None => None,
     }
@@ -303,7 +307,9 @@ impl<'log> Messages<'log> {
             }
             let (log_time_ns, _, _, channel, data, size) = current(self.cur.as_ref()?, self.last)?;
             let channel = self.log.channels.get(channel as usize)?;
-            if self.filter.withholds(size) || !frames::is_compressed(&channel.message_encoding, data) {
+            if self.filter.withholds(size)
+                || !frames::is_compressed(&channel.message_encoding, data)
+            {
                 break false;
             }
             match self
