@@ -6,7 +6,9 @@
 //! needs the extension), created with the mode any new file of the user's
 //! gets (`0666 & !umask`), synced and renamed onto the target only when
 //! complete: a failure midway leaves nothing under the final name, and a
-//! killed process leaves only the `.partial` beside it.
+//! killed process leaves only the `.partial` beside it. Once
+//! [`crate::cancel`] is requested, [`AtomicFile::commit`] refuses and
+//! removes the temporary file, so a cancelled command adds nothing.
 
 use std::fs::File;
 use std::io;
@@ -55,6 +57,16 @@ pub enum AtomicError {
         /// What the OS said.
         error: io::Error,
     },
+    /// [`crate::cancel::request`] was called before the commit: the
+    /// temporary file was removed, the target left as it was.
+    #[error("{}: not written", path.display())]
+    Cancelled {
+        /// The target.
+        path: PathBuf,
+        /// The cancellation.
+        #[source]
+        source: crate::cancel::Cancelled,
+    },
 }
 
 impl AtomicError {
@@ -62,7 +74,7 @@ impl AtomicError {
     pub fn io_error(&self) -> Option<&io::Error> {
         match self {
             AtomicError::Io { error, .. } => Some(error),
-            AtomicError::Exists { .. } => None,
+            AtomicError::Exists { .. } | AtomicError::Cancelled { .. } => None,
         }
     }
 }
@@ -148,8 +160,16 @@ impl AtomicFile {
     }
 
     /// Syncs the file and renames it onto the target; returns its size in
-    /// bytes. On failure the temporary file is removed.
+    /// bytes. On failure the temporary file is removed; once
+    /// [`crate::cancel`] is requested it fails with
+    /// [`AtomicError::Cancelled`].
     pub fn commit(self, replace: Replace) -> Result<u64, AtomicError> {
+        if let Err(source) = crate::cancel::check() {
+            return Err(AtomicError::Cancelled {
+                path: self.target,
+                source,
+            });
+        }
         self.file().sync_all().map_err(|e| self.err("writing", e))?;
         let bytes = self
             .file()

@@ -8,12 +8,15 @@
 //! - [`control`]: the lab simulator's controllers;
 //! - [`sim`]: the fixed-step servo loop;
 //! - [`scenario`]: scenario files, built-ins and `--set` overrides;
-//! - [`ros2`] and [`record`]: ROS 2 messages and the MCAP recorder.
+//! - [`ros2`] and [`record`]: ROS 2 messages and the MCAP recorder;
+//! - [`atomic`] and [`cancel`]: every output file, and how long work is
+//!   stopped cleanly.
 //!
 //! The analysis of logs lives in the `puma-analyze` crate.
 #![deny(missing_docs)]
 
 pub mod atomic;
+pub mod cancel;
 pub mod control;
 pub mod dynamics;
 pub mod error;

@@ -278,6 +278,10 @@ pub enum IngestError {
         #[source]
         source: mcap::McapError,
     },
+    /// [`pumalab::cancel`] was requested (Ctrl-C, or the caller's request):
+    /// reading stopped, and what was being written is not.
+    #[error("{0}")]
+    Cancelled(#[from] pumalab::cancel::Cancelled),
 }
 
 impl From<pumalab::atomic::AtomicError> for IngestError {
@@ -285,6 +289,9 @@ impl From<pumalab::atomic::AtomicError> for IngestError {
         match e {
             pumalab::atomic::AtomicError::Exists { path } => IngestError::OutputExists { path },
             pumalab::atomic::AtomicError::Io { path, error, .. } => IngestError::io(path, error),
+            pumalab::atomic::AtomicError::Cancelled { source, .. } => {
+                IngestError::Cancelled(source)
+            }
         }
     }
 }
@@ -338,8 +345,15 @@ impl IngestError {
             | Decode { .. }
             | SameFile { .. }
             | OutputExists { .. }
-            | Write { .. } => false,
+            | Write { .. }
+            | Cancelled(_) => false,
         }
+    }
+
+    /// Whether this is a cancellation ([`IngestError::Cancelled`]), not a
+    /// fault of the input.
+    pub fn is_cancelled(&self) -> bool {
+        matches!(self, IngestError::Cancelled(_))
     }
 
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {

@@ -212,7 +212,9 @@ impl<'log> Messages<'log> {
         std::mem::take(&mut self.issues)
     }
 
-    /// The next message, `None` at the end. `Err` only for I/O errors.
+    /// The next message, `None` at the end. `Err` only for I/O errors, and
+    /// [`IngestError::Cancelled`] once [`pumalab::cancel`] is requested
+    /// (checked at every message); the stream ends after an `Err`.
     #[allow(clippy::should_implement_trait)]
     pub fn next(&mut self) -> Option<Result<Message<'_>>> {
         match self.advance() {
@@ -262,6 +264,7 @@ impl<'log> Messages<'log> {
 
     /// Move to the next message; false at the end.
     fn advance(&mut self) -> Result<bool> {
+        pumalab::cancel::check()?;
         if let Some(fs) = self.cur.as_mut() {
             match self.last {
                 Last::Chunk(i) => {
