@@ -1,11 +1,42 @@
-//! `puma-analyze`: parse the command line, run, map the outcome to an exit
-//! status (the table is in [`puma_analyze::cli`]).
+//! `puma-analyze`: parse the command line, install the SIGINT and SIGTERM
+//! handlers, run, map the outcome to an exit status (the table is in
+//! [`puma_analyze::cli`]).
+//!
+//! The handlers only set [`pumalab::cancel`] (and note the signal): the
+//! command stops at its next check, removes its temporary files, and the
+//! process exits 130 (SIGINT) or 143 (SIGTERM) with one line saying what
+//! was not written. A second signal ends the process at once.
 
 use std::io::Write;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::Arc;
 
 use clap::Parser;
 use puma_analyze::cli::{self, Cli};
+use puma_analyze::commands::interrupt;
+use signal_hook::consts::{SIGINT, SIGTERM};
+
+/// The first signal received (0: none).
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+fn on_signals() -> std::io::Result<()> {
+    let again = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        // Runs first: a no-op until the handler below has seen a signal.
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, again.clone())?;
+        let again = again.clone();
+        // SAFETY: the handler only stores into atomics, which is async-signal-safe.
+        unsafe {
+            signal_hook::low_level::register(sig, move || {
+                let _ = SIGNAL.compare_exchange(0, sig, Ordering::Relaxed, Ordering::Relaxed);
+                pumalab::cancel::request();
+                again.store(true, Ordering::Relaxed);
+            })
+        }?;
+    }
+    Ok(())
+}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -15,7 +46,23 @@ fn main() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { cli::EXIT_USAGE } else { 0 });
         }
     };
-    match cli::run(&cli) {
+    if let Err(e) = on_signals() {
+        let _ = writeln!(
+            std::io::stderr(),
+            "error: installing the signal handlers: {e}"
+        );
+        return ExitCode::from(cli::EXIT_ERROR);
+    }
+    let r = cli::run(&cli);
+    let sig = SIGNAL.load(Ordering::Relaxed);
+    let cancelled = r.as_ref().err().is_some_and(interrupt::is_cancelled);
+    if sig != 0 || cancelled {
+        let name = if sig == SIGTERM { "SIGTERM" } else { "SIGINT" };
+        let line = interrupt::stopped_line(&cli.command, name, r.is_ok());
+        let _ = writeln!(std::io::stderr(), "{line}");
+        return ExitCode::from(if sig == SIGTERM { 143 } else { 130 });
+    }
+    match r {
         Ok(status) => status.into(),
         Err(e) if cli::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {

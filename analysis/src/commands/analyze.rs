@@ -79,12 +79,14 @@ pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
 
 /// Analyzes every path on up to `jobs` threads; the results in the order
 /// of `paths` (each the path and its report, or the error that stops the
-/// command: the first in that order, as if they were read one by one).
+/// command: the first in that order, as if they were read one by one);
+/// `done` is called after each.
 fn analyze_all<'p>(
     paths: &'p [PathBuf],
     opts: &AnalyzeOptions,
     ctx: &Context,
     jobs: usize,
+    done: &(dyn Fn() + Sync),
 ) -> Vec<Result<(&'p PathBuf, RunReport)>> {
     let jobs = jobs.clamp(1, paths.len().max(1));
     // With logs on several threads the cores are taken: no decode thread
@@ -94,8 +96,10 @@ fn analyze_all<'p>(
         ..opts.clone()
     };
     let one = |p: &'p PathBuf| -> Result<(&'p PathBuf, RunReport)> {
+        pumalab::cancel::check()?;
         let log = Log::open_with(p, &ctx.read)?;
         let (r, _) = analyze_log(&log, opts)?;
+        done();
         Ok((p, r))
     };
     if jobs == 1 {
@@ -149,9 +153,40 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
         .jobs
         .map(|j| j as usize)
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // One log: its messages; several: the logs.
+    let (opts, pb) = if paths.len() == 1 {
+        let pb = super::progress::bar(
+            0,
+            ctx.quiet,
+            "analyze [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
+        );
+        let b = pb.clone();
+        let progress = crate::runlog::Progress(std::sync::Arc::new(move |done, total| {
+            b.set_length(total);
+            b.set_position(done);
+        }));
+        let opts = AnalyzeOptions {
+            progress: Some(progress),
+            ..opts
+        };
+        (opts, pb)
+    } else {
+        let pb = super::progress::bar(
+            paths.len() as u64,
+            ctx.quiet,
+            "analyze [{elapsed_precise}] [{bar:30}] {pos}/{len} logs, ETA {eta}",
+        );
+        (opts, pb)
+    };
+    let results = analyze_all(&paths, &opts, ctx, jobs, &|| {
+        if paths.len() > 1 {
+            pb.inc(1)
+        }
+    });
+    pb.finish_and_clear();
     let mut reports = Vec::new();
     let mut partial = false;
-    for r in analyze_all(&paths, &opts, ctx, jobs) {
+    for r in results {
         let (p, r) = r?;
         partial |= r.partial;
         let prefix = p.display().to_string();

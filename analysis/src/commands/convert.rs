@@ -4,10 +4,8 @@
 //! report goes to stderr (stdout as JSON with `--json`); status 4 when part
 //! of IN is not in OUT (damage, or topics without a definition).
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::PathBuf;
-
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::{human_bytes, Context};
 use crate::cli::Status;
@@ -32,21 +30,6 @@ pub struct ConvertArgs {
     pub json: bool,
 }
 
-fn bar(quiet: bool) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
-    b.set_style(
-        ProgressStyle::with_template(
-            "convert [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    b
-}
-
 /// Run `convert`.
 pub fn run(args: &ConvertArgs, ctx: &Context) -> anyhow::Result<Status> {
     let opts = ConvertOptions {
@@ -54,7 +37,11 @@ pub fn run(args: &ConvertArgs, ctx: &Context) -> anyhow::Result<Status> {
         topics: args.topics.clone(),
         read: ctx.read.clone(),
     };
-    let pb = bar(ctx.quiet);
+    let pb = super::progress::bar(
+        0,
+        ctx.quiet,
+        "convert [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
+    );
     let r = convert_with_progress(&args.input, &args.output, &opts, &mut |done, total| {
         pb.set_length(total);
         pb.set_position(done);

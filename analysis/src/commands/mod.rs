@@ -9,6 +9,8 @@ pub mod convert;
 pub mod export;
 pub mod figures;
 pub mod info;
+pub mod interrupt;
+pub mod progress;
 pub mod recover;
 pub mod report;
 pub mod sweep;

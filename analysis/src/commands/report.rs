@@ -6,11 +6,9 @@
 //! write (see [`crate::report::Manifest`]).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{bail, Context as _, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::analyze::expand_paths;
 use super::Context;
@@ -36,16 +34,8 @@ pub struct ReportArgs {
     pub jobs: Option<usize>,
 }
 
-fn bar(len: u64, quiet: bool) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    b.set_style(
-        ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    b
+fn bar(len: u64, quiet: bool) -> indicatif::ProgressBar {
+    super::progress::bar(len, quiet, "{prefix:>10} [{bar:30}] {pos}/{len} {msg}")
 }
 
 /// Runs `report`.
@@ -157,7 +147,8 @@ fn record_builtins(
     b.set_prefix("record");
     let next = std::sync::atomic::AtomicUsize::new(0);
     let errors = std::sync::Mutex::new(Vec::new());
-    let stop = AtomicBool::new(false);
+    // Ctrl-C (see `pumalab::cancel`) stops the recordings, which are then not written.
+    let stop = pumalab::cancel::flag();
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, jobs_list.len()) {
             s.spawn(|| loop {
@@ -165,13 +156,16 @@ fn record_builtins(
                 let Some((sc, path)) = jobs_list.get(i) else {
                     break;
                 };
+                if pumalab::cancel::is_requested() {
+                    break;
+                }
                 // The manifest says these are ours: replace them.
                 let r = record_to_path(
                     sc,
                     path,
                     RecordOptions::default().start_time_ns(start_ns),
                     true,
-                    &stop,
+                    stop,
                     &mut |_, _| {},
                 );
                 if let Err(e) = r {
@@ -185,6 +179,7 @@ fn record_builtins(
         }
     });
     b.finish_and_clear();
+    pumalab::cancel::check()?;
     let mut errors = errors.into_inner().unwrap_or_default();
     errors.sort_by_key(|(i, _)| *i);
     let paths: Vec<&Path> = jobs_list.iter().map(|(_, p)| p.as_path()).collect();

@@ -7,14 +7,13 @@
 //! and the markdown in `table`.
 
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context as _, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use pumalab::record::{record_to_path, RecordOptions};
 use pumalab::scenario::Scenario;
 
@@ -187,16 +186,10 @@ fn jobs_of(spec: &str, set: &[String], grid: &Grid) -> Result<Vec<Job>> {
 }
 
 fn bar(total: u64, quiet: bool) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-    b.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{elapsed_precise}] [{bar:30}] {percent:>3}% {msg}, ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+    let b = super::progress::bar(
+        total,
+        quiet,
+        "{prefix} [{elapsed_precise}] [{bar:30}] {percent:>3}% {msg}, ETA {eta}",
     );
     b.set_prefix("sweep");
     b
@@ -307,18 +300,19 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
     let b = bar(total, ctx.quiet);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let stop = AtomicBool::new(false);
+    // Ctrl-C (see `pumalab::cancel`) stops the recordings, which are then not written.
+    let stop = pumalab::cancel::flag();
     let failed = AtomicBool::new(false);
     let slots: Vec<Mutex<Option<Result<Row>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
     std::thread::scope(|s| {
         for _ in 0..threads.clamp(1, jobs.len()) {
             s.spawn(|| loop {
-                if failed.load(Ordering::Relaxed) {
+                if failed.load(Ordering::Relaxed) || pumalab::cancel::is_requested() {
                     break;
                 }
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = jobs.get(i) else { break };
-                let r = run_one(job, dir, opts, args.force, &stop, &b, &ctx.read);
+                let r = run_one(job, dir, opts, args.force, stop, &b, &ctx.read);
                 failed.fetch_or(r.is_err(), Ordering::Relaxed);
                 if let Ok(mut slot) = slots[i].lock() {
                     *slot = Some(r);
@@ -329,6 +323,7 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
         }
     });
     b.finish_and_clear();
+    pumalab::cancel::check()?;
     let mut rows = Vec::with_capacity(jobs.len());
     for slot in slots {
         match slot.into_inner().ok().flatten() {

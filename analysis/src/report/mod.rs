@@ -51,6 +51,9 @@ pub fn analyze_runs(
             s.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(p) = paths.get(i) else { break };
+                if pumalab::cancel::is_requested() {
+                    break;
+                }
                 let r = Log::open_with(p, read)
                     .map_err(anyhow::Error::from)
                     .and_then(|log| analyze_log(&log, &opts))
@@ -67,6 +70,7 @@ pub fn analyze_runs(
             });
         }
     });
+    pumalab::cancel::check()?;
     results
         .into_iter()
         .map(|m| {
@@ -89,6 +93,9 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
             s.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(r) = runs.get(i) else { break };
+                if pumalab::cancel::is_requested() {
+                    break;
+                }
                 let res = figures::run_figures(&r.data, Some(&r.report.analysis), dir)
                     .map_err(anyhow::Error::from);
                 if let Ok(mut o) = out.lock() {
@@ -97,6 +104,7 @@ pub fn render_all(runs: &[AnalyzedRun], dir: &Path, jobs: usize) -> Result<Vec<R
             });
         }
     });
+    pumalab::cancel::check()?;
     let mut per_run = out
         .into_inner()
         .map_err(|_| anyhow!("a worker thread failed"))?;

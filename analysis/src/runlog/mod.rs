@@ -69,6 +69,19 @@ pub struct AnalyzeOptions {
     /// (None: when the machine has more than one core). The results are
     /// the same either way.
     pub decode_thread: Option<bool>,
+    /// Called now and then while the messages are read (a progress bar).
+    pub progress: Option<Progress>,
+}
+
+/// A progress callback: (messages read, messages of the topics read, from
+/// the log's summary). Called from the decoding thread.
+#[derive(Clone)]
+pub struct Progress(pub std::sync::Arc<dyn Fn(u64, u64) + Send + Sync>);
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Progress")
+    }
 }
 
 /// The topics analyzed.
@@ -426,6 +439,7 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
         &joints,
         opts.decode_thread
             .unwrap_or_else(pipeline::default_decode_thread),
+        opts.progress.as_ref(),
     )?;
     let name = params.get("scenario").cloned().unwrap_or_else(|| {
         Path::new(&path)

@@ -13,10 +13,13 @@ use anyhow::{anyhow, Result};
 use super::pipeline::{self, Recorder, Target};
 use super::sink::{SeriesSink, Tee};
 use super::topics::feed_of;
-use super::TopicChoice;
+use super::{Progress, TopicChoice};
 use crate::feed::{Role, TopicFeed};
 use crate::ingest::{Log, MessageFilter};
 use crate::metrics::Analyzer;
+
+/// Messages between two calls of the progress callback.
+const PROGRESS_EVERY: u64 = 4096;
 
 /// A feed with the type it reads.
 pub(super) type Feed = (TopicFeed, Option<String>);
@@ -83,7 +86,15 @@ fn decode(
     feeds: &mut [Feed],
     to: &mut impl Target,
     start_ns: u64,
+    progress: Option<&Progress>,
 ) -> Result<Decoded> {
+    let total: u64 = log
+        .channels
+        .iter()
+        .filter(|c| wanted.contains(&c.topic))
+        .map(|c| c.message_count)
+        .sum();
+    let mut read = 0u64;
     let mut stream = log
         .messages(&MessageFilter::new().topics(wanted))
         .map_err(|e| anyhow!("{e}"))?;
@@ -95,8 +106,13 @@ fn decode(
         other_types: BTreeMap::new(),
     };
     while let Some(m) = stream.next() {
+        read += 1;
+        if let Some(p) = progress.filter(|_| read % PROGRESS_EVERY == 0) {
+            (p.0)(read, total);
+        }
         let m = match m {
             Ok(m) => m,
+            Err(e) if e.is_cancelled() => return Err(e.into()),
             Err(e) => {
                 d.partial = true;
                 to.warn(e.to_string());
@@ -131,6 +147,9 @@ fn decode(
                 .0 += 1;
         }
     }
+    if let Some(p) = progress {
+        (p.0)(read, total);
+    }
     d.issues = stream.take_issues().iter().map(|e| e.to_string()).collect();
     // A corrupt chunk found while reading (the summary looked fine).
     d.partial |= !stream.stats().lost.is_empty();
@@ -145,6 +164,7 @@ fn decode_on_worker(
     feeds: &mut [Feed],
     to: &mut impl Target,
     start_ns: u64,
+    progress: Option<&Progress>,
 ) -> Result<Decoded> {
     let (tx, rx) = mpsc::sync_channel(pipeline::IN_FLIGHT);
     let (back, spent) = mpsc::sync_channel(pipeline::IN_FLIGHT + 2);
@@ -153,7 +173,7 @@ fn decode_on_worker(
             .name("decode".into())
             .spawn_scoped(s, move || {
                 let mut rec = Recorder::new(tx, spent);
-                let d = decode(log, wanted, feeds, &mut rec, start_ns);
+                let d = decode(log, wanted, feeds, &mut rec, start_ns, progress);
                 rec.flush();
                 d
             })
@@ -171,6 +191,7 @@ fn decode_on_worker(
 /// Streams the feeds' topics into `analyzer` (and `series`), decoding on a
 /// thread of its own when `decode_thread`; returns the messages fed and
 /// whether part of the input could not be read.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn stream(
     log: &Log,
     feeds: &mut [Feed],
@@ -179,15 +200,16 @@ pub(super) fn stream(
     start_ns: u64,
     joints: &[String],
     decode_thread: bool,
+    progress: Option<&Progress>,
 ) -> Result<(u64, bool)> {
     let mut wanted: Vec<String> = feeds.iter().map(|(f, _)| f.topic.clone()).collect();
     wanted.dedup();
     let d = {
         let mut tee = Tee(&mut *analyzer, series);
         if decode_thread {
-            decode_on_worker(log, wanted, feeds, &mut tee, start_ns)?
+            decode_on_worker(log, wanted, feeds, &mut tee, start_ns, progress)?
         } else {
-            decode(log, wanted, feeds, &mut tee, start_ns)?
+            decode(log, wanted, feeds, &mut tee, start_ns, progress)?
         }
     };
     let Decoded {

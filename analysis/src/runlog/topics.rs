@@ -170,7 +170,11 @@ pub(super) fn first_names(log: &Log, topic: &str) -> Result<Vec<String>> {
         .messages(&MessageFilter::new().topic(topic))
         .map_err(|e| anyhow!("{e}"))?;
     while let Some(m) = stream.next() {
-        let Ok(m) = m else { continue };
+        let m = match m {
+            Ok(m) => m,
+            Err(e) if e.is_cancelled() => return Err(e.into()),
+            Err(_) => continue,
+        };
         if m.channel.id == ch.id {
             if let Some(names) = TopicFeed::names_in(&schema, m.data) {
                 return Ok(names);

@@ -186,7 +186,8 @@ impl<'scope> Fanout<'scope> {
 }
 
 /// A worker: pushes each batch's messages into its tables, then finishes
-/// them when the reading thread hangs up.
+/// them when the reading thread hangs up, unless [`pumalab::cancel`] was
+/// requested: then the tables are dropped, their temporary files removed.
 fn work(
     mut tables: Tables<'_>,
     channels: &[Channel],
@@ -194,6 +195,7 @@ fn work(
     back: Sender<Batch>,
 ) -> Result<Outcome> {
     for mut batch in rx {
+        pumalab::cancel::check()?;
         let mut start = 0;
         for it in &batch.items {
             let data = batch.data.get(start..it.end).unwrap_or_default();
@@ -212,6 +214,7 @@ fn work(
         // The reading thread may be done and gone.
         let _ = back.send(batch);
     }
+    pumalab::cancel::check()?;
     tables.finish()
 }
 

@@ -73,6 +73,9 @@ pub fn file_stem(topic: &str) -> String {
     }
 }
 
+/// Messages between two updates of the progress bar.
+const PROGRESS_EVERY: u64 = 4096;
+
 /// Threads that build tables: one when there is one core or one topic
 /// (or under `--generic`, the reference path), else two per core (the
 /// topics differ in cost, and more sets than cores even out the load),
@@ -121,6 +124,22 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
     let workers = worker_count(args, &chosen);
     let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
+    let total = log
+        .channels
+        .iter()
+        .filter(|c| targets.contains_key(&c.topic))
+        .map(|c| c.message_count)
+        .sum();
+    let pb = super::progress::bar(
+        total,
+        ctx.quiet,
+        "export [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
+    );
+    let tick = |index: u64| {
+        if index % PROGRESS_EVERY == 0 {
+            pb.set_position(index);
+        }
+    };
     let mut read_error = false;
     let mut on_error = |e: IngestError| {
         ctx.warn(&e);
@@ -138,10 +157,14 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
                     log_time_ns: m.log_time_ns,
                     data: m.data,
                 })?,
+                // The tables are dropped unwritten, their temporary files removed.
+                Err(e) if e.is_cancelled() => return Err(e.into()),
                 Err(e) => on_error(e),
             }
             index += 1;
+            tick(index);
         }
+        pb.finish_and_clear();
         tables.finish()?
     } else {
         let route = fanout::route(&log.channels, &chosen, workers);
@@ -162,10 +185,15 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
                             break; // a worker stopped: its error follows
                         }
                     }
+                    // Dropping `fan` hangs up on the workers, which drop
+                    // their tables unwritten (see `fanout::work`).
+                    Err(e) if e.is_cancelled() => return Err(e.into()),
                     Err(e) => on_error(e),
                 }
                 index += 1;
+                tick(index);
             }
+            pb.finish_and_clear();
             fan.finish()
         })?
     };
