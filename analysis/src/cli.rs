@@ -12,6 +12,7 @@
 //! | 2 | usage: bad arguments (from clap) |
 //! | 3 | a limit was violated (`analyze --fail-on-violation`) |
 //! | 4 | partial result: the output is complete for what could be read, but part of the input could not be (truncated file, corrupt chunks, messages that do not decode) |
+//! | 130, 143 | stopped by SIGINT, SIGTERM: nothing more written, no temporary file left (see [`crate::commands::interrupt`]) |
 //!
 //! A closed stdout (`puma-analyze cat ... | head`) ends the command quietly
 //! with status 0.
@@ -30,7 +31,9 @@ Exit codes:
   2  usage: bad arguments
   3  a limit was violated (analyze --fail-on-violation)
   4  partial result: part of the input could not be read (truncated file,
-     corrupt chunks, undecodable messages); what could be read was output";
+     corrupt chunks, undecodable messages); what could be read was output
+  130  stopped by SIGINT (Ctrl-C), 143 by SIGTERM: one line says what was not
+     written; no temporary file is left, older files are as they were";
 
 /// Inspect, decode, analyze, export and plot ROS 2 MCAP logs (pumalab's
 /// and any other), without ROS.
