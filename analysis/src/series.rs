@@ -170,6 +170,11 @@ pub struct RunData {
     pub scenario: Option<pumalab::scenario::Scenario>,
     /// Joint names.
     pub joints: Vec<String>,
+    /// The limits the analysis used, per joint (rad, rad/s, rad/s^2, N m;
+    /// ±inf: none for that joint): those of `runlog`'s one precedence
+    /// (flag, then pumalab metadata, then the URDF), so that the figures
+    /// draw exactly the limits `analyze` checked.
+    pub limits: crate::metrics::Limits,
     /// Signals by name: per joint j (1-based) `q{j}`, `qd{j}`, `qdd{j}`,
     /// `tau{j}` (applied), `q_d{j}`, `qd_d{j}`, `qdd_d{j}`, `tau_cmd{j}`;
     /// operational `x`, `y`, `alpha`, `x_d`, `y_d`, `alpha_d`, `xd_d`, `yd_d`,

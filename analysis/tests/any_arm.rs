@@ -556,3 +556,93 @@ fn a_pumalab_run_has_the_same_singularity_numbers_from_its_model_and_its_urdf() 
     assert!(chain_run.analysis.tracking.tool.is_empty());
     assert!(!chain_run.analysis.tracking.operational.is_empty());
 }
+
+/// The figures' spec of kind `kind` (time-series panels).
+fn planned_lines<'a>(
+    plan: &'a [puma_analyze::report::figures::Planned],
+    kind: &str,
+) -> &'a puma_analyze::figures::Figure {
+    use puma_analyze::report::figures::FigureSpec;
+    let p = plan
+        .iter()
+        .find(|p| p.file.ends_with(&format!("_{kind}.png")))
+        .unwrap_or_else(|| panic!("no {kind} figure"));
+    match &p.spec {
+        FigureSpec::Lines(f) => f,
+        FigureSpec::Xy(_) => panic!("{kind} is an x-y plot"),
+    }
+}
+
+#[test]
+fn a_ur5e_bags_figures_draw_the_limits_analyze_resolved_with_its_joint_names() {
+    use puma_analyze::figures::{plot_height, MIN_PLOT_HEIGHT};
+    use puma_analyze::report::figures::plan_run_figures;
+    if !python::ready(&["rosbags", "numpy"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = bag(dir.path(), "ur5e", &ur5e_urdf(&ur_limit), None);
+    let log = Log::open(&path).unwrap();
+    let with_series = |o: AnalyzeOptions| AnalyzeOptions {
+        series_columns: Some(1500),
+        ..o
+    };
+    let (report, run) = analyze_log(&log, &with_series(AnalyzeOptions::default())).unwrap();
+    let run = run.unwrap();
+    assert_eq!(
+        run.limits, report.limits,
+        "the figures' limits are analyze's"
+    );
+    let plan = plan_run_figures(&run, Some(&report.analysis)).unwrap();
+    // URDF velocity limits: pi for the first three joints, 2 pi for the wrist.
+    let vel = &planned_lines(&plan, "velocity_acceleration").panels[0];
+    let ys: Vec<f64> = vel.hlines.iter().map(|h| h.y).collect();
+    assert_eq!(ys, [PI, -PI, 2.0 * PI, -2.0 * PI]);
+    assert!(
+        vel.hlines[0].label.contains("elbow_joint"),
+        "{:?}",
+        vel.hlines
+    );
+    let labels: Vec<&str> = vel.series.iter().map(|s| s.label.as_str()).collect();
+    assert_eq!(
+        labels,
+        UR_NAMES
+            .iter()
+            .map(|n| format!("qdot({n})"))
+            .collect::<Vec<_>>()
+    );
+    for (j, p) in planned_lines(&plan, "torques").panels.iter().enumerate() {
+        assert_eq!(p.hlines[0].y, ur_limit(j).3, "{}", p.title);
+        assert_eq!(
+            p.series[0].label,
+            format!("effort({}) (measured)", UR_NAMES[j])
+        );
+    }
+    let err = planned_lines(&plan, "joint_error");
+    assert!(plot_height(err) >= MIN_PLOT_HEIGHT && err.height > 1000);
+    for p in &plan {
+        assert!(!p.caption.contains("unknown"), "{}", p.caption);
+    }
+    // A flag beats the URDF in the figures too; --joints names the legends.
+    let opts = with_series(AnalyzeOptions {
+        joints: Some(vec!["elbow_joint".into(), "wrist_1_joint".into()]),
+        limits: puma_analyze::metrics::Limits {
+            qd_max: Some(vec![1.0]),
+            ..Default::default()
+        },
+        ..AnalyzeOptions::default()
+    });
+    let (report, run) = analyze_log(&log, &opts).unwrap();
+    assert_eq!(
+        report.limits_source.qd_max,
+        Some(puma_analyze::runlog::LimitSource::Flag)
+    );
+    let plan = plan_run_figures(&run.unwrap(), Some(&report.analysis)).unwrap();
+    let vel = &planned_lines(&plan, "velocity_acceleration").panels[0];
+    let ys: Vec<f64> = vel.hlines.iter().map(|h| h.y).collect();
+    assert_eq!(ys, [1.0, -1.0]);
+    let labels: Vec<&str> = vel.series.iter().map(|s| s.label.as_str()).collect();
+    assert_eq!(labels, ["qdot(elbow_joint)", "qdot(wrist_1_joint)"]);
+    let torques = planned_lines(&plan, "torques");
+    assert_eq!(torques.panels[1].hlines[0].y, ur_limit(3).3);
+}

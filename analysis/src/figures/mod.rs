@@ -35,7 +35,10 @@ use std::path::PathBuf;
 pub use arm::{render_arm, ArmDrawing, Arrow};
 pub use bars::{render_bars, BarChart, BarGroup};
 pub use decimate::{decimate_minmax, thin_polyline};
-pub use plot::{render_figure, Figure, HLine, LinePlot, Series, SeriesStyle, VLine};
+pub use plot::{
+    plot_height, render_figure, Figure, HLine, LinePlot, Series, SeriesStyle, VLine,
+    MIN_PLOT_HEIGHT,
+};
 pub use scatter::{render_scatter, Polyline, ScatterPlot, ScatterPoint};
 pub use style::PALETTE;
 pub use xy::{render_xy, XyPlot, XySeries};

@@ -144,15 +144,104 @@ impl Default for Figure {
     }
 }
 
+/// The least height of a panel's plot area (px at 1600 wide) that
+/// [`Figure::new`] keeps, growing the figure for more panels: a curve in a
+/// lower panel is no longer readable (six joints in 1000 px left 30).
+pub const MIN_PLOT_HEIGHT: u32 = 150;
+
 impl Figure {
-    /// A default-sized figure with shared x.
+    /// A figure with shared x, 1600 px wide and 1000 px high, higher where
+    /// its panels would get plots under [`MIN_PLOT_HEIGHT`] (one panel per
+    /// joint of a six- or seven-joint arm).
     pub fn new(title: impl Into<String>, panels: Vec<LinePlot>) -> Self {
-        Figure {
+        let mut fig = Figure {
             title: title.into(),
             panels,
             ..Figure::default()
-        }
+        };
+        fig.height = fig.height.max(fig.height_for(MIN_PLOT_HEIGHT));
+        fig
     }
+
+    /// The height at which every panel's plot is at least `plot_h` px high
+    /// at this width (as [`plot_height`] measures it, captions estimated
+    /// by their length).
+    pub fn height_for(&self, plot_h: u32) -> u32 {
+        let sizes = Sizes::new(self.width, DEFAULT_HEIGHT);
+        let hidden = hidden_x_labels(self);
+        let caption = |p: &LinePlot| {
+            p.caption.as_ref().map_or(0, |c| {
+                // Characters per line at the caption size, generously.
+                let per_line = (f64::from(self.width) / (sizes.caption * 0.62)) as usize;
+                let lines = c.chars().count().div_ceil(per_line.max(1)) as u32;
+                lines * (sizes.caption * 1.4).round() as u32 + sizes.px(10)
+            })
+        };
+        let overhead: u32 = (0..self.panels.len())
+            .map(|i| panel_overhead(self, i, &sizes, &hidden, caption(&self.panels[i])))
+            .sum();
+        layout::title_height(&self.title, sizes.title)
+            + overhead
+            + plot_h * self.panels.len() as u32
+    }
+}
+
+/// Whether each panel's x label is left to the next one (shared x).
+fn hidden_x_labels(fig: &Figure) -> Vec<bool> {
+    (0..fig.panels.len())
+        .map(|i| {
+            fig.share_x
+                && fig
+                    .panels
+                    .get(i + 1)
+                    .is_some_and(|q| q.x_label == fig.panels[i].x_label)
+        })
+        .collect()
+}
+
+/// Panel `i`'s height besides its plot: title, caption, x labels, margins.
+fn panel_overhead(fig: &Figure, i: usize, sizes: &Sizes, hidden: &[bool], caption_h: u32) -> u32 {
+    let (mt, _, mb, _) = layout::margins(sizes);
+    let p = &fig.panels[i];
+    layout::title_height(&p.title, sizes.panel_title)
+        + caption_h
+        + layout::x_area(sizes, !hidden[i] && !p.x_label.is_empty())
+        + mt
+        + mb
+}
+
+/// Height in pixels of each panel's plot area when `fig` is rendered (all
+/// panels get the same); 0 for a figure without panels.
+pub fn plot_height(fig: &Figure) -> u32 {
+    if fig.panels.is_empty() || !super::font::ensure_registered() {
+        return 0;
+    }
+    let (w, h) = (fig.width.max(1), fig.height.max(1));
+    let mut pixels = vec![0u8; w as usize * h as usize * 3];
+    let root = plotters::prelude::IntoDrawingArea::into_drawing_area(
+        plotters::prelude::BitMapBackend::with_buffer(&mut pixels, (w, h)),
+    );
+    let sizes = Sizes::new(w, h);
+    let body = match layout::title_band(&root, &fig.title, sizes.title, true) {
+        Ok(b) => b,
+        Err(_) => return 0,
+    };
+    plot_layout(&body, fig, &sizes).1
+}
+
+/// Each panel's overhead and the plot height every panel gets in `body`.
+fn plot_layout(body: &Canvas<'_>, fig: &Figure, sizes: &Sizes) -> (Vec<u32>, u32) {
+    let hidden = hidden_x_labels(fig);
+    let overhead: Vec<u32> = (0..fig.panels.len())
+        .map(|i| {
+            let caption: Vec<String> = fig.panels[i].caption.iter().cloned().collect();
+            let caption_h = layout::caption_height(body, &caption, sizes);
+            panel_overhead(fig, i, sizes, &hidden, caption_h)
+        })
+        .collect();
+    let (_, body_h) = body.dim_in_pixel();
+    let plot_h = body_h.saturating_sub(overhead.iter().sum()) / fig.panels.len().max(1) as u32;
+    (overhead, plot_h)
 }
 
 /// Renders `fig` to a PNG at `path` (atomically: temporary file, then rename).
@@ -196,32 +285,13 @@ fn draw_figure(root: &Canvas<'_>, fig: &Figure) -> DrawResult {
 
     // Give every panel the same plot height: titles, captions and x labels
     // come on top of it.
-    let hidden: Vec<bool> = (0..n)
-        .map(|i| {
-            fig.share_x
-                && fig
-                    .panels
-                    .get(i + 1)
-                    .is_some_and(|q| q.x_label == fig.panels[i].x_label)
-        })
-        .collect();
+    let hidden = hidden_x_labels(fig);
     let captions: Vec<Vec<String>> = fig
         .panels
         .iter()
         .map(|p| p.caption.iter().cloned().collect())
         .collect();
-    let (mt, _, mb, _) = layout::margins(&sizes);
-    let overhead: Vec<u32> = (0..n)
-        .map(|i| {
-            layout::title_height(&fig.panels[i].title, sizes.panel_title)
-                + layout::caption_height(&body, &captions[i], &sizes)
-                + layout::x_area(&sizes, !hidden[i] && !fig.panels[i].x_label.is_empty())
-                + mt
-                + mb
-        })
-        .collect();
-    let (_, body_h) = body.dim_in_pixel();
-    let plot_h = body_h.saturating_sub(overhead.iter().sum()) / n as u32;
+    let (overhead, plot_h) = plot_layout(&body, fig, &sizes);
     let mut rest = body.clone();
     let mut areas = Vec::with_capacity(n);
     for (i, o) in overhead.iter().enumerate() {

@@ -359,6 +359,7 @@ fn run_data(
         model,
         scenario,
         joints: joints.to_vec(),
+        limits: Limits::default(),
         signals,
         path: (!s.path.x.is_empty()).then_some((s.path.x, s.path.y)),
         path_desired: (!s.path_d.x.is_empty()).then_some((s.path_d.x, s.path_d.y)),
@@ -434,7 +435,11 @@ pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Optio
             .unwrap_or_default()
     });
     let analysis = analyzer.finish();
-    let run = series.map(|s| run_data(s, &name, &params, model, scenario, &joints, duration_s));
+    // The figures draw the limits the analysis resolved, not a copy of it.
+    let run = series.map(|s| RunData {
+        limits: limits.clone(),
+        ..run_data(s, &name, &params, model, scenario, &joints, duration_s)
+    });
     Ok((
         RunReport {
             source: path,

@@ -4,10 +4,11 @@ driver would, with no tool pose:
 
   /robot_description   std_msgs/msg/String: the URDF text of DESCRIPTION
                        (or, with a third argument N, a <robot> of N bytes)
-  /joint_states        sensor_msgs/msg/JointState: q(t)
+  /joint_states        sensor_msgs/msg/JointState: q(t), qdot(t), effort
   /scaled_joint_trajectory_controller/controller_state
                        control_msgs/msg/JointTrajectoryControllerState:
-                       reference q_d(t) = Q0 + A sin(w t), feedback q(t) = q_d(t) - E sin(w2 t)
+                       reference q_d(t) = Q0 + A sin(w t), feedback q(t) = q_d(t) - E sin(w2 t),
+                       both with their derivatives; output: the effort TAU sin(w2 t)
 
 at RATE Hz for DURATION s, all with the same stamps. Prints JSON: the
 names, and the statistics of the tool-space error FK(q_d) - FK(q) per axis
@@ -37,6 +38,7 @@ NAMES = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_jo
 Q0 = np.array([0.3, -1.2, 1.4, -1.7, -1.5, 0.2])
 A = np.array([0.5, 0.3, 0.4, 0.6, 0.5, 0.8])
 E = np.array([0.01, -0.02, 0.015, 0.03, -0.01, 0.02])
+TAU = np.array([60.0, 90.0, 40.0, 8.0, 5.0, 3.0])
 T0 = 1_700_000_000_000_000_000
 DH_D = [0.1625, 0, 0, 0.1333, 0.0997, 0.0996]
 DH_A = [0, -0.425, -0.3922, 0, 0, 0]
@@ -82,8 +84,8 @@ def main(out, description, n_bytes=None):
         text = "<robot name='big'>" + " " * (n_bytes - 27) + "</robot>"
     empty = np.array([], dtype=np.float64)
 
-    def point(q):
-        return Pt(positions=q, velocities=empty, accelerations=empty, effort=empty, time_from_start=Dur(sec=0, nanosec=0))
+    def point(q, v=empty, effort=empty):
+        return Pt(positions=q, velocities=v, accelerations=empty, effort=effort, time_from_start=Dur(sec=0, nanosec=0))
 
     mpt = MPt(transforms=[], velocities=[], accelerations=[], time_from_start=Dur(sec=0, nanosec=0))
     n = int(DURATION * RATE) + 1
@@ -101,9 +103,12 @@ def main(out, description, n_bytes=None):
             hdr = Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="")
             qd = Q0 + A * math.sin(W * t)
             q = qd - E * math.sin(W2 * t)
-            wr.write(c_js, ns, ts.serialize_cdr(JS(header=hdr, name=NAMES, position=q, velocity=empty, effort=empty), "sensor_msgs/msg/JointState"))
-            cs = CS(header=hdr, joint_names=NAMES, reference=point(qd), feedback=point(q), error=point(qd - q),
-                    output=point(empty), multi_dof_joint_names=[], multi_dof_reference=mpt, multi_dof_feedback=mpt,
+            v_d = A * W * math.cos(W * t)
+            v = v_d - E * W2 * math.cos(W2 * t)
+            effort = TAU * math.sin(W2 * t)
+            wr.write(c_js, ns, ts.serialize_cdr(JS(header=hdr, name=NAMES, position=q, velocity=v, effort=effort), "sensor_msgs/msg/JointState"))
+            cs = CS(header=hdr, joint_names=NAMES, reference=point(qd, v_d), feedback=point(q, v), error=point(qd - q),
+                    output=point(empty, effort=effort), multi_dof_joint_names=[], multi_dof_reference=mpt, multi_dof_feedback=mpt,
                     multi_dof_error=mpt, multi_dof_output=mpt)
             wr.write(c_cs, ns, ts.serialize_cdr(cs, "control_msgs/msg/JointTrajectoryControllerState"))
             Ta, Td = fk(q), fk(qd)

@@ -3,8 +3,8 @@
 //! the tool path FK(q) against FK(q_d) in the x-y and x-z planes of the
 //! chain's root frame (logs without pose topics).
 
-use super::{report_figure, series, short, Out, Rendered, Result};
-use crate::figures::{render_xy, Figure, HLine, LinePlot, SeriesStyle, XyPlot, XySeries};
+use super::{gains_caption, series, short, Out, Result};
+use crate::figures::{Figure, HLine, LinePlot, SeriesStyle, XyPlot, XySeries};
 use crate::metrics::Analysis;
 use crate::series::RunData;
 
@@ -51,7 +51,7 @@ pub(super) fn singularity_figure(
     }
     let cap = match sing {
         Some(s) => format!(
-            "Manipulability and smallest singular value of J ({} x n, from the {}) over time; min manipulability {} at t = {} s, min sigma {} at t = {} s, {} s below the threshold {}. {gains}.",
+            "Manipulability and smallest singular value of J ({} x n, from the {}) over time; min manipulability {} at t = {} s, min sigma {} at t = {} s, {} s below the threshold {}.{gains}",
             s.rows,
             if s.source == "model" { "model" } else { "URDF chain" },
             short(s.min_manipulability),
@@ -61,7 +61,7 @@ pub(super) fn singularity_figure(
             short(s.time_below_threshold_s),
             short(s.sigma_threshold)
         ),
-        None => format!("Manipulability and smallest singular value of J over time. {gains}."),
+        None => format!("Manipulability and smallest singular value of J over time.{gains}"),
     };
     out.figure(
         "singularity",
@@ -113,18 +113,16 @@ pub(super) fn tool_path_figures(
             x_label: labels.0.into(),
             y_label: labels.1.into(),
             series: s,
-            caption: Some(gains.to_string()),
+            caption: gains_caption(run),
             ..XyPlot::default()
         };
-        let (f, p) = out.file(kind);
-        render_xy(&plot, &p)?;
-        out.done.push(Rendered {
-            file: f,
-            caption: format!(
-                "The tool path from the URDF chain's forward kinematics, FK(q) (solid) against FK(q_d) (dashed), {plane} projection.{rms} {gains}."
+        out.xy(
+            kind,
+            plot,
+            format!(
+                "The tool path from the URDF chain's forward kinematics, FK(q) (solid) against FK(q_d) (dashed), {plane} projection.{rms}{gains}"
             ),
-            report_figure: report_figure(out.run, kind),
-        });
+        )?;
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! its reference, the torques with their limits, and the joint tracking
 //! errors of runs without tool poses.
 
-use super::{limit_lines, scaled, series, short, Out, Result};
+use super::{joint_axis, joint_sym, limit_lines, numbered, scaled, series, short, Out, Result};
 use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::metrics::Analysis;
 use crate::series::RunData;
@@ -24,7 +24,7 @@ pub(super) fn joint_panels(
             series(
                 run,
                 &format!("{r}{k}"),
-                &format!("{sym}{k}_d (reference)"),
+                &format!("{} (reference)", joint_sym(run, sym, j, "_d")),
                 SeriesStyle::Dashed,
                 1,
             )
@@ -32,9 +32,9 @@ pub(super) fn joint_panels(
             s.push(r);
         }
         let label = if s.is_empty() {
-            format!("{sym}{k}")
+            joint_sym(run, sym, j, "")
         } else {
-            format!("{sym}{k} (actual)")
+            format!("{} (actual)", joint_sym(run, sym, j, ""))
         };
         if let Some(a) = series(run, &format!("{actual}{k}"), &label, SeriesStyle::Solid, 0) {
             s.push(a);
@@ -45,7 +45,7 @@ pub(super) fn joint_panels(
         panels.push(LinePlot {
             title: format!("joint {k} ({name})"),
             x_label: "t [s]".into(),
-            y_label: format!("{sym}{k} [{unit}]"),
+            y_label: joint_axis(run, sym, j, unit),
             series: s,
             hlines: limit_lines(lim_sym, lim.and_then(|l| l.get(j).copied()), unit),
             ..LinePlot::default()
@@ -79,7 +79,7 @@ pub(super) fn torque_figure(
         let k = j + 1;
         let mut s: Vec<Series> = Vec::new();
         if commanded {
-            let label = format!("tau_cmd{k} (commanded)");
+            let label = format!("{} (commanded)", joint_sym(run, "tau_cmd", j, ""));
             s.extend(series(
                 run,
                 &format!("tau_cmd{k}"),
@@ -89,7 +89,7 @@ pub(super) fn torque_figure(
             ));
         }
         if measured {
-            let label = format!("{measured_sym}{k} ({measured_what})");
+            let label = format!("{} ({measured_what})", joint_sym(run, measured_sym, j, ""));
             let style = if commanded {
                 SeriesStyle::Dashed
             } else {
@@ -104,7 +104,7 @@ pub(super) fn torque_figure(
         panels.push(LinePlot {
             title: format!("joint {k} ({name})"),
             x_label: "t [s]".into(),
-            y_label: format!("{sym}{k} [N·m]"),
+            y_label: joint_axis(run, sym, j, "N·m"),
             series: s,
             hlines: limit_lines("tau_max", tau_max.and_then(|l| l.get(j).copied()), "N·m"),
             ..LinePlot::default()
@@ -139,7 +139,7 @@ pub(super) fn torque_figure(
         _ => "Measured joint effort",
     };
     let cap = format!(
-        "{noun}{}. {gains}.{}",
+        "{noun}{}.{gains}{}",
         if tau_max.is_some() {
             " with their limits (dashed)"
         } else {
@@ -170,15 +170,20 @@ pub(super) fn joint_error_figure(
         .enumerate()
         .filter_map(|(j, name)| {
             let k = j + 1;
-            let label = format!("e_q{k}");
+            let label = joint_sym(run, "e_q", j, "");
             let s = scaled(
                 series(run, &format!("e_q{k}"), &label, SeriesStyle::Solid, 2)?,
                 1e3,
             );
+            let definition = if numbered(run, j) {
+                format!("e_q{k} = q{k}_d - q{k}")
+            } else {
+                "e_q = q_d - q".to_string()
+            };
             Some(LinePlot {
-                title: format!("joint {k} ({name}): e_q{k} = q{k}_d - q{k}"),
+                title: format!("joint {k} ({name}): {definition}"),
                 x_label: "t [s]".into(),
-                y_label: format!("e_q{k} [mrad]"),
+                y_label: joint_axis(run, "e_q", j, "mrad"),
                 series: vec![s],
                 ..LinePlot::default()
             })
@@ -201,6 +206,6 @@ pub(super) fn joint_error_figure(
     out.figure(
         "joint_error",
         Figure::new(format!("{}: joint tracking error", run.name), panels),
-        format!("Joint tracking error e_q = q_d - q per joint, in mrad.{rms} {gains}."),
+        format!("Joint tracking error e_q = q_d - q per joint, in mrad.{rms}{gains}"),
     )
 }

@@ -26,8 +26,9 @@ use pumalab::kinematics::{self, display_from_base};
 use pumalab::model::{JointVector, Model};
 
 use crate::figures::{
-    render_arm, render_bars, render_figure, render_scatter, ArmDrawing, Arrow, BarChart, BarGroup,
-    Figure, FigureError, HLine, Polyline, ScatterPlot, ScatterPoint, Series, SeriesStyle, VLine,
+    render_arm, render_bars, render_figure, render_scatter, render_xy, ArmDrawing, Arrow, BarChart,
+    BarGroup, Figure, FigureError, HLine, Polyline, ScatterPlot, ScatterPoint, Series, SeriesStyle,
+    VLine, XyPlot,
 };
 use crate::metrics::Analysis;
 use crate::series::RunData;
@@ -78,7 +79,7 @@ fn report_figure(run: &str, kind: &str) -> Option<String> {
 
 type Result<T> = std::result::Result<T, FigureError>;
 
-pub use run::run_figures;
+pub use run::{plan_run_figures, run_figures};
 
 fn series(
     run: &RunData,
@@ -200,8 +201,10 @@ fn param_vec(run: &RunData, key: &str) -> Option<Vec<f64>> {
         .and_then(|v| serde_json::from_str(v).ok())
 }
 
-/// Gains as the report writes them under its figures.
-pub fn gains_caption(run: &RunData) -> String {
+/// Gains as the report writes them under its figures; None where the log
+/// says nothing of its controller (a bag pumalab did not write).
+pub fn gains_caption(run: &RunData) -> Option<String> {
+    let controller = run.parameters.get("controller").map(String::as_str);
     match (param_vec(run, "gains.kp"), param_vec(run, "gains.kv")) {
         (Some(kp), Some(kv)) if kp.iter().chain(&kv).any(|g| *g != 0.0) => {
             let f = |v: &[f64], p: &str| {
@@ -211,32 +214,81 @@ pub fn gains_caption(run: &RunData) -> String {
                     .collect::<Vec<_>>()
                     .join(", ")
             };
-            format!(
+            Some(format!(
                 "{}: {} controller, {}, {}",
                 run.name,
-                run.parameters
-                    .get("controller")
-                    .map(String::as_str)
-                    .unwrap_or("?"),
+                controller.unwrap_or("?"),
                 f(&kp, "kp"),
                 f(&kv, "kv")
-            )
+            ))
         }
-        _ => format!(
-            "{}: {} controller",
-            run.name,
-            run.parameters
-                .get("controller")
-                .map(String::as_str)
-                .unwrap_or("unknown")
-        ),
+        _ => controller.map(|c| format!("{}: {c} controller", run.name)),
     }
+}
+
+/// The gains as a caption's last sentence (" NAME: pd controller, ...."),
+/// or nothing.
+fn gains_sentence(run: &RunData) -> String {
+    gains_caption(run)
+        .map(|g| format!(" {g}."))
+        .unwrap_or_default()
+}
+
+/// Whether joint `j` is named by its number, as pumalab's are (`q1`, ...).
+fn numbered(run: &RunData, j: usize) -> bool {
+    run.joints
+        .get(j)
+        .is_none_or(|name| *name == format!("q{}", j + 1))
+}
+
+/// A joint's symbol in legends: `sym`, the joint's number and `suffix`
+/// where the joints are named by number (pumalab's `q1`: "qdot1_d"), else
+/// `sym` and `suffix` of the joint's name as the bag or `--joints` names it
+/// ("qdot_d(shoulder_pan_joint)").
+fn joint_sym(run: &RunData, sym: &str, j: usize, suffix: &str) -> String {
+    match run.joints.get(j) {
+        Some(name) if !numbered(run, j) => format!("{sym}{suffix}({name})"),
+        _ => format!("{sym}{}{suffix}", j + 1),
+    }
+}
+
+/// A per-joint panel's y label: "q1 [rad]" for a joint named by number,
+/// else "q [rad]" (the panel's title names the joint).
+fn joint_axis(run: &RunData, sym: &str, j: usize, unit: &str) -> String {
+    if numbered(run, j) {
+        format!("{sym}{} [{unit}]", j + 1)
+    } else {
+        format!("{sym} [{unit}]")
+    }
+}
+
+/// What a figure is made of, for callers that look at a figure's content
+/// (legends, limit lines, size) rather than its pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FigureSpec {
+    /// Time-series panels.
+    Lines(Figure),
+    /// An x-y plot.
+    Xy(XyPlot),
+}
+
+/// One figure [`plan_run_figures`] would write: its file, caption and spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planned {
+    /// File name, relative to the figures directory.
+    pub file: String,
+    /// What it shows.
+    pub caption: String,
+    /// The figure.
+    pub spec: FigureSpec,
 }
 
 struct Out<'a> {
     dir: &'a Path,
     run: &'a str,
     done: Vec<Rendered>,
+    /// Where the specs go instead of being rendered (planning only).
+    plan: Option<Vec<Planned>>,
 }
 
 impl Out<'_> {
@@ -246,15 +298,35 @@ impl Out<'_> {
         (f, p)
     }
 
-    fn figure(&mut self, kind: &str, fig: Figure, caption: String) -> Result<()> {
+    /// Renders `spec` as `{run}_{kind}.png` (or plans it).
+    fn write(&mut self, kind: &str, spec: FigureSpec, caption: String) -> Result<()> {
         let (f, p) = self.file(kind);
-        render_figure(&fig, &p)?;
+        if let Some(plan) = &mut self.plan {
+            plan.push(Planned {
+                file: f,
+                caption,
+                spec,
+            });
+            return Ok(());
+        }
+        match &spec {
+            FigureSpec::Lines(fig) => render_figure(fig, &p)?,
+            FigureSpec::Xy(plot) => render_xy(plot, &p)?,
+        }
         self.done.push(Rendered {
             file: f,
             caption,
             report_figure: report_figure(self.run, kind),
         });
         Ok(())
+    }
+
+    fn figure(&mut self, kind: &str, fig: Figure, caption: String) -> Result<()> {
+        self.write(kind, FigureSpec::Lines(fig), caption)
+    }
+
+    fn xy(&mut self, kind: &str, plot: XyPlot, caption: String) -> Result<()> {
+        self.write(kind, FigureSpec::Xy(plot), caption)
     }
 }
 
@@ -523,3 +595,6 @@ pub fn tradeoff_figure(
     };
     Ok(render_tradeoff(&t, dir)?.map(|r| Rendered { caption: "RMS tracking error against peak torque share per gain set; greyed points violate a torque limit.".into(), ..r }))
 }
+
+#[cfg(test)]
+mod tests;

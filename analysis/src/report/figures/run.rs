@@ -14,32 +14,12 @@ use super::chain::{singularity_figure, tool_path_figures};
 use super::joints::{joint_error_figure, joint_panels, torque_figure};
 use super::scenario::{cubic_profile, timing_law};
 use super::{
-    focus_range, gains_caption, limit_lines, param_vec, report_figure, scaled, series, short, Out,
-    Rendered, Result,
+    focus_range, gains_caption, gains_sentence, joint_sym, limit_lines, scaled, series, short, Out,
+    Planned, Rendered, Result,
 };
-use crate::figures::{render_xy, Figure, LinePlot, Series, SeriesStyle, XyPlot, XySeries};
+use crate::figures::{Figure, HLine, LinePlot, Series, SeriesStyle, XyPlot, XySeries};
 use crate::metrics::Analysis;
 use crate::series::RunData;
-
-/// The limits the figures draw: the run's metadata, else its model (rad/s,
-/// rad/s^2, N m).
-struct FigureLimits {
-    tau_max: Option<Vec<f64>>,
-    qd_max: Option<Vec<f64>>,
-    qdd_max: Option<Vec<f64>>,
-}
-
-fn figure_limits(run: &RunData) -> FigureLimits {
-    let of_model = |f: &dyn Fn(&pumalab::model::Model) -> Vec<f64>| run.model.as_ref().map(f);
-    FigureLimits {
-        tau_max: param_vec(run, "limits.tau_max_nm")
-            .or_else(|| of_model(&|m| m.tau_max().iter().copied().collect())),
-        qd_max: param_vec(run, "limits.qd_max_radps")
-            .or_else(|| of_model(&|m| m.qd_max().iter().copied().collect())),
-        qdd_max: param_vec(run, "limits.qdd_max_radps2")
-            .or_else(|| of_model(&|m| m.qdd_max().iter().copied().collect())),
-    }
-}
 
 /// The generic set plus the scenario's own figures, into `dir`.
 pub fn run_figures(
@@ -51,24 +31,44 @@ pub fn run_figures(
         dir,
         run: &run.name,
         done: Vec::new(),
+        plan: None,
     };
-    let gains = gains_caption(run);
-    let lim = figure_limits(run);
-    joint_angles_figure(run, analysis, &gains, &mut out)?;
-    torque_figure(run, analysis, lim.tau_max.as_deref(), &gains, &mut out)?;
-    joint_error_figure(run, analysis, &gains, &mut out)?;
-    velocity_acceleration_figure(run, &lim, &gains, &mut out)?;
-    operational_figure(run, &gains, &mut out)?;
-    position_error_figure(run, analysis, &gains, &mut out)?;
-    xy_path_figure(run, &gains, &mut out)?;
-    singularity_figure(run, analysis, &gains, &mut out)?;
-    tool_path_figures(run, analysis, &gains, &mut out)?;
+    all_figures(run, analysis, &mut out)?;
+    Ok(out.done)
+}
+
+/// What [`run_figures`] would write, without rendering: each figure's
+/// file, caption and spec (legends, limit lines, size).
+pub fn plan_run_figures(run: &RunData, analysis: Option<&Analysis>) -> Result<Vec<Planned>> {
+    let mut out = Out {
+        dir: Path::new(""),
+        run: &run.name,
+        done: Vec::new(),
+        plan: Some(Vec::new()),
+    };
+    all_figures(run, analysis, &mut out)?;
+    Ok(out.plan.unwrap_or_default())
+}
+
+fn all_figures(run: &RunData, analysis: Option<&Analysis>, out: &mut Out) -> Result<()> {
+    let gains = gains_sentence(run);
+    // The limits analyze resolved (flag, metadata, URDF): the same here.
+    let lim = &run.limits;
+    joint_angles_figure(run, analysis, &gains, out)?;
+    torque_figure(run, analysis, lim.tau_max.as_deref(), &gains, out)?;
+    joint_error_figure(run, analysis, &gains, out)?;
+    velocity_acceleration_figure(run, &gains, out)?;
+    operational_figure(run, &gains, out)?;
+    position_error_figure(run, analysis, &gains, out)?;
+    xy_path_figure(run, &gains, out)?;
+    singularity_figure(run, analysis, &gains, out)?;
+    tool_path_figures(run, analysis, &gains, out)?;
     // Scenario-specific figures.
     if run.name == "cubic_test" {
-        cubic_profile(run, &mut out, lim.qd_max.as_deref(), lim.qdd_max.as_deref())?;
+        cubic_profile(run, out, lim.qd_max.as_deref(), lim.qdd_max.as_deref())?;
     }
-    timing_law(run, &mut out)?;
-    Ok(out.done)
+    timing_law(run, out)?;
+    Ok(())
 }
 
 /// Joint angles against their references (B1: with the via points).
@@ -117,20 +117,55 @@ fn joint_angles_figure(
                 format!("{}: joint angles q and references q_d", run.name),
                 angles,
             ),
-            format!("Joint angles (solid) and their references (dashed, on top).{err} {gains}."),
+            format!("Joint angles (solid) and their references (dashed, on top).{err}{gains}"),
         )?;
     }
     Ok(())
 }
 
-/// Joint velocities and accelerations with their limits.
-fn velocity_acceleration_figure(
+/// The limit lines of a panel of all joints: ±limit once where the joints
+/// share it, else one pair per value, naming its joints; with the largest
+/// limit (for the panel's range). Joints without a limit (inf) draw none.
+fn joints_limit_lines(
     run: &RunData,
-    lim: &FigureLimits,
-    gains: &str,
-    out: &mut Out,
-) -> Result<()> {
-    let (qd_max, qdd_max) = (&lim.qd_max, &lim.qdd_max);
+    lsym: &str,
+    lim: Option<&[f64]>,
+    unit: &str,
+) -> (Vec<HLine>, Option<f64>) {
+    let Some(lim) = lim else {
+        return (Vec::new(), None);
+    };
+    // Distinct finite values in joint order, each with its joints.
+    let mut groups: Vec<(f64, Vec<usize>)> = Vec::new();
+    for (j, &l) in lim.iter().enumerate().filter(|(_, l)| l.is_finite()) {
+        match groups
+            .iter_mut()
+            .find(|g| (g.0 - l).abs() <= 1e-12 * l.abs())
+        {
+            Some(g) => g.1.push(j),
+            None => groups.push((l, vec![j])),
+        }
+    }
+    let largest = groups.iter().map(|g| g.0).reduce(f64::max);
+    let all = groups.len() == 1 && groups[0].1.len() == run.joints.len();
+    if all {
+        return (limit_lines(lsym, largest, unit), largest);
+    }
+    let lines = groups
+        .iter()
+        .flat_map(|(l, joints)| {
+            let names: Vec<&str> = joints
+                .iter()
+                .filter_map(|&j| run.joints.get(j).map(String::as_str))
+                .collect();
+            limit_lines(&format!("{lsym} of {}", names.join(", ")), Some(*l), unit)
+        })
+        .collect();
+    (lines, largest)
+}
+
+/// Joint velocities and accelerations with their limits.
+fn velocity_acceleration_figure(run: &RunData, gains: &str, out: &mut Out) -> Result<()> {
     let mut va = Vec::new();
     let mut clipped = false;
     for (what, sym, actual, reference, lim, unit, lsym) in [
@@ -139,7 +174,7 @@ fn velocity_acceleration_figure(
             "qdot",
             "qd",
             "qd_d",
-            &qd_max,
+            run.limits.qd_max.as_deref(),
             "rad/s",
             "qd_max",
         ),
@@ -148,7 +183,7 @@ fn velocity_acceleration_figure(
             "qddot",
             "qdd",
             "qdd_d",
-            &qdd_max,
+            run.limits.qdd_max.as_deref(),
             "rad/s²",
             "qdd_max",
         ),
@@ -159,14 +194,14 @@ fn velocity_acceleration_figure(
             s.extend(series(
                 run,
                 &format!("{actual}{k}"),
-                &format!("{sym}{k}"),
+                &joint_sym(run, sym, j, ""),
                 SeriesStyle::Solid,
                 j,
             ));
             s.extend(series(
                 run,
                 &format!("{reference}{k}"),
-                &format!("{sym}{k}_d"),
+                &joint_sym(run, sym, j, "_d"),
                 SeriesStyle::Dashed,
                 j,
             ));
@@ -174,24 +209,21 @@ fn velocity_acceleration_figure(
         if s.is_empty() {
             continue;
         }
-        let same = lim
-            .as_ref()
-            .filter(|l| l.windows(2).all(|w| (w[0] - w[1]).abs() < 1e-12))
-            .and_then(|l| l.first().copied());
-        let y_range = focus_range(&s, same);
+        let (hlines, largest) = joints_limit_lines(run, lsym, lim, unit);
+        let y_range = focus_range(&s, largest);
         clipped |= y_range.is_some();
         va.push(LinePlot {
             title: format!("joint {what} {sym}"),
             x_label: "t [s]".into(),
             y_label: format!("{sym} [{unit}]"),
             series: s,
-            hlines: limit_lines(lsym, same, unit),
+            hlines,
             y_range,
             ..LinePlot::default()
         });
     }
     if !va.is_empty() {
-        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual; dashed, darker, on top: reference) with the limits.{} {gains}.", if clipped { " A start-up transient far beyond the references and limits runs off scale; its extremes are written in the panel." } else { "" }))?;
+        out.figure("velocity_acceleration", Figure::new(format!("{}: joint velocities and accelerations with limits", run.name), va), format!("Joint velocities and accelerations (solid: actual; dashed, darker, on top: reference) with the limits.{}{gains}", if clipped { " A start-up transient far beyond the references and limits runs off scale; its extremes are written in the panel." } else { "" }))?;
     }
 
     Ok(())
@@ -226,7 +258,7 @@ fn operational_figure(run: &RunData, gains: &str, out: &mut Out) -> Result<()> {
         })
         .collect();
     if !op.is_empty() {
-        out.figure("operational", Figure::new(format!("{}: tool pose against its reference (display frame)", run.name), op), format!("Desired (dashed, on top) and reached (solid) tool pose x, y, alpha in the display frame (y up); the position_error figure shows their difference. {gains}."))?;
+        out.figure("operational", Figure::new(format!("{}: tool pose against its reference (display frame)", run.name), op), format!("Desired (dashed, on top) and reached (solid) tool pose x, y, alpha in the display frame (y up); the position_error figure shows their difference.{gains}"))?;
     }
     Ok(())
 }
@@ -285,7 +317,7 @@ fn position_error_figure(
         out.figure(
             "position_error",
             Figure::new(format!("{}: operational tracking error", run.name), errs),
-            format!("Tracking error e = x_d - x per axis, in mm and mrad. RMS: {rms}. {gains}."),
+            format!("Tracking error e = x_d - x per axis, in mm and mrad. RMS: {rms}.{gains}"),
         )?;
     }
     Ok(())
@@ -346,18 +378,14 @@ fn xy_path_figure(run: &RunData, gains: &str, out: &mut Out) -> Result<()> {
             x_label: "x [m]".into(),
             y_label: "y [m]".into(),
             series,
-            caption: Some(gains.to_string()),
+            caption: gains_caption(run),
             ..XyPlot::default()
         };
-        let (f, p) = out.file("xy_path");
-        render_xy(&plot, &p)?;
-        out.done.push(Rendered {
-            file: f,
-            caption: format!(
-                "The tool's path (solid) against the desired one (dashed, on top). {gains}."
-            ),
-            report_figure: report_figure(&run.name, "xy_path"),
-        });
+        out.xy(
+            "xy_path",
+            plot,
+            format!("The tool's path (solid) against the desired one (dashed, on top).{gains}"),
+        )?;
     }
 
     Ok(())
