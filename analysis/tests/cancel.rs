@@ -25,7 +25,16 @@ fn a_requested_cancel_stops_the_message_stream_with_cancelled() {
     )
     .unwrap();
     let log = Log::open(&path).unwrap();
-    let total = log.message_count();
+    let count = |log: &Log| {
+        let mut stream = log.messages(&MessageFilter::new()).unwrap();
+        let mut n = 0u64;
+        while let Some(m) = stream.next() {
+            m.unwrap();
+            n += 1;
+        }
+        n
+    };
+    let total = count(&log);
     assert!(total > 100);
 
     let mut stream = log.messages(&MessageFilter::new()).unwrap();
@@ -51,11 +60,5 @@ fn a_requested_cancel_stops_the_message_stream_with_cancelled() {
     assert!(matches!(again.next(), Some(Err(IngestError::Cancelled(_)))));
 
     pumalab::cancel::reset();
-    let mut whole = log.messages(&MessageFilter::new()).unwrap();
-    let mut n = 0;
-    while let Some(m) = whole.next() {
-        m.unwrap();
-        n += 1;
-    }
-    assert_eq!(n, total);
+    assert_eq!(count(&log), total);
 }

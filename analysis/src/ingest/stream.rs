@@ -264,7 +264,10 @@ impl<'log> Messages<'log> {
 
     /// Move to the next message; false at the end.
     fn advance(&mut self) -> Result<bool> {
-        pumalab::cancel::check()?;
+        // Not once ended (after an `Err` too): a loop that skips errors ends.
+        if self.cur.is_some() || self.next_file < self.log.files.len() {
+            pumalab::cancel::check()?;
+        }
         if let Some(fs) = self.cur.as_mut() {
             match self.last {
                 Last::Chunk(i) => {
