@@ -348,6 +348,7 @@ fn a_ur5e_bag_gets_tool_space_error_limits_and_figures_from_its_urdf() {
     let s = &v["singularity"];
     assert_eq!(s["source"], "urdf");
     assert_eq!(s["rows"], 6);
+    assert_eq!(s["svd_every_samples"], 10, "the resolution is stated");
     assert!(
         s["min_sigma"].as_f64().unwrap() > 0.0
             && s["time_below_threshold_s"].as_f64().unwrap() == 0.0
@@ -377,6 +378,10 @@ fn a_ur5e_bag_gets_tool_space_error_limits_and_figures_from_its_urdf() {
         "{text}"
     );
     assert!(text.contains("Limits from: q_min urdf"), "{text}");
+    assert!(
+        text.contains("for 0 s (singular values on every 10th sample)"),
+        "{text}"
+    );
     let figs = dir.path().join("figs");
     let (code, v, err) = run(&[
         "figures",
@@ -608,14 +613,14 @@ fn a_ur5e_bags_figures_draw_the_limits_analyze_resolved_with_its_joint_names() {
         labels,
         UR_NAMES
             .iter()
-            .map(|n| format!("qdot({n})"))
+            .flat_map(|n| [format!("qdot({n})"), format!("qdot_d({n})")])
             .collect::<Vec<_>>()
     );
     for (j, p) in planned_lines(&plan, "torques").panels.iter().enumerate() {
         assert_eq!(p.hlines[0].y, ur_limit(j).3, "{}", p.title);
         assert_eq!(
             p.series[0].label,
-            format!("effort({}) (measured)", UR_NAMES[j])
+            format!("tau_cmd({}) (commanded)", UR_NAMES[j])
         );
     }
     let err = planned_lines(&plan, "joint_error");
@@ -642,7 +647,183 @@ fn a_ur5e_bags_figures_draw_the_limits_analyze_resolved_with_its_joint_names() {
     let ys: Vec<f64> = vel.hlines.iter().map(|h| h.y).collect();
     assert_eq!(ys, [1.0, -1.0]);
     let labels: Vec<&str> = vel.series.iter().map(|s| s.label.as_str()).collect();
-    assert_eq!(labels, ["qdot(elbow_joint)", "qdot(wrist_1_joint)"]);
+    assert_eq!(
+        labels,
+        [
+            "qdot(elbow_joint)",
+            "qdot_d(elbow_joint)",
+            "qdot(wrist_1_joint)",
+            "qdot_d(wrist_1_joint)"
+        ]
+    );
     let torques = planned_lines(&plan, "torques");
     assert_eq!(torques.panels[1].hlines[0].y, ur_limit(3).3);
+}
+
+#[test]
+fn the_fleet_tables_any_arm_columns_are_analyze_jsons_values() {
+    use polars::prelude::{AnyValue, DataType};
+    use polars_io::prelude::{ParquetReader, SerReader};
+    if !python::ready(&["rosbags", "numpy"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let runs = dir.path().join("runs");
+    std::fs::create_dir_all(&runs).unwrap();
+    bag(&runs, "ur5e", &ur5e_urdf(&ur_limit), None);
+    let s = pumalab::scenario::Scenario::load("proj1", &[]).unwrap();
+    pumalab::record::record_to_path(
+        &s,
+        &runs.join("proj1.mcap"),
+        pumalab::record::RecordOptions::default(),
+        false,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let table = dir.path().join("runs.parquet");
+    let (code, v, err) = run(&[
+        "analyze",
+        "--json",
+        "--sigma-min",
+        "0.2",
+        "--qdd-max",
+        "5",
+        "--table",
+        table.to_str().unwrap(),
+        runs.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let df = ParquetReader::new(std::fs::File::open(&table).unwrap())
+        .finish()
+        .unwrap();
+    let reports = v.as_array().unwrap();
+    assert_eq!(df.height(), reports.len());
+    let tool = |r: &Value, axis: &str, k: &str| {
+        r["tracking"]["tool"]
+            .as_array()
+            .and_then(|t| t.iter().find(|t| t["axis"] == axis))
+            .map_or(Value::Null, |t| t[k].clone())
+    };
+    type Want = Box<dyn Fn(&Value) -> Value>;
+    let float_cols: Vec<(&str, Want)> = vec![
+        (
+            "tool_position_rms_m",
+            Box::new(move |r| tool(r, "position", "rms")),
+        ),
+        (
+            "tool_position_max_m",
+            Box::new(move |r| tool(r, "position", "max_abs")),
+        ),
+        (
+            "tool_orientation_rms_rad",
+            Box::new(move |r| tool(r, "orientation", "rms")),
+        ),
+        (
+            "tool_orientation_max_rad",
+            Box::new(move |r| tool(r, "orientation", "max_abs")),
+        ),
+        (
+            "min_manipulability",
+            Box::new(|r| r["singularity"]["min_manipulability"].clone()),
+        ),
+        (
+            "t_min_manipulability_s",
+            Box::new(|r| r["singularity"]["t_min_manipulability"].clone()),
+        ),
+        (
+            "min_sigma",
+            Box::new(|r| r["singularity"]["min_sigma"].clone()),
+        ),
+        (
+            "t_min_sigma_s",
+            Box::new(|r| r["singularity"]["t_min_sigma"].clone()),
+        ),
+        (
+            "max_condition",
+            Box::new(|r| r["singularity"]["max_condition"].clone()),
+        ),
+        (
+            "sigma_min_threshold",
+            Box::new(|r| r["singularity"]["sigma_threshold"].clone()),
+        ),
+        (
+            "time_below_sigma_min_s",
+            Box::new(|r| r["singularity"]["time_below_threshold_s"].clone()),
+        ),
+    ];
+    let source = df.column("source").unwrap();
+    let mut non_null = 0;
+    for (i, r) in reports.iter().enumerate() {
+        assert_eq!(
+            source.get(i).unwrap(),
+            AnyValue::String(r["source"].as_str().unwrap())
+        );
+        for (name, want) in &float_cols {
+            let c = df.column(name).unwrap();
+            assert_eq!(c.dtype(), &DataType::Float64, "{name}");
+            // serde_json parses floats to within an ulp or so (no
+            // float_roundtrip feature): equal to 1e-15 relative.
+            match (c.get(i).unwrap(), want(r)) {
+                (AnyValue::Float64(x), w) => {
+                    assert!(x.is_finite(), "{name}: {x} (a NaN is a null)");
+                    let w = w.as_f64().unwrap_or_else(|| panic!("{name}: {x} vs {w}"));
+                    assert!(
+                        (x - w).abs() <= 1e-15 * w.abs(),
+                        "{name} of {}: {x} vs {w}",
+                        r["source"]
+                    );
+                    non_null += 1;
+                }
+                (AnyValue::Null, w) => assert_eq!(w, Value::Null, "{name} of {}", r["source"]),
+                (other, _) => panic!("{name}: {other:?}"),
+            }
+        }
+        for (name, want) in [
+            ("singularity_source", r["singularity"]["source"].clone()),
+            ("limits_source_q_min", r["limits_source"]["q_min"].clone()),
+            ("limits_source_q_max", r["limits_source"]["q_max"].clone()),
+            ("limits_source_qd_max", r["limits_source"]["qd_max"].clone()),
+            (
+                "limits_source_qdd_max",
+                r["limits_source"]["qdd_max"].clone(),
+            ),
+            (
+                "limits_source_qddd_max",
+                r["limits_source"]["qddd_max"].clone(),
+            ),
+            (
+                "limits_source_tau_max",
+                r["limits_source"]["tau_max"].clone(),
+            ),
+        ] {
+            let c = df.column(name).unwrap();
+            assert_eq!(c.dtype(), &DataType::String, "{name}");
+            let got = match c.get(i).unwrap() {
+                AnyValue::String(s) => Value::from(s),
+                AnyValue::Null => Value::Null,
+                other => panic!("{name}: {other:?}"),
+            };
+            assert_eq!(got, want, "{name} of {}", r["source"]);
+        }
+    }
+    // Both kinds of run are there: the bag with its URDF, pumalab's with metadata.
+    let sources: Vec<&Value> = reports
+        .iter()
+        .map(|r| &r["limits_source"]["qd_max"])
+        .collect();
+    assert!(sources.contains(&&Value::from("urdf")) && sources.contains(&&Value::from("metadata")));
+    assert!(reports
+        .iter()
+        .all(|r| r["limits_source"]["qdd_max"] == "flag"));
+    assert!(
+        reports.iter().any(|r| r["tracking"]["tool"].is_null()),
+        "proj1 has no tool error"
+    );
+    assert!(non_null >= 2 * 8, "{non_null}");
+    let below = reports
+        .iter()
+        .map(|r| r["singularity"]["time_below_threshold_s"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(below > 0.0, "a threshold some run crosses: {below}");
 }

@@ -2,8 +2,11 @@
 //! `analyze DIR --table` writes, so the README cannot drift from the
 //! table's columns: the section's ```sh block writes the table from
 //! recorded built-in runs, its polars block (```python, `import polars`)
-//! must leave a non-empty DataFrame `summary`, and its ```sql block must
-//! return rows from DuckDB. The Spark block (```python, `pyspark`) is not
+//! must leave non-empty DataFrames `summary` and `arms`, and each of its
+//! ```sql blocks must return rows from DuckDB. The runs are built-in
+//! pumalab runs and a UR5e bag with its URDF (`py/any_arm_bag.py`), so the
+//! any-arm columns (tool-space error, singularity, limit sources) are
+//! queried on real values. The Spark block (```python, `pyspark`) is not
 //! run: there is no Java or Spark here. The Rust block is `ignore`d by
 //! rustdoc and not compiled here either.
 
@@ -106,6 +109,9 @@ exec(compile(open(sys.argv[1]).read(), "README.md (polars)", "exec"), ns)
 summary = ns.get("summary")
 assert isinstance(summary, pl.DataFrame), f"summary is {type(summary)}"
 assert summary.height > 0, f"summary is empty: {summary}"
+arms = ns.get("arms")
+assert isinstance(arms, pl.DataFrame), f"arms is {type(arms)}"
+assert arms.height > 0, f"arms is empty: {arms}"
 print(summary.height)
 "#;
 
@@ -123,9 +129,18 @@ fn the_fleet_examples_run_on_a_table_that_analyze_writes() {
     // Found before Python is asked for, so a missing block fails everywhere.
     let sh = block(&blocks, "sh", "--table");
     let polars = block(&blocks, "python", "import polars");
-    let sql = block(&blocks, "sql", "FROM 'tables/*.parquet'");
+    let sql: Vec<&str> = blocks
+        .iter()
+        .filter(|(info, _)| info == "sql")
+        .map(|(_, body)| body.as_str())
+        .collect();
+    assert!(
+        sql.iter().any(|q| q.contains("FROM 'tables/*.parquet'"))
+            && sql.iter().any(|q| q.contains("time_below_sigma_min_s")),
+        "README.md's {SECTION:?} must query the tables and their singularity columns in DuckDB: {sql:?}"
+    );
     block(&blocks, "python", "pyspark"); // present, not run: no Java or Spark here
-    if !python::ready(&["polars", "duckdb"]) {
+    if !python::ready(&["polars", "duckdb", "rosbags", "numpy"]) {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -144,6 +159,16 @@ fn the_fleet_examples_run_on_a_table_that_analyze_writes() {
     record("proj1", &[], &runs);
     record("proj2_tuned", &["duration=2.0"], &runs);
     record("proj2_high", &["duration=2.0"], &runs);
+    let o = python::command()
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/py/any_arm_bag.py"
+        ))
+        .arg(runs.join("ur5e"))
+        .arg("-")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let bin = Path::new(env!("CARGO_BIN_EXE_puma-analyze"));
     let path = std::env::join_paths(std::iter::once(bin.parent().unwrap().to_path_buf()).chain(
         std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()),
@@ -172,9 +197,11 @@ fn the_fleet_examples_run_on_a_table_that_analyze_writes() {
         .parse()
         .unwrap();
     assert!(n > 0);
-    let n: usize = run_python(dir, DUCKDB_HARNESS, "DuckDB", sql)
-        .trim()
-        .parse()
-        .unwrap();
-    assert!(n > 0);
+    for (i, q) in sql.iter().enumerate() {
+        let n: usize = run_python(dir, DUCKDB_HARNESS, &format!("DuckDB_{i}"), q)
+            .trim()
+            .parse()
+            .unwrap();
+        assert!(n > 0);
+    }
 }

@@ -1,10 +1,10 @@
 //! `puma-analyze analyze PATH...`: tracking error, limit violations, t_f and
 //! singularity proximity of each run, as tables or JSON; with several runs
 //! (files, bag directories, or directories of them) and `--table`, one
-//! Parquet/CSV row per run for fleet-scale queries.
+//! Parquet/CSV row per run for fleet-scale queries ([`super::fleet_table`]).
 
 use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context as _, Result};
 
@@ -12,6 +12,9 @@ use super::{Context, RunArgs};
 use crate::cli::Status;
 use crate::ingest::Log;
 use crate::runlog::{analyze_log, AnalyzeOptions, RunReport};
+
+/// The `--table` writer.
+pub use super::fleet_table::write_table;
 
 /// Arguments of `analyze`.
 #[derive(Debug, Clone, clap::Args)]
@@ -205,104 +208,4 @@ pub fn text(r: &RunReport) -> String {
     ));
     s.push_str(&crate::report::tables::metric_tables(r));
     s
-}
-
-/// One row per run: identification, gains, tracking, peaks and violations.
-pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
-    use polars::prelude::*;
-    let n_j = reports.iter().map(|r| r.joints.len()).max().unwrap_or(0);
-    let col_s = |name: &str, f: &dyn Fn(&RunReport) -> Option<String>| -> Column {
-        Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into()
-    };
-    let col_f = |name: &str, f: &dyn Fn(&RunReport) -> Option<f64>| -> Column {
-        Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into()
-    };
-    let mut cols = vec![
-        col_s("source", &|r| Some(r.source.clone())),
-        col_s("name", &|r| Some(r.name.clone())),
-        col_s("controller", &|r| r.parameters.get("controller").cloned()),
-        col_s("gains_kp", &|r| r.parameters.get("gains.kp").cloned()),
-        col_s("gains_kv", &|r| r.parameters.get("gains.kv").cloned()),
-        col_f("duration_s", &|r| Some(r.duration_s)),
-        Series::new(
-            "start_ns".into(),
-            reports.iter().map(|r| r.start_ns).collect::<Vec<_>>(),
-        )
-        .into(),
-        Series::new(
-            "messages".into(),
-            reports.iter().map(|r| r.messages).collect::<Vec<_>>(),
-        )
-        .into(),
-        Series::new(
-            "violations".into(),
-            reports
-                .iter()
-                .map(|r| r.analysis.violations.len() as u64)
-                .collect::<Vec<_>>(),
-        )
-        .into(),
-        Series::new(
-            "violation_samples".into(),
-            reports
-                .iter()
-                .map(|r| r.analysis.violations.iter().map(|v| v.samples).sum::<u64>())
-                .collect::<Vec<_>>(),
-        )
-        .into(),
-    ];
-    for j in 0..n_j {
-        let k = j + 1;
-        cols.push(col_s(&format!("joint{k}"), &|r| r.joints.get(j).cloned()));
-        cols.push(col_f(&format!("rms_q{k}"), &|r| {
-            r.analysis.tracking.joint.get(j).map(|s| s.rms)
-        }));
-        cols.push(col_f(&format!("max_abs_q{k}"), &|r| {
-            r.analysis.tracking.joint.get(j).map(|s| s.max_abs)
-        }));
-        cols.push(col_f(&format!("lag_q{k}_s"), &|r| {
-            r.analysis.tracking.joint.get(j).and_then(|s| s.lag_s)
-        }));
-        for kind in ["velocity", "acceleration", "torque"] {
-            cols.push(col_f(&format!("peak_{kind}_share_q{k}"), &|r| {
-                let name = r.joints.get(j)?;
-                r.analysis
-                    .peaks
-                    .iter()
-                    .find(|p| &p.joint == name && format!("{:?}", p.kind).to_lowercase() == kind)
-                    .map(|p| p.share)
-            }));
-        }
-    }
-    for axis in ["x", "y", "alpha"] {
-        cols.push(col_f(&format!("rms_{axis}"), &|r| {
-            r.analysis
-                .tracking
-                .operational
-                .iter()
-                .find(|o| o.axis == axis)
-                .map(|o| o.stats.rms)
-        }));
-        cols.push(col_f(&format!("max_abs_{axis}"), &|r| {
-            r.analysis
-                .tracking
-                .operational
-                .iter()
-                .find(|o| o.axis == axis)
-                .map(|o| o.stats.max_abs)
-        }));
-    }
-    cols.push(col_f("min_manipulability", &|r| {
-        r.analysis
-            .singularity
-            .as_ref()
-            .map(|s| s.min_manipulability)
-    }));
-    let mut df = DataFrame::new(reports.len(), cols)?;
-    let format = if path.extension().is_some_and(|e| e == "csv") {
-        crate::export::Format::Csv
-    } else {
-        crate::export::Format::Parquet
-    };
-    crate::export::write_frame(&mut df, path, format)
 }

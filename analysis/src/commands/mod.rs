@@ -8,6 +8,7 @@ pub mod compare;
 pub mod convert;
 pub mod export;
 pub mod figures;
+pub mod fleet_table;
 pub mod info;
 pub mod recover;
 pub mod report;

@@ -25,6 +25,17 @@ pub enum LimitSource {
     Urdf,
 }
 
+impl LimitSource {
+    /// The name `analyze --json` gives it: "flag", "metadata" or "urdf".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LimitSource::Flag => "flag",
+            LimitSource::Metadata => "metadata",
+            LimitSource::Urdf => "urdf",
+        }
+    }
+}
+
 /// Where each kind of limit came from (null: none used).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct LimitsSource {
@@ -189,4 +200,16 @@ pub(super) fn gather(
             tau_max: s_tau,
         },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LimitSource;
+
+    #[test]
+    fn a_sources_name_is_the_one_in_the_json() {
+        for s in [LimitSource::Flag, LimitSource::Metadata, LimitSource::Urdf] {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
+        }
+    }
 }

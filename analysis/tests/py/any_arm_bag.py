@@ -15,6 +15,9 @@ names, and the statistics of the tool-space error FK(q_d) - FK(q) per axis
 x, y, z, position (norm) and orientation (rotation angle), with the UR5e's
 standard-DH forward kinematics in numpy (independent of the URDF).
 
+DESCRIPTION "-" is the UR5e's URDF from the same DH table (limits: pi rad/s
+and 150 N m for the first three joints, 2 pi rad/s and 28 N m for the wrist).
+
 Usage: any_arm_bag.py OUT_DIR DESCRIPTION [N_BYTES]
 """
 import json
@@ -53,6 +56,24 @@ def fk(q):
     return T
 
 
+def ur5e_urdf():
+    """Joint i's origin is DH row i-1's Tz(d) Tx(a) Rx(alpha), tool0 row 6's."""
+    rows = [(f"{a} 0 {d}", f"{al} 0 0") for d, a, al in zip(DH_D, DH_A, DH_ALPHA)]
+    origins = [("0 0 0", "0 0 0")] + rows[:5]
+    s = '<?xml version="1.0"?>\n<robot name="ur5e">\n  <link name="base_link"/>\n'
+    parent = "base_link"
+    for i, (name, (xyz, rpy)) in enumerate(zip(NAMES, origins)):
+        v, e = (math.pi, 150) if i < 3 else (2 * math.pi, 28)
+        s += (f'  <link name="link{i + 1}"/>\n  <joint name="{name}" type="revolute"><parent link="{parent}"/>'
+              f'<child link="link{i + 1}"/><origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="0 0 1"/>'
+              f'<limit lower="{-2 * math.pi}" upper="{2 * math.pi}" velocity="{v}" effort="{e}"/></joint>\n')
+        parent = f"link{i + 1}"
+    xyz, rpy = rows[5]
+    s += (f'  <link name="tool0"/>\n  <joint name="tool0_joint" type="fixed"><parent link="{parent}"/>'
+          f'<child link="tool0"/><origin xyz="{xyz}" rpy="{rpy}"/></joint>\n</robot>\n')
+    return s
+
+
 def angle(Ra, Rd):
     R = Ra.T @ Rd
     s = 0.5 * np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
@@ -78,7 +99,9 @@ def main(out, description, n_bytes=None):
     Header = ts.types["std_msgs/msg/Header"]
     Time = ts.types["builtin_interfaces/msg/Time"]
     Dur = ts.types["builtin_interfaces/msg/Duration"]
-    if n_bytes is None:
+    if description == "-":
+        text = ur5e_urdf()
+    elif n_bytes is None:
         text = Path(description).read_text()
     else:
         text = "<robot name='big'>" + " " * (n_bytes - 27) + "</robot>"
