@@ -202,7 +202,7 @@ pub struct Analyzer {
     moves: Option<MoveDetector>,
     deriv: Vec<std::collections::VecDeque<(f64, f64)>>,
     sing: Option<SingularityTracker>,
-    /// The last actual sample's (t, manipulability, sigma_min on SVD samples).
+    /// The last actual sample's (t, manipulability, sigma_min).
     last_sing: Option<(f64, f64, Option<f64>)>,
     tool: Option<ToolTracker>,
     warnings: Vec<String>,
@@ -362,8 +362,8 @@ impl Analyzer {
         }
     }
 
-    /// The last actual sample's (t s, manipulability, sigma_min on the SVD
-    /// samples), for the figures' series; None without singularity measures.
+    /// The last actual sample's (t s, manipulability, sigma_min), for the
+    /// figures' series; None without singularity measures.
     pub fn last_singularity(&self) -> Option<(f64, f64, Option<f64>)> {
         self.last_sing
     }

@@ -27,6 +27,22 @@ pub fn num(v: f64) -> String {
     }
 }
 
+/// "10th ", "2nd ", ... with a space; nothing for 1 ("on every sample").
+pub(crate) fn nth(n: u64) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (1, 11) | (2, 12) | (3, 13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    if n == 1 {
+        String::new()
+    } else {
+        format!("{n}{suffix} ")
+    }
+}
+
 fn opt(v: Option<f64>) -> String {
     v.map_or("-".into(), num)
 }
@@ -264,10 +280,10 @@ pub fn metric_tables(r: &RunReport) -> String {
     }
     match &a.singularity {
         Some(s) if s.source == "model" => {
-            let _ = writeln!(out, "Singularity proximity: min |det J| = {} m^2 at t = {} s; min sigma(J) = {} at t = {} s; sigma(J) < {} for {} s.\n", num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma), num(s.sigma_threshold), num(s.time_below_threshold_s));
+            let _ = writeln!(out, "Singularity proximity: min |det J| = {} m^2 at t = {} s; min sigma(J) = {} at t = {} s; sigma(J) < {} for {} s (singular values on every {}sample).\n", num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma), num(s.sigma_threshold), num(s.time_below_threshold_s), nth(s.svd_every_samples));
         }
         Some(s) => {
-            let _ = writeln!(out, "Singularity proximity (URDF chain, {} x n Jacobian): min manipulability = {} at t = {} s; min sigma(J) = {} at t = {} s; max condition number {}; sigma(J) < {} for {} s.\n", s.rows, num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma), s.max_condition.map_or("inf".into(), num), num(s.sigma_threshold), num(s.time_below_threshold_s));
+            let _ = writeln!(out, "Singularity proximity (URDF chain, {} x n Jacobian): min manipulability = {} at t = {} s; min sigma(J) = {} at t = {} s; max condition number {}; sigma(J) < {} for {} s (singular values on every {}sample).\n", s.rows, num(s.min_manipulability), num(s.t_min_manipulability), num(s.min_sigma), num(s.t_min_sigma), s.max_condition.map_or("inf".into(), num), num(s.sigma_threshold), num(s.time_below_threshold_s), nth(s.svd_every_samples));
         }
         None => out.push_str("Singularity proximity: not computed (no planar 3-joint model and no URDF chain in the log; pass --model or --urdf).\n\n"),
     }
@@ -298,6 +314,14 @@ pub fn metric_tables(r: &RunReport) -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn nth_says_every_nth_sample() {
+        assert_eq!(super::nth(1), "");
+        assert_eq!(super::nth(10), "10th ");
+        assert_eq!(super::nth(2), "2nd ");
+        assert_eq!(super::nth(12), "12th ");
+    }
+
     use super::num;
 
     #[test]

@@ -51,7 +51,7 @@ pub(super) fn singularity_figure(
     }
     let cap = match sing {
         Some(s) => format!(
-            "Manipulability and smallest singular value of J ({} x n, from the {}) over time; min manipulability {} at t = {} s, min sigma {} at t = {} s, {} s below the threshold {}.{gains}",
+            "Manipulability and smallest singular value of J ({} x n, from the {}) over time; min manipulability {} at t = {} s, min sigma {} at t = {} s, {} s below the threshold {} (singular values on every {}sample).{gains}",
             s.rows,
             if s.source == "model" { "model" } else { "URDF chain" },
             short(s.min_manipulability),
@@ -59,7 +59,8 @@ pub(super) fn singularity_figure(
             short(s.min_sigma),
             short(s.t_min_sigma),
             short(s.time_below_threshold_s),
-            short(s.sigma_threshold)
+            short(s.sigma_threshold),
+            super::super::tables::nth(s.svd_every_samples)
         ),
         None => format!("Manipulability and smallest singular value of J over time.{gains}"),
     };
