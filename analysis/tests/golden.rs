@@ -3,17 +3,28 @@
 //! refactor that changes any output (a number, a warning, a column, a
 //! byte of a converted MCAP) fails here, naming the case and the file.
 //!
-//! The logs:
+//! The logs (one `#[test]` per group, named as its directory):
 //! - `builtin/`: every built-in scenario (`puma-record --all`) recorded
 //!   with the default [`RecordOptions`] (start stamp 0, what
 //!   `puma-record --start-time 0` writes), so the recorder is covered too;
-//! - the bags the Python scripts of `tests/py/` write (one group each:
-//!   rosbag2 MCAP and sqlite3 bags and bare files, rosbag2's compression,
-//!   ROS 1 bags, service events, another arm, foreign robots, MCAP
-//!   layouts). Their bags are byte-identical from run to run (checked:
-//!   every script generated twice, compared with `cmp`). They follow
+//! - the bags the Python scripts of `tests/py/` write, one group each:
+//!   `compressed/` (rosbag2's own compression, both storages, file and
+//!   message modes, bag directories and bare `.db3.zstd`/`.mcap.zstd`),
+//!   `sqlite/` (bag versions 9 and 8, Humble without definitions, split,
+//!   WAL, a bare `.db3`, a custom type on `--msg-path`, JointState with a
+//!   controller state in sqlite3 and MCAP), `ros1/` (chunks uncompressed,
+//!   bz2, lz4, unindexed, small, empty, a `/robot_description`),
+//!   `same_joints/` (one joint set as ROS 1, sqlite3 and MCAP bags),
+//!   `service_events/`, `any_arm/` (a UR5e's driver), `foreign/` (three
+//!   foreign robots), `ingest/` (many Jazzy types; plain, zstd, split),
+//!   `layouts/` (five of the Python `mcap` writer's layouts: unchunked,
+//!   no index, no statistics, no summary channels...), `export_shapes/`
+//!   (messages that change shape, undecodable ones). Those bags are
+//!   byte-identical from run to run (checked when these files were made:
+//!   every script run twice, the trees compared). The groups follow
 //!   `tests/support/python.rs`: skipped with one line without the
-//!   packages, required under CI.
+//!   packages, required under CI. Not covered: the Foxy-era bag, which
+//!   `rosbag2_layouts.rs` builds in Rust, not a script.
 //!
 //! Each case (one log) runs `analyze --json`, `export --json` (Parquet and
 //! CSV) and `convert --json`. Its golden directory
@@ -22,8 +33,8 @@
 //! - the text outputs themselves, for a readable diff: each command's
 //!   stdout (`analyze.json`, `export-parquet.json`, `export-csv.json`,
 //!   `convert.json`), `status.txt` (each command's exit status and stderr),
-//!   each export's `manifest.json`, and the CSV tables of at most
-//!   [`TEXT_MAX_BYTES`];
+//!   each export's `manifest.json`, and the CSV tables of at most 16 KiB
+//!   (`TEXT_MAX_BYTES`);
 //! - larger CSV tables, the Parquet tables and `convert.mcap` as their
 //!   digest only (the repository stays small).
 //!
@@ -43,277 +54,18 @@
 #[path = "../../tests/support/python.rs"]
 mod python;
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "../../tests/support/golden.rs"]
+mod harness;
+
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use pumalab::record::{record_to_path, RecordOptions};
 use pumalab::scenario::{Scenario, BUILTIN_SCENARIOS};
 
-const BIN: &str = env!("CARGO_BIN_EXE_puma-analyze");
-const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden");
+use harness::{case, check_group, Case};
+
 const PY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py");
-
-/// CSV tables up to this size (bytes) are stored whole; larger ones as
-/// their digest.
-const TEXT_MAX_BYTES: usize = 16 * 1024;
-
-/// Differences shown at most per group (the rest are counted).
-const SHOW_MAX: usize = 20;
-
-/// Whether this run rewrites the golden files (`PUMALAB_BLESS=1`).
-fn blessing() -> bool {
-    std::env::var("PUMALAB_BLESS").is_ok_and(|v| v == "1")
-}
-
-/// One log: its case name, its path relative to the scratch directory and
-/// the flags every command gets after the log (`--msg-path DIR`).
-struct Case {
-    name: String,
-    input: String,
-    flags: Vec<String>,
-}
-
-fn case(name: &str, input: &str) -> Case {
-    Case {
-        name: name.into(),
-        input: input.into(),
-        flags: Vec::new(),
-    }
-}
-
-/// A case's outputs: name (`/`-separated, relative) -> bytes.
-type Outputs = BTreeMap<String, Vec<u8>>;
-
-/// The commands of a case: (name of its stdout file, arguments).
-fn commands(c: &Case) -> Vec<(&'static str, Vec<String>)> {
-    let with = |args: &[&str]| -> Vec<String> {
-        let mut v = vec![args[0].to_string(), c.input.clone()];
-        v.extend(args[1..].iter().map(|a| a.to_string()));
-        v.extend(c.flags.iter().cloned());
-        v
-    };
-    vec![
-        ("analyze", with(&["analyze", "--json"])),
-        (
-            "export-parquet",
-            with(&["export", "-o", "out/parquet", "--json"]),
-        ),
-        (
-            "export-csv",
-            with(&["export", "-o", "out/csv", "--format", "csv", "--json"]),
-        ),
-        (
-            "convert",
-            with(&["convert", "-o", "out/convert.mcap", "--json"]),
-        ),
-    ]
-}
-
-/// `text` with `work`'s absolute path (as given and canonical) as `$WORK`.
-fn normalise(bytes: &[u8], work: &Path) -> Vec<u8> {
-    let mut text = String::from_utf8_lossy(bytes).into_owned();
-    let canonical = work.canonicalize().unwrap_or_else(|_| work.to_path_buf());
-    for p in [canonical, work.to_path_buf()] {
-        text = text.replace(&p.display().to_string(), "$WORK");
-    }
-    text.into_bytes()
-}
-
-/// Runs the case's commands in `work` and gathers what they wrote.
-fn run_case(work: &Path, c: &Case) -> Outputs {
-    let out = work.join("out");
-    if out.exists() {
-        std::fs::remove_dir_all(&out).expect("clear out/");
-    }
-    std::fs::create_dir(&out).expect("create out/");
-    let mut outputs = Outputs::new();
-    let mut status = String::new();
-    for (name, args) in commands(c) {
-        let o = Command::new(BIN)
-            .current_dir(work)
-            .args(&args)
-            .output()
-            .expect("run puma-analyze");
-        let code = o.status.code().map_or("killed".into(), |c| c.to_string());
-        status.push_str(&format!("$ puma-analyze {}\nexit {code}\n", args.join(" ")));
-        status.push_str(&String::from_utf8_lossy(&normalise(&o.stderr, work)));
-        outputs.insert(format!("{name}.json"), normalise(&o.stdout, work));
-    }
-    outputs.insert("status.txt".into(), status.into_bytes());
-    gather(&out, &out, &mut outputs);
-    outputs
-}
-
-/// Every file under `dir`, by its path relative to `root`.
-fn gather(root: &Path, dir: &Path, outputs: &mut Outputs) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .expect("read out/")
-        .map(|e| e.expect("dir entry").path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            gather(root, &p, outputs);
-        } else {
-            let rel = p.strip_prefix(root).expect("under out/");
-            let name = rel.to_string_lossy().replace('\\', "/");
-            outputs.insert(name, std::fs::read(&p).expect("read output"));
-        }
-    }
-}
-
-/// Whether an output is kept whole in the golden directory.
-fn stored_as_text(name: &str, bytes: &[u8]) -> bool {
-    name.ends_with(".json")
-        || name == "status.txt"
-        || (name.ends_with(".csv") && bytes.len() <= TEXT_MAX_BYTES)
-}
-
-fn sha256_hex(bytes: &[u8]) -> String {
-    hmac_sha256::Hash::hash(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
-
-/// `digests.txt`: `NAME BYTES SHA256` per output, in name order.
-fn digests(outputs: &Outputs) -> String {
-    outputs
-        .iter()
-        .map(|(n, b)| format!("{n} {} {}\n", b.len(), sha256_hex(b)))
-        .collect()
-}
-
-/// Rewrites `dir` with the case's outputs.
-fn bless(dir: &Path, outputs: &Outputs) {
-    if dir.exists() {
-        std::fs::remove_dir_all(dir).expect("clear the golden case");
-    }
-    std::fs::create_dir_all(dir).expect("create the golden case");
-    std::fs::write(dir.join("digests.txt"), digests(outputs)).expect("write digests.txt");
-    for (name, bytes) in outputs {
-        if stored_as_text(name, bytes) {
-            let p = dir.join(name);
-            std::fs::create_dir_all(p.parent().expect("parent")).expect("create dir");
-            std::fs::write(&p, bytes).expect("write golden file");
-        }
-    }
-}
-
-/// The first line where `golden` and `now` differ, shown.
-fn first_difference(golden: &str, now: &str) -> String {
-    let (mut g, mut n) = (golden.lines(), now.lines());
-    for line in 1.. {
-        match (g.next(), n.next()) {
-            (Some(a), Some(b)) if a == b => continue,
-            (Some(a), Some(b)) => return format!("line {line}:\n  golden: {a}\n  now:    {b}"),
-            (Some(a), None) => return format!("line {line}: missing now (golden: {a})"),
-            (None, Some(b)) => return format!("line {line}: extra now: {b}"),
-            (None, None) => break,
-        }
-    }
-    "the same lines, different line endings".into()
-}
-
-/// What differs between the golden case in `dir` and `outputs`.
-fn compare(label: &str, dir: &Path, outputs: &Outputs) -> Vec<String> {
-    let Ok(index) = std::fs::read_to_string(dir.join("digests.txt")) else {
-        return vec![format!(
-            "{label}: no golden outputs ({}/digests.txt)",
-            dir.display()
-        )];
-    };
-    let mut golden: BTreeMap<&str, (&str, &str)> = BTreeMap::new();
-    for line in index.lines() {
-        let mut f = line.rsplitn(3, ' ');
-        let (Some(sha), Some(len), Some(name)) = (f.next(), f.next(), f.next()) else {
-            return vec![format!("{label}/digests.txt: bad line {line:?}")];
-        };
-        golden.insert(name, (len, sha));
-    }
-    let mut problems = Vec::new();
-    for (name, bytes) in outputs {
-        let Some((len, sha)) = golden.get(name.as_str()) else {
-            problems.push(format!(
-                "{label}/{name}: new output, not in the golden files"
-            ));
-            continue;
-        };
-        let (now_len, now_sha) = (bytes.len().to_string(), sha256_hex(bytes));
-        if (len, sha) == (&now_len.as_str(), &now_sha.as_str()) {
-            continue;
-        }
-        let text = std::fs::read_to_string(dir.join(name)).ok();
-        match (text, std::str::from_utf8(bytes)) {
-            (Some(g), Ok(n)) => problems.push(format!(
-                "{label}/{name} differs at {}",
-                first_difference(&g, n)
-            )),
-            _ => problems.push(format!(
-                "{label}/{name} differs: golden {len} bytes sha256 {sha}, now {now_len} bytes sha256 {now_sha}"
-            )),
-        }
-    }
-    for name in golden.keys().filter(|n| !outputs.contains_key(**n)) {
-        problems.push(format!(
-            "{label}/{name}: in the golden files, not written now"
-        ));
-    }
-    problems
-}
-
-/// Runs every case of `group` (logs under `work`) and compares it with
-/// the golden files, or rewrites them under `PUMALAB_BLESS=1`.
-fn check_group(group: &str, work: &Path, cases: &[Case]) {
-    let group_dir = Path::new(GOLDEN).join(group);
-    let mut problems = Vec::new();
-    for c in cases {
-        let label = format!("{group}/{}", c.name);
-        let dir = group_dir.join(&c.name);
-        let outputs = run_case(work, c);
-        if blessing() {
-            let again = run_case(work, c);
-            let flaky: Vec<&String> = outputs
-                .keys()
-                .chain(again.keys())
-                .filter(|k| outputs.get(*k) != again.get(*k))
-                .collect();
-            assert!(
-                flaky.is_empty(),
-                "{label}: not deterministic (two runs differ in {flaky:?}); not blessed"
-            );
-            bless(&dir, &outputs);
-        } else {
-            problems.extend(compare(&label, &dir, &outputs));
-        }
-    }
-    if blessing() {
-        let keep: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
-        for e in std::fs::read_dir(&group_dir).expect("golden group dir") {
-            let e = e.expect("dir entry");
-            if !keep.contains(&e.file_name().to_string_lossy().as_ref()) {
-                std::fs::remove_dir_all(e.path()).expect("remove a stale golden case");
-            }
-        }
-        return;
-    }
-    if !problems.is_empty() {
-        let shown = problems.len().min(SHOW_MAX);
-        panic!(
-            "{} output(s) differ from tests/golden/{group} (if the change is intended: \
-             PUMALAB_BLESS=1 cargo test -p puma-analyze --test golden):\n{}{}",
-            problems.len(),
-            problems[..shown].join("\n"),
-            if problems.len() > shown {
-                format!("\n... and {} more", problems.len() - shown)
-            } else {
-                String::new()
-            }
-        );
-    }
-}
 
 /// Runs `tests/py/SCRIPT ARGS` in `work`; panics with its stderr if it fails.
 fn py(work: &Path, script: &str, args: &[&str]) {
