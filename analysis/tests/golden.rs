@@ -3,7 +3,7 @@
 //! refactor that changes any output (a number, a warning, a column, a
 //! byte of a converted MCAP) fails here, naming the case and the file.
 //!
-//! The logs (one `#[test]` per group, named as its directory):
+//! The logs (a `#[test]` per group, or per few groups):
 //! - `builtin/`: every built-in scenario (`puma-record --all`) recorded
 //!   with the default [`RecordOptions`] (start stamp 0, what
 //!   `puma-record --start-time 0` writes), so the recorder is covered too;
@@ -58,6 +58,7 @@ mod python;
 mod harness;
 
 use std::path::Path;
+use std::process::Stdio;
 use std::sync::atomic::AtomicBool;
 
 use pumalab::record::{record_to_path, RecordOptions};
@@ -67,18 +68,18 @@ use harness::{case, check_group, Case};
 
 const PY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py");
 
-/// Runs `tests/py/SCRIPT ARGS` in `work`; panics with its stderr if it fails.
+/// Runs `tests/py/SCRIPT ARGS` in `work` (its stdout, the scripts'
+/// manifests, is not needed; its stderr goes to the test's); panics if it
+/// fails.
 fn py(work: &Path, script: &str, args: &[&str]) {
-    let o = python::command()
-        .current_dir(work)
+    let mut cmd = python::command();
+    cmd.current_dir(work)
         .arg(Path::new(PY).join(script))
-        .args(args)
-        .output()
-        .expect("run python");
+        .args(args);
+    let status = cmd.stdout(Stdio::null()).status().expect("run python");
     assert!(
-        o.status.success(),
-        "{script} {args:?} failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
+        status.success(),
+        "{script} {args:?}: {status} (stderr above)"
     );
 }
 
@@ -209,37 +210,31 @@ fn same_joints_in_every_format() {
     check_group("same_joints", work.path(), &cases);
 }
 
+/// Three groups from one scratch directory: robots other than the Puma
+/// (a UR5e's driver, three foreign robots) and service events.
 #[test]
-fn service_events() {
-    python_group(
+fn other_robots_and_services() {
+    if !python::ready(&["rosbags", "mcap", "numpy"]) {
+        return;
+    }
+    let work = scratch();
+    let scripts: [(&str, &[&str]); 5] = [
+        ("any_arm_bag.py", &["ur5e", "-"]),
+        ("foreign_sinusoids.py", &["sinusoids"]),
+        ("foreign_periodic.py", &["periodic"]),
+        ("foreign_two_states.py", &["two_states"]),
+        ("service_events.py", &["services.mcap", "expected.json"]),
+    ];
+    for (script, args) in scripts {
+        py(work.path(), script, args);
+    }
+    let foreign = cases_under(".", &["sinusoids", "periodic", "two_states"]);
+    check_group("any_arm", work.path(), &[case("ur5e", "ur5e")]);
+    check_group("foreign", work.path(), &foreign);
+    check_group(
         "service_events",
-        &["rosbags", "mcap", "numpy"],
-        &[("service_events.py", &["services.mcap", "expected.json"])],
-        vec![case("services", "services.mcap")],
-    );
-}
-
-#[test]
-fn another_arm() {
-    python_group(
-        "any_arm",
-        &["rosbags", "numpy"],
-        &[("any_arm_bag.py", &["ur5e", "-"])],
-        vec![case("ur5e", "ur5e")],
-    );
-}
-
-#[test]
-fn foreign_robots() {
-    python_group(
-        "foreign",
-        &["rosbags", "numpy"],
-        &[
-            ("foreign_sinusoids.py", &["sinusoids"]),
-            ("foreign_periodic.py", &["periodic"]),
-            ("foreign_two_states.py", &["two_states"]),
-        ],
-        cases_under(".", &["sinusoids", "periodic", "two_states"]),
+        work.path(),
+        &[case("services", "services.mcap")],
     );
 }
 
