@@ -10,13 +10,12 @@
 //! - [`scenario`]: scenario files, built-ins and `--set` overrides;
 //! - [`ros2`] and [`record`]: ROS 2 messages and the MCAP recorder;
 //! - [`atomic`] and [`cancel`]: every output file, and how long work is
-//!   stopped cleanly.
+//!   stopped cleanly (both from the `bag-reader` crate, re-exported).
 //!
 //! The analysis of logs lives in the `puma-analyze` crate.
 #![deny(missing_docs)]
 
-pub mod atomic;
-pub mod cancel;
+pub use bag_reader::{atomic, cancel};
 pub mod control;
 pub mod dynamics;
 pub mod error;

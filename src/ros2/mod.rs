@@ -7,11 +7,11 @@
 //!   the ROS 2 Jazzy `.msg` files ([`builtin_interfaces`], [`std_msgs`],
 //!   [`geometry_msgs`], [`sensor_msgs`], [`trajectory_msgs`], [`tf2_msgs`],
 //!   [`rosgraph_msgs`]);
-//! - [`msg`]: the one message-definition grammar (`ros2msg`, ROS 1
+//! - [`msg`] (from `bag-reader`): the one message-definition grammar (`ros2msg`, ROS 1
 //!   `ros1msg`, service texts) into a resolved [`msg::Schema`]; the
 //!   recorder's schema texts and every decoder of `puma-analyze` (as
 //!   `puma_analyze::ros2msg`) read definitions with it;
-//! - [`schema`]: schema texts built from `data/msgs/<pkg>/<Type>.msg` with
+//! - [`schema`] (from `bag-reader`): schema texts built from `data/msgs/<pkg>/<Type>.msg` with
 //!   that grammar, the same bytes Python `rosbags` generates, so `ros2 bag`,
 //!   Foxglove, `rosbags` and `mcap-ros2-support` read the bags natively;
 //! - the [`RosMessage`] trait tying a struct to its type name, schema text
@@ -39,13 +39,15 @@
 pub mod builtin_interfaces;
 pub mod cdr;
 pub mod geometry_msgs;
-pub mod msg;
 pub mod rosgraph_msgs;
-pub mod schema;
 pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod tf2_msgs;
 pub mod trajectory_msgs;
+
+/// The message-definition grammar and the schema texts live in the reader
+/// crate, `bag-reader`, at the bottom of the workspace.
+pub use bag_reader::{ros2msg as msg, schema};
 
 pub use cdr::{CdrError, CdrWriter};
 pub use schema::SchemaError;

@@ -150,7 +150,7 @@ pub fn attachment(log: &Log, name: &str) -> Result<Option<Vec<u8>>> {
             continue;
         };
         let a = f
-            .read_attachment(idx, log.options.max_record_bytes)
+            .read_attachment(idx, log.options().max_record_bytes)
             .map_err(|why| {
                 anyhow!(
                     "{}: attachment {name} at offset {}: {why}",

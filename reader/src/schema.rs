@@ -29,7 +29,7 @@
 
 use std::sync::OnceLock;
 
-use super::msg::{self, ArrayKind, FieldType, TypeToken, Wire};
+use crate::ros2msg::{self as msg, ArrayKind, FieldType, TypeToken, Wire};
 
 /// The `.msg` files pumalab ships, by full type name (`pkg/msg/Type`).
 const BUNDLED: &[(&str, &str)] = &[
@@ -223,10 +223,7 @@ fn visit_deps<'a>(
 /// If the bundled `.msg` files are inconsistent (a missing dependency or an
 /// unreadable line). They are fixed at compile time and a unit test builds
 /// every bundled type, so this cannot happen in a tested build.
-pub(crate) fn bundled_schema_text(
-    cell: &'static OnceLock<String>,
-    type_name: &str,
-) -> &'static str {
+pub fn bundled_schema_text(cell: &'static OnceLock<String>, type_name: &str) -> &'static str {
     cell.get_or_init(|| match schema_text(type_name, bundled_definition) {
         Ok(text) => text,
         Err(e) => panic!("bundled message definitions under data/msgs are inconsistent: {e}"),
@@ -440,8 +437,8 @@ fn python_float_repr(x: f64) -> String {
 /// Definitions only tests use, to check normalization on what pumalab's own
 /// definitions lack (constants, defaults, arrays, relative names). The
 /// Python check regenerates them with rosbags too.
-#[cfg(test)]
-pub(crate) const FIXTURES: &[(&str, &str)] = &[
+#[doc(hidden)]
+pub const FIXTURES: &[(&str, &str)] = &[
     (
         "pumalab_test_msgs/msg/Quirks",
         "# a comment line\n   # an indented comment\n\nuint8 A=1\nfloat64 B = 1.50   # trailing comment\nint32 C=-007\nint32 H=0x10\nbool T=true\nbool F=False\nfloat64 TINY=1e-7\nfloat64 BIG=1e16\nfloat64 WHOLE=3\nfloat64 HALF=.5\nstring S=\"x#y\"\nstring U=  spaced out  \nbyte b  # trailing\nchar c\nInner inner\nHeader h\nstring<=5 s5\nfloat64[3] arr\nint32[<=4] bnd\nfloat64 d 1.5\nInner[] inners\npumalab_test_msgs/Leaf leaf\nstring Q=\"q#r\"  # a comment after a quoted value\nstring R=a # b\nstring<=05 s05\nfloat64[03] a3\n",
@@ -454,8 +451,8 @@ pub(crate) const FIXTURES: &[(&str, &str)] = &[
 ];
 
 /// Looks a type up in [`FIXTURES`], then in the bundled definitions.
-#[cfg(test)]
-pub(crate) fn fixture_definition(type_name: &str) -> Option<&'static str> {
+#[doc(hidden)]
+pub fn fixture_definition(type_name: &str) -> Option<&'static str> {
     FIXTURES
         .iter()
         .find(|(name, _)| *name == type_name)

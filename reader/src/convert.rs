@@ -10,7 +10,7 @@
 //! the metadata carried over (rosbag2's `metadata` table, MCAP metadata
 //! records), and the write itself: zstd chunks, message indexes, full
 //! summary, into a temporary file beside OUT renamed into place when
-//! complete ([`pumalab::atomic`]). The input is never written: OUT naming
+//! complete ([`crate::atomic`]). The input is never written: OUT naming
 //! one of its files is refused, an existing OUT is replaced only with
 //! `force`.
 //!

@@ -209,7 +209,7 @@ fn recover_into<W: Write + Seek>(
     let mut issues = Vec::new();
     while let Some(ev) = scanner.next_event() {
         // The writer is dropped unwritten, its temporary file removed.
-        pumalab::cancel::check()?;
+        crate::cancel::check()?;
         let ev = ev?;
         if !matches!(ev, Event::MessageIndex { .. }) {
             uncounted_bad = false;

@@ -288,7 +288,7 @@ impl<'log> Messages<'log> {
     }
 
     /// The next message, `None` at the end. `Err` only for I/O errors, and
-    /// [`IngestError::Cancelled`] once [`pumalab::cancel`] is requested
+    /// [`IngestError::Cancelled`] once [`crate::cancel`] is requested
     /// (checked at every message); the stream ends after an `Err`.
     ///
     /// A message rosbag2 compressed (`compression_mode: message`: a zstd
@@ -357,7 +357,7 @@ impl<'log> Messages<'log> {
     fn advance(&mut self) -> Result<bool> {
         // Not once ended (after an `Err` too): a loop that skips errors ends.
         if self.cur.is_some() || self.next_file < self.log.files.len() {
-            pumalab::cancel::check()?;
+            crate::cancel::check()?;
         }
         if let Some(fs) = self.cur.as_mut() {
             match self.last {

@@ -75,6 +75,11 @@ impl Log {
         Log::open_with(path, &ReadOptions::default())
     }
 
+    /// The limits and checks this log is read with.
+    pub fn options(&self) -> &ReadOptions {
+        &self.options
+    }
+
     /// Open `path`, reading every file's summary (or scanning files without one).
     pub fn open_with(path: impl AsRef<Path>, options: &ReadOptions) -> Result<Log> {
         let path = path.as_ref();

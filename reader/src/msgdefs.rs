@@ -5,7 +5,7 @@
 //! Owns: finding a type's `.msg` source (`DIR/<pkg>/msg/<Type>.msg`, as
 //! ROS's `share/`, or flat `DIR/<pkg>/<Type>.msg`; then the bundled file)
 //! and building its full `ros2msg` schema text with every dependency
-//! ([`pumalab::ros2::schema::schema_text`]). Used for rosbag2 sqlite3 bags
+//! ([`crate::schema::schema_text`]). Used for rosbag2 sqlite3 bags
 //! that keep no definitions (Humble and earlier).
 //!
 //! Does not own: parsing the text ([`crate::ros2msg`]).
@@ -24,7 +24,7 @@ use std::collections::HashMap;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
-use pumalab::ros2::schema::{schema_text, SchemaError};
+use crate::schema::{schema_text, SchemaError};
 
 include!(concat!(env!("OUT_DIR"), "/msgdefs.rs"));
 
@@ -176,10 +176,10 @@ mod tests {
 
     #[test]
     fn recorder_files_are_the_same_bytes() {
-        for name in pumalab::ros2::schema::bundled_type_names() {
+        for name in crate::schema::bundled_type_names() {
             assert_eq!(
                 bundled(name),
-                pumalab::ros2::schema::bundled_definition(name),
+                crate::schema::bundled_definition(name),
                 "{name}"
             );
         }

@@ -303,20 +303,18 @@ pub enum IngestError {
         #[source]
         source: mcap::McapError,
     },
-    /// [`pumalab::cancel`] was requested (Ctrl-C, or the caller's request):
+    /// [`crate::cancel`] was requested (Ctrl-C, or the caller's request):
     /// reading stopped, and what was being written is not.
     #[error("{0}")]
-    Cancelled(#[from] pumalab::cancel::Cancelled),
+    Cancelled(#[from] crate::cancel::Cancelled),
 }
 
-impl From<pumalab::atomic::AtomicError> for IngestError {
-    fn from(e: pumalab::atomic::AtomicError) -> Self {
+impl From<crate::atomic::AtomicError> for IngestError {
+    fn from(e: crate::atomic::AtomicError) -> Self {
         match e {
-            pumalab::atomic::AtomicError::Exists { path } => IngestError::OutputExists { path },
-            pumalab::atomic::AtomicError::Io { path, error, .. } => IngestError::io(path, error),
-            pumalab::atomic::AtomicError::Cancelled { source, .. } => {
-                IngestError::Cancelled(source)
-            }
+            crate::atomic::AtomicError::Exists { path } => IngestError::OutputExists { path },
+            crate::atomic::AtomicError::Io { path, error, .. } => IngestError::io(path, error),
+            crate::atomic::AtomicError::Cancelled { source, .. } => IngestError::Cancelled(source),
         }
     }
 }
