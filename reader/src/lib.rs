@@ -87,6 +87,12 @@
 //! # }
 //! ```
 #![deny(missing_docs)]
+// A build without a format (`--no-default-features`) leaves some shared
+// helpers of that format unused.
+#![cfg_attr(
+    not(all(feature = "ros1", feature = "sqlite")),
+    allow(dead_code, unused_mut, unused_variables, unused_imports)
+)]
 
 pub mod atomic;
 pub mod cancel;

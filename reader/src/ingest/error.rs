@@ -24,6 +24,17 @@ pub enum IngestError {
         #[source]
         source: std::io::Error,
     },
+    /// The file is of a format this build of the reader leaves out (its
+    /// cargo feature is off).
+    #[error("{}: a {format} file, but this build reads no {format} files (build bag-reader with the `{feature}` feature)", path.display())]
+    FormatNotBuilt {
+        /// The file.
+        path: PathBuf,
+        /// The format found (`ROS 1 bag`, `sqlite3`).
+        format: &'static str,
+        /// The cargo feature that reads it.
+        feature: &'static str,
+    },
     /// The file has no bytes at all.
     #[error("{}: empty file (0 bytes), not an MCAP file", path.display())]
     EmptyFile {
@@ -361,6 +372,7 @@ impl IngestError {
             | Scratch { .. }
             | Sqlite { .. } => true,
             Io { .. }
+            | FormatNotBuilt { .. }
             | NoMcapFiles { .. }
             | BagMetadata { .. }
             | UnsupportedBag { .. }

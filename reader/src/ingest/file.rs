@@ -1,4 +1,4 @@
-//! The I/O adapter: a file read through a buffer, by offset, with every
+//! The I/O adapter of every format: a file read through a buffer, by offset, with every
 //! length checked against the file size before anything is allocated.
 //! Never memory-mapped: resident memory stays bounded by the largest record
 //! held at once. A file read from a private decompressed copy
@@ -10,12 +10,11 @@ use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use super::error::{Cut, IngestError, Result};
-use super::records::RECORD_PREFIX;
 use super::scratch::{Scratch, View};
 
 const BUF_BYTES: usize = 64 * 1024;
 
-/// What a [`McapFile`] reads: the file itself, or a view of its private copy.
+/// What a [`BagFile`] reads: the file itself, or a view of its private copy.
 enum Backing {
     File(File),
     View(View),
@@ -39,8 +38,9 @@ impl Seek for Backing {
     }
 }
 
-/// An open MCAP file.
-pub(crate) struct McapFile {
+/// An open file of any format (MCAP, ROS 1 bag; sqlite3 for its first
+/// bytes), read by offset through a buffer.
+pub(crate) struct BagFile {
     path: PathBuf,
     r: BufReader<Backing>,
     len: u64,
@@ -48,7 +48,7 @@ pub(crate) struct McapFile {
     pos: u64,
 }
 
-impl McapFile {
+impl BagFile {
     pub(crate) fn open(path: &Path) -> Result<Self> {
         Self::open_in(path, None)
     }
@@ -75,7 +75,7 @@ impl McapFile {
                 (Backing::File(file), len)
             }
         };
-        Ok(McapFile {
+        Ok(BagFile {
             path: path.to_owned(),
             r: BufReader::with_capacity(BUF_BYTES, backing),
             len,
@@ -134,51 +134,6 @@ impl McapFile {
     pub(crate) fn read_at(&mut self, offset: u64, buf: &mut [u8]) -> Result<()> {
         self.seek(offset)?;
         self.read_exact(buf)
-    }
-
-    /// Read the record starting at `offset` whose body must fit in the file
-    /// and in `limit`: returns its opcode, body in `buf`.
-    pub(crate) fn read_record_at(
-        &mut self,
-        offset: u64,
-        limit: u64,
-        buf: &mut Vec<u8>,
-    ) -> Result<u8> {
-        let (opcode, len) = self.record_header_at(offset)?;
-        if len > limit {
-            return Err(IngestError::RecordTooLarge {
-                path: self.path.clone(),
-                offset,
-                opcode,
-                len,
-                limit,
-            });
-        }
-        self.read_vec(len, buf)?;
-        Ok(opcode)
-    }
-
-    /// The opcode and body length of the record at `offset`, checked
-    /// against the file size; leaves the position at the body.
-    pub(crate) fn record_header_at(&mut self, offset: u64) -> Result<(u8, u64)> {
-        let left = self.len.saturating_sub(offset);
-        if left < RECORD_PREFIX as u64 {
-            return Err(self.truncated(Cut::RecordHeader { offset }));
-        }
-        let mut pre = [0u8; RECORD_PREFIX];
-        self.read_at(offset, &mut pre)?;
-        let opcode = pre[0];
-        let mut l = [0u8; 8];
-        l.copy_from_slice(&pre[1..]);
-        let len = u64::from_le_bytes(l);
-        if len > left - RECORD_PREFIX as u64 {
-            return Err(self.truncated(Cut::Record {
-                offset,
-                opcode,
-                declared_len: len,
-            }));
-        }
-        Ok((opcode, len))
     }
 
     pub(crate) fn truncated(&self, cut: Cut) -> IngestError {

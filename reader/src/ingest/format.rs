@@ -15,10 +15,6 @@
 
 use serde::Serialize;
 
-use super::error::Result;
-use super::stream::{MessageFilter, StreamStats};
-use super::IngestError;
-
 /// The storage format of one file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -56,43 +52,4 @@ impl Format {
             Format::Sqlite3 => "sqlite3",
         }
     }
-}
-
-/// One message of a [`RawStream`], borrowed until its next `advance`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct RawMessage<'a> {
-    /// The channel id in the file's [`super::FileSummary::channels`].
-    pub channel: u16,
-    /// Log (receive) time, ns.
-    pub log_time_ns: u64,
-    /// Publish time, ns (the log time where the format keeps none).
-    pub publish_time_ns: u64,
-    /// Sequence number (0 where the format keeps none).
-    pub sequence: u32,
-    /// The serialized message, as stored; empty when withheld (above the
-    /// filter's [`MessageFilter::max_data_bytes`], not read).
-    pub data: &'a [u8],
-    /// The serialized message's length in the file, bytes.
-    pub size: u64,
-}
-
-/// A non-MCAP file's messages in log-time order (ties in file order).
-pub(crate) trait RawStream {
-    /// Move to the next message whose channel is wanted (`accept[id] !=
-    /// FILTERED`; an id beyond `accept` or `NO_CHANNEL` is a message of a
-    /// channel the summary does not know: count it in `stats.lost` and
-    /// report it) and whose log time is in `filter`'s range. `Ok(false)` at
-    /// the end. Damage met on the way (a corrupt chunk, a bad row) is
-    /// pushed to `issues`, counted in `stats.lost` where it can be, and
-    /// skipped; `Err` only when the file can't be read on at all.
-    fn advance(
-        &mut self,
-        filter: &MessageFilter,
-        accept: &[u32],
-        stats: &mut StreamStats,
-        issues: &mut Vec<IngestError>,
-    ) -> Result<bool>;
-
-    /// The message `advance` moved to (only called after it returned true).
-    fn current(&self) -> RawMessage<'_>;
 }

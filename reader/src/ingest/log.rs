@@ -5,19 +5,18 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
+use super::contract::NO_CHANNEL;
 use super::error::{IngestError, Result};
-use super::layout::{self, Layout};
-use super::scratch::{self, CompressionMode};
+use super::file::BagFile;
+use super::format::Format;
+use super::mcap::layout::{self, Layout};
+use super::options::ReadOptions;
+use super::scratch::{self, CompressionMode, Scratch};
 use super::source::{self, Input};
-use super::stream::{MessageFilter, Messages};
-use super::summary::{self, FileSummary, Lost, Schema};
-use super::ReadOptions;
+use super::summary::{FileSummary, Lost, Schema};
 
 /// Index of a channel in [`Log::channels`].
 pub type ChannelId = usize;
-
-/// Marks a file channel id with no log channel.
-pub(crate) const NO_CHANNEL: u32 = u32::MAX;
 
 /// A channel of the log (the same topic, encoding and schema in several
 /// files is one channel).
@@ -289,13 +288,6 @@ impl Log {
         out
     }
 
-    /// Stream the messages selected by `filter`, in log-time order within
-    /// each file, files in order. Fails when a topic asked for is not in
-    /// the log.
-    pub fn messages(&self, filter: &MessageFilter) -> Result<Messages<'_>> {
-        Messages::new(self, filter)
-    }
-
     /// The layout of file `fi`, walked once.
     pub(crate) fn layout(&self, fi: usize) -> Result<&Layout> {
         if let Some(l) = self.layouts[fi].get() {
@@ -310,9 +302,13 @@ impl Log {
 /// (a split rosbag2 compressed whole; a WAL database without its `-shm`),
 /// with what making the copy found first among its issues.
 fn summarize_file(path: &Path, options: &ReadOptions) -> Result<FileSummary> {
-    let prepared = scratch::prepare(path, options)?;
+    #[cfg(feature = "sqlite")]
+    let wal = super::sqlite::wal_without_shm(path)?;
+    #[cfg(not(feature = "sqlite"))]
+    let wal = None;
+    let prepared = scratch::prepare(path, wal, options)?;
     let copy = prepared.scratch.map(Arc::new);
-    let mut s = match summary::summarize(path, copy.as_deref(), options) {
+    let mut s = match summarize_format(path, copy.as_deref(), options) {
         Ok(s) => s,
         // Nothing readable decompressed: the damage is the reason.
         Err(e) => return Err(prepared.issues.into_iter().next().unwrap_or(e)),
@@ -321,4 +317,41 @@ fn summarize_file(path: &Path, options: &ReadOptions) -> Result<FileSummary> {
     s.compression = prepared.compression.or(s.compression);
     s.issues.splice(0..0, prepared.issues);
     Ok(s)
+}
+
+/// One file's summary, read by its format's reader: the format is told by
+/// the first bytes (see [`Format::sniff`]); MCAP is the default, whose
+/// reader names a file that is none of the three.
+fn summarize_format(
+    path: &Path,
+    scratch: Option<&Scratch>,
+    options: &ReadOptions,
+) -> Result<FileSummary> {
+    let mut file = BagFile::open_in(path, scratch)?;
+    if file.len() == 0 {
+        return Err(IngestError::EmptyFile {
+            path: path.to_owned(),
+        });
+    }
+    let mut head = vec![0u8; file.len().min(16) as usize];
+    file.read_at(0, &mut head)?;
+    let not_built = |format, feature| IngestError::FormatNotBuilt {
+        path: path.to_owned(),
+        format,
+        feature,
+    };
+    match Format::sniff(&head) {
+        #[cfg(feature = "ros1")]
+        Some(Format::Ros1) => super::ros1::summarize(path, scratch, options),
+        #[cfg(not(feature = "ros1"))]
+        Some(Format::Ros1) => Err(not_built("ROS 1 bag", "ros1")),
+        #[cfg(feature = "sqlite")]
+        Some(Format::Sqlite3) => super::sqlite::summarize(path, scratch, options),
+        #[cfg(not(feature = "sqlite"))]
+        Some(Format::Sqlite3) => Err(not_built("sqlite3", "sqlite")),
+        _ => {
+            let _ = not_built;
+            super::mcap::summary::summarize(file, &head, options)
+        }
+    }
 }

@@ -49,13 +49,10 @@ use std::path::{Path, PathBuf};
 
 use super::error::{IngestError, Result};
 use super::format::Format;
-use super::ReadOptions;
+use super::options::ReadOptions;
 
 /// The first four bytes of every zstd frame.
 pub(crate) const ZSTD_MAGIC: [u8; 4] = [0x28, 0xB5, 0x2F, 0xFD];
-
-/// Default of [`ReadOptions::scratch_bytes`]: 8 GiB.
-pub const DEFAULT_SCRATCH_BYTES: u64 = 8 << 30;
 
 /// How rosbag2 compressed a file (`compression_mode` in `metadata.yaml`;
 /// the format is always zstd).
@@ -101,15 +98,18 @@ pub(crate) struct Prepared {
     pub issues: Vec<IngestError>,
 }
 
-/// Look at `path`'s first bytes and make the private copy it needs.
-pub(crate) fn prepare(path: &Path, opts: &ReadOptions) -> Result<Prepared> {
+/// Look at `path`'s first bytes and make the private copy it needs: a
+/// decompressed copy of a split compressed whole, or a copy of a database
+/// with `wal`, its write-ahead log without a `-shm` (the sqlite3 reader
+/// tells: `sqlite::wal_without_shm`).
+pub(crate) fn prepare(path: &Path, wal: Option<PathBuf>, opts: &ReadOptions) -> Result<Prepared> {
     let mut head = [0u8; 4];
     let n = read_head(path, &mut head)?;
     if n == head.len() && head == ZSTD_MAGIC {
         return decompress(path, opts.scratch_bytes);
     }
     let mut out = Prepared::default();
-    if let Some(wal) = super::sqlite::wal_without_shm(path)? {
+    if let Some(wal) = wal {
         match copy_database(path, &wal, opts.scratch_bytes) {
             Ok(s) => out.scratch = Some(s),
             Err(reason) => out.issues.push(IngestError::Scratch {

@@ -11,7 +11,7 @@
 //! or end before the time range are skipped unread.
 //!
 //! Before a file's first message, one walk over its top-level records
-//! ([`super::layout`], jumping over the chunks the summary lists) finds
+//! ([`super::mcap::layout`], jumping over the chunks the summary lists) finds
 //! the chunks the summary does not list (a writer that wrote no chunk
 //! index: they join the merge above, indexed from their headers) and the
 //! runs of ascending log time of the messages outside chunks. Each run is
@@ -29,82 +29,18 @@
 
 use std::collections::BTreeMap;
 
+use super::contract::{MessageFilter, RawStream, StreamStats, FILTERED, NO_CHANNEL};
 use super::error::{IngestError, Result};
-use super::format::{Format, RawStream};
+use super::format::Format;
 use super::frames::{self, Frames};
 use mcap::records::ChunkIndex;
 
-use super::layout::LooseOrder;
-use super::load::{skip_ranges, FileCtx, Loaded, Loader, Loose, FILTERED};
-use super::log::{Channel, Log, NO_CHANNEL};
-use super::prefetch::Prefetch;
-use super::records;
-use super::scan::{ScanOptions, Scanner};
-use super::summary::Lost;
-
-/// Which messages to stream.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct MessageFilter {
-    /// Topics to keep; empty keeps all.
-    pub topics: Vec<String>,
-    /// Keep messages with `log_time >= start_ns`.
-    pub start_ns: Option<u64>,
-    /// Keep messages with `log_time < end_ns`.
-    pub end_ns: Option<u64>,
-    /// Hand out messages with more data bytes than this without their data
-    /// ([`Message::withheld`]): their bytes are never copied, and where the
-    /// format allows not even read (sqlite3: `length(data)` in the query;
-    /// MCAP records outside chunks: the record's length). Inside an MCAP or
-    /// ROS 1 chunk the chunk is decompressed as for any message.
-    pub max_data_bytes: Option<u64>,
-}
-
-impl MessageFilter {
-    /// Every message.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Also keep `topic`.
-    pub fn topic(mut self, topic: impl Into<String>) -> Self {
-        self.topics.push(topic.into());
-        self
-    }
-
-    /// Keep these topics.
-    pub fn topics<I: IntoIterator<Item = S>, S: Into<String>>(mut self, topics: I) -> Self {
-        self.topics.extend(topics.into_iter().map(Into::into));
-        self
-    }
-
-    /// Keep messages logged at or after `start_ns`.
-    pub fn start_ns(mut self, start_ns: u64) -> Self {
-        self.start_ns = Some(start_ns);
-        self
-    }
-
-    /// Keep messages logged before `end_ns`.
-    pub fn end_ns(mut self, end_ns: u64) -> Self {
-        self.end_ns = Some(end_ns);
-        self
-    }
-
-    /// Hand out messages above `bytes` without their data (see
-    /// [`MessageFilter::max_data_bytes`]).
-    pub fn max_data_bytes(mut self, bytes: u64) -> Self {
-        self.max_data_bytes = Some(bytes);
-        self
-    }
-
-    /// Whether a message of `size` data bytes is withheld.
-    pub(crate) fn withholds(&self, size: u64) -> bool {
-        self.max_data_bytes.is_some_and(|c| size > c)
-    }
-
-    pub(crate) fn in_range(&self, t: u64) -> bool {
-        self.start_ns.is_none_or(|s| t >= s) && self.end_ns.is_none_or(|e| t < e)
-    }
-}
+use super::log::{Channel, Log};
+use super::mcap::layout::LooseOrder;
+use super::mcap::load::{skip_ranges, FileCtx, Loaded, Loader, Loose};
+use super::mcap::prefetch::Prefetch;
+use super::mcap::records;
+use super::mcap::scan::{ScanOptions, Scanner};
 
 /// One message, borrowed from the stream until its next call.
 #[derive(Debug, Clone, Copy)]
@@ -132,41 +68,22 @@ impl Message<'_> {
     }
 }
 
-/// Counts of a stream so far.
-#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
-pub struct StreamStats {
-    /// Messages handed out.
-    pub messages: u64,
-    /// Chunks decompressed.
-    pub chunks_read: u64,
-    /// Chunks skipped by the filter, unread.
-    pub chunks_skipped: u64,
-    /// Passes over a file whose messages outside chunks are in too many
-    /// runs of ascending log time to merge at once, each sorting a window
-    /// of [`crate::ingest::ReadOptions::sort_bytes`] (0 for every other file).
-    pub sort_passes: u64,
-    /// What was unreadable.
-    pub lost: Lost,
-    /// Messages handed out without their data, above the filter's
-    /// [`MessageFilter::max_data_bytes`], and their bytes (never copied).
-    pub withheld: u64,
-    /// See `withheld`.
-    pub withheld_bytes: u64,
+/// A ROS 1 bag's or sqlite3 database's messages, from its format's reader.
+struct RawFile<'log> {
+    stream: Box<dyn RawStream + 'log>,
+    /// File channel id to log channel (or a marker), as `FileCtx::accept`.
+    accept: Vec<u32>,
 }
 
-impl StreamStats {
-    /// Add what loading one chunk counted (chunks read or skipped, loss).
-    fn add_loaded(&mut self, o: &StreamStats) {
-        self.chunks_read += o.chunks_read;
-        self.chunks_skipped += o.chunks_skipped;
-        self.sort_passes += o.sort_passes;
-        self.lost.add(&o.lost);
-    }
+/// The file being read, by its format.
+enum Open<'log> {
+    Raw(RawFile<'log>),
+    Mcap(FileStream<'log>),
 }
 
+/// An MCAP file's stream: the chunk plan, the loaded chunks, the runs of
+/// messages outside chunks.
 struct FileStream<'log> {
-    /// A ROS 1 bag's or sqlite3 database's messages (then nothing below is used).
-    raw: Option<Box<dyn RawStream + 'log>>,
     ctx: FileCtx,
     /// The summary's chunks and those only the walk found, by start time.
     plan: Vec<&'log ChunkIndex>,
@@ -197,6 +114,8 @@ pub struct Messages<'log> {
     wanted: Vec<bool>,
     next_file: usize,
     cur: Option<FileStream<'log>>,
+    /// The ROS 1 or sqlite3 file being read (then `cur` is `None`).
+    raw: Option<RawFile<'log>>,
     last: Last,
     loader: Loader,
     stats: StreamStats,
@@ -207,10 +126,14 @@ pub struct Messages<'log> {
 
 /// The message `last` names in `fs`: log time, publish time, sequence,
 /// log channel, data as stored.
-fn current<'a>(fs: &'a FileStream<'_>, last: Last) -> Option<(u64, u64, u32, u32, &'a [u8], u64)> {
+fn current<'a>(
+    fs: Option<&'a FileStream<'_>>,
+    raw: Option<&'a RawFile<'_>>,
+    last: Last,
+) -> Option<(u64, u64, u32, u32, &'a [u8], u64)> {
     match last {
         Last::Chunk(i) => {
-            let l = fs.active.get(i)?;
+            let l = fs?.active.get(i)?;
             let (h, data) = records::message(l.body())?;
             let size = data.len() as u64;
             Some((
@@ -223,13 +146,14 @@ fn current<'a>(fs: &'a FileStream<'_>, last: Last) -> Option<(u64, u64, u32, u32
             ))
         }
         Last::Loose(i) => {
-            let lo = fs.loose.get(i)?;
+            let lo = fs?.loose.get(i)?;
             let (t, p, s, c) = lo.head?;
             Some((t, p, s, c, &lo.data[..], lo.size))
         }
         Last::Raw => {
-            let m = fs.raw.as_ref()?.current();
-            let c = *fs.ctx.accept.get(m.channel as usize)?;
+            let raw = raw?;
+            let m = raw.stream.current();
+            let c = *raw.accept.get(m.channel as usize)?;
             Some((
                 m.log_time_ns,
                 m.publish_time_ns,
@@ -240,6 +164,15 @@ fn current<'a>(fs: &'a FileStream<'_>, last: Last) -> Option<(u64, u64, u32, u32
             ))
         }
         Last::None => None,
+    }
+}
+
+impl Log {
+    /// Stream the messages selected by `filter`, in log-time order within
+    /// each file, files in order. Fails when a topic asked for is not in
+    /// the log.
+    pub fn messages(&self, filter: &MessageFilter) -> Result<Messages<'_>> {
+        Messages::new(self, filter)
     }
 }
 
@@ -269,6 +202,7 @@ impl<'log> Messages<'log> {
             wanted,
             next_file: 0,
             cur: None,
+            raw: None,
             last: Last::None,
             loader: Loader::new(&log.options),
             stats: StreamStats::default(),
@@ -303,11 +237,13 @@ impl<'log> Messages<'log> {
                 Ok(false) => return None,
                 Err(e) => {
                     self.cur = None;
+                    self.raw = None;
                     self.next_file = self.log.files.len();
                     return Some(Err(e));
                 }
             }
-            let (log_time_ns, _, _, channel, data, size) = current(self.cur.as_ref()?, self.last)?;
+            let (log_time_ns, _, _, channel, data, size) =
+                current(self.cur.as_ref(), self.raw.as_ref(), self.last)?;
             let channel = self.log.channels.get(channel as usize)?;
             if self.filter.withholds(size)
                 || !frames::is_compressed(&channel.message_encoding, data)
@@ -334,7 +270,7 @@ impl<'log> Messages<'log> {
         };
         self.stats.messages += 1;
         let (log_time_ns, publish_time_ns, sequence, channel, mut data, size) =
-            current(self.cur.as_ref()?, self.last)?;
+            current(self.cur.as_ref(), self.raw.as_ref(), self.last)?;
         if self.filter.withholds(size) {
             data = &[];
             self.stats.withheld += 1;
@@ -356,7 +292,7 @@ impl<'log> Messages<'log> {
     /// Move to the next message; false at the end.
     fn advance(&mut self) -> Result<bool> {
         // Not once ended (after an `Err` too): a loop that skips errors ends.
-        if self.cur.is_some() || self.next_file < self.log.files.len() {
+        if self.cur.is_some() || self.raw.is_some() || self.next_file < self.log.files.len() {
             crate::cancel::check()?;
         }
         if let Some(fs) = self.cur.as_mut() {
@@ -382,32 +318,35 @@ impl<'log> Messages<'log> {
         }
         self.last = Last::None;
         loop {
-            if self.cur.is_none() {
+            if self.cur.is_none() && self.raw.is_none() {
                 if self.next_file >= self.log.files.len() {
                     return Ok(false);
                 }
                 let fi = self.next_file;
                 self.next_file += 1;
-                self.cur = Some(self.open_file(fi)?);
+                match self.open_file(fi)? {
+                    Open::Raw(r) => self.raw = Some(r),
+                    Open::Mcap(fs) => self.cur = Some(fs),
+                }
             }
-            let log = self.log;
-            let summary = &log.files[self.next_file - 1];
-            let Some(fs) = self.cur.as_mut() else {
-                continue;
-            };
-            if let Some(raw) = fs.raw.as_mut() {
-                if raw.advance(
+            if let Some(raw) = self.raw.as_mut() {
+                if raw.stream.advance(
                     &self.filter,
-                    &fs.ctx.accept,
+                    &raw.accept,
                     &mut self.stats,
                     &mut self.issues,
                 )? {
                     self.last = Last::Raw;
                     return Ok(true);
                 }
-                self.cur = None;
+                self.raw = None;
                 continue;
             }
+            let log = self.log;
+            let summary = &log.files[self.next_file - 1];
+            let Some(fs) = self.cur.as_mut() else {
+                continue;
+            };
             for lo in fs.loose.iter_mut() {
                 if lo.head.is_none() && !lo.done {
                     lo.pull(&mut fs.ctx, &self.filter, &mut self.stats, &mut self.issues)?;
@@ -489,7 +428,7 @@ impl<'log> Messages<'log> {
         }
     }
 
-    fn open_file(&self, fi: usize) -> Result<FileStream<'log>> {
+    fn open_file(&self, fi: usize) -> Result<Open<'log>> {
         let log = self.log;
         let s = &log.files[fi];
         let accept = log.channel_maps[fi]
@@ -502,25 +441,21 @@ impl<'log> Messages<'log> {
                 }
             })
             .collect::<Vec<_>>();
-        let raw = match s.format {
-            Format::Mcap => None,
-            Format::Ros1 => Some(super::ros1::open_stream(s, &log.options)?),
-            Format::Sqlite3 => Some(super::sqlite::open_stream(s, &log.options)?),
-        };
-        if raw.is_some() {
-            return Ok(FileStream {
-                raw,
-                ctx: FileCtx {
-                    file: s.open_file()?,
-                    accept,
-                    unknown: BTreeMap::new(),
-                },
-                plan: Vec::new(),
-                next_plan: 0,
-                active: Vec::new(),
-                loose: Vec::new(),
-                ahead: None,
-            });
+        match s.format {
+            Format::Mcap => {}
+            #[cfg(feature = "ros1")]
+            Format::Ros1 => {
+                let stream = super::ros1::open_stream(s, &log.options)?;
+                return Ok(Open::Raw(RawFile { stream, accept }));
+            }
+            #[cfg(feature = "sqlite")]
+            Format::Sqlite3 => {
+                let stream = super::sqlite::open_stream(s, &log.options)?;
+                return Ok(Open::Raw(RawFile { stream, accept }));
+            }
+            // A summary of a format this build leaves out is never made.
+            #[allow(unreachable_patterns)]
+            _ => {}
         }
         let layout = log.layout(fi)?;
         let file = s.open_file()?;
@@ -564,8 +499,7 @@ impl<'log> Messages<'log> {
         } else {
             None
         };
-        Ok(FileStream {
-            raw: None,
+        Ok(Open::Mcap(FileStream {
             ahead,
             ctx: FileCtx {
                 file,
@@ -576,6 +510,6 @@ impl<'log> Messages<'log> {
             next_plan: 0,
             active: Vec::new(),
             loose,
-        })
+        }))
     }
 }

@@ -7,9 +7,9 @@ use std::sync::Arc;
 
 use mcap::records::Channel;
 
-use super::super::error::{IngestError, Result};
-use super::super::summary::{FileSummary, Schema};
 use super::records::Connection;
+use crate::ingest::error::{IngestError, Result};
+use crate::ingest::summary::{FileSummary, Schema};
 
 /// The channel metadata key holding the bag's connection id.
 pub(super) const CONNECTION_ID: &str = "ros1_connection_id";

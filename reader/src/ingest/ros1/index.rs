@@ -9,17 +9,17 @@ use std::collections::BTreeMap;
 
 use mcap::records::ChunkIndex;
 
-use super::super::error::{IngestError, Result};
-use super::super::file::McapFile;
-use super::super::format::Format;
-use super::super::summary::{FileSummary, SummarySource};
-use super::super::ReadOptions;
 use super::conns::Connections;
 use super::read::{read_data, read_head, Fault};
 use super::records::{
     self, BagHeader, ChunkInfo, OP_CHUNK, OP_CHUNK_INFO, OP_CONNECTION, OP_INDEX_DATA,
 };
 use super::{Compression, FIRST_RECORD};
+use crate::ingest::error::{IngestError, Result};
+use crate::ingest::file::BagFile;
+use crate::ingest::format::Format;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::{FileSummary, SummarySource};
 
 /// What the index gave.
 pub(super) enum Indexed {
@@ -29,7 +29,7 @@ pub(super) enum Indexed {
 }
 
 /// Read the summary from the index of the bag `bag` describes.
-pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> Result<Indexed> {
+pub(super) fn read(file: &mut BagFile, bag: &BagHeader, opts: &ReadOptions) -> Result<Indexed> {
     let len = file.len();
     let limit = opts.max_record_bytes;
     let index_pos = bag.index_pos;
@@ -59,7 +59,7 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
         if !matches!(head.op, OP_CONNECTION | OP_CHUNK_INFO) {
             return bad(format!(
                 "a {} record at offset {pos} in the index",
-                super::super::error::ros1_op_name(head.op)
+                crate::ingest::error::ros1_op_name(head.op)
             ));
         }
         if let Err(e) = read_data(file, &head, limit, &mut data)? {
@@ -73,7 +73,7 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
         if let Err(e) = parsed {
             return bad(format!(
                 "{} record at offset {pos} in the index: {e}",
-                super::super::error::ros1_op_name(head.op)
+                crate::ingest::error::ros1_op_name(head.op)
             ));
         }
         pos = head.end();
@@ -98,7 +98,7 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
         ));
     }
     let mut s = FileSummary::new(file.path(), len, Format::Ros1, SummarySource::Index);
-    s.header = super::header_record();
+    s.header = super::records::header_record();
     s.data_end = index_pos;
     let map = conns.fill(&mut s)?;
     let mut chunks = Vec::with_capacity(infos.len());
@@ -151,7 +151,7 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
 /// The chunk index of the chunk record `info` points to, from its header
 /// (times from `info`); `None` when there is no chunk record there.
 fn chunk_at(
-    file: &mut McapFile,
+    file: &mut BagFile,
     info: &ChunkInfo,
     index_pos: u64,
     limit: u64,
@@ -190,7 +190,7 @@ fn chunk_at(
 /// connection `info` counts (else `None`: the stream then never skips the
 /// chunk by connection).
 fn index_data_after(
-    file: &mut McapFile,
+    file: &mut BagFile,
     mut at: u64,
     info: &ChunkInfo,
     index_pos: u64,

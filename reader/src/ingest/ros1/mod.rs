@@ -1,4 +1,4 @@
-//! Reading ROS 1 bags (format 2.0): the [`super::format`] contract for
+//! Reading ROS 1 bags (format 2.0): the [`crate::ingest::format`] contract for
 //! this format. Message bytes are delivered as stored (ROS 1
 //! serialization); decoding them is the decoders' job.
 //!
@@ -19,7 +19,7 @@
 //!
 //! # Shape
 //! `records` parses slices; `read` reads one top-level record's lengths and
-//! header through the buffered [`McapFile`] (never memory-mapped), checked
+//! header through the buffered [`BagFile`] (never memory-mapped), checked
 //! against the file size and [`ReadOptions::max_record_bytes`] before
 //! anything is allocated, and finds the next record after damage; `chunk`
 //! decompresses and walks a chunk's records; `conns` turns connections into
@@ -43,13 +43,12 @@ mod stream;
 
 use std::path::Path;
 
-use mcap::records::Header;
-
-use super::error::{Cut, IngestError, Result};
-use super::file::McapFile;
-use super::format::{Format, RawStream};
-use super::summary::{FileSummary, SummarySource};
-use super::ReadOptions;
+use crate::ingest::contract::RawStream;
+use crate::ingest::error::{Cut, IngestError, Result};
+use crate::ingest::file::BagFile;
+use crate::ingest::format::Format;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::{FileSummary, SummarySource};
 use chunk::Compression;
 use read::{read_head, Fault};
 
@@ -60,21 +59,13 @@ const BAG_HEADER_BYTES: u64 = 4096;
 /// Where the record after the bag header starts.
 const FIRST_RECORD: u64 = MAGIC.len() as u64 + BAG_HEADER_BYTES;
 
-/// The header the summary shows for every bag (a bag names no writer).
-fn header_record() -> Header {
-    Header {
-        profile: "ros1".into(),
-        library: "rosbag 2.0".into(),
-    }
-}
-
 /// The summary of the bag at `path` (which starts with the magic).
 pub(crate) fn summarize(
     path: &Path,
     scratch: Option<&crate::ingest::scratch::Scratch>,
     opts: &ReadOptions,
 ) -> Result<FileSummary> {
-    let mut file = McapFile::open_in(path, scratch)?;
+    let mut file = BagFile::open_in(path, scratch)?;
     let len = file.len();
     let mut magic = [0u8; MAGIC.len()];
     if len < MAGIC.len() as u64 || {
@@ -115,7 +106,7 @@ pub(crate) fn summarize(
         }
         Err(Fault::Cut(cut)) if len <= FIRST_RECORD => {
             let mut s = FileSummary::new(path, len, Format::Ros1, SummarySource::Scan);
-            s.header = header_record();
+            s.header = records::header_record();
             s.data_end = len.min(at);
             s.truncation = Some(cut);
             return Ok(s);
@@ -145,7 +136,7 @@ pub(crate) fn summarize(
         // Nothing after the bag header: an empty bag when it is indexed
         // as one, else a bag cut off right after its header.
         let mut s = FileSummary::new(path, len, Format::Ros1, SummarySource::Scan);
-        s.header = header_record();
+        s.header = records::header_record();
         s.issues = issues;
         s.data_end = len;
         let closed = bag.is_some_and(|b| b.index_pos != 0 && b.chunk_count == 0);

@@ -1,12 +1,12 @@
 //! Top-level records of a ROS 1 bag read from the file: one record's
 //! lengths and header, checked against the bytes the file has and
-//! [`super::super::ReadOptions::max_record_bytes`] before anything is
+//! [`crate::ingest::options::ReadOptions::max_record_bytes`] before anything is
 //! read into memory, and the search for the next record after a damaged
 //! one (`resync`).
 
-use super::super::error::{Cut, Result};
-use super::super::file::McapFile;
 use super::records::{self, OP_CHUNK, OP_CHUNK_INFO, OP_INDEX_DATA};
+use crate::ingest::error::{Cut, Result};
+use crate::ingest::file::BagFile;
 
 /// A record whose lengths and header have been read (the header is in the
 /// caller's buffer).
@@ -49,7 +49,7 @@ fn u32_le(b: [u8; 4]) -> u32 {
 /// Read the lengths and header of the record at `offset` into `header`.
 /// `Err` only for I/O errors.
 pub(super) fn read_head(
-    file: &mut McapFile,
+    file: &mut BagFile,
     offset: u64,
     limit: u64,
     header: &mut Vec<u8>,
@@ -108,7 +108,7 @@ pub(super) fn read_head(
 
 /// Read the data of `head` into `buf`, refusing more than `limit` bytes.
 pub(super) fn read_data(
-    file: &mut McapFile,
+    file: &mut BagFile,
     head: &Head,
     limit: u64,
     buf: &mut Vec<u8>,
@@ -134,7 +134,7 @@ const OP_FIELD: [u8; 7] = [4, 0, 0, 0, b'o', b'p', b'='];
 /// chunk, index data or chunk info record (the top-level records that can
 /// follow damage: connection and message data records also occur inside
 /// uncompressed chunks), or `None` when there is none before the end.
-pub(super) fn resync(file: &mut McapFile, from: u64, limit: u64) -> Result<Option<u64>> {
+pub(super) fn resync(file: &mut BagFile, from: u64, limit: u64) -> Result<Option<u64>> {
     let len = file.len();
     let mut window = Vec::new();
     let mut header = Vec::new();
@@ -188,7 +188,7 @@ pub(super) fn resync(file: &mut McapFile, from: u64, limit: u64) -> Result<Optio
 
 /// Whether a whole, well-formed chunk, index data or chunk info header
 /// starts at `at`.
-fn plausible(file: &mut McapFile, at: u64, limit: u64, header: &mut Vec<u8>) -> Result<bool> {
+fn plausible(file: &mut BagFile, at: u64, limit: u64, header: &mut Vec<u8>) -> Result<bool> {
     let Ok(head) = read_head(file, at, limit, header)? else {
         return Ok(false);
     };

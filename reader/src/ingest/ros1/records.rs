@@ -391,6 +391,14 @@ impl<'a> Iterator for RecordIter<'a> {
     }
 }
 
+/// The header the summary shows for every bag (a bag names no writer).
+pub(super) fn header_record() -> mcap::records::Header {
+    mcap::records::Header {
+        profile: "ros1".into(),
+        library: "rosbag 2.0".into(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,16 +12,16 @@ use std::collections::BTreeMap;
 
 use mcap::records::ChunkIndex;
 
-use super::super::error::{Cut, IngestError, Result};
-use super::super::file::McapFile;
-use super::super::format::Format;
-use super::super::summary::{FileSummary, SummarySource};
-use super::super::ReadOptions;
+use super::chunk::Compression;
 use super::chunk::{self as rchunk, Item};
 use super::conns::{issue_channel, Connections};
 use super::read::{read_data, read_head, resync, Fault, Head};
 use super::records::{self, OP_BAG_HEADER, OP_CHUNK, OP_CHUNK_INFO, OP_CONNECTION, OP_INDEX_DATA};
-use super::Compression;
+use crate::ingest::error::{Cut, IngestError, Result};
+use crate::ingest::file::BagFile;
+use crate::ingest::format::Format;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::{FileSummary, SummarySource};
 
 /// What the index data records met next belong to.
 enum After {
@@ -46,7 +46,7 @@ struct Found {
 }
 
 struct Scan<'f> {
-    file: &'f mut McapFile,
+    file: &'f mut BagFile,
     s: FileSummary,
     limit: u64,
     conns: Connections,
@@ -73,14 +73,14 @@ struct Scan<'f> {
 /// Scan the bag from `first` (the record after the bag header); `indexed`
 /// says whether the bag header points to an index inside the file.
 pub(super) fn scan(
-    file: &mut McapFile,
+    file: &mut BagFile,
     first: u64,
     indexed: bool,
     issues: Vec<IngestError>,
     opts: &ReadOptions,
 ) -> Result<FileSummary> {
     let mut s = FileSummary::new(file.path(), file.len(), Format::Ros1, SummarySource::Scan);
-    s.header = super::header_record();
+    s.header = super::records::header_record();
     s.issues = issues;
     let mut sc = Scan {
         file,

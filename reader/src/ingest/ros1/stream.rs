@@ -11,19 +11,19 @@ use std::collections::BTreeMap;
 
 use mcap::records::ChunkIndex;
 
-use super::super::error::{IngestError, Result};
-use super::super::file::McapFile;
-use super::super::format::{RawMessage, RawStream};
-use super::super::load::{selected, FILTERED};
-use super::super::log::NO_CHANNEL;
-use super::super::stream::{MessageFilter, StreamStats};
-use super::super::summary::FileSummary;
-use super::super::ReadOptions;
+use super::chunk::Compression;
 use super::chunk::{self as rchunk, Item};
 use super::conns::{issue_channel, ConnMap};
 use super::read::{read_data, read_head, Fault};
 use super::records::{self, OP_CHUNK, OP_INDEX_DATA};
-use super::Compression;
+use crate::ingest::contract::NO_CHANNEL;
+use crate::ingest::contract::{selected, FILTERED};
+use crate::ingest::contract::{MessageFilter, StreamStats};
+use crate::ingest::contract::{RawMessage, RawStream};
+use crate::ingest::error::{IngestError, Result};
+use crate::ingest::file::BagFile;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::FileSummary;
 
 /// How `read_chunk` starts the reason for a compression it does not know
 /// (then reported as [`IngestError::UnknownCompression`]).
@@ -50,7 +50,7 @@ struct Loaded {
 /// The stream of one bag.
 pub(super) struct Ros1Stream<'s> {
     summary: &'s FileSummary,
-    file: McapFile,
+    file: BagFile,
     conns: ConnMap,
     limit: u64,
     /// The chunks by (start time, offset).
@@ -211,7 +211,7 @@ impl<'s> Ros1Stream<'s> {
             Ok(h) => {
                 return Ok(Err(format!(
                     "the index points to a {} record",
-                    super::super::error::ros1_op_name(h.op)
+                    crate::ingest::error::ros1_op_name(h.op)
                 )))
             }
             Err(Fault::Cut(cut)) => return Ok(Err(format!("the file ends {cut}"))),

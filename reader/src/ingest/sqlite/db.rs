@@ -32,8 +32,8 @@ use std::time::Duration;
 
 use rusqlite::{Connection, OpenFlags};
 
+use crate::ingest::error::IngestError;
 use crate::ingest::scratch::Scratch;
-use crate::ingest::IngestError;
 
 /// How long a locked database is waited for.
 pub(super) const BUSY_TIMEOUT: Duration = Duration::from_millis(1000);

@@ -1,4 +1,4 @@
-//! Reading rosbag2 sqlite3 databases (`.db3`): the [`super::format`]
+//! Reading rosbag2 sqlite3 databases (`.db3`): the [`crate::ingest::format`]
 //! contract for this format, read-only (see `db`: nothing is ever written
 //! beside the bag, SQLite's memory is bounded).
 //!
@@ -32,11 +32,12 @@ use std::sync::Arc;
 
 use mcap::records::{Channel, Header, Metadata};
 
-use super::error::{IngestError, Result};
-use super::format::{Format, RawStream};
-use super::scratch::{CompressionMode, Scratch};
-use super::summary::{FileSummary, Schema, SummarySource};
-use super::ReadOptions;
+use crate::ingest::contract::RawStream;
+use crate::ingest::error::{IngestError, Result};
+use crate::ingest::format::Format;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::scratch::{CompressionMode, Scratch};
+use crate::ingest::summary::{FileSummary, Schema, SummarySource};
 
 /// The summary of the file at `path`.
 pub(crate) fn summarize(

@@ -31,12 +31,13 @@ use std::thread::JoinHandle;
 
 use rusqlite::types::ValueRef;
 
-use super::super::format::{RawMessage, RawStream};
-use super::super::load::selected;
-use super::super::stream::{MessageFilter, StreamStats};
-use super::super::summary::FileSummary;
-use super::super::{IngestError, ReadOptions, Result};
 use super::{channel_ids, db, tables};
+use crate::ingest::contract::selected;
+use crate::ingest::contract::{MessageFilter, StreamStats};
+use crate::ingest::contract::{RawMessage, RawStream};
+use crate::ingest::error::{IngestError, Result};
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::FileSummary;
 
 /// Most rows in one batch.
 const BATCH_ROWS: usize = 4096;

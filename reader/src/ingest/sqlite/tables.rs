@@ -15,7 +15,7 @@ use rusqlite::types::ValueRef;
 use rusqlite::Connection;
 
 use super::db::error;
-use crate::ingest::IngestError;
+use crate::ingest::error::IngestError;
 
 /// One `topics` row.
 #[derive(Debug, Clone)]

@@ -19,13 +19,13 @@ use mcap::records::MessageHeader;
 use mcap::{Compression, WriteOptions};
 use serde::Serialize;
 
-use super::error::{IngestError, Result};
-use super::file::McapFile;
 use super::records;
 use super::scan::{Event, Finish, ScanOptions, Scanner};
-use super::summary::Lost;
-use super::ReadOptions;
 use crate::atomic::{AtomicFile, Replace};
+use crate::ingest::error::{IngestError, Result};
+use crate::ingest::file::BagFile;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::Lost;
 
 /// Options of [`recover`].
 #[derive(Debug, Clone, Default)]
@@ -104,7 +104,7 @@ pub fn recover(input: &Path, output: &Path, opts: &RecoverOptions) -> Result<Rec
                 .into(),
         });
     }
-    let file = McapFile::open(input)?;
+    let file = BagFile::open(input)?;
     if same_file(input, output) {
         return Err(IngestError::SameFile {
             input: input.to_owned(),
@@ -151,7 +151,7 @@ pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
 type SchemaContent = (String, String, Vec<u8>);
 
 fn recover_into<W: Write + Seek>(
-    mut file: McapFile,
+    mut file: BagFile,
     w: W,
     output: &Path,
     opts: &RecoverOptions,

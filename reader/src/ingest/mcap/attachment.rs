@@ -8,8 +8,8 @@ use std::path::Path;
 
 use mcap::records::AttachmentIndex;
 
-use super::file::McapFile;
-use super::summary::FileSummary;
+use crate::ingest::file::BagFile;
+use crate::ingest::summary::FileSummary;
 
 /// The attachment `idx` points at in the MCAP file `path`, read whole (at
 /// most `max_bytes`); `Err` says why not, without the path or name, which
@@ -19,7 +19,7 @@ pub fn read_attachment(
     idx: &AttachmentIndex,
     max_bytes: u64,
 ) -> Result<mcap::Attachment<'static>, String> {
-    let file = McapFile::open(path).map_err(|e| e.to_string())?;
+    let file = BagFile::open(path).map_err(|e| e.to_string())?;
     read_from(file, idx, max_bytes)
 }
 
@@ -37,7 +37,7 @@ impl FileSummary {
 }
 
 fn read_from(
-    mut file: McapFile,
+    mut file: BagFile,
     idx: &AttachmentIndex,
     max_bytes: u64,
 ) -> Result<mcap::Attachment<'static>, String> {

@@ -14,9 +14,9 @@ use mcap::records::{
 };
 
 use super::chunk::{self, ChunkFault, Decompressor};
-use super::error::{opcode_name, Cut, IngestError, Result};
-use super::file::McapFile;
 use super::records::{self, Bytes, RecordIter, MESSAGE_HEADER, RECORD_PREFIX};
+use crate::ingest::error::{opcode_name, Cut, IngestError, Result};
+use crate::ingest::file::BagFile;
 
 /// Attachment headers longer than this are reported as bad records.
 const ATTACHMENT_PREFIX_MAX: u64 = 1 << 20;
@@ -153,7 +153,7 @@ struct PendingAttachment {
 
 /// The scanner over one file.
 pub(crate) struct Scanner {
-    file: McapFile,
+    file: BagFile,
     opts: ScanOptions,
     state: State,
     skip_i: usize,
@@ -176,7 +176,7 @@ pub(crate) struct Scanner {
 
 impl Scanner {
     /// Scan `file` from just after the start magic (checked by the caller).
-    pub(crate) fn new(file: McapFile, opts: ScanOptions) -> Self {
+    pub(crate) fn new(file: BagFile, opts: ScanOptions) -> Self {
         Scanner {
             file,
             opts,
@@ -738,7 +738,7 @@ pub(crate) enum HeaderAt {
 /// shaped like a header's (two length-prefixed strings). A record of
 /// another known opcode is left to be read as what it says it is (a writer
 /// that wrote no header).
-pub(crate) fn header_at(file: &mut McapFile, limit: u64) -> Result<HeaderAt> {
+pub(crate) fn header_at(file: &mut BagFile, limit: u64) -> Result<HeaderAt> {
     let pos = HEADER_AT;
     let body_at = pos + RECORD_PREFIX as u64;
     let path = file.path().to_owned();
@@ -824,7 +824,7 @@ pub(crate) fn header_at(file: &mut McapFile, limit: u64) -> Result<HeaderAt> {
 
 /// Whether a record other than a header starts at `offset`: a known opcode
 /// whose length fits in the file.
-fn starts_record(file: &mut McapFile, offset: u64) -> Result<bool> {
+fn starts_record(file: &mut BagFile, offset: u64) -> Result<bool> {
     if offset.saturating_add(RECORD_PREFIX as u64) > file.len() {
         return Ok(false);
     }
@@ -837,7 +837,7 @@ fn starts_record(file: &mut McapFile, offset: u64) -> Result<bool> {
 
 /// Where a header body (profile, then library, each a length-prefixed
 /// string) starting at `body_at` ends, if the bytes there can be one.
-fn header_shaped_end(file: &mut McapFile, body_at: u64) -> Result<Option<u64>> {
+fn header_shaped_end(file: &mut BagFile, body_at: u64) -> Result<Option<u64>> {
     let n = file.len().saturating_sub(body_at).min(HEADER_PREFIX_MAX);
     let mut buf = vec![0u8; n as usize];
     file.read_at(body_at, &mut buf)?;

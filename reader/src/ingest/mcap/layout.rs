@@ -4,7 +4,7 @@
 //! header of the others): the chunks the summary does not list (a writer
 //! that wrote no chunk index), and how the messages outside chunks are
 //! ordered: the offsets where each run of them in ascending log time
-//! starts, so that [`super::stream`] can merge the runs, or, past
+//! starts, so that [`crate::ingest::stream`] can merge the runs, or, past
 //! [`MAX_RUNS`], only their number.
 //!
 //! Memory: one chunk index per chunk found (as the summary holds for the
@@ -12,11 +12,11 @@
 
 use mcap::records::{ChunkHeader, ChunkIndex};
 
-use super::error::Result;
 use super::load::skip_ranges;
 use super::scan::{Event, ScanOptions, Scanner};
-use super::summary::FileSummary;
-use super::ReadOptions;
+use crate::ingest::error::Result;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::FileSummary;
 
 /// Most runs of messages outside chunks merged at once, each read by its
 /// own scanner (a 64 KiB buffer and one message).

@@ -9,31 +9,19 @@ use std::sync::Arc;
 use mcap::records::{op, ChunkIndex};
 
 use super::chunk::{self, ChunkFault, Decompressor};
-use super::error::{opcode_name, IngestError, Result};
-use super::file::McapFile;
-use super::log::NO_CHANNEL;
 use super::records::{self, RecordIter, MESSAGE_HEADER, RECORD_PREFIX};
 use super::scan::{Event, ScanOptions, Scanner};
-use super::scratch::Scratch;
-use super::stream::{MessageFilter, StreamStats};
-use super::summary::FileSummary;
-use super::ReadOptions;
-
-/// A channel id filtered out by the topic filter.
-pub(super) const FILTERED: u32 = u32::MAX - 1;
-
-/// Whether file channel `id` is read: `accept` maps it to a log channel,
-/// neither [`NO_CHANNEL`] nor [`FILTERED`] (every format's stream asks).
-pub(super) fn selected(accept: &[u32], id: u16) -> bool {
-    !matches!(
-        accept.get(usize::from(id)).copied().unwrap_or(NO_CHANNEL),
-        NO_CHANNEL | FILTERED
-    )
-}
+use crate::ingest::contract::NO_CHANNEL;
+use crate::ingest::contract::{selected, MessageFilter, StreamStats, FILTERED};
+use crate::ingest::error::{opcode_name, IngestError, Result};
+use crate::ingest::file::BagFile;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::scratch::Scratch;
+use crate::ingest::summary::FileSummary;
 
 /// One selected message of a loaded chunk.
 #[derive(Clone, Copy)]
-pub(super) struct Entry {
+pub(crate) struct Entry {
     pub log_time: u64,
     /// Offset of the message record's body in the chunk's records.
     pub off: u32,
@@ -43,7 +31,7 @@ pub(super) struct Entry {
 }
 
 /// A chunk's records and its selected messages, in log-time order.
-pub(super) struct Loaded {
+pub(crate) struct Loaded {
     pub buf: Vec<u8>,
     /// Where the records start in `buf`.
     pub start: usize,
@@ -61,8 +49,8 @@ impl Loaded {
 }
 
 /// What the loader needs of one file.
-pub(super) struct FileCtx {
-    pub file: McapFile,
+pub(crate) struct FileCtx {
+    pub file: BagFile,
     /// File channel id to log channel, [`NO_CHANNEL`] or [`FILTERED`].
     pub accept: Vec<u32>,
     /// Messages on channels the file does not define: first offset, count.
@@ -80,7 +68,7 @@ impl FileCtx {
 }
 
 /// Reads chunks, reusing its buffers.
-pub(super) struct Loader {
+pub(crate) struct Loader {
     raw: Vec<u8>,
     spare: Vec<u8>,
     pool: Vec<Vec<u8>>,
@@ -327,12 +315,12 @@ fn lose(
 
 /// The next message of a [`Loose`] source: log time, publish time,
 /// sequence, channel.
-pub(super) type Head = (u64, u64, u32, u32);
+pub(crate) type Head = (u64, u64, u32, u32);
 
 /// Messages outside chunks, one message ahead, in log-time order: one run
 /// of them that is in order (read by a scan of its byte range), or all of
 /// them, sorted in windows ([`Window`]).
-pub(super) struct Loose {
+pub(crate) struct Loose {
     src: Source,
     /// The next selected message.
     pub head: Option<Head>,
@@ -515,7 +503,7 @@ impl Window {
         self.passes += 1;
         stats.sort_passes += 1;
         let mut scanner = Scanner::new(
-            McapFile::open_in(&self.path, self.scratch.as_deref())?,
+            BagFile::open_in(&self.path, self.scratch.as_deref())?,
             self.opts.clone(),
         )
         .message_cap(filter.max_data_bytes);
@@ -592,7 +580,7 @@ impl Window {
 
 /// Byte ranges of the indexed chunks, their message indexes and the chunks
 /// known to be corrupt, sorted and merged: the loose scan jumps over them.
-pub(super) fn skip_ranges<'a>(
+pub(crate) fn skip_ranges<'a>(
     chunks: impl IntoIterator<Item = &'a ChunkIndex>,
     bad: &[(u64, u64)],
 ) -> Vec<(u64, u64)> {

@@ -7,7 +7,7 @@
 //! chunks wait, so memory stays at a few chunks whatever the file's size),
 //! and the buffers handed back for reuse. The stream takes the chunks in
 //! exactly the order and at exactly the points it would load them itself
-//! ([`super::stream`]), so the messages, their order, the statistics and
+//! ([`crate::ingest::stream`]), so the messages, their order, the statistics and
 //! the issues are the same with and without read-ahead, to the bit; only
 //! the decompression overlaps the caller's work, on a second core.
 //!
@@ -20,15 +20,15 @@ use std::thread::JoinHandle;
 
 use mcap::records::ChunkIndex;
 
-use super::error::Result;
-use super::file::McapFile;
 use super::load::{FileCtx, Loaded, Loader};
-use super::stream::{MessageFilter, StreamStats};
-use super::summary::FileSummary;
-use super::{IngestError, ReadOptions};
+use crate::ingest::contract::{MessageFilter, StreamStats};
+use crate::ingest::error::Result;
+use crate::ingest::file::BagFile;
+use crate::ingest::summary::FileSummary;
+use crate::ingest::{error::IngestError, options::ReadOptions};
 
 /// One chunk of the plan, loaded by the worker.
-pub(super) struct Prefetched {
+pub(crate) struct Prefetched {
     /// What [`Loader::load`] returned for it.
     pub result: Result<Option<Loaded>>,
     /// The counts loading it added (chunks read or skipped, loss).
@@ -41,7 +41,7 @@ pub(super) struct Prefetched {
 type Unknown = BTreeMap<u16, (u64, u64)>;
 
 /// The worker of one file.
-pub(super) struct Prefetch {
+pub(crate) struct Prefetch {
     rx: Receiver<Prefetched>,
     recycle: Sender<Vec<u8>>,
     worker: Option<JoinHandle<Unknown>>,
@@ -95,7 +95,7 @@ impl Prefetch {
 }
 
 fn work(
-    file: McapFile,
+    file: BagFile,
     accept: Vec<u32>,
     plan: Vec<ChunkIndex>,
     filter: MessageFilter,

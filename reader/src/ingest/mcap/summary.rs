@@ -1,0 +1,465 @@
+//! Reading one MCAP file's [`FileSummary`]: from its summary section
+//! (footer, then the summary records, then metadata records through their
+//! index: the data section is not read), or, when there is no usable
+//! summary, from a linear scan that recovers what it can and says where it
+//! stopped.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+
+use mcap::records::{op, AttachmentIndex, ChunkIndex};
+
+use super::records::{self, RecordIter, FOOTER_BODY, RECORD_PREFIX};
+use super::scan::{self, Event, Finish, HeaderAt, ScanOptions, Scanner};
+use crate::ingest::error::{Cut, IngestError, Result};
+use crate::ingest::file::BagFile;
+use crate::ingest::format::Format;
+use crate::ingest::options::ReadOptions;
+use crate::ingest::summary::{FileSummary, Schema, SummarySource};
+
+const MAGIC_LEN: u64 = 8;
+/// Footer record plus end magic.
+const TAIL: u64 = RECORD_PREFIX as u64 + FOOTER_BODY as u64 + MAGIC_LEN;
+
+/// Read one MCAP file's summary: the index when it is usable, else a scan.
+/// `file` is open and not empty; `head` is its first (up to 16) bytes.
+pub(crate) fn summarize(mut file: BagFile, head: &[u8], opts: &ReadOptions) -> Result<FileSummary> {
+    let len = file.len();
+    let magic = &head[..len.min(MAGIC_LEN) as usize];
+    if magic[..] != mcap::MAGIC[..magic.len()] {
+        return Err(bad_magic(&mut file, magic));
+    }
+    if len < MAGIC_LEN {
+        let mut s = FileSummary::empty(&file, SummarySource::Scan);
+        s.truncation = Some(Cut::Magic);
+        return Ok(s);
+    }
+    let (has_footer, note) = match read_index(&mut file, opts)? {
+        Indexed::Summary(s) => return Ok(*s),
+        Indexed::Scan { has_footer, note } => (has_footer, note),
+    };
+    let mut s = scan(file, opts)?;
+    if let Some(n) = note {
+        s.issues.insert(0, n);
+    }
+    if s.truncation.is_none() && !has_footer {
+        s.truncation = Some(Cut::Summary { offset: s.data_end });
+    }
+    Ok(s)
+}
+
+/// The error for a file that starts with none of the magics read (MCAP,
+/// ROS 1 bag, SQLite), naming what it looks like where that is known.
+/// `recover`, which repairs MCAP only, says so for the other two.
+pub(crate) fn bad_magic(file: &mut BagFile, first: &[u8]) -> IngestError {
+    let mut head = vec![0u8; file.len().min(16) as usize];
+    let sniffed = file
+        .read_at(0, &mut head)
+        .ok()
+        .and_then(|_| Format::sniff(&head));
+    let known = match sniffed {
+        Some(Format::Sqlite3) => {
+            ": a SQLite database (rosbag2's sqlite3 storage): recover repairs MCAP files only; `puma-analyze convert` writes it as MCAP"
+        }
+        Some(Format::Ros1) => {
+            ": a ROS 1 bag: recover repairs MCAP files only; `puma-analyze convert` writes it as MCAP"
+        }
+        _ if first.starts_with(&[0x28, 0xB5, 0x2F, 0xFD]) => {
+            ": zstd-compressed (a rosbag2 file-compressed split?); decompress it first"
+        }
+        _ => match file.path().extension().and_then(|e| e.to_str()) {
+            Some("db3") => {
+                ": named .db3, but no SQLite database either (one starts with `SQLite format 3`)"
+            }
+            Some("bag") => ": named .bag, but no ROS 1 bag either (one starts with `#ROSBAG V2.0`)",
+            _ => "",
+        },
+    };
+    let found = first
+        .iter()
+        .map(|b| format!("{b:02X}"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    IngestError::BadMagic {
+        path: file.path().to_owned(),
+        found,
+        hint: known.to_owned(),
+    }
+}
+
+enum Indexed {
+    Summary(Box<FileSummary>),
+    /// Scan instead, with the reason when the summary was there but bad.
+    Scan {
+        has_footer: bool,
+        note: Option<IngestError>,
+    },
+}
+
+fn read_index(file: &mut BagFile, opts: &ReadOptions) -> Result<Indexed> {
+    let len = file.len();
+    if len < MAGIC_LEN + TAIL {
+        return Ok(Indexed::Scan {
+            has_footer: false,
+            note: None,
+        });
+    }
+    let mut tail = [0u8; TAIL as usize];
+    let footer_off = len - TAIL;
+    file.read_at(footer_off, &mut tail)?;
+    let footer_ok = tail[0] == op::FOOTER
+        && tail[1..RECORD_PREFIX] == (FOOTER_BODY as u64).to_le_bytes()
+        && tail[TAIL as usize - 8..] == *mcap::MAGIC;
+    if !footer_ok {
+        return Ok(Indexed::Scan {
+            has_footer: false,
+            note: None,
+        });
+    }
+    let path = file.path().to_owned();
+    let bad = |reason: String| {
+        Ok(Indexed::Scan {
+            has_footer: true,
+            note: Some(IngestError::BadSummary {
+                path: path.clone(),
+                reason,
+            }),
+        })
+    };
+    let footer = match records::footer(&tail[RECORD_PREFIX..RECORD_PREFIX + FOOTER_BODY]) {
+        Ok(f) => f,
+        Err(e) => return bad(e),
+    };
+    if footer.summary_start == 0 {
+        return Ok(Indexed::Scan {
+            has_footer: true,
+            note: None,
+        });
+    }
+    if footer.summary_start < MAGIC_LEN || footer.summary_start > footer_off {
+        return bad(format!(
+            "summary start {} is outside the file's data (footer at {footer_off})",
+            footer.summary_start
+        ));
+    }
+    let summary_len = footer_off - footer.summary_start;
+    if summary_len > opts.max_record_bytes {
+        return bad(format!(
+            "summary section of {summary_len} bytes is above the limit"
+        ));
+    }
+    let mut summary = Vec::new();
+    file.seek(footer.summary_start)?;
+    file.read_vec(summary_len, &mut summary)?;
+    if footer.summary_crc != 0 && opts.verify_crcs {
+        let mut h = crc32fast::Hasher::new();
+        h.update(&summary);
+        h.update(&tail[..RECORD_PREFIX + 16]);
+        let actual = h.finalize();
+        if actual != footer.summary_crc {
+            let note = IngestError::SummaryCrc {
+                path,
+                offset: footer.summary_start,
+                expected: footer.summary_crc,
+                actual,
+            };
+            return Ok(Indexed::Scan {
+                has_footer: true,
+                note: Some(note),
+            });
+        }
+    }
+    let mut s = FileSummary::empty(file, SummarySource::Index);
+    s.data_end = footer.summary_start;
+    let mut stats = None;
+    let mut metadata_indexes = Vec::new();
+    for rec in RecordIter::new(&summary) {
+        let (at, opcode, body) = match rec {
+            Ok(r) => r,
+            Err(e) => return bad(format!("summary section: {e}")),
+        };
+        let offset = footer.summary_start + at as u64;
+        let res = match opcode {
+            op::SCHEMA => records::schema(body).map(|(h, data)| {
+                let schema = Schema {
+                    id: h.id,
+                    name: h.name,
+                    encoding: h.encoding,
+                    data: data.to_vec(),
+                };
+                s.schemas.insert(h.id, Arc::new(schema));
+            }),
+            op::CHANNEL => records::channel(body).map(|c| s.add_channel(c)),
+            op::CHUNK_INDEX => records::chunk_index(body).map(|c| s.chunks.push(c)),
+            op::ATTACHMENT_INDEX => records::attachment_index(body).map(|a| s.attachments.push(a)),
+            op::METADATA_INDEX => records::metadata_index(body).map(|m| metadata_indexes.push(m)),
+            op::STATISTICS => records::statistics(body).map(|st| stats = Some(st)),
+            _ => Ok(()),
+        };
+        if let Err(reason) = res {
+            return bad(format!(
+                "{} record at offset {offset}: {reason}",
+                crate::ingest::error::opcode_name(opcode)
+            ));
+        }
+    }
+    let Some(stats) = stats else {
+        // Counts are not in the index: scan for them.
+        return Ok(Indexed::Scan {
+            has_footer: true,
+            note: None,
+        });
+    };
+    // Channels or schemas that live only in the chunks: scan to find them.
+    let no_channel = stats
+        .channel_message_counts
+        .iter()
+        .find(|(id, &n)| n > 0 && !s.channels.contains_key(id));
+    let no_schema = s
+        .channels
+        .values()
+        .find(|c| c.schema_id != 0 && !s.schemas.contains_key(&c.schema_id));
+    if no_channel.is_some() || no_schema.is_some() {
+        return Ok(Indexed::Scan {
+            has_footer: true,
+            note: None,
+        });
+    }
+    s.statistics = stats;
+    let data_end = footer.summary_start;
+    let before = s.chunks.len();
+    s.chunks.retain(|c| {
+        c.chunk_start_offset
+            .checked_add(c.chunk_length)
+            .is_some_and(|e| e <= data_end)
+    });
+    if s.chunks.len() != before {
+        return bad(format!(
+            "{} chunk index(es) point past the data section",
+            before - s.chunks.len()
+        ));
+    }
+    match scan::header_at(file, opts.max_record_bytes)? {
+        HeaderAt::Header(h, _) => s.header = h,
+        HeaderAt::Bad(e, _) | HeaderAt::Cut(e) => s.issues.push(e),
+    }
+    let mut buf = Vec::new();
+    for mi in metadata_indexes {
+        match file.read_record_at(mi.offset, opts.max_record_bytes, &mut buf) {
+            Ok(op::METADATA) => match records::metadata(&buf) {
+                Ok(m) => s.metadata.push(m),
+                Err(reason) => s.issues.push(IngestError::BadRecord {
+                    path: path.clone(),
+                    offset: mi.offset,
+                    opcode: op::METADATA,
+                    reason,
+                }),
+            },
+            Ok(other) => s.issues.push(IngestError::BadRecord {
+                path: path.clone(),
+                offset: mi.offset,
+                opcode: other,
+                reason: format!(
+                    "metadata index `{}` points to a {} record",
+                    mi.name,
+                    crate::ingest::error::opcode_name(other)
+                ),
+            }),
+            Err(e @ (IngestError::Truncated { .. } | IngestError::RecordTooLarge { .. })) => {
+                s.issues.push(e)
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    s.check_schemas();
+    Ok(Indexed::Summary(Box::new(s)))
+}
+
+/// Build a summary by scanning the whole data section.
+fn scan(file: BagFile, opts: &ReadOptions) -> Result<FileSummary> {
+    let mut s = FileSummary::empty(&file, SummarySource::Scan);
+    let scan_opts = ScanOptions {
+        decode_chunks: true,
+        verify_crcs: opts.verify_crcs,
+        max_record_bytes: opts.max_record_bytes,
+        skip: Vec::new(),
+        stop_at: None,
+        messages_only: false,
+        salvage: false,
+    };
+    let mut scanner = Scanner::new(file, scan_opts);
+    let mut loose = 0u64;
+    let mut bad_chunks = Vec::new();
+    let mut start = u64::MAX;
+    let mut end = 0u64;
+    let mut unknown: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
+    // Index into `chunks` of the chunk whose message indexes may follow,
+    // or a corrupt chunk whose messages are counted from them.
+    enum After {
+        Nothing,
+        Chunk(usize),
+        BadUncounted,
+        BadCounted,
+    }
+    let mut after = After::Nothing;
+    let mut header_seen = false;
+    let mut channel_ids = BTreeSet::new();
+    while let Some(ev) = scanner.next_event() {
+        let ev = ev?;
+        let keeps_after = matches!(
+            ev,
+            Event::MessageIndex { .. }
+                | Event::ChunkEnd
+                | Event::Message { chunk: Some(_), .. }
+                | Event::Schema { chunk: Some(_), .. }
+                | Event::Channel { chunk: Some(_), .. }
+        );
+        // Cut off among the message indexes after a chunk: they name only
+        // some of its channels, so the chunk must not be skipped by them.
+        if let (Event::End(Finish::Truncated(_)), After::Chunk(i)) = (&ev, &after) {
+            s.chunks[*i].message_index_offsets.clear();
+            s.chunks[*i].message_index_length = 0;
+        }
+        if !keeps_after {
+            after = After::Nothing;
+        }
+        match ev {
+            Event::Header(h) => {
+                if !header_seen {
+                    s.header = h;
+                    header_seen = true;
+                }
+            }
+            Event::Schema { header, data, .. } => {
+                s.schemas.entry(header.id).or_insert_with(|| {
+                    Arc::new(Schema {
+                        id: header.id,
+                        name: header.name,
+                        encoding: header.encoding,
+                        data: data.to_vec(),
+                    })
+                });
+            }
+            Event::Channel { channel, .. } => {
+                channel_ids.insert(channel.id);
+                s.add_channel(channel);
+            }
+            Event::Message {
+                header,
+                offset,
+                chunk,
+                ..
+            } => {
+                if !channel_ids.contains(&header.channel_id) {
+                    let e = unknown.entry(header.channel_id).or_insert((offset, 0));
+                    e.1 += 1;
+                    continue;
+                }
+                s.statistics.message_count += 1;
+                *s.statistics
+                    .channel_message_counts
+                    .entry(header.channel_id)
+                    .or_insert(0) += 1;
+                start = start.min(header.log_time);
+                end = end.max(header.log_time);
+                if chunk.is_none() {
+                    loose += 1;
+                }
+            }
+            Event::ChunkStart(seen) => {
+                s.chunks.push(ChunkIndex {
+                    message_start_time: seen.header.message_start_time,
+                    message_end_time: seen.header.message_end_time,
+                    chunk_start_offset: seen.offset,
+                    chunk_length: seen.length,
+                    message_index_offsets: BTreeMap::new(),
+                    message_index_length: 0,
+                    compression: seen.header.compression,
+                    compressed_size: seen.header.compressed_size,
+                    uncompressed_size: seen.header.uncompressed_size,
+                });
+                after = After::Chunk(s.chunks.len() - 1);
+            }
+            Event::ChunkEnd => {}
+            Event::BadChunk { error, messages } => {
+                bad_chunks.push(scanner.span());
+                s.issues.push(error);
+                s.lost.chunks += 1;
+                match messages {
+                    Some(n) => s.lost.messages += n,
+                    None => {
+                        s.lost.chunks_uncounted += 1;
+                        after = After::BadUncounted;
+                    }
+                }
+            }
+            Event::MessageIndex {
+                offset,
+                length,
+                channel,
+                count,
+            } => match after {
+                After::Chunk(i) => {
+                    let c = &mut s.chunks[i];
+                    c.message_index_offsets.insert(channel, offset);
+                    c.message_index_length += length;
+                }
+                After::BadUncounted => {
+                    s.lost.messages += count;
+                    s.lost.chunks_uncounted = s.lost.chunks_uncounted.saturating_sub(1);
+                    after = After::BadCounted;
+                }
+                After::BadCounted => s.lost.messages += count,
+                After::Nothing => {}
+            },
+            Event::Metadata(metadata) => s.metadata.push(metadata),
+            Event::Attachment {
+                offset,
+                length,
+                header,
+                data_len,
+            } => s.attachments.push(AttachmentIndex {
+                offset,
+                length,
+                log_time: header.log_time,
+                create_time: header.create_time,
+                data_size: data_len,
+                name: header.name,
+                media_type: header.media_type,
+            }),
+            Event::BadRecord(e) => s.issues.push(e),
+            Event::ChunkSkipped { .. } | Event::Other => {}
+            Event::End(end_kind) => match end_kind {
+                Finish::DataEnd(off) | Finish::Footer(off) => s.data_end = off,
+                Finish::StopAt => {}
+                Finish::Truncated(cut) => {
+                    s.data_end = cut.lost_from(s.size_bytes);
+                    s.truncation = Some(cut);
+                }
+            },
+        }
+    }
+    for (channel, (offset, count)) in unknown {
+        s.lost.messages += count;
+        s.issues.push(IngestError::UnknownChannel {
+            path: s.path.clone(),
+            offset,
+            channel,
+            count,
+        });
+    }
+    let st = &mut s.statistics;
+    if st.message_count > 0 {
+        st.message_start_time = start;
+        st.message_end_time = end;
+    }
+    st.schema_count = s.schemas.len().min(u16::MAX as usize) as u16;
+    st.channel_count = s.channels.len() as u32;
+    st.chunk_count = s.chunks.len() as u32;
+    st.metadata_count = s.metadata.len() as u32;
+    st.attachment_count = s.attachments.len() as u32;
+    s.loose_messages = Some(loose);
+    s.bad_chunks = bad_chunks;
+    s.check_schemas();
+    Ok(s)
+}
