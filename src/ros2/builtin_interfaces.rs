@@ -5,12 +5,6 @@
 //! nanoseconds. It does not know where time comes from (the simulator's
 //! clock does).
 
-use std::sync::OnceLock;
-
-use super::cdr::CdrWriter;
-use super::schema::bundled_schema_text;
-use super::RosMessage;
-
 /// Nanoseconds in one second.
 const NANOS_PER_SEC: u64 = 1_000_000_000;
 
@@ -49,20 +43,7 @@ impl Time {
     }
 }
 
-impl RosMessage for Time {
-    const TYPE_NAME: &'static str = "builtin_interfaces/msg/Time";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        w.write_i32(self.sec);
-        w.write_u32(self.nanosec);
-    }
-}
+ros_message!(Time = "builtin_interfaces/msg/Time" { sec, nanosec });
 
 /// `builtin_interfaces/msg/Duration`: a span of ROS time, `sec + nanosec`
 /// (a negative span has negative `sec` and `nanosec` in `[0, 1e9)`).
@@ -110,20 +91,7 @@ impl Duration {
     }
 }
 
-impl RosMessage for Duration {
-    const TYPE_NAME: &'static str = "builtin_interfaces/msg/Duration";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        w.write_i32(self.sec);
-        w.write_u32(self.nanosec);
-    }
-}
+ros_message!(Duration = "builtin_interfaces/msg/Duration" { sec, nanosec });
 
 #[cfg(test)]
 mod tests {

@@ -1,10 +1,12 @@
 //! CDR encoder: the little-endian XCDR1 ("plain CDR") bytes that ROS 2's
 //! rmw layer (Fast-CDR) writes and that rosbag2 stores in MCAP messages.
 //!
-//! Owns [`CdrWriter`] and its error [`CdrError`]. It knows primitives,
-//! strings, sequences and fixed arrays; it knows nothing about message
-//! types (those live in the per-package modules and call the writer in
-//! field order) and it does no decoding (that is `puma-analyze`'s job).
+//! Owns [`CdrWriter`], its error [`CdrError`] and [`CdrField`], how one
+//! field value (a primitive, a string, a sequence of them or a nested
+//! message) goes through the writer. It knows primitives, strings,
+//! sequences and fixed arrays; it knows nothing about message types (those
+//! live in the per-package modules, whose `ros_message!` writes the fields
+//! in `.msg` order) and it does no decoding (that is `puma-analyze`'s job).
 //!
 //! The rules, as Fast-CDR applies them:
 //! - 4-byte encapsulation header `00 01 00 00` (CDR, little-endian).
@@ -294,6 +296,67 @@ impl CdrWriter {
     pub fn write_u8_seq(&mut self, v: &[u8]) {
         self.write_sequence_len(v.len());
         self.buf.extend_from_slice(v);
+    }
+}
+
+/// A field value a message writes with [`CdrWriter`]: a primitive, a
+/// `string`, a sequence (`Vec`) of fields, or a nested message (the
+/// `ros_message!` macro implements it for each message type).
+pub(crate) trait CdrField {
+    /// Writes this value at the writer's position, aligned as CDR wants.
+    fn write_field(&self, w: &mut CdrWriter);
+
+    /// Writes `items` as a sequence: the `u32` count, then each item.
+    #[inline]
+    fn write_sequence(items: &[Self], w: &mut CdrWriter)
+    where
+        Self: Sized,
+    {
+        w.write_sequence_len(items.len());
+        for item in items {
+            item.write_field(w);
+        }
+    }
+}
+
+impl CdrField for i32 {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_i32(*self);
+    }
+}
+
+impl CdrField for u32 {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_u32(*self);
+    }
+}
+
+impl CdrField for f64 {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_f64(*self);
+    }
+
+    /// One alignment and one reservation for the whole `float64[]`.
+    #[inline]
+    fn write_sequence(items: &[Self], w: &mut CdrWriter) {
+        w.write_f64_seq(items);
+    }
+}
+
+impl CdrField for String {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_string(self);
+    }
+}
+
+impl<T: CdrField> CdrField for Vec<T> {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        T::write_sequence(self, w);
     }
 }
 

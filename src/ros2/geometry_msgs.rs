@@ -4,31 +4,7 @@
 //! Owns the structs and their CDR encoding. Conversions from nalgebra types
 //! do not live here.
 
-use std::sync::OnceLock;
-
-use super::cdr::CdrWriter;
-use super::schema::bundled_schema_text;
 use super::std_msgs::Header;
-use super::RosMessage;
-
-/// Implements [`RosMessage`] for a struct whose fields are all `float64`.
-macro_rules! float64_message {
-    ($ty:ty, $name:literal, $($field:ident),+) => {
-        impl RosMessage for $ty {
-            const TYPE_NAME: &'static str = $name;
-
-            fn schema_text() -> &'static str {
-                static TEXT: OnceLock<String> = OnceLock::new();
-                bundled_schema_text(&TEXT, Self::TYPE_NAME)
-            }
-
-            #[inline]
-            fn encode(&self, w: &mut CdrWriter) {
-                $(w.write_f64(self.$field);)+
-            }
-        }
-    };
-}
 
 /// `geometry_msgs/msg/Point`: a position (m).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -42,7 +18,7 @@ pub struct Point {
     pub z: f64,
 }
 
-float64_message!(Point, "geometry_msgs/msg/Point", x, y, z);
+ros_message!(Point = "geometry_msgs/msg/Point" { x, y, z });
 
 /// `geometry_msgs/msg/Vector3`: a free vector (units per use: m, m/s,
 /// rad/s, ...).
@@ -57,7 +33,7 @@ pub struct Vector3 {
     pub z: f64,
 }
 
-float64_message!(Vector3, "geometry_msgs/msg/Vector3", x, y, z);
+ros_message!(Vector3 = "geometry_msgs/msg/Vector3" { x, y, z });
 
 /// `geometry_msgs/msg/Quaternion`: a rotation as a unit quaternion
 /// `w + xi + yj + zk`. The default is the identity (`w = 1`), as in the
@@ -102,7 +78,7 @@ impl Default for Quaternion {
     }
 }
 
-float64_message!(Quaternion, "geometry_msgs/msg/Quaternion", x, y, z, w);
+ros_message!(Quaternion = "geometry_msgs/msg/Quaternion" { x, y, z, w });
 
 /// `geometry_msgs/msg/Pose`: a position and an orientation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -114,20 +90,7 @@ pub struct Pose {
     pub orientation: Quaternion,
 }
 
-impl RosMessage for Pose {
-    const TYPE_NAME: &'static str = "geometry_msgs/msg/Pose";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.position.encode(w);
-        self.orientation.encode(w);
-    }
-}
+ros_message!(Pose = "geometry_msgs/msg/Pose" { position, orientation });
 
 /// `geometry_msgs/msg/PoseStamped`: a pose in `header.frame_id` at
 /// `header.stamp`.
@@ -140,20 +103,7 @@ pub struct PoseStamped {
     pub pose: Pose,
 }
 
-impl RosMessage for PoseStamped {
-    const TYPE_NAME: &'static str = "geometry_msgs/msg/PoseStamped";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.header.encode(w);
-        self.pose.encode(w);
-    }
-}
+ros_message!(PoseStamped = "geometry_msgs/msg/PoseStamped" { header, pose });
 
 /// `geometry_msgs/msg/Twist`: linear and angular velocity.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -165,20 +115,7 @@ pub struct Twist {
     pub angular: Vector3,
 }
 
-impl RosMessage for Twist {
-    const TYPE_NAME: &'static str = "geometry_msgs/msg/Twist";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.linear.encode(w);
-        self.angular.encode(w);
-    }
-}
+ros_message!(Twist = "geometry_msgs/msg/Twist" { linear, angular });
 
 /// `geometry_msgs/msg/TwistStamped`: a twist in `header.frame_id` at
 /// `header.stamp`.
@@ -191,20 +128,7 @@ pub struct TwistStamped {
     pub twist: Twist,
 }
 
-impl RosMessage for TwistStamped {
-    const TYPE_NAME: &'static str = "geometry_msgs/msg/TwistStamped";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.header.encode(w);
-        self.twist.encode(w);
-    }
-}
+ros_message!(TwistStamped = "geometry_msgs/msg/TwistStamped" { header, twist });
 
 /// `geometry_msgs/msg/Transform`: a rigid transform, rotation then
 /// translation (`parent_from_child`: maps child coordinates to parent).
@@ -217,20 +141,7 @@ pub struct Transform {
     pub rotation: Quaternion,
 }
 
-impl RosMessage for Transform {
-    const TYPE_NAME: &'static str = "geometry_msgs/msg/Transform";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.translation.encode(w);
-        self.rotation.encode(w);
-    }
-}
+ros_message!(Transform = "geometry_msgs/msg/Transform" { translation, rotation });
 
 /// `geometry_msgs/msg/TransformStamped`: the transform
 /// `header.frame_id` from `child_frame_id` at `header.stamp`.
@@ -245,18 +156,4 @@ pub struct TransformStamped {
     pub transform: Transform,
 }
 
-impl RosMessage for TransformStamped {
-    const TYPE_NAME: &'static str = "geometry_msgs/msg/TransformStamped";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.header.encode(w);
-        w.write_string(&self.child_frame_id);
-        self.transform.encode(w);
-    }
-}
+ros_message!(TransformStamped = "geometry_msgs/msg/TransformStamped" { header, child_frame_id, transform });

@@ -15,7 +15,8 @@
 //!   that grammar, the same bytes Python `rosbags` generates, so `ros2 bag`,
 //!   Foxglove, `rosbags` and `mcap-ros2-support` read the bags natively;
 //! - the [`RosMessage`] trait tying a struct to its type name, schema text
-//!   and encoding.
+//!   and encoding, implemented for every struct by one macro
+//!   (`ros_message!`, in `macros.rs`).
 //!
 //! It does not write MCAP files (the recorder does, with [`MessageSchema`]
 //! and [`CdrWriter::encode`]) and it does not decode messages (that is
@@ -35,6 +36,9 @@
 //! assert_eq!(&bytes[..4], &[0, 1, 0, 0]);
 //! assert!(JointState::schema_text().starts_with("std_msgs/Header header\n"));
 //! ```
+
+#[macro_use]
+mod macros;
 
 pub mod builtin_interfaces;
 pub mod cdr;

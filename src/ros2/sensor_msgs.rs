@@ -1,11 +1,6 @@
 //! `sensor_msgs` messages: [`JointState`], the arm's measured joint state.
 
-use std::sync::OnceLock;
-
-use super::cdr::CdrWriter;
-use super::schema::bundled_schema_text;
 use super::std_msgs::Header;
-use super::RosMessage;
 
 /// `sensor_msgs/msg/JointState`: the state of named joints at one time.
 ///
@@ -27,20 +22,4 @@ pub struct JointState {
     pub effort: Vec<f64>,
 }
 
-impl RosMessage for JointState {
-    const TYPE_NAME: &'static str = "sensor_msgs/msg/JointState";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.header.encode(w);
-        w.write_string_seq(&self.name);
-        w.write_f64_seq(&self.position);
-        w.write_f64_seq(&self.velocity);
-        w.write_f64_seq(&self.effort);
-    }
-}
+ros_message!(JointState = "sensor_msgs/msg/JointState" { header, name, position, velocity, effort });

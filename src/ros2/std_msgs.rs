@@ -5,12 +5,7 @@
 //! [`String`] is named as the ROS type is; inside this module the standard
 //! library's string is spelled `std::string::String`.
 
-use std::sync::OnceLock;
-
 use super::builtin_interfaces::Time;
-use super::cdr::CdrWriter;
-use super::schema::bundled_schema_text;
-use super::RosMessage;
 
 /// `std_msgs/msg/Header`: when data was taken and in which frame.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
@@ -32,20 +27,7 @@ impl Header {
     }
 }
 
-impl RosMessage for Header {
-    const TYPE_NAME: &'static str = "std_msgs/msg/Header";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<std::string::String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        self.stamp.encode(w);
-        w.write_string(&self.frame_id);
-    }
-}
+ros_message!(Header = "std_msgs/msg/Header" { stamp, frame_id });
 
 /// `std_msgs/msg/String`: one string, e.g. the robot description (URDF)
 /// that `robot_state_publisher` offers on `/robot_description`.
@@ -56,15 +38,4 @@ pub struct String {
     pub data: std::string::String,
 }
 
-impl RosMessage for String {
-    const TYPE_NAME: &'static str = "std_msgs/msg/String";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<std::string::String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    fn encode(&self, w: &mut CdrWriter) {
-        w.write_string(&self.data);
-    }
-}
+ros_message!(String = "std_msgs/msg/String" { data });

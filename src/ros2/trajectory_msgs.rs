@@ -1,13 +1,8 @@
 //! `trajectory_msgs` messages: [`JointTrajectory`] and its
 //! [`JointTrajectoryPoint`]s, the planned joint-space motion.
 
-use std::sync::OnceLock;
-
 use super::builtin_interfaces::Duration;
-use super::cdr::CdrWriter;
-use super::schema::bundled_schema_text;
 use super::std_msgs::Header;
-use super::RosMessage;
 
 /// `trajectory_msgs/msg/JointTrajectoryPoint`: one waypoint. The arrays are
 /// parallel to [`JointTrajectory::joint_names`]; any may be empty.
@@ -26,23 +21,7 @@ pub struct JointTrajectoryPoint {
     pub time_from_start: Duration,
 }
 
-impl RosMessage for JointTrajectoryPoint {
-    const TYPE_NAME: &'static str = "trajectory_msgs/msg/JointTrajectoryPoint";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    #[inline]
-    fn encode(&self, w: &mut CdrWriter) {
-        w.write_f64_seq(&self.positions);
-        w.write_f64_seq(&self.velocities);
-        w.write_f64_seq(&self.accelerations);
-        w.write_f64_seq(&self.effort);
-        self.time_from_start.encode(w);
-    }
-}
+ros_message!(JointTrajectoryPoint = "trajectory_msgs/msg/JointTrajectoryPoint" { positions, velocities, accelerations, effort, time_from_start });
 
 /// `trajectory_msgs/msg/JointTrajectory`: waypoints for named joints.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -56,20 +35,4 @@ pub struct JointTrajectory {
     pub points: Vec<JointTrajectoryPoint>,
 }
 
-impl RosMessage for JointTrajectory {
-    const TYPE_NAME: &'static str = "trajectory_msgs/msg/JointTrajectory";
-
-    fn schema_text() -> &'static str {
-        static TEXT: OnceLock<String> = OnceLock::new();
-        bundled_schema_text(&TEXT, Self::TYPE_NAME)
-    }
-
-    fn encode(&self, w: &mut CdrWriter) {
-        self.header.encode(w);
-        w.write_string_seq(&self.joint_names);
-        w.write_sequence_len(self.points.len());
-        for p in &self.points {
-            p.encode(w);
-        }
-    }
-}
+ros_message!(JointTrajectory = "trajectory_msgs/msg/JointTrajectory" { header, joint_names, points });
