@@ -464,6 +464,31 @@ mod tests {
     }
 
     #[test]
+    fn fields_write_what_the_writer_methods_write() {
+        // The messages' encoding goes through CdrField; its sequences must
+        // keep Fast-CDR's rules (no padding before an empty float64[]).
+        let names = vec!["ab".to_string(), String::new()];
+        let values = vec![1.5, -0.25];
+        let mut by_field = CdrWriter::new();
+        7i32.write_field(&mut by_field);
+        names.write_field(&mut by_field);
+        Vec::<f64>::new().write_field(&mut by_field);
+        3u32.write_field(&mut by_field);
+        values.write_field(&mut by_field);
+        vec![vec![0.5], vec![]].write_field(&mut by_field);
+        let mut by_method = CdrWriter::new();
+        by_method.write_i32(7);
+        by_method.write_string_seq(&names);
+        by_method.write_f64_seq(&[]);
+        by_method.write_u32(3);
+        by_method.write_f64_seq(&values);
+        by_method.write_sequence_len(2);
+        by_method.write_f64_seq(&[0.5]);
+        by_method.write_f64_seq(&[]);
+        assert_eq!(by_field.as_bytes(), by_method.as_bytes());
+    }
+
+    #[test]
     fn clear_keeps_header_and_allocation() {
         let mut w = CdrWriter::with_capacity(64);
         w.write_f64_seq(&[1.0; 4]);

@@ -156,4 +156,6 @@ pub struct TransformStamped {
     pub transform: Transform,
 }
 
-ros_message!(TransformStamped = "geometry_msgs/msg/TransformStamped" { header, child_frame_id, transform });
+ros_message!(TransformStamped = "geometry_msgs/msg/TransformStamped" {
+    header, child_frame_id, transform
+});

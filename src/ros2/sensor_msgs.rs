@@ -22,4 +22,6 @@ pub struct JointState {
     pub effort: Vec<f64>,
 }
 
-ros_message!(JointState = "sensor_msgs/msg/JointState" { header, name, position, velocity, effort });
+ros_message!(JointState = "sensor_msgs/msg/JointState" {
+    header, name, position, velocity, effort
+});

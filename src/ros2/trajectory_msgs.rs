@@ -21,7 +21,9 @@ pub struct JointTrajectoryPoint {
     pub time_from_start: Duration,
 }
 
-ros_message!(JointTrajectoryPoint = "trajectory_msgs/msg/JointTrajectoryPoint" { positions, velocities, accelerations, effort, time_from_start });
+ros_message!(JointTrajectoryPoint = "trajectory_msgs/msg/JointTrajectoryPoint" {
+    positions, velocities, accelerations, effort, time_from_start
+});
 
 /// `trajectory_msgs/msg/JointTrajectory`: waypoints for named joints.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -35,4 +37,6 @@ pub struct JointTrajectory {
     pub points: Vec<JointTrajectoryPoint>,
 }
 
-ros_message!(JointTrajectory = "trajectory_msgs/msg/JointTrajectory" { header, joint_names, points });
+ros_message!(JointTrajectory = "trajectory_msgs/msg/JointTrajectory" {
+    header, joint_names, points
+});
