@@ -165,16 +165,13 @@ struct Channels {
 
 /// Writes samples of one run into an MCAP writer.
 pub struct Recorder<W: Write + Seek> {
-    writer: Writer<W>,
+    out: Output<W>,
     ch: Channels,
-    seq: BTreeMap<u16, u32>,
-    cdr: CdrWriter,
     start_ns: u64,
     rate_hz: f64,
     tf_every: u64,
     clock_every: u64,
     tick: u64,
-    messages: u64,
     model: crate::model::Model,
     js: JointState,
     reference: JointTrajectory,
@@ -254,6 +251,22 @@ pub fn run_parameters(s: &Scenario, opts: &RecordOptions) -> BTreeMap<String, St
     put("start_time_ns", opts.start_time_ns.to_string());
     put("initial.q_rad", v3(&s.q0));
     put("initial.qd_radps", v3(&s.qd0));
+    for (k, v) in trajectory_parameters(s) {
+        put(k, v);
+    }
+    put("topics", topics_parameter());
+    put(
+        "frames",
+        "operational values in the display frame `world` (y up); joint values in rad".into(),
+    );
+    p
+}
+
+/// The trajectory's kind, its timing (`tf.*`: how the final time was
+/// chosen) and, for a circle, its centre and radius.
+fn trajectory_parameters(s: &Scenario) -> Vec<(&'static str, String)> {
+    let mut p = Vec::new();
+    let mut put = |k: &'static str, v: String| p.push((k, v));
     let kind = match &s.trajectory {
         crate::sim::Trajectory::Hold(_) => "hold",
         crate::sim::Trajectory::Spline(sp) if sp.times.len() == 2 => "cubic",
@@ -267,7 +280,10 @@ pub fn run_parameters(s: &Scenario, opts: &RecordOptions) -> BTreeMap<String, St
             put("tf.tf_s", mt.tf.to_string());
             put("tf.tf_min_s", mt.tf_min.to_string());
             put("tf.margin", mt.margin.to_string());
-            put("tf.binding_joint", m.links[mt.binding_joint].name.clone());
+            put(
+                "tf.binding_joint",
+                s.model.links[mt.binding_joint].name.clone(),
+            );
             put("tf.binding", mt.binding.to_string());
             put("tf.joints", json(&mt.joints));
         }
@@ -293,45 +309,42 @@ pub fn run_parameters(s: &Scenario, opts: &RecordOptions) -> BTreeMap<String, St
         put("circle.centre_m", json(&[path.centre.x, path.centre.y]));
         put("circle.radius_m", path.radius.to_string());
     }
-    let t = |a: &str, b: &str| format!("{a}|{b}");
-    put(
-        "topics",
-        json(&BTreeMap::from([
-            (
-                "actual",
-                t(topics::JOINT_STATES, "sensor_msgs/msg/JointState"),
-            ),
-            (
-                "actual_full",
-                t(topics::JOINT_ACTUAL, "trajectory_msgs/msg/JointTrajectory"),
-            ),
-            (
-                "reference",
-                t(
-                    topics::JOINT_REFERENCE,
-                    "trajectory_msgs/msg/JointTrajectory",
-                ),
-            ),
-            ("pose", t(topics::EE_POSE, "geometry_msgs/msg/PoseStamped")),
-            (
-                "pose_desired",
-                t(topics::EE_POSE_DESIRED, "geometry_msgs/msg/PoseStamped"),
-            ),
-            (
-                "twist",
-                t(topics::EE_TWIST, "geometry_msgs/msg/TwistStamped"),
-            ),
-            (
-                "twist_desired",
-                t(topics::EE_TWIST_DESIRED, "geometry_msgs/msg/TwistStamped"),
-            ),
-        ])),
-    );
-    put(
-        "frames",
-        "operational values in the display frame `world` (y up); joint values in rad".into(),
-    );
     p
+}
+
+/// The `topics` parameter: each role's `topic|type`, as JSON.
+fn topics_parameter() -> String {
+    let t = |a: &str, b: &str| format!("{a}|{b}");
+    json(&BTreeMap::from([
+        (
+            "actual",
+            t(topics::JOINT_STATES, "sensor_msgs/msg/JointState"),
+        ),
+        (
+            "actual_full",
+            t(topics::JOINT_ACTUAL, "trajectory_msgs/msg/JointTrajectory"),
+        ),
+        (
+            "reference",
+            t(
+                topics::JOINT_REFERENCE,
+                "trajectory_msgs/msg/JointTrajectory",
+            ),
+        ),
+        ("pose", t(topics::EE_POSE, "geometry_msgs/msg/PoseStamped")),
+        (
+            "pose_desired",
+            t(topics::EE_POSE_DESIRED, "geometry_msgs/msg/PoseStamped"),
+        ),
+        (
+            "twist",
+            t(topics::EE_TWIST, "geometry_msgs/msg/TwistStamped"),
+        ),
+        (
+            "twist_desired",
+            t(topics::EE_TWIST_DESIRED, "geometry_msgs/msg/TwistStamped"),
+        ),
+    ]))
 }
 
 fn transform_of(iso: &Isometry3<f64>) -> Transform {
@@ -352,176 +365,106 @@ fn transform_of(iso: &Isometry3<f64>) -> Transform {
     }
 }
 
-impl<W: Write + Seek> Recorder<W> {
-    /// Starts a recording of `scenario` into `w`: header, schemas, channels,
-    /// metadata, attachments, `/tf_static` and `/robot_description`.
-    pub fn new(w: W, scenario: &Scenario, opts: RecordOptions) -> Result<Self> {
-        let mut writer = WriteOptions::new()
-            .profile("ros2")
-            .library(format!("pumalab {VERSION} (mcap-rs)"))
-            .compression(Some(Compression::Zstd))
-            .compression_level(opts.zstd_level)
-            .compression_threads(opts.compression_threads)
-            .chunk_size(Some(opts.chunk_size))
-            .create(w)
-            .map_err(mcap_err)?;
-        let mut add = |topic: &str, ty: &str, schema: &str, tl: bool| -> Result<u16> {
-            let sid = writer
-                .add_schema(ty, SCHEMA_ENCODING, schema.as_bytes())
-                .map_err(mcap_err)?;
-            let md = BTreeMap::from([("offered_qos_profiles".to_string(), qos_yaml(tl))]);
-            writer
-                .add_channel(sid, topic, MESSAGE_ENCODING, &md)
-                .map_err(mcap_err)
-        };
-        let ch = Channels {
-            joint_states: add(
-                topics::JOINT_STATES,
-                JointState::TYPE_NAME,
-                JointState::schema_text(),
-                false,
-            )?,
-            joint_reference: add(
-                topics::JOINT_REFERENCE,
-                JointTrajectory::TYPE_NAME,
-                JointTrajectory::schema_text(),
-                false,
-            )?,
-            joint_actual: add(
-                topics::JOINT_ACTUAL,
-                JointTrajectory::TYPE_NAME,
-                JointTrajectory::schema_text(),
-                false,
-            )?,
-            ee_pose: add(
-                topics::EE_POSE,
-                PoseStamped::TYPE_NAME,
-                PoseStamped::schema_text(),
-                false,
-            )?,
-            ee_pose_desired: add(
-                topics::EE_POSE_DESIRED,
-                PoseStamped::TYPE_NAME,
-                PoseStamped::schema_text(),
-                false,
-            )?,
-            ee_twist: add(
-                topics::EE_TWIST,
-                TwistStamped::TYPE_NAME,
-                TwistStamped::schema_text(),
-                false,
-            )?,
-            ee_twist_desired: add(
-                topics::EE_TWIST_DESIRED,
-                TwistStamped::TYPE_NAME,
-                TwistStamped::schema_text(),
-                false,
-            )?,
-            tf: add(
-                topics::TF,
-                TFMessage::TYPE_NAME,
-                TFMessage::schema_text(),
-                false,
-            )?,
-            tf_static: add(
-                topics::TF_STATIC,
-                TFMessage::TYPE_NAME,
-                TFMessage::schema_text(),
-                true,
-            )?,
-            clock: add(topics::CLOCK, Clock::TYPE_NAME, Clock::schema_text(), false)?,
-            robot_description: add(
-                topics::ROBOT_DESCRIPTION,
-                StringMsg::TYPE_NAME,
-                StringMsg::schema_text(),
-                true,
-            )?,
-        };
-        let t0 = opts.start_time_ns;
-        writer
-            .write_metadata(&mcap::records::Metadata {
-                name: "rosbag2".into(),
-                metadata: BTreeMap::from([("ROS_DISTRO".to_string(), "jazzy".to_string())]),
-            })
-            .map_err(mcap_err)?;
-        writer
-            .write_metadata(&mcap::records::Metadata {
-                name: METADATA_NAME.into(),
-                metadata: run_parameters(scenario, &opts),
-            })
-            .map_err(mcap_err)?;
-        for (name, text) in [
-            ("scenario.toml", &scenario.scenario_toml),
-            ("model.toml", &scenario.model_toml),
-        ] {
-            let a = Attachment {
-                log_time: t0,
-                create_time: t0,
-                name: name.into(),
-                media_type: "application/toml".into(),
-                data: std::borrow::Cow::Borrowed(text.as_bytes()),
-            };
-            writer.attach(&a).map_err(mcap_err)?;
-        }
-        let names: Vec<String> = scenario.model.joint_names().to_vec();
-        let point = JointTrajectoryPoint {
-            positions: vec![0.0; 3],
-            velocities: vec![0.0; 3],
-            accelerations: vec![0.0; 3],
-            effort: vec![0.0; 3],
-            time_from_start: Duration::default(),
-        };
-        let traj = JointTrajectory {
-            header: Header::new(t0, ""),
-            joint_names: names.clone(),
-            points: vec![point],
-        };
-        let rate = scenario.options.servo_rate_hz;
-        let every = |hz: f64| ((rate / hz).round() as u64).max(1);
-        let mut rec = Recorder {
-            writer,
-            ch,
-            seq: BTreeMap::new(),
-            cdr: CdrWriter::with_capacity(512),
-            start_ns: t0,
-            rate_hz: rate,
-            tf_every: every(opts.tf_rate_hz),
-            clock_every: every(opts.clock_rate_hz),
-            tick: 0,
-            messages: 0,
-            model: scenario.model.clone(),
-            js: JointState {
-                header: Header::new(t0, ""),
-                name: names,
-                position: vec![0.0; 3],
-                velocity: vec![0.0; 3],
-                effort: vec![0.0; 3],
-            },
-            reference: traj.clone(),
-            actual: traj,
-        };
-        // world (display, y up) -> base_link (Table 1, y down): a half turn about x.
-        let base = Isometry3::from_parts(
-            nalgebra::Translation3::identity(),
-            UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI),
-        );
-        let stat = TFMessage {
-            transforms: vec![TransformStamped {
-                header: Header::new(t0, frames::WORLD),
-                child_frame_id: frames::BASE.into(),
-                transform: transform_of(&base),
-            }],
-        };
-        let ch_static = rec.ch.tf_static;
-        rec.put(ch_static, t0, &stat)?;
-        let description = StringMsg {
-            data: crate::urdf::to_urdf(&rec.model),
-        };
-        let ch_description = rec.ch.robot_description;
-        rec.put(ch_description, t0, &description)?;
-        Ok(rec)
+impl Channels {
+    /// Adds the schema and channel of every topic, in the order of the
+    /// module's table.
+    fn add<W: Write + Seek>(w: &mut Writer<W>) -> Result<Self> {
+        Ok(Channels {
+            joint_states: add_channel::<JointState>(w, topics::JOINT_STATES, false)?,
+            joint_reference: add_channel::<JointTrajectory>(w, topics::JOINT_REFERENCE, false)?,
+            joint_actual: add_channel::<JointTrajectory>(w, topics::JOINT_ACTUAL, false)?,
+            ee_pose: add_channel::<PoseStamped>(w, topics::EE_POSE, false)?,
+            ee_pose_desired: add_channel::<PoseStamped>(w, topics::EE_POSE_DESIRED, false)?,
+            ee_twist: add_channel::<TwistStamped>(w, topics::EE_TWIST, false)?,
+            ee_twist_desired: add_channel::<TwistStamped>(w, topics::EE_TWIST_DESIRED, false)?,
+            tf: add_channel::<TFMessage>(w, topics::TF, false)?,
+            tf_static: add_channel::<TFMessage>(w, topics::TF_STATIC, true)?,
+            clock: add_channel::<Clock>(w, topics::CLOCK, false)?,
+            robot_description: add_channel::<StringMsg>(w, topics::ROBOT_DESCRIPTION, true)?,
+        })
     }
+}
 
+/// Adds the schema of `M` and a channel on `topic` with rosbag2's QoS
+/// (`transient_local` for latched topics); returns the channel id.
+fn add_channel<M: RosMessage>(
+    writer: &mut Writer<impl Write + Seek>,
+    topic: &str,
+    transient_local: bool,
+) -> Result<u16> {
+    let sid = writer
+        .add_schema(M::TYPE_NAME, SCHEMA_ENCODING, M::schema_text().as_bytes())
+        .map_err(mcap_err)?;
+    let md = BTreeMap::from([(
+        "offered_qos_profiles".to_string(),
+        qos_yaml(transient_local),
+    )]);
+    writer
+        .add_channel(sid, topic, MESSAGE_ENCODING, &md)
+        .map_err(mcap_err)
+}
+
+/// The MCAP writer with the recording's profile, library and chunking.
+fn open_writer<W: Write + Seek>(w: W, opts: &RecordOptions) -> Result<Writer<W>> {
+    WriteOptions::new()
+        .profile("ros2")
+        .library(format!("pumalab {VERSION} (mcap-rs)"))
+        .compression(Some(Compression::Zstd))
+        .compression_level(opts.zstd_level)
+        .compression_threads(opts.compression_threads)
+        .chunk_size(Some(opts.chunk_size))
+        .create(w)
+        .map_err(mcap_err)
+}
+
+/// Writes what makes the file reproduce its run: the `rosbag2` and
+/// `pumalab` metadata records, then the scenario and model files as
+/// attachments stamped `start_time_ns`.
+fn write_run_records<W: Write + Seek>(
+    writer: &mut Writer<W>,
+    scenario: &Scenario,
+    opts: &RecordOptions,
+) -> Result<()> {
+    writer
+        .write_metadata(&mcap::records::Metadata {
+            name: "rosbag2".into(),
+            metadata: BTreeMap::from([("ROS_DISTRO".to_string(), "jazzy".to_string())]),
+        })
+        .map_err(mcap_err)?;
+    writer
+        .write_metadata(&mcap::records::Metadata {
+            name: METADATA_NAME.into(),
+            metadata: run_parameters(scenario, opts),
+        })
+        .map_err(mcap_err)?;
+    let t0 = opts.start_time_ns;
+    for (name, text) in [
+        ("scenario.toml", &scenario.scenario_toml),
+        ("model.toml", &scenario.model_toml),
+    ] {
+        let a = Attachment {
+            log_time: t0,
+            create_time: t0,
+            name: name.into(),
+            media_type: "application/toml".into(),
+            data: std::borrow::Cow::Borrowed(text.as_bytes()),
+        };
+        writer.attach(&a).map_err(mcap_err)?;
+    }
+    Ok(())
+}
+
+/// The MCAP writer and what it counts: each channel's sequence number and
+/// the messages written, with the one CDR buffer every message reuses.
+struct Output<W: Write + Seek> {
+    writer: Writer<W>,
+    seq: BTreeMap<u16, u32>,
+    cdr: CdrWriter,
+    messages: u64,
+}
+
+impl<W: Write + Seek> Output<W> {
+    /// Writes `msg` on `channel`, logged and published at `stamp_ns`.
     fn put<M: RosMessage>(&mut self, channel: u16, stamp_ns: u64, msg: &M) -> Result<()> {
         let seq = self.seq.entry(channel).or_insert(0);
         *seq += 1;
@@ -538,135 +481,206 @@ impl<W: Write + Seek> Recorder<W> {
         self.messages += 1;
         Ok(())
     }
+}
+
+/// Replaces the values of `v` with those of `x`, keeping its allocation.
+fn fill(v: &mut Vec<f64>, x: &nalgebra::Vector3<f64>) {
+    v.clear();
+    v.extend_from_slice(x.as_slice());
+}
+
+/// Fills the one point of `m` (stamped `stamp`) with positions,
+/// velocities, accelerations and efforts.
+fn fill_point(m: &mut JointTrajectory, stamp: Time, values: [&nalgebra::Vector3<f64>; 4]) {
+    m.header.stamp = stamp;
+    let p = &mut m.points[0];
+    let [q, qd, qdd, tau] = values;
+    fill(&mut p.positions, q);
+    fill(&mut p.velocities, qd);
+    fill(&mut p.accelerations, qdd);
+    fill(&mut p.effort, tau);
+}
+
+/// A stamped pose in the display frame at (x, y, 0), yaw `x[2]`.
+fn pose_stamped(header: &Header, x: &nalgebra::Vector3<f64>) -> PoseStamped {
+    PoseStamped {
+        header: header.clone(),
+        pose: Pose {
+            position: Point {
+                x: x[0],
+                y: x[1],
+                z: 0.0,
+            },
+            orientation: Quaternion::from_yaw(x[2]),
+        },
+    }
+}
+
+/// A stamped twist in the display frame: linear (xdot, ydot, 0), angular
+/// (0, 0, alphadot).
+fn twist_stamped(header: &Header, v: &nalgebra::Vector3<f64>) -> TwistStamped {
+    TwistStamped {
+        header: header.clone(),
+        twist: Twist {
+            linear: Vector3 {
+                x: v[0],
+                y: v[1],
+                z: 0.0,
+            },
+            angular: Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: v[2],
+            },
+        },
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Starts a recording of `scenario` into `w`: header, schemas, channels,
+    /// metadata, attachments, `/tf_static` and `/robot_description`.
+    pub fn new(w: W, scenario: &Scenario, opts: RecordOptions) -> Result<Self> {
+        let mut writer = open_writer(w, &opts)?;
+        let ch = Channels::add(&mut writer)?;
+        write_run_records(&mut writer, scenario, &opts)?;
+        let t0 = opts.start_time_ns;
+        let names: Vec<String> = scenario.model.joint_names().to_vec();
+        let point = JointTrajectoryPoint {
+            positions: vec![0.0; 3],
+            velocities: vec![0.0; 3],
+            accelerations: vec![0.0; 3],
+            effort: vec![0.0; 3],
+            time_from_start: Duration::default(),
+        };
+        let traj = JointTrajectory {
+            header: Header::new(t0, ""),
+            joint_names: names.clone(),
+            points: vec![point],
+        };
+        let rate = scenario.options.servo_rate_hz;
+        let every = |hz: f64| ((rate / hz).round() as u64).max(1);
+        let mut rec = Recorder {
+            out: Output {
+                writer,
+                seq: BTreeMap::new(),
+                cdr: CdrWriter::with_capacity(512),
+                messages: 0,
+            },
+            ch,
+            start_ns: t0,
+            rate_hz: rate,
+            tf_every: every(opts.tf_rate_hz),
+            clock_every: every(opts.clock_rate_hz),
+            tick: 0,
+            model: scenario.model.clone(),
+            js: JointState {
+                header: Header::new(t0, ""),
+                name: names,
+                position: vec![0.0; 3],
+                velocity: vec![0.0; 3],
+                effort: vec![0.0; 3],
+            },
+            reference: traj.clone(),
+            actual: traj,
+        };
+        rec.write_latched(t0)?;
+        Ok(rec)
+    }
+
+    /// Writes the transient-local topics, once at `t0`: `/tf_static` and
+    /// `/robot_description`.
+    fn write_latched(&mut self, t0: u64) -> Result<()> {
+        // world (display, y up) -> base_link (Table 1, y down): a half turn about x.
+        let base = Isometry3::from_parts(
+            nalgebra::Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI),
+        );
+        let stat = TFMessage {
+            transforms: vec![TransformStamped {
+                header: Header::new(t0, frames::WORLD),
+                child_frame_id: frames::BASE.into(),
+                transform: transform_of(&base),
+            }],
+        };
+        self.out.put(self.ch.tf_static, t0, &stat)?;
+        let description = StringMsg {
+            data: crate::urdf::to_urdf(&self.model),
+        };
+        self.out.put(self.ch.robot_description, t0, &description)
+    }
 
     /// Records one servo tick. Samples must come in tick order from t = 0.
     pub fn write_sample(&mut self, s: &Sample) -> Result<()> {
         let ns = self.start_ns + (self.tick as f64 * 1e9 / self.rate_hz).round() as u64;
         let stamp = Time::from_nanos(ns);
-        let set = |v: &mut Vec<f64>, x: &nalgebra::Vector3<f64>| {
-            v.clear();
-            v.extend_from_slice(x.as_slice());
-        };
         self.js.header.stamp = stamp;
-        set(&mut self.js.position, &s.q);
-        set(&mut self.js.velocity, &s.qd);
-        set(&mut self.js.effort, &s.tau);
-        let js = std::mem::take(&mut self.js);
-        let r = self.put(self.ch.joint_states, ns, &js);
-        self.js = js;
-        r?;
-        for (which, q, qd, qdd, tau) in [
-            (
-                0,
-                &s.reference.q,
-                &s.reference.qd,
-                &s.reference.qdd,
-                &s.tau_cmd,
-            ),
-            (1, &s.q, &s.qd, &s.qdd, &s.tau),
-        ] {
-            let mut m = std::mem::take(if which == 0 {
-                &mut self.reference
-            } else {
-                &mut self.actual
-            });
-            m.header.stamp = stamp;
-            let p = &mut m.points[0];
-            set(&mut p.positions, q);
-            set(&mut p.velocities, qd);
-            set(&mut p.accelerations, qdd);
-            set(&mut p.effort, tau);
-            let ch = if which == 0 {
-                self.ch.joint_reference
-            } else {
-                self.ch.joint_actual
-            };
-            let r = self.put(ch, ns, &m);
-            *(if which == 0 {
-                &mut self.reference
-            } else {
-                &mut self.actual
-            }) = m;
-            r?;
-        }
+        fill(&mut self.js.position, &s.q);
+        fill(&mut self.js.velocity, &s.qd);
+        fill(&mut self.js.effort, &s.tau);
+        self.out.put(self.ch.joint_states, ns, &self.js)?;
+        let r = &s.reference;
+        fill_point(
+            &mut self.reference,
+            stamp,
+            [&r.q, &r.qd, &r.qdd, &s.tau_cmd],
+        );
+        self.out.put(self.ch.joint_reference, ns, &self.reference)?;
+        fill_point(&mut self.actual, stamp, [&s.q, &s.qd, &s.qdd, &s.tau]);
+        self.out.put(self.ch.joint_actual, ns, &self.actual)?;
         let header = Header {
             stamp,
             frame_id: frames::WORLD.into(),
         };
-        for (ch, x) in [
-            (self.ch.ee_pose, &s.x),
-            (self.ch.ee_pose_desired, &s.reference.x),
-        ] {
-            let pose = PoseStamped {
-                header: header.clone(),
-                pose: Pose {
-                    position: Point {
-                        x: x[0],
-                        y: x[1],
-                        z: 0.0,
-                    },
-                    orientation: Quaternion::from_yaw(x[2]),
-                },
-            };
-            self.put(ch, ns, &pose)?;
-        }
-        for (ch, v) in [
-            (self.ch.ee_twist, &s.xd),
-            (self.ch.ee_twist_desired, &s.reference.xd),
-        ] {
-            let tw = TwistStamped {
-                header: header.clone(),
-                twist: Twist {
-                    linear: Vector3 {
-                        x: v[0],
-                        y: v[1],
-                        z: 0.0,
-                    },
-                    angular: Vector3 {
-                        x: 0.0,
-                        y: 0.0,
-                        z: v[2],
-                    },
-                },
-            };
-            self.put(ch, ns, &tw)?;
-        }
+        self.out
+            .put(self.ch.ee_pose, ns, &pose_stamped(&header, &s.x))?;
+        let desired = pose_stamped(&header, &r.x);
+        self.out.put(self.ch.ee_pose_desired, ns, &desired)?;
+        self.out
+            .put(self.ch.ee_twist, ns, &twist_stamped(&header, &s.xd))?;
+        let desired = twist_stamped(&header, &r.xd);
+        self.out.put(self.ch.ee_twist_desired, ns, &desired)?;
         if self.tick % self.tf_every == 0 {
-            let rel = link_transforms(&self.model, &s.q);
-            let mut transforms = Vec::with_capacity(rel.len());
-            for (i, t) in rel.iter().enumerate() {
-                let parent = if i == 0 {
-                    frames::BASE
-                } else {
-                    frames::LINKS[i - 1]
-                };
-                transforms.push(TransformStamped {
-                    header: Header {
-                        stamp,
-                        frame_id: parent.into(),
-                    },
-                    child_frame_id: frames::LINKS[i].into(),
-                    transform: transform_of(t),
-                });
-            }
-            self.put(self.ch.tf, ns, &TFMessage { transforms })?;
+            self.put_tf(ns, stamp, &s.q)?;
         }
         if self.tick % self.clock_every == 0 {
-            self.put(self.ch.clock, ns, &Clock { clock: stamp })?;
+            self.out.put(self.ch.clock, ns, &Clock { clock: stamp })?;
         }
         self.tick += 1;
         Ok(())
     }
 
+    /// Writes `/tf`: base_link -> link1 -> ... -> tool0 at the joint angles
+    /// `q` (rad), stamped `stamp`.
+    fn put_tf(&mut self, ns: u64, stamp: Time, q: &nalgebra::Vector3<f64>) -> Result<()> {
+        let rel = link_transforms(&self.model, q);
+        let mut transforms = Vec::with_capacity(rel.len());
+        for (i, t) in rel.iter().enumerate() {
+            let parent = if i == 0 {
+                frames::BASE
+            } else {
+                frames::LINKS[i - 1]
+            };
+            transforms.push(TransformStamped {
+                header: Header {
+                    stamp,
+                    frame_id: parent.into(),
+                },
+                child_frame_id: frames::LINKS[i].into(),
+                transform: transform_of(t),
+            });
+        }
+        self.out.put(self.ch.tf, ns, &TFMessage { transforms })
+    }
+
     /// Messages written so far.
     pub fn messages(&self) -> u64 {
-        self.messages
+        self.out.messages
     }
 
     /// Writes the summary and footer; returns the inner writer.
     pub fn finish(mut self) -> Result<W> {
-        self.writer.finish().map_err(mcap_err)?;
-        Ok(self.writer.into_inner())
+        self.out.writer.finish().map_err(mcap_err)?;
+        Ok(self.out.writer.into_inner())
     }
 }
 
