@@ -488,38 +488,8 @@ fn build(
             format!("must be 1..=1000, got {}", f.substeps),
         ));
     }
-    if let Some(v) = &f.limits.qd_max_deg {
-        let v = vec3(source, "limits.qd_max_deg", v, true)?;
-        for i in 0..3 {
-            model.links[i].qd_max_deg = positive(source, &format!("limits.qd_max_deg[{i}]"), v[i])?;
-        }
-    }
-    if let Some(v) = &f.limits.qdd_max_deg {
-        let v = vec3(source, "limits.qdd_max_deg", v, true)?;
-        for i in 0..3 {
-            model.links[i].qdd_max_deg =
-                positive(source, &format!("limits.qdd_max_deg[{i}]"), v[i])?;
-        }
-    }
-    let needs_gains = !matches!(f.controller, ControllerKind::None | ControllerKind::Float);
-    let gain = |key: &str, v: &[f64]| -> Result<JointVector> {
-        if v.is_empty() && !needs_gains {
-            return Ok(JointVector::zeros());
-        }
-        let g = vec3(source, key, v, true)?;
-        if let Some(i) = (0..3).find(|&i| g[i] < 0.0) {
-            return Err(Error::invalid(
-                source,
-                format!("{key}[{i}]"),
-                format!("gains must be >= 0, got {}", g[i]),
-            ));
-        }
-        Ok(g)
-    };
-    let gains = Gains {
-        kp: gain("gains.kp", &f.gains.kp)?,
-        kv: gain("gains.kv", &f.gains.kv)?,
-    };
+    override_limits(&mut model, &f.limits, source)?;
+    let gains = parse_gains(&f.gains, &f.controller, source)?;
     let elbow = f.initial.elbow.unwrap_or(Elbow::Up);
     let q_init = f
         .initial
@@ -569,6 +539,49 @@ fn build(
     })
 }
 
+/// Sets the model's velocity and acceleration limits (deg/s, deg/s²) that
+/// the scenario overrides.
+fn override_limits(model: &mut Model, limits: &LimitsFile, source: &str) -> Result<()> {
+    if let Some(v) = &limits.qd_max_deg {
+        let v = vec3(source, "limits.qd_max_deg", v, true)?;
+        for i in 0..3 {
+            model.links[i].qd_max_deg = positive(source, &format!("limits.qd_max_deg[{i}]"), v[i])?;
+        }
+    }
+    if let Some(v) = &limits.qdd_max_deg {
+        let v = vec3(source, "limits.qdd_max_deg", v, true)?;
+        for i in 0..3 {
+            model.links[i].qdd_max_deg =
+                positive(source, &format!("limits.qdd_max_deg[{i}]"), v[i])?;
+        }
+    }
+    Ok(())
+}
+
+/// The controller's gains, each one or per joint and >= 0; zero when
+/// left out for a controller that has none.
+fn parse_gains(g: &GainsFile, controller: &ControllerKind, source: &str) -> Result<Gains> {
+    let needs_gains = !matches!(controller, ControllerKind::None | ControllerKind::Float);
+    let gain = |key: &str, v: &[f64]| -> Result<JointVector> {
+        if v.is_empty() && !needs_gains {
+            return Ok(JointVector::zeros());
+        }
+        let g = vec3(source, key, v, true)?;
+        if let Some(i) = (0..3).find(|&i| g[i] < 0.0) {
+            return Err(Error::invalid(
+                source,
+                format!("{key}[{i}]"),
+                format!("gains must be >= 0, got {}", g[i]),
+            ));
+        }
+        Ok(g)
+    };
+    Ok(Gains {
+        kp: gain("gains.kp", &g.kp)?,
+        kv: gain("gains.kv", &g.kv)?,
+    })
+}
+
 fn build_trajectory(
     t: &TrajectoryFile,
     model: &Model,
@@ -576,84 +589,17 @@ fn build_trajectory(
     q_init: Option<JointVector>,
     elbow: Elbow,
 ) -> Result<(Trajectory, Option<TimingInfo>)> {
-    let in_range = |key: String, q: &JointVector| -> Result<()> {
-        match kinematics::within_range(model, q) {
-            Some((i, v)) => Err(Error::invalid(
-                src,
-                format!("{key}[{i}]"),
-                format!(
-                    "{v} rad is outside joint {}'s range {:?} rad",
-                    model.links[i].name, model.links[i].range
-                ),
-            )),
-            None => Ok(()),
-        }
-    };
     match t {
         TrajectoryFile::Hold { q } => {
             let q = vec3(src, "trajectory.q", q, false)?;
-            in_range("trajectory.q".into(), &q)?;
+            check_in_range(model, src, "trajectory.q", &q)?;
             Ok((Trajectory::Hold(q), None))
         }
         TrajectoryFile::Cubic { goal, tf, margin } => {
-            let goal = vec3(src, "trajectory.goal", goal, false)?;
-            in_range("trajectory.goal".into(), &goal)?;
-            let start = q_init.ok_or_else(|| {
-                Error::invalid(
-                    src,
-                    "initial.q",
-                    "a cubic trajectory starts at initial.q, which is missing",
-                )
-            })?;
-            if !(margin.is_finite() && *margin >= 0.0) {
-                return Err(Error::invalid(
-                    src,
-                    "trajectory.margin",
-                    format!("must be >= 0, got {margin}"),
-                ));
-            }
-            let mt = cubic_min_time(&(goal - start), &model.qd_max(), &model.qdd_max(), *margin);
-            let tf = match tf {
-                Some(tf) => {
-                    let tf = positive(src, "trajectory.tf", *tf)?;
-                    if tf < mt.tf_min {
-                        return Err(Error::invalid(src, "trajectory.tf", format!("t_f = {tf} s is below the minimum {:.4} s that joint {}'s {} limit allows", mt.tf_min, model.links[mt.binding_joint].name, mt.binding)));
-                    }
-                    tf
-                }
-                None => mt.tf,
-            };
-            let tf = if tf > 0.0 { tf } else { f64::MIN_POSITIVE };
-            Ok((
-                Trajectory::Spline(ViaSpline::rest_to_rest(&start, &goal, tf)),
-                Some(TimingInfo::Cubic(MinTime { tf, ..mt })),
-            ))
+            cubic_trajectory(model, src, q_init, goal, *tf, *margin)
         }
         TrajectoryFile::ViaSpline { times, points } => {
-            if times.len() < 2 || times.len() != points.len() {
-                return Err(Error::invalid(
-                    src,
-                    "trajectory.times",
-                    format!(
-                        "need at least 2 times and as many points: got {} times, {} points",
-                        times.len(),
-                        points.len()
-                    ),
-                ));
-            }
-            if let Some(k) = (1..times.len()).find(|&k| !(times[k] > times[k - 1])) {
-                return Err(Error::invalid(
-                    src,
-                    format!("trajectory.times[{k}]"),
-                    "times must be strictly increasing",
-                ));
-            }
-            let pts = points.iter().enumerate().map(|(k, p)| {
-                let q = vec3(src, &format!("trajectory.points[{k}]"), p, false)?;
-                in_range(format!("trajectory.points[{k}]"), &q).map(|_| q)
-            });
-            let pts: Vec<JointVector> = pts.collect::<Result<_>>()?;
-            Ok((Trajectory::Spline(ViaSpline::new(times, &pts)), None))
+            via_spline_trajectory(model, src, times, points).map(|t| (t, None))
         }
         TrajectoryFile::Circle {
             centre,
@@ -681,41 +627,7 @@ fn build_trajectory(
                 ));
             }
             let total = std::f64::consts::TAU * revolutions;
-            let (law, info) = match timing {
-                TimingFile::Constant { period } => {
-                    let period = positive(src, "trajectory.timing.period", *period)?;
-                    (
-                        TimingLaw::Constant {
-                            rate: std::f64::consts::TAU / period,
-                            total,
-                        },
-                        None,
-                    )
-                }
-                TimingFile::Blend { beta_dd_max, tf } => {
-                    let a = positive(src, "trajectory.timing.beta_dd_max", *beta_dd_max)?;
-                    let tf = positive(src, "trajectory.timing.tf", *tf)?;
-                    let tb = blend_time(total, a, tf).map_err(|_| {
-                        Error::invalid(src, "trajectory.timing.tf", format!("t_f = {tf} s is below the blend law's minimum t_f,min = sqrt(4 beta_total/beta_dd_max) = {:.4} s", blend_min_time(total, a)))
-                    })?;
-                    (
-                        TimingLaw::ParabolicBlend {
-                            total,
-                            beta_dd_max: a,
-                            tf,
-                            tb,
-                        },
-                        Some(TimingInfo::Blend {
-                            beta_total: total,
-                            beta_dd_max: a,
-                            tf_min: blend_min_time(total, a),
-                            tf,
-                            tb,
-                            cruise_rate: a * tb,
-                        }),
-                    )
-                }
-            };
+            let (law, info) = circle_timing(src, timing, total)?;
             let path = CirclePath {
                 centre: nalgebra::Vector2::new(centre[0], centre[1]),
                 radius,
@@ -726,6 +638,152 @@ fn build_trajectory(
             };
             check_reachable(model, &path, elbow, src)?;
             Ok((Trajectory::Circle { path, elbow }, info))
+        }
+    }
+}
+
+/// Refuses joint angles `q` (rad) outside the model's ranges, naming the
+/// element of `key` that is.
+fn check_in_range(model: &Model, src: &str, key: &str, q: &JointVector) -> Result<()> {
+    match kinematics::within_range(model, q) {
+        Some((i, v)) => Err(Error::invalid(
+            src,
+            format!("{key}[{i}]"),
+            format!(
+                "{v} rad is outside joint {}'s range {:?} rad",
+                model.links[i].name, model.links[i].range
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// A cubic rest-to-rest move from `initial.q` to `goal` (rad): in the
+/// given `tf` (s) if the limits allow it, else in the minimum time they
+/// allow, stretched by `margin`.
+fn cubic_trajectory(
+    model: &Model,
+    src: &str,
+    q_init: Option<JointVector>,
+    goal: &[f64],
+    tf: Option<f64>,
+    margin: f64,
+) -> Result<(Trajectory, Option<TimingInfo>)> {
+    let goal = vec3(src, "trajectory.goal", goal, false)?;
+    check_in_range(model, src, "trajectory.goal", &goal)?;
+    let start = q_init.ok_or_else(|| {
+        Error::invalid(
+            src,
+            "initial.q",
+            "a cubic trajectory starts at initial.q, which is missing",
+        )
+    })?;
+    if !(margin.is_finite() && margin >= 0.0) {
+        return Err(Error::invalid(
+            src,
+            "trajectory.margin",
+            format!("must be >= 0, got {margin}"),
+        ));
+    }
+    let mt = cubic_min_time(&(goal - start), &model.qd_max(), &model.qdd_max(), margin);
+    let tf = match tf {
+        Some(tf) => {
+            let tf = positive(src, "trajectory.tf", tf)?;
+            if tf < mt.tf_min {
+                return Err(Error::invalid(
+                    src,
+                    "trajectory.tf",
+                    format!(
+                        "t_f = {tf} s is below the minimum {:.4} s that joint {}'s {} limit allows",
+                        mt.tf_min, model.links[mt.binding_joint].name, mt.binding
+                    ),
+                ));
+            }
+            tf
+        }
+        None => mt.tf,
+    };
+    let tf = if tf > 0.0 { tf } else { f64::MIN_POSITIVE };
+    Ok((
+        Trajectory::Spline(ViaSpline::rest_to_rest(&start, &goal, tf)),
+        Some(TimingInfo::Cubic(MinTime { tf, ..mt })),
+    ))
+}
+
+/// A spline through `points` (rad) at `times` (s, strictly increasing).
+fn via_spline_trajectory(
+    model: &Model,
+    src: &str,
+    times: &[f64],
+    points: &[Vec<f64>],
+) -> Result<Trajectory> {
+    if times.len() < 2 || times.len() != points.len() {
+        return Err(Error::invalid(
+            src,
+            "trajectory.times",
+            format!(
+                "need at least 2 times and as many points: got {} times, {} points",
+                times.len(),
+                points.len()
+            ),
+        ));
+    }
+    if let Some(k) = (1..times.len()).find(|&k| !(times[k] > times[k - 1])) {
+        return Err(Error::invalid(
+            src,
+            format!("trajectory.times[{k}]"),
+            "times must be strictly increasing",
+        ));
+    }
+    let pts = points.iter().enumerate().map(|(k, p)| {
+        let key = format!("trajectory.points[{k}]");
+        let q = vec3(src, &key, p, false)?;
+        check_in_range(model, src, &key, &q).map(|_| q)
+    });
+    let pts: Vec<JointVector> = pts.collect::<Result<_>>()?;
+    Ok(Trajectory::Spline(ViaSpline::new(times, &pts)))
+}
+
+/// The circle's timing law over `total` rad of path angle, and for the
+/// blend law what the run's parameters record of it.
+fn circle_timing(
+    src: &str,
+    timing: &TimingFile,
+    total: f64,
+) -> Result<(TimingLaw, Option<TimingInfo>)> {
+    match timing {
+        TimingFile::Constant { period } => {
+            let period = positive(src, "trajectory.timing.period", *period)?;
+            Ok((
+                TimingLaw::Constant {
+                    rate: std::f64::consts::TAU / period,
+                    total,
+                },
+                None,
+            ))
+        }
+        TimingFile::Blend { beta_dd_max, tf } => {
+            let a = positive(src, "trajectory.timing.beta_dd_max", *beta_dd_max)?;
+            let tf = positive(src, "trajectory.timing.tf", *tf)?;
+            let tb = blend_time(total, a, tf).map_err(|_| {
+                Error::invalid(src, "trajectory.timing.tf", format!("t_f = {tf} s is below the blend law's minimum t_f,min = sqrt(4 beta_total/beta_dd_max) = {:.4} s", blend_min_time(total, a)))
+            })?;
+            Ok((
+                TimingLaw::ParabolicBlend {
+                    total,
+                    beta_dd_max: a,
+                    tf,
+                    tb,
+                },
+                Some(TimingInfo::Blend {
+                    beta_total: total,
+                    beta_dd_max: a,
+                    tf_min: blend_min_time(total, a),
+                    tf,
+                    tb,
+                    cruise_rate: a * tb,
+                }),
+            ))
         }
     }
 }
