@@ -146,32 +146,38 @@ impl Model {
     /// Checks ranges: positive lengths, masses and limits, ordered ranges,
     /// planar twists, finite numbers. Errors name `file` and the dotted key.
     pub fn validate(&self, file: &str) -> Result<()> {
-        let bad = |key: String, msg: String| Err(Error::invalid(file, key, msg));
-        let finite = |key: String, v: f64| -> Result<()> {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err(Error::invalid(
-                    file,
-                    key,
-                    format!("must be a finite number, got {v}"),
-                ))
-            }
-        };
-        finite("gravity_mps2".into(), self.gravity_mps2)?;
+        self.validate_gravity(file)?;
+        self.validate_dh(file)?;
+        for (i, l) in self.links.iter().enumerate() {
+            l.validate(file, i)?;
+        }
+        Ok(())
+    }
+
+    /// Gravity: a finite magnitude >= 0 (m/s²) along a unit direction.
+    fn validate_gravity(&self, file: &str) -> Result<()> {
+        check_finite(file, "gravity_mps2".into(), self.gravity_mps2)?;
         if self.gravity_mps2 < 0.0 {
-            return bad(
-                "gravity_mps2".into(),
+            return Err(Error::invalid(
+                file,
+                "gravity_mps2",
                 format!("must be >= 0, got {}", self.gravity_mps2),
-            );
+            ));
         }
         let gd = Vector2::from(self.gravity_direction);
         if !((gd.norm() - 1.0).abs() < 1e-9) {
-            return bad(
-                "gravity_direction".into(),
+            return Err(Error::invalid(
+                file,
+                "gravity_direction",
                 format!("must be a unit vector, has norm {}", gd.norm()),
-            );
+            ));
         }
+        Ok(())
+    }
+
+    /// The DH rows and the tool row: finite, planar twists (0 or ±pi), and
+    /// link lengths (the a of the next row) > 0 m.
+    fn validate_dh(&self, file: &str) -> Result<()> {
         let rows = self
             .dh
             .iter()
@@ -184,14 +190,15 @@ impl Model {
                 ("d", row.d),
                 ("theta_offset", row.theta_offset),
             ] {
-                finite(format!("{key}.{k}"), v)?;
+                check_finite(file, format!("{key}.{k}"), v)?;
             }
             let s = row.alpha.cos();
             if (s.abs() - 1.0).abs() > 1e-9 {
-                return bad(
+                return Err(Error::invalid(
+                    file,
                     format!("{key}.alpha"),
                     format!("must be 0 or +-pi for a planar chain, got {}", row.alpha),
-                );
+                ));
             }
         }
         // Link lengths are the a of the next row: dh[1].a, dh[2].a, tool.a.
@@ -201,55 +208,11 @@ impl Model {
             ("tool.a", self.tool.a),
         ] {
             if a <= 0.0 {
-                return bad(key.into(), format!("link length must be > 0 m, got {a}"));
-            }
-        }
-        for (i, l) in self.links.iter().enumerate() {
-            let k = |f: &str| format!("links[{i}].{f}");
-            for (f, v) in [
-                ("mass", l.mass),
-                ("com", l.com),
-                ("inertia", l.inertia),
-                ("rotor_inertia", l.rotor_inertia),
-                ("viscous_friction", l.viscous_friction),
-                ("torque_limit", l.torque_limit),
-                ("range", l.range[0]),
-                ("range", l.range[1]),
-                ("qd_max_deg", l.qd_max_deg),
-                ("qdd_max_deg", l.qdd_max_deg),
-            ] {
-                finite(k(f), v)?;
-            }
-            if l.name.trim().is_empty() {
-                return bad(k("name"), "must not be empty".into());
-            }
-            for (f, v) in [
-                ("mass", l.mass),
-                ("torque_limit", l.torque_limit),
-                ("qd_max_deg", l.qd_max_deg),
-                ("qdd_max_deg", l.qdd_max_deg),
-            ] {
-                if v <= 0.0 {
-                    return bad(k(f), format!("must be > 0, got {v}"));
-                }
-            }
-            for (f, v) in [
-                ("inertia", l.inertia),
-                ("rotor_inertia", l.rotor_inertia),
-                ("viscous_friction", l.viscous_friction),
-            ] {
-                if v < 0.0 {
-                    return bad(k(f), format!("must be >= 0, got {v}"));
-                }
-            }
-            if l.range[0] >= l.range[1] {
-                return bad(
-                    k("range"),
-                    format!(
-                        "inverted or empty range [{}, {}]: min must be < max",
-                        l.range[0], l.range[1]
-                    ),
-                );
+                return Err(Error::invalid(
+                    file,
+                    key,
+                    format!("link length must be > 0 m, got {a}"),
+                ));
             }
         }
         Ok(())
@@ -302,6 +265,76 @@ impl Model {
     /// The model as TOML text (for recording it in a log).
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).unwrap_or_default()
+    }
+}
+
+/// An error unless `v` is a finite number; it names `file` and `key`.
+fn check_finite(file: &str, key: String, v: f64) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            file,
+            key,
+            format!("must be a finite number, got {v}"),
+        ))
+    }
+}
+
+impl Link {
+    /// Checks link `i` (0-based) of a model read from `file`: finite
+    /// numbers, a name, positive mass and limits, non-negative inertias and
+    /// friction, an ordered range.
+    fn validate(&self, file: &str, i: usize) -> Result<()> {
+        let l = self;
+        let bad = |key: String, msg: String| Err(Error::invalid(file, key, msg));
+        let k = |f: &str| format!("links[{i}].{f}");
+        for (f, v) in [
+            ("mass", l.mass),
+            ("com", l.com),
+            ("inertia", l.inertia),
+            ("rotor_inertia", l.rotor_inertia),
+            ("viscous_friction", l.viscous_friction),
+            ("torque_limit", l.torque_limit),
+            ("range", l.range[0]),
+            ("range", l.range[1]),
+            ("qd_max_deg", l.qd_max_deg),
+            ("qdd_max_deg", l.qdd_max_deg),
+        ] {
+            check_finite(file, k(f), v)?;
+        }
+        if l.name.trim().is_empty() {
+            return bad(k("name"), "must not be empty".into());
+        }
+        for (f, v) in [
+            ("mass", l.mass),
+            ("torque_limit", l.torque_limit),
+            ("qd_max_deg", l.qd_max_deg),
+            ("qdd_max_deg", l.qdd_max_deg),
+        ] {
+            if v <= 0.0 {
+                return bad(k(f), format!("must be > 0, got {v}"));
+            }
+        }
+        for (f, v) in [
+            ("inertia", l.inertia),
+            ("rotor_inertia", l.rotor_inertia),
+            ("viscous_friction", l.viscous_friction),
+        ] {
+            if v < 0.0 {
+                return bad(k(f), format!("must be >= 0, got {v}"));
+            }
+        }
+        if l.range[0] >= l.range[1] {
+            return bad(
+                k("range"),
+                format!(
+                    "inverted or empty range [{}, {}]: min must be < max",
+                    l.range[0], l.range[1]
+                ),
+            );
+        }
+        Ok(())
     }
 }
 
