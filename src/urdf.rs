@@ -120,9 +120,7 @@ fn shapes(out: &mut String, origin_xml: &str, geometry: &str) {
 /// The model as URDF text (see the module docs for what it holds).
 pub fn to_urdf(model: &Model) -> String {
     let mut out = String::new();
-    let names = model.joint_names();
     let origins = joint_origins(model);
-    let qd_max = model.qd_max();
     let _ = writeln!(out, "<?xml version=\"1.0\"?>");
     let _ = writeln!(
         out,
@@ -135,95 +133,117 @@ pub fn to_urdf(model: &Model) -> String {
         out,
         "  <material name=\"{MATERIAL}\">\n    <color rgba=\"0.7 0.7 0.72 1\"/>\n  </material>"
     );
-
-    // base_link: a short cylinder about z0 at joint 1.
-    let w0 = link_length(model, 0) / 8.0;
-    let _ = writeln!(out, "  <link name=\"{}\">", xml_escape(frames::BASE));
-    let base_at = Isometry3::translation(
-        origins[0].translation.x,
-        origins[0].translation.y,
-        origins[0].translation.z,
-    );
-    shapes(
-        &mut out,
-        &origin(&base_at),
-        &format!("<cylinder radius=\"{}\" length=\"{}\"/>", w0, w0),
-    );
-    let _ = writeln!(out, "  </link>");
-
+    write_base_link(&mut out, model, &origins[0]);
     for i in 0..N_JOINTS {
-        let link = &model.links[i];
-        let l = link_length(model, i);
-        let w = l / 8.0;
-        let _ = writeln!(out, "  <link name=\"{}\">", xml_escape(frames::LINKS[i]));
-        let _ = writeln!(
-            out,
-            "    <!-- inertial in frame {} (DH frame {}): centre of mass on x at com; tensor about it, axes of the link frame; only izz is modelled (thin rod along x: ixx = 0, iyy = izz) -->",
-            comment_text(frames::LINKS[i]),
-            i + 1
-        );
-        let _ = writeln!(
-            out,
-            "    <inertial>\n      <origin xyz=\"{} 0 0\" rpy=\"0 0 0\"/>\n      <mass value=\"{}\"/>\n      <inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"/>\n    </inertial>",
-            link.com, link.mass, link.inertia, link.inertia
-        );
-        let box_at = Isometry3::translation(l / 2.0, 0.0, 0.0);
-        shapes(
-            &mut out,
-            &origin(&box_at),
-            &format!("<box size=\"{} {} {}\"/>", l, w, w),
-        );
-        let _ = writeln!(out, "  </link>");
+        write_link(&mut out, model, i);
     }
     let _ = writeln!(
         out,
         "  <link name=\"{}\"/>",
         xml_escape(frames::LINKS[N_JOINTS])
     );
-
-    for i in 0..N_JOINTS {
-        let link = &model.links[i];
-        let parent = if i == 0 {
-            frames::BASE
-        } else {
-            frames::LINKS[i - 1]
-        };
-        let _ = writeln!(
-            out,
-            "  <joint name=\"{}\" type=\"revolute\">",
-            xml_escape(&names[i])
-        );
-        let _ = writeln!(
-            out,
-            "    <!-- modified-DH row {}: alpha {} rad, a {} m, d {} m, theta = q + {} rad; acceleration limit {} rad/s^2, rotor inertia {} kg m^2 (no URDF element) -->",
-            i + 1,
-            model.dh[i].alpha,
-            model.dh[i].a,
-            model.dh[i].d,
-            model.dh[i].theta_offset,
-            model.qdd_max()[i],
-            link.rotor_inertia
-        );
-        let _ = writeln!(out, "    <parent link=\"{}\"/>", xml_escape(parent));
-        let _ = writeln!(
-            out,
-            "    <child link=\"{}\"/>",
-            xml_escape(frames::LINKS[i])
-        );
-        let _ = writeln!(out, "    {}", origin(&origins[i]));
-        let _ = writeln!(out, "    <axis xyz=\"0 0 1\"/>");
-        let _ = writeln!(
-            out,
-            "    <limit lower=\"{}\" upper=\"{}\" velocity=\"{}\" effort=\"{}\"/>",
-            link.range[0], link.range[1], qd_max[i], link.torque_limit
-        );
-        let _ = writeln!(
-            out,
-            "    <dynamics damping=\"{}\" friction=\"0\"/>",
-            link.viscous_friction
-        );
-        let _ = writeln!(out, "  </joint>");
+    for (i, joint_origin) in origins.iter().enumerate().take(N_JOINTS) {
+        write_joint(&mut out, model, i, joint_origin);
     }
+    write_tool_joint(&mut out, &origins[N_JOINTS]);
+    let _ = writeln!(out, "</robot>");
+    out
+}
+
+/// `base_link`: a short cylinder about z0 at joint 1 (`joint1_origin`).
+fn write_base_link(out: &mut String, model: &Model, joint1_origin: &Isometry3<f64>) {
+    let w0 = link_length(model, 0) / 8.0;
+    let _ = writeln!(out, "  <link name=\"{}\">", xml_escape(frames::BASE));
+    let base_at = Isometry3::translation(
+        joint1_origin.translation.x,
+        joint1_origin.translation.y,
+        joint1_origin.translation.z,
+    );
+    shapes(
+        out,
+        &origin(&base_at),
+        &format!("<cylinder radius=\"{}\" length=\"{}\"/>", w0, w0),
+    );
+    let _ = writeln!(out, "  </link>");
+}
+
+/// Link `i` (0-based) of the arm: its inertial and a box along x.
+fn write_link(out: &mut String, model: &Model, i: usize) {
+    let link = &model.links[i];
+    let l = link_length(model, i);
+    let w = l / 8.0;
+    let _ = writeln!(out, "  <link name=\"{}\">", xml_escape(frames::LINKS[i]));
+    let _ = writeln!(
+        out,
+        "    <!-- inertial in frame {} (DH frame {}): centre of mass on x at com; tensor about it, axes of the link frame; only izz is modelled (thin rod along x: ixx = 0, iyy = izz) -->",
+        comment_text(frames::LINKS[i]),
+        i + 1
+    );
+    let _ = writeln!(
+        out,
+        "    <inertial>\n      <origin xyz=\"{} 0 0\" rpy=\"0 0 0\"/>\n      <mass value=\"{}\"/>\n      <inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"/>\n    </inertial>",
+        link.com, link.mass, link.inertia, link.inertia
+    );
+    let box_at = Isometry3::translation(l / 2.0, 0.0, 0.0);
+    shapes(
+        out,
+        &origin(&box_at),
+        &format!("<box size=\"{} {} {}\"/>", l, w, w),
+    );
+    let _ = writeln!(out, "  </link>");
+}
+
+/// Revolute joint `i` (0-based), named after its link, at `joint_origin`
+/// in its parent frame, with its limits and a comment holding its DH row.
+fn write_joint(out: &mut String, model: &Model, i: usize, joint_origin: &Isometry3<f64>) {
+    let link = &model.links[i];
+    let parent = if i == 0 {
+        frames::BASE
+    } else {
+        frames::LINKS[i - 1]
+    };
+    let _ = writeln!(
+        out,
+        "  <joint name=\"{}\" type=\"revolute\">",
+        xml_escape(&link.name)
+    );
+    let _ = writeln!(
+        out,
+        "    <!-- modified-DH row {}: alpha {} rad, a {} m, d {} m, theta = q + {} rad; acceleration limit {} rad/s^2, rotor inertia {} kg m^2 (no URDF element) -->",
+        i + 1,
+        model.dh[i].alpha,
+        model.dh[i].a,
+        model.dh[i].d,
+        model.dh[i].theta_offset,
+        model.qdd_max()[i],
+        link.rotor_inertia
+    );
+    let _ = writeln!(out, "    <parent link=\"{}\"/>", xml_escape(parent));
+    let _ = writeln!(
+        out,
+        "    <child link=\"{}\"/>",
+        xml_escape(frames::LINKS[i])
+    );
+    let _ = writeln!(out, "    {}", origin(joint_origin));
+    let _ = writeln!(out, "    <axis xyz=\"0 0 1\"/>");
+    let _ = writeln!(
+        out,
+        "    <limit lower=\"{}\" upper=\"{}\" velocity=\"{}\" effort=\"{}\"/>",
+        link.range[0],
+        link.range[1],
+        model.qd_max()[i],
+        link.torque_limit
+    );
+    let _ = writeln!(
+        out,
+        "    <dynamics damping=\"{}\" friction=\"0\"/>",
+        link.viscous_friction
+    );
+    let _ = writeln!(out, "  </joint>");
+}
+
+/// The fixed joint from the last link to `tool0`, at `tool_origin`.
+fn write_tool_joint(out: &mut String, tool_origin: &Isometry3<f64>) {
     let _ = writeln!(
         out,
         "  <joint name=\"{}\" type=\"fixed\">",
@@ -234,11 +254,9 @@ pub fn to_urdf(model: &Model) -> String {
         "    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    {}",
         xml_escape(frames::LINKS[N_JOINTS - 1]),
         xml_escape(frames::LINKS[N_JOINTS]),
-        origin(&origins[N_JOINTS])
+        origin(tool_origin)
     );
     let _ = writeln!(out, "  </joint>");
-    let _ = writeln!(out, "</robot>");
-    out
 }
 
 #[cfg(test)]
