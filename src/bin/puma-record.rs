@@ -105,77 +105,16 @@ fn start_time_ns(arg: Option<f64>) -> Result<u64> {
 /// Returns whether a signal stopped the run.
 fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
     if args.list {
-        for (name, text) in BUILTIN_SCENARIOS {
-            let desc = text
-                .lines()
-                .find_map(|l| l.strip_prefix("description = "))
-                .unwrap_or("")
-                .trim_matches('"');
-            println!("{name:<16} {desc}");
-        }
+        list_scenarios();
         return Ok(false);
     }
     if let Some(spec) = &args.urdf {
-        let model = if BUILTIN_MODELS.iter().any(|(n, _)| n == spec) {
-            Model::builtin(spec)?
-        } else {
-            Model::from_file(Path::new(spec)).with_context(|| {
-                let names: Vec<&str> = BUILTIN_MODELS.iter().map(|(n, _)| *n).collect();
-                format!(
-                    "--urdf {spec}: not a built-in model ({}) nor a readable model file",
-                    names.join(", ")
-                )
-            })?
-        };
-        print!("{}", pumalab::urdf::to_urdf(&model));
+        print!("{}", pumalab::urdf::to_urdf(&urdf_model(spec)?));
         return Ok(false);
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        let (stop, signal) = (stop.clone(), signal.clone());
-        // SAFETY: the handler only stores into atomics, which is async-signal-safe.
-        unsafe {
-            signal_hook::low_level::register(sig, move || {
-                signal.store(sig as usize, Ordering::Relaxed);
-                stop.store(true, Ordering::Relaxed);
-            })
-        }
-        .context("installing the signal handler")?;
-    }
+    let stop = stop_on_signals(signal)?;
     let opts = RecordOptions::default().start_time_ns(start_time_ns(args.start_time)?);
-    let jobs: Vec<(String, PathBuf)> = if args.all {
-        let dir = args.output.clone().unwrap_or_else(|| PathBuf::from("runs"));
-        BUILTIN_SCENARIOS
-            .iter()
-            .map(|(n, _)| (n.to_string(), dir.join(format!("{n}.mcap"))))
-            .collect()
-    } else {
-        let spec = args.scenario.clone().unwrap_or_default();
-        let stem = Path::new(&spec)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or(spec.clone());
-        vec![(
-            spec,
-            args.output
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(format!("{stem}.mcap"))),
-        )]
-    };
-    // Load and validate everything before recording anything.
-    let scenarios: Vec<(Scenario, PathBuf)> = jobs
-        .into_iter()
-        .map(|(spec, out)| Ok((Scenario::load(&spec, &args.set)?, out)))
-        .collect::<Result<_, pumalab::Error>>()?;
-    for (s, out) in &scenarios {
-        if out.exists() && !args.force {
-            bail!(
-                "{}: exists; pass --force to overwrite it (scenario {})",
-                out.display(),
-                s.name
-            );
-        }
-    }
+    let scenarios = load_jobs(args)?;
     for (s, out) in &scenarios {
         let summary = record_one(s, out, opts, args, &stop)?;
         if args.json {
@@ -207,6 +146,88 @@ fn run(args: &Args, signal: &Arc<AtomicUsize>) -> Result<bool> {
         }
     }
     Ok(false)
+}
+
+/// `--list`: each built-in scenario with its description.
+fn list_scenarios() {
+    for (name, text) in BUILTIN_SCENARIOS {
+        let desc = text
+            .lines()
+            .find_map(|l| l.strip_prefix("description = "))
+            .unwrap_or("")
+            .trim_matches('"');
+        println!("{name:<16} {desc}");
+    }
+}
+
+/// The model `--urdf` names: a built-in name or a TOML path.
+fn urdf_model(spec: &str) -> Result<Model> {
+    if BUILTIN_MODELS.iter().any(|(n, _)| *n == spec) {
+        return Ok(Model::builtin(spec)?);
+    }
+    Model::from_file(Path::new(spec)).with_context(|| {
+        let names: Vec<&str> = BUILTIN_MODELS.iter().map(|(n, _)| *n).collect();
+        format!(
+            "--urdf {spec}: not a built-in model ({}) nor a readable model file",
+            names.join(", ")
+        )
+    })
+}
+
+/// Installs the SIGINT and SIGTERM handlers: they store the signal in
+/// `signal` and set the returned flag, which ends the run after its tick.
+fn stop_on_signals(signal: &Arc<AtomicUsize>) -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let (stop, signal) = (stop.clone(), signal.clone());
+        // SAFETY: the handler only stores into atomics, which is async-signal-safe.
+        unsafe {
+            signal_hook::low_level::register(sig, move || {
+                signal.store(sig as usize, Ordering::Relaxed);
+                stop.store(true, Ordering::Relaxed);
+            })
+        }
+        .context("installing the signal handler")?;
+    }
+    Ok(stop)
+}
+
+/// The scenarios to record and their output files, all loaded and checked
+/// (no existing output without `--force`) before anything is recorded.
+fn load_jobs(args: &Args) -> Result<Vec<(Scenario, PathBuf)>> {
+    let jobs: Vec<(String, PathBuf)> = if args.all {
+        let dir = args.output.clone().unwrap_or_else(|| PathBuf::from("runs"));
+        BUILTIN_SCENARIOS
+            .iter()
+            .map(|(n, _)| (n.to_string(), dir.join(format!("{n}.mcap"))))
+            .collect()
+    } else {
+        let spec = args.scenario.clone().unwrap_or_default();
+        let stem = Path::new(&spec)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or(spec.clone());
+        vec![(
+            spec,
+            args.output
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("{stem}.mcap"))),
+        )]
+    };
+    let scenarios: Vec<(Scenario, PathBuf)> = jobs
+        .into_iter()
+        .map(|(spec, out)| Ok((Scenario::load(&spec, &args.set)?, out)))
+        .collect::<Result<_, pumalab::Error>>()?;
+    for (s, out) in &scenarios {
+        if out.exists() && !args.force {
+            bail!(
+                "{}: exists; pass --force to overwrite it (scenario {})",
+                out.display(),
+                s.name
+            );
+        }
+    }
+    Ok(scenarios)
 }
 
 fn record_one(
