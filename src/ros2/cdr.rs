@@ -1,10 +1,12 @@
 //! CDR encoder: the little-endian XCDR1 ("plain CDR") bytes that ROS 2's
 //! rmw layer (Fast-CDR) writes and that rosbag2 stores in MCAP messages.
 //!
-//! Owns [`CdrWriter`] and its error [`CdrError`]. It knows primitives,
-//! strings, sequences and fixed arrays; it knows nothing about message
-//! types (those live in the per-package modules and call the writer in
-//! field order) and it does no decoding (that is `puma-analyze`'s job).
+//! Owns [`CdrWriter`], its error [`CdrError`] and [`CdrField`], how one
+//! field value (a primitive, a string, a sequence of them or a nested
+//! message) goes through the writer. It knows primitives, strings,
+//! sequences and fixed arrays; it knows nothing about message types (those
+//! live in the per-package modules, whose `ros_message!` writes the fields
+//! in `.msg` order) and it does no decoding (that is `puma-analyze`'s job).
 //!
 //! The rules, as Fast-CDR applies them:
 //! - 4-byte encapsulation header `00 01 00 00` (CDR, little-endian).
@@ -297,6 +299,67 @@ impl CdrWriter {
     }
 }
 
+/// A field value a message writes with [`CdrWriter`]: a primitive, a
+/// `string`, a sequence (`Vec`) of fields, or a nested message (the
+/// `ros_message!` macro implements it for each message type).
+pub(crate) trait CdrField {
+    /// Writes this value at the writer's position, aligned as CDR wants.
+    fn write_field(&self, w: &mut CdrWriter);
+
+    /// Writes `items` as a sequence: the `u32` count, then each item.
+    #[inline]
+    fn write_sequence(items: &[Self], w: &mut CdrWriter)
+    where
+        Self: Sized,
+    {
+        w.write_sequence_len(items.len());
+        for item in items {
+            item.write_field(w);
+        }
+    }
+}
+
+impl CdrField for i32 {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_i32(*self);
+    }
+}
+
+impl CdrField for u32 {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_u32(*self);
+    }
+}
+
+impl CdrField for f64 {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_f64(*self);
+    }
+
+    /// One alignment and one reservation for the whole `float64[]`.
+    #[inline]
+    fn write_sequence(items: &[Self], w: &mut CdrWriter) {
+        w.write_f64_seq(items);
+    }
+}
+
+impl CdrField for String {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        w.write_string(self);
+    }
+}
+
+impl<T: CdrField> CdrField for Vec<T> {
+    #[inline]
+    fn write_field(&self, w: &mut CdrWriter) {
+        T::write_sequence(self, w);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -398,6 +461,31 @@ mod tests {
         w.write_u8_seq(&[7, 8]);
         let expected: &[u8] = &[1, 0, 0, 0, 2, 0, 0, 0, b'x', 0, 0, 0, 2, 0, 0, 0, 7, 8];
         assert_eq!(w.payload(), expected);
+    }
+
+    #[test]
+    fn fields_write_what_the_writer_methods_write() {
+        // The messages' encoding goes through CdrField; its sequences must
+        // keep Fast-CDR's rules (no padding before an empty float64[]).
+        let names = vec!["ab".to_string(), String::new()];
+        let values = vec![1.5, -0.25];
+        let mut by_field = CdrWriter::new();
+        7i32.write_field(&mut by_field);
+        names.write_field(&mut by_field);
+        Vec::<f64>::new().write_field(&mut by_field);
+        3u32.write_field(&mut by_field);
+        values.write_field(&mut by_field);
+        vec![vec![0.5], vec![]].write_field(&mut by_field);
+        let mut by_method = CdrWriter::new();
+        by_method.write_i32(7);
+        by_method.write_string_seq(&names);
+        by_method.write_f64_seq(&[]);
+        by_method.write_u32(3);
+        by_method.write_f64_seq(&values);
+        by_method.write_sequence_len(2);
+        by_method.write_f64_seq(&[0.5]);
+        by_method.write_f64_seq(&[]);
+        assert_eq!(by_field.as_bytes(), by_method.as_bytes());
     }
 
     #[test]
