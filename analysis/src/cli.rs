@@ -1,7 +1,10 @@
-//! The `puma-analyze` command line: clap definitions and dispatch. Each
-//! subcommand lives in its own file under [`crate::commands`] with an
-//! `XArgs` struct and a `run(args, ctx)` function; adding one is a variant
-//! in [`Command`] and an arm in [`run`].
+//! The `puma-analyze` command line, parsed: the clap definitions, the
+//! global flags as the commands' [`Context`] ([`Cli::context`]) and what
+//! each command writes ([`Command::output`], for the line of an
+//! interrupted run). Each subcommand lives in its own file under
+//! [`crate::commands`] with an `XArgs` struct and a `run(args, ctx)`
+//! function returning a [`crate::commands::Status`]; adding one is a
+//! variant in [`Command`] and an arm in `main.rs`'s dispatch.
 //!
 //! # Exit codes
 //!
@@ -16,8 +19,6 @@
 //!
 //! A closed stdout (`puma-analyze cat ... | head`) ends the command quietly
 //! with status 0.
-
-use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -100,83 +101,49 @@ pub enum Command {
     Compare(commands::compare::CompareArgs),
 }
 
-/// How a command that ran to its end went (errors are `Err`, status 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
-    /// Exit 0.
-    Success,
-    /// Exit 3: a limit was violated.
-    Violation,
-    /// Exit 4: part of the input could not be read.
-    Partial,
-}
-
-/// Exit status for errors.
-pub const EXIT_ERROR: u8 = 1;
 /// Exit status for usage errors.
 pub const EXIT_USAGE: u8 = 2;
 
-impl Status {
-    /// The process exit status.
-    pub fn code(self) -> u8 {
+impl Cli {
+    /// The global flags, as every command gets them.
+    pub fn context(&self) -> Context {
+        Context {
+            quiet: self.quiet,
+            read: crate::ingest::ReadOptions {
+                msg_path: self.msg_path.clone(),
+                scratch_bytes: self
+                    .scratch_limit
+                    .unwrap_or(crate::ingest::DEFAULT_SCRATCH_BYTES),
+                ..Default::default()
+            },
+        }
+    }
+}
+
+impl Command {
+    /// What the command writes to files, as the line of an interrupted run
+    /// names it ([`crate::commands::interrupt::stopped_line`]); `None` for a
+    /// command that only prints.
+    pub fn output(&self) -> Option<String> {
+        let d = |p: &std::path::Path| p.display().to_string();
         match self {
-            Status::Success => 0,
-            Status::Violation => 3,
-            Status::Partial => 4,
+            Command::Convert(a) => Some(d(&a.output)),
+            Command::Recover(a) => Some(d(&a.output)),
+            Command::Export(a) => Some(format!("the tables of {} in {}", d(&a.path), d(&a.output))),
+            Command::Figures(a) => Some(format!("the figures in {}", d(&a.output))),
+            Command::Report(a) => Some(format!("the report in {}", d(&a.output))),
+            Command::Sweep(a) => a
+                .output
+                .as_deref()
+                .map(|o| format!("the sweep in {}", d(o))),
+            Command::Analyze(a) => a.table.as_deref().map(d),
+            Command::Compare(a) => a
+                .output
+                .as_deref()
+                .map(|o| format!("the figures in {}", d(o))),
+            Command::Info(_) | Command::Cat(_) => None,
         }
     }
-
-    /// `Partial` if `partial`, else `Success`.
-    pub fn partial_if(partial: bool) -> Self {
-        if partial {
-            Status::Partial
-        } else {
-            Status::Success
-        }
-    }
-}
-
-impl From<Status> for ExitCode {
-    fn from(s: Status) -> Self {
-        ExitCode::from(s.code())
-    }
-}
-
-/// Run the parsed command line.
-pub fn run(cli: &Cli) -> anyhow::Result<Status> {
-    let ctx = Context {
-        quiet: cli.quiet,
-        read: crate::ingest::ReadOptions {
-            msg_path: cli.msg_path.clone(),
-            scratch_bytes: cli
-                .scratch_limit
-                .unwrap_or(crate::ingest::DEFAULT_SCRATCH_BYTES),
-            ..Default::default()
-        },
-    };
-    match &cli.command {
-        Command::Info(args) => commands::info::run(args, &ctx),
-        Command::Cat(args) => commands::cat::run(args, &ctx),
-        Command::Recover(args) => commands::recover::run(args, &ctx),
-        Command::Convert(args) => commands::convert::run(args, &ctx),
-        Command::Analyze(args) => commands::analyze::run(args, &ctx),
-        Command::Export(args) => commands::export::run(args, &ctx),
-        Command::Figures(args) => commands::figures::run(args, &ctx),
-        Command::Report(args) => commands::report::run(args, &ctx),
-        Command::Sweep(args) => commands::sweep::run(args, &ctx),
-        Command::Compare(args) => commands::compare::run(args, &ctx),
-    }
-}
-
-/// Whether `err` comes from writing to a closed pipe (directly, or
-/// through serde_json's writer).
-pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
-    err.chain().any(|c| {
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
-            || c.downcast_ref::<serde_json::Error>()
-                .is_some_and(|e| e.io_error_kind() == Some(std::io::ErrorKind::BrokenPipe))
-    })
 }
 
 /// A byte count: digits, optionally followed by K, M or G (powers of 1024).

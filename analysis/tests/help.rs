@@ -241,3 +241,22 @@ fn the_checks_see_what_they_check() {
     assert!(subcommands(&help(&[])).contains("analyze"));
     assert!(help_flags(&help(&["cat"])).contains("--topic"));
 }
+
+/// `--max-lag` (shared by `analyze` and `compare`) states its default bound
+/// once, in its first line, and still says what bounds a given one.
+#[test]
+fn max_lag_states_its_default_once() {
+    for cmd in ["analyze", "compare"] {
+        let text = option_help(&help(&[cmd]), "--max-lag");
+        let words = text.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert_eq!(
+            words.matches("the smallest of 1 s").count(),
+            1,
+            "{cmd} --max-lag: {words}"
+        );
+        assert!(
+            words.contains("a bound given here is still at most a quarter of the run"),
+            "{cmd} --max-lag: {words}"
+        );
+    }
+}

@@ -6,10 +6,9 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 
-use super::{Context, RunArgs};
-use crate::cli::Status;
+use super::{expand_paths, Context, RunArgs, Status};
 use crate::ingest::Log;
 use crate::runlog::{analyze_log, AnalyzeOptions, RunReport};
 
@@ -48,36 +47,6 @@ impl AnalyzeArgs {
     pub fn options(&self) -> Result<AnalyzeOptions> {
         self.run.options()
     }
-}
-
-/// Expands directories: a bag directory (with metadata.yaml) is one run;
-/// another directory contributes its log files (`.mcap`, `.bag`, `.db3`,
-/// each one run) and bag directories, in name order.
-pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() && !p.join("metadata.yaml").exists() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .with_context(|| p.display().to_string())?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|e| {
-                    (e.is_file()
-                        && e.extension()
-                            .is_some_and(|x| x == "mcap" || x == "bag" || x == "db3"))
-                        || (e.is_dir() && e.join("metadata.yaml").exists())
-                })
-                .collect();
-            found.sort();
-            if found.is_empty() {
-                // Let the ingest layer say what is wrong with it.
-                out.push(p.clone());
-            }
-            out.extend(found);
-        } else {
-            out.push(p.clone());
-        }
-    }
-    Ok(out)
 }
 
 /// Analyzes every path on up to `jobs` threads; the results in the order

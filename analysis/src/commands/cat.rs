@@ -25,8 +25,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 
-use super::Context;
-use crate::cli::Status;
+use super::{is_broken_pipe, Context, Status};
 use crate::ingest::{Decoders, Log, MessageFilter};
 
 /// Warnings printed per channel for messages that fail to decode.
@@ -175,7 +174,7 @@ pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
         Ok(())
     })();
     if let Err(e) = result {
-        if crate::cli::is_broken_pipe(&e) {
+        if is_broken_pipe(&e) {
             return Ok(Status::Success);
         }
         return Err(e).context("cat");

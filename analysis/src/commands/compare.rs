@@ -11,9 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use serde::Serialize;
 
-use super::analyze::expand_paths;
-use super::{Context, RunArgs};
-use crate::cli::Status;
+use super::{expand_paths, print_stdout, Context, RunArgs, Status};
 use crate::figures::{
     render_figure, render_xy, Figure, HLine, LinePlot, Series, SeriesStyle, XyPlot, XySeries,
 };
@@ -338,6 +336,54 @@ fn overlay_panels(
     panels
 }
 
+/// The overlay of the tool paths: each distinct desired path once (dashed;
+/// the first in the reference colour, others in their run's), then each
+/// run's actual path in its colour.
+fn path_series(runs: &[AnalyzedRun], labels: &[String]) -> Vec<XySeries> {
+    let mut series = Vec::new();
+    let mut refs: Vec<&(Vec<f64>, Vec<f64>)> = Vec::new();
+    for (i, r) in runs.iter().enumerate() {
+        let Some(p) = &r.data.path_desired else {
+            continue;
+        };
+        if refs.iter().any(|q| {
+            q.0.len() == p.0.len()
+                && q.0
+                    .iter()
+                    .zip(&p.0)
+                    .chain(q.1.iter().zip(&p.1))
+                    .all(|(a, b)| (a - b).abs() <= 1e-9)
+        }) {
+            continue;
+        }
+        let (label, color) = if refs.is_empty() {
+            ("desired path".to_string(), REFERENCE_COLOR)
+        } else {
+            (format!("desired path ({})", labels[i]), run_color(i))
+        };
+        series.push(XySeries {
+            label,
+            x: p.0.clone(),
+            y: p.1.clone(),
+            style: SeriesStyle::Dashed,
+            color: Some(color),
+        });
+        refs.push(p);
+    }
+    for (i, r) in runs.iter().enumerate() {
+        if let Some((x, y)) = &r.data.path {
+            series.push(XySeries {
+                label: format!("tool path ({})", labels[i]),
+                x: x.clone(),
+                y: y.clone(),
+                style: SeriesStyle::Solid,
+                color: Some(run_color(i)),
+            });
+        }
+    }
+    series
+}
+
 /// The overlay figures into `dir`.
 pub fn overlay_figures(runs: &[AnalyzedRun], dir: &Path) -> Result<Vec<Rendered>> {
     std::fs::create_dir_all(dir)?;
@@ -391,47 +437,7 @@ pub fn overlay_figures(runs: &[AnalyzedRun], dir: &Path) -> Result<Vec<Rendered>
         });
     }
     if runs.iter().any(|r| r.data.path.is_some()) {
-        let mut series = Vec::new();
-        let mut refs: Vec<&(Vec<f64>, Vec<f64>)> = Vec::new();
-        for (i, r) in runs.iter().enumerate() {
-            let Some(p) = &r.data.path_desired else {
-                continue;
-            };
-            if refs.iter().any(|q| {
-                q.0.len() == p.0.len()
-                    && q.0
-                        .iter()
-                        .zip(&p.0)
-                        .chain(q.1.iter().zip(&p.1))
-                        .all(|(a, b)| (a - b).abs() <= 1e-9)
-            }) {
-                continue;
-            }
-            let (label, color) = if refs.is_empty() {
-                ("desired path".to_string(), REFERENCE_COLOR)
-            } else {
-                (format!("desired path ({})", labels[i]), run_color(i))
-            };
-            series.push(XySeries {
-                label,
-                x: p.0.clone(),
-                y: p.1.clone(),
-                style: SeriesStyle::Dashed,
-                color: Some(color),
-            });
-            refs.push(p);
-        }
-        for (i, r) in runs.iter().enumerate() {
-            if let Some((x, y)) = &r.data.path {
-                series.push(XySeries {
-                    label: format!("tool path ({})", labels[i]),
-                    x: x.clone(),
-                    y: y.clone(),
-                    style: SeriesStyle::Solid,
-                    color: Some(run_color(i)),
-                });
-            }
-        }
+        let series = path_series(runs, &labels);
         let plot = XyPlot {
             title: format!("Tool paths of runs {ids} in the x-y plane"),
             x_label: "x [m]".into(),
@@ -490,6 +496,6 @@ pub fn run(args: &CompareArgs, ctx: &Context) -> Result<Status> {
             }
         }
     }
-    super::sweep::print_stdout(&out)?;
+    print_stdout(&out)?;
     Ok(Status::partial_if(partial))
 }

@@ -7,8 +7,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::{human_bytes, Context};
-use crate::cli::Status;
+use super::{human_bytes, Context, Status};
 use crate::convert::{convert_with_progress, ConvertOptions};
 
 /// Arguments of `convert`.

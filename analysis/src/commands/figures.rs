@@ -8,10 +8,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::analyze::expand_paths;
-use super::{Context, RunArgs};
+use super::{expand_paths, Context, RunArgs, Status};
 use crate::atomic;
-use crate::cli::Status;
 use crate::report::{analyze_runs, captions_markdown, render_all};
 
 /// Arguments of `figures`.

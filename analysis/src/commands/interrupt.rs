@@ -6,8 +6,6 @@
 //! removes its temporary files and commits nothing more
 //! ([`pumalab::atomic`]), so the files that were there stay as they were.
 
-use crate::cli::Command;
-
 /// Whether `err` is (or was caused by) a cancellation.
 pub fn is_cancelled(err: &anyhow::Error) -> bool {
     err.chain().any(|c| {
@@ -17,33 +15,17 @@ pub fn is_cancelled(err: &anyhow::Error) -> bool {
     })
 }
 
-/// The line for `command` stopped by the signal `signal` (`SIGINT`), or
-/// finished when the signal came (`finished`).
-pub fn stopped_line(command: &Command, signal: &str, finished: bool) -> String {
+/// The line for a command stopped by the signal `signal` (`SIGINT`), or
+/// finished when the signal came (`finished`); `unwritten` names what the
+/// command was writing (`crate::cli::Command::output`), `None` for a command
+/// that prints to stdout or writes nothing.
+pub fn stopped_line(unwritten: Option<String>, signal: &str, finished: bool) -> String {
     if finished {
         return format!(
             "puma-analyze: {signal} came as the command finished: its output is complete"
         );
     }
-    let d = |p: &std::path::Path| p.display().to_string();
-    let what = match command {
-        Command::Convert(a) => Some(d(&a.output)),
-        Command::Recover(a) => Some(d(&a.output)),
-        Command::Export(a) => Some(format!("the tables of {} in {}", d(&a.path), d(&a.output))),
-        Command::Figures(a) => Some(format!("the figures in {}", d(&a.output))),
-        Command::Report(a) => Some(format!("the report in {}", d(&a.output))),
-        Command::Sweep(a) => a
-            .output
-            .as_deref()
-            .map(|o| format!("the sweep in {}", d(o))),
-        Command::Analyze(a) => a.table.as_deref().map(d),
-        Command::Compare(a) => a
-            .output
-            .as_deref()
-            .map(|o| format!("the figures in {}", d(o))),
-        Command::Info(_) | Command::Cat(_) => None,
-    };
-    match what {
+    match unwritten {
         Some(w) => format!(
             "puma-analyze: stopped by {signal}: {w} not written (no temporary file left; files there before are as they were)"
         ),

@@ -1,6 +1,9 @@
 //! The subcommands of `puma-analyze`, one file each (see [`crate::cli`]),
-//! and what they share: the [`Context`] of global flags and the formatting
-//! of times and sizes.
+//! and what they share, so that no command imports another: the
+//! [`Context`] of global flags, the [`Status`] a command ends with, the
+//! flags of a run ([`RunArgs`]), the expansion of directories into runs
+//! ([`expand_paths`]), printing to stdout ([`print_stdout`],
+//! [`is_broken_pipe`]) and the formatting of times and sizes.
 
 pub mod analyze;
 pub mod cat;
@@ -18,12 +21,14 @@ pub mod sweep;
 
 use std::fmt::Display;
 use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
 
 use chrono::DateTime;
 
 use crate::metrics::Limits;
 use crate::runlog::AnalyzeOptions;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context as _, Result};
 
 /// The flags that `analyze` and `compare` share: which channels hold the
 /// run's actual and reference joint states and tool poses (by default
@@ -50,10 +55,9 @@ pub struct TopicArgs {
     /// actual lags) is the shift that maximises their correlation within
     /// +-SECONDS, refined to a fraction of a sample; of peaks as high as the
     /// best (a periodic signal's peaks repeat every period) the one nearest zero.
-    /// The default bound is the smallest of 1 s, a quarter of the
-    /// reference's dominant period (where its autocorrelation first reaches
-    /// zero) and a quarter of the run; a bound given here is still at most a
-    /// quarter of the run. The lag is null, with lag_reason saying why, when
+    /// The quarter period of the default is where the reference's
+    /// autocorrelation first reaches zero; a bound given here is still at
+    /// most a quarter of the run. The lag is null, with lag_reason saying why, when
     /// a signal does not move, when the correlation peaks below 0.5, or
     /// when the best correlation lies at the bound.
     #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
@@ -215,6 +219,96 @@ impl Context {
             let _ = writeln!(std::io::stderr(), "{msg}");
         }
     }
+}
+
+/// How a command that ran to its end went (errors are `Err`, status
+/// [`EXIT_ERROR`]); the exit codes are listed in [`crate::cli`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Exit 0.
+    Success,
+    /// Exit 3: a limit was violated.
+    Violation,
+    /// Exit 4: part of the input could not be read.
+    Partial,
+}
+
+/// Exit status for errors.
+pub const EXIT_ERROR: u8 = 1;
+
+impl Status {
+    /// The process exit status.
+    pub fn code(self) -> u8 {
+        match self {
+            Status::Success => 0,
+            Status::Violation => 3,
+            Status::Partial => 4,
+        }
+    }
+
+    /// `Partial` if `partial`, else `Success`.
+    pub fn partial_if(partial: bool) -> Self {
+        if partial {
+            Status::Partial
+        } else {
+            Status::Success
+        }
+    }
+}
+
+impl From<Status> for ExitCode {
+    fn from(s: Status) -> Self {
+        ExitCode::from(s.code())
+    }
+}
+
+/// Whether `err` comes from writing to a closed pipe (directly, or
+/// through serde_json's writer).
+pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+            || c.downcast_ref::<serde_json::Error>()
+                .is_some_and(|e| e.io_error_kind() == Some(std::io::ErrorKind::BrokenPipe))
+    })
+}
+
+/// Writes `text` to stdout; a closed pipe is an error the CLI ends quietly on.
+pub fn print_stdout(text: &str) -> Result<()> {
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes())?;
+    o.flush()?;
+    Ok(())
+}
+
+/// Expands directories: a bag directory (with metadata.yaml) is one run;
+/// another directory contributes its log files (`.mcap`, `.bag`, `.db3`,
+/// each one run) and bag directories, in name order.
+pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() && !p.join("metadata.yaml").exists() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| p.display().to_string())?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|e| {
+                    (e.is_file()
+                        && e.extension()
+                            .is_some_and(|x| x == "mcap" || x == "bag" || x == "db3"))
+                        || (e.is_dir() && e.join("metadata.yaml").exists())
+                })
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                // Let the ingest layer say what is wrong with it.
+                out.push(p.clone());
+            }
+            out.extend(found);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
 }
 
 /// A Unix time in ns as ISO 8601 UTC with nanoseconds

@@ -14,8 +14,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::{human_bytes, Context};
-use crate::cli::Status;
+use super::{human_bytes, Context, Status};
 use crate::ingest::{recover, RecoverOptions};
 
 /// Arguments of `recover`.

@@ -10,10 +10,8 @@ use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{bail, Context as _, Result};
 
-use super::analyze::expand_paths;
-use super::Context;
+use super::{expand_paths, Context, Status};
 use crate::atomic;
-use crate::cli::Status;
 use crate::report::{analyze_runs, captions_markdown, render_all, report_markdown, Manifest};
 use crate::runlog::AnalyzeOptions;
 

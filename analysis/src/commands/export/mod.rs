@@ -13,22 +13,23 @@
 //! manifest, by their path); the status is 4 when part of the input could
 //! not be read or decoded.
 
+use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context as _, Result};
+use indicatif::ProgressBar;
 
-use super::Context;
-use crate::cli::Status;
+use super::{Context, Status};
 use crate::export::Format;
-use crate::ingest::{IngestError, Log, MessageFilter};
+use crate::ingest::{Channel, IngestError, Log, MessageFilter, Messages};
 
 mod fanout;
 pub mod manifest;
 mod tables;
 
 use fanout::Fanout;
-use tables::{Row, Tables};
+use tables::{Outcome, Row, Tables, Written};
 
 /// Arguments of `export`.
 #[derive(Debug, Clone, clap::Args)]
@@ -80,6 +81,71 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     for w in &warnings {
         ctx.warn(w);
     }
+    let chosen = chosen_topics(args, &log)?;
+    std::fs::create_dir_all(&args.output).with_context(|| args.output.display().to_string())?;
+    let targets = manifest::targets(&args.output, &chosen, args.format, args.force)?;
+    let t0 = log.time_range_ns().map_or(0, |r| r.0);
+    let workers = worker_count(args, &chosen);
+    let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
+    let total = log
+        .channels
+        .iter()
+        .filter(|c| targets.contains_key(&c.topic))
+        .map(|c| c.message_count)
+        .sum();
+    let mut pass = Pass {
+        args,
+        targets: &targets,
+        t0,
+        pb: super::progress::bar(
+            total,
+            ctx.quiet,
+            "export [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
+        ),
+        ctx,
+        warnings: &mut warnings,
+        read_error: false,
+    };
+    let outcome = if workers <= 1 {
+        pass.serial(&mut stream)?
+    } else {
+        pass.fanout(&mut stream, &log.channels, &chosen, workers)?
+    };
+    let read_error = pass.read_error;
+    for (_, e) in &outcome.failures {
+        ctx.warn(e);
+    }
+    for e in stream
+        .take_issues()
+        .into_iter()
+        .chain(outcome.issues.into_iter().map(|(_, e)| e))
+    {
+        ctx.warn(&e);
+        warnings.push(e.to_string());
+    }
+    let written = write_manifest(args, &log, &targets, outcome.written, ctx, &mut warnings)?;
+    let failed = outcome.failed;
+    for (t, n) in &failed {
+        let w = format!("{n} messages on {t} could not be decoded and were not exported");
+        ctx.warn(&w);
+        warnings.push(w);
+    }
+    let partial =
+        log.is_partial() || !stream.stats().lost.is_empty() || !failed.is_empty() || read_error;
+    if args.json {
+        let v = serde_json::json!({"files": written, "partial": partial, "warnings": warnings});
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            serde_json::to_string_pretty(&v)?
+        )?;
+    }
+    Ok(Status::partial_if(partial))
+}
+
+/// The topics to export, each once, in the order given (default: all);
+/// `Err` naming the log's topics when one is not in the log.
+fn chosen_topics(args: &ExportArgs, log: &Log) -> Result<Vec<String>> {
     let topics = log.topics();
     for t in &args.topics {
         if !topics.contains(t) {
@@ -98,35 +164,42 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     // A topic given twice is one table.
     let mut seen = std::collections::BTreeSet::new();
     chosen.retain(|t| seen.insert(t.clone()));
-    std::fs::create_dir_all(&args.output).with_context(|| args.output.display().to_string())?;
-    let targets = manifest::targets(&args.output, &chosen, args.format, args.force)?;
-    let t0 = log.time_range_ns().map_or(0, |r| r.0);
-    let workers = worker_count(args, &chosen);
-    let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
-    let total = log
-        .channels
-        .iter()
-        .filter(|c| targets.contains_key(&c.topic))
-        .map(|c| c.message_count)
-        .sum();
-    let pb = super::progress::bar(
-        total,
-        ctx.quiet,
-        "export [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
-    );
-    let tick = |index: u64| {
+    Ok(chosen)
+}
+
+/// One pass over the stream into the tables, on this thread or fanned out
+/// to workers: the progress bar, and the read errors noted as warnings.
+struct Pass<'a> {
+    args: &'a ExportArgs,
+    /// Each topic's file.
+    targets: &'a BTreeMap<String, PathBuf>,
+    /// The log's first time, ns (the tables' time in s counts from it).
+    t0: u64,
+    pb: ProgressBar,
+    ctx: &'a Context,
+    warnings: &'a mut Vec<String>,
+    /// Whether a message could not be read.
+    read_error: bool,
+}
+
+impl<'a> Pass<'a> {
+    /// A read error, skipped: warned, noted, and the result partial.
+    fn on_error(&mut self, e: IngestError) {
+        self.ctx.warn(&e);
+        self.warnings.push(e.to_string());
+        self.read_error = true;
+    }
+
+    /// Moves the progress bar every [`PROGRESS_EVERY`] messages.
+    fn tick(&self, index: u64) {
         if index % PROGRESS_EVERY == 0 {
-            pb.set_position(index);
+            self.pb.set_position(index);
         }
-    };
-    let mut read_error = false;
-    let mut on_error = |e: IngestError| {
-        ctx.warn(&e);
-        warnings.push(e.to_string());
-        read_error = true;
-    };
-    let outcome = if workers <= 1 {
-        let mut tables = Tables::new(args, &targets, t0);
+    }
+
+    /// Every table built on this thread.
+    fn serial(&mut self, stream: &mut Messages<'_>) -> Result<Outcome> {
+        let mut tables = Tables::new(self.args, self.targets, self.t0);
         let mut index = 0u64;
         while let Some(m) = stream.next() {
             match m {
@@ -138,19 +211,28 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
                 })?,
                 // The tables are dropped unwritten, their temporary files removed.
                 Err(e) if e.is_cancelled() => return Err(e.into()),
-                Err(e) => on_error(e),
+                Err(e) => self.on_error(e),
             }
             index += 1;
-            tick(index);
+            self.tick(index);
         }
-        pb.finish_and_clear();
-        tables.finish()?
-    } else {
-        let route = fanout::route(&log.channels, &chosen, workers);
+        self.pb.finish_and_clear();
+        tables.finish()
+    }
+
+    /// The topics split over `workers` threads, each building its tables
+    /// ([`fanout`]); this thread reads.
+    fn fanout(
+        &mut self,
+        stream: &mut Messages<'_>,
+        channels: &'a [Channel],
+        chosen: &[String],
+        workers: usize,
+    ) -> Result<Outcome> {
+        let route = fanout::route(channels, chosen, workers);
         let parts = (0..workers)
-            .map(|_| Tables::new(args, &targets, t0))
+            .map(|_| Tables::new(self.args, self.targets, self.t0))
             .collect();
-        let channels = &log.channels;
         std::thread::scope(|s| {
             let mut fan = Fanout::start(s, channels, parts, route);
             let mut index = 0u64;
@@ -167,29 +249,30 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
                     // Dropping `fan` hangs up on the workers, which drop
                     // their tables unwritten (see `fanout::work`).
                     Err(e) if e.is_cancelled() => return Err(e.into()),
-                    Err(e) => on_error(e),
+                    Err(e) => self.on_error(e),
                 }
                 index += 1;
-                tick(index);
+                self.tick(index);
             }
-            pb.finish_and_clear();
+            self.pb.finish_and_clear();
             fan.finish()
-        })?
-    };
-    for (_, e) in &outcome.failures {
-        ctx.warn(e);
+        })
     }
-    for e in stream
-        .take_issues()
-        .into_iter()
-        .chain(outcome.issues.into_iter().map(|(_, e)| e))
-    {
-        ctx.warn(&e);
-        warnings.push(e.to_string());
-    }
+}
+
+/// Notes each written table (and the columns it dropped), writes
+/// `manifest.json`, and returns the tables as `--json` lists them.
+fn write_manifest(
+    args: &ExportArgs,
+    log: &Log,
+    targets: &BTreeMap<String, PathBuf>,
+    outcome: Vec<Written>,
+    ctx: &Context,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<serde_json::Value>> {
     let mut written = Vec::new();
     let mut tables = Vec::new();
-    for w in outcome.written {
+    for w in outcome {
         let topic = &w.topic;
         if !w.dropped.is_empty() {
             let msg = format!("{topic}: columns that first appeared after the first {} rows were not exported: {}", crate::export::BATCH_ROWS, w.dropped.iter().cloned().collect::<Vec<_>>().join(", "));
@@ -213,21 +296,5 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         });
     }
     manifest::write(&args.output, &args.path, args.format, &tables)?;
-    let failed = outcome.failed;
-    for (t, n) in &failed {
-        let w = format!("{n} messages on {t} could not be decoded and were not exported");
-        ctx.warn(&w);
-        warnings.push(w);
-    }
-    let partial =
-        log.is_partial() || !stream.stats().lost.is_empty() || !failed.is_empty() || read_error;
-    if args.json {
-        let v = serde_json::json!({"files": written, "partial": partial, "warnings": warnings});
-        writeln!(
-            std::io::stdout().lock(),
-            "{}",
-            serde_json::to_string_pretty(&v)?
-        )?;
-    }
-    Ok(Status::partial_if(partial))
+    Ok(written)
 }

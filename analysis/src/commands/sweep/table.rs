@@ -1,6 +1,7 @@
 //! What a sweep writes from its analyzed runs: the rows and their
 //! outcomes ([`Summary`]), the polars table of `sweep.parquet` and
-//! `sweep.csv`, `SWEEP.md` and the `--json` document.
+//! `sweep.csv` and the `--json` document (`SWEEP.md` is written by
+//! `markdown.rs`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -84,7 +85,7 @@ pub struct Summary {
     pub start_time_s: f64,
 }
 
-fn metric(ms: &[Metric], name: &str) -> Option<f64> {
+pub(super) fn metric(ms: &[Metric], name: &str) -> Option<f64> {
     ms.iter().find(|m| m.name == name).and_then(|m| m.value)
 }
 
@@ -148,7 +149,7 @@ impl Summary {
         }
     }
 
-    fn limits_text(&self) -> String {
+    pub(super) fn limits_text(&self) -> String {
         self.limits
             .iter()
             .map(|k| sweep::kind_name(*k))
@@ -208,7 +209,7 @@ impl Summary {
         }
     }
 
-    fn command_line(&self) -> String {
+    pub(super) fn command_line(&self) -> String {
         let q = |s: &str| {
             if s.chars()
                 .all(|c| c.is_ascii_alphanumeric() || "._-=/,".contains(c))
@@ -259,7 +260,7 @@ fn axis_kind(values: &[toml::Value]) -> AxisKind {
     }
 }
 
-fn text(v: &toml::Value) -> String {
+pub(super) fn text(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
         v => sweep::value_text(v),
@@ -344,184 +345,6 @@ pub fn frame(s: &Summary) -> Result<DataFrame> {
         });
     }
     Ok(DataFrame::new(n, cols)?)
-}
-
-/// SWEEP.md.
-pub fn markdown(s: &Summary, figure: Option<&str>) -> String {
-    let mut md = String::new();
-    let diverged = s.rows.iter().filter(|r| r.report.is_none()).count();
-    let sizes = s
-        .grid
-        .axes
-        .iter()
-        .map(|a| format!("{} {}", a.values.len(), a.name))
-        .collect::<Vec<_>>()
-        .join(" x ");
-    let _ = writeln!(md, "# Sweep of {}\n", s.scenario);
-    let _ = writeln!(md, "{} runs ({sizes}), recorded and analyzed by puma-analyze {}{}. Every number is computed from the recordings in `runs/` (the table of all of them: `sweep.parquet`, `sweep.csv`).\n", s.rows.len(), env!("CARGO_PKG_VERSION"), if diverged > 0 { format!("; {diverged} diverged") } else { String::new() });
-    let _ = writeln!(md, "Reproduce with:\n\n```sh\n{}\n```\n", s.command_line());
-    if let Some(rep) = s.rows.iter().find_map(|r| r.report.as_ref()) {
-        let p = &rep.parameters;
-        let get = |k: &str| p.get(k).map(String::as_str).unwrap_or("-");
-        let _ = writeln!(
-            md,
-            "- scenario: {} ({}), controller {}, gains act on: {}",
-            rep.name,
-            get("scenario_source"),
-            get("controller"),
-            get("gain_space")
-        );
-        let _ = writeln!(
-            md,
-            "- duration {} s at {} Hz; torque limits tau_max = {} N m",
-            get("duration_s"),
-            get("servo_rate_hz"),
-            get("limits.tau_max_nm")
-        );
-    }
-    let _ = writeln!(
-        md,
-        "- fixed overrides: {}",
-        if s.set.is_empty() {
-            "none".into()
-        } else {
-            s.set
-                .iter()
-                .map(|o| format!("`{o}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        }
-    );
-    let _ = writeln!(
-        md,
-        "- best run: the lowest `{}` ({}) among the runs that violate no {} limit\n",
-        s.objective,
-        s.objective_label(),
-        s.limits_text()
-    );
-    let _ = writeln!(md, "## Best\n");
-    match s.best {
-        Some(i) => {
-            let (r, m) = (&s.rows[i], &s.metrics[i]);
-            let _ = writeln!(md, "**Run {}**: {}.\n", r.run_name(), s.grid.label(i));
-            let _ = writeln!(md, "- gains: kp = {}, kv = {}", r.gains_kp, r.gains_kv);
-            let _ = writeln!(
-                md,
-                "- {} = {}; max_abs_error = {}",
-                s.objective,
-                num(s.outcomes[i].objective),
-                metric(m, "max_abs_error").map_or("-".into(), num)
-            );
-            let per_joint: Vec<String> = m
-                .iter()
-                .filter(|x| x.name.starts_with("peak_torque_share_q"))
-                .map(|x| {
-                    format!(
-                        "{} {}",
-                        &x.name["peak_torque_share_".len()..],
-                        x.value.map_or("-".into(), num)
-                    )
-                })
-                .collect();
-            let _ = writeln!(
-                md,
-                "- peak |tau|/limit = {} (per joint: {})",
-                num(s.outcomes[i].peak_torque_share),
-                per_joint.join(", ")
-            );
-            let _ = writeln!(
-                md,
-                "- limits violated (any kind): {} (joint, limit) pairs, {} samples\n",
-                metric(m, "violations").unwrap_or(0.0),
-                metric(m, "violation_samples").unwrap_or(0.0)
-            );
-        }
-        None => {
-            let _ = writeln!(md, "No run stays within the {} limits.\n", s.limits_text());
-            let closest = (0..s.rows.len())
-                .filter(|&i| s.outcomes[i].peak_torque_share.is_finite())
-                .min_by(|&a, &b| {
-                    s.outcomes[a]
-                        .peak_torque_share
-                        .total_cmp(&s.outcomes[b].peak_torque_share)
-                });
-            if let Some(i) = closest {
-                let _ = writeln!(
-                    md,
-                    "The lowest peak torque share is run {}'s ({}): {}.\n",
-                    s.rows[i].run_name(),
-                    s.grid.label(i),
-                    num(s.outcomes[i].peak_torque_share)
-                );
-            }
-        }
-    }
-    if let Some(f) = figure {
-        let _ = writeln!(md, "## Trade-off\n\n![{f}]({f})\n\n*{} against the peak |commanded torque| / limit of each run; the line joins the Pareto front, greyed points violate a {} limit.*\n", s.objective_label(), s.limits_text());
-    }
-    let _ = writeln!(md, "## Runs\n");
-    let samples_name: Vec<String> = s
-        .limits
-        .iter()
-        .map(|k| format!("violation_samples_{}", sweep::kind_name(*k)))
-        .collect();
-    let mut head: Vec<String> = vec!["run".into()];
-    head.extend(s.grid.axes.iter().map(|a| a.name.clone()));
-    head.extend(
-        [
-            "status",
-            &s.objective,
-            "max_abs_error",
-            "peak_torque_share",
-            "violations",
-            &format!("samples outside {} limits", s.limits_text()),
-            "",
-        ]
-        .map(String::from),
-    );
-    let _ = writeln!(
-        md,
-        "| {} |\n|{}|",
-        head.join(" | "),
-        head.iter().map(|_| "---").collect::<Vec<_>>().join("|")
-    );
-    for (i, r) in s.rows.iter().enumerate() {
-        let m = &s.metrics[i];
-        let mut cells = vec![r.run_name()];
-        cells.extend(s.grid.point(i).into_iter().map(text));
-        let outside: f64 = samples_name.iter().filter_map(|n| metric(m, n)).sum();
-        let mark = if s.best == Some(i) {
-            "**best**"
-        } else if s.pareto.contains(&i) {
-            "front"
-        } else {
-            ""
-        };
-        cells.extend([
-            r.status.clone(),
-            num(s.outcomes[i].objective),
-            metric(m, "max_abs_error").map_or("-".into(), num),
-            num(s.outcomes[i].peak_torque_share),
-            metric(m, "violations").map_or("-".into(), |v| v.to_string()),
-            if r.report.is_some() {
-                outside.to_string()
-            } else {
-                "-".into()
-            },
-            mark.into(),
-        ]);
-        let _ = writeln!(
-            md,
-            "| {} |",
-            cells
-                .iter()
-                .map(|c| c.replace('|', "/"))
-                .collect::<Vec<_>>()
-                .join(" | ")
-        );
-    }
-    md.push('\n');
-    md
 }
 
 fn row_json(s: &Summary, i: usize) -> Value {

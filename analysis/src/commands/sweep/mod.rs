@@ -4,7 +4,7 @@
 //! against the metrics (`sweep.parquet`, `sweep.csv`), `SWEEP.md` and the
 //! trade-off figure `sweep_tradeoff.png`, and names the best run. The grid
 //! logic (expansion, best, Pareto front) is in [`crate::sweep`]; the table
-//! and the markdown in `table`.
+//! and the JSON in `table`, `SWEEP.md` in `markdown`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,14 +17,14 @@ use indicatif::ProgressBar;
 use pumalab::record::{record_to_path, RecordOptions};
 use pumalab::scenario::Scenario;
 
-use super::Context;
+use super::{print_stdout, Context, Status};
 use crate::atomic;
-use crate::cli::Status;
 use crate::ingest::Log;
 use crate::report::figures::{render_tradeoff, Tradeoff, TradeoffPoint};
 use crate::runlog::{analyze_log, AnalyzeOptions};
 use crate::sweep::{self, Grid, Outcome, SweepFile};
 
+mod markdown;
 mod table;
 
 use table::{Row, Summary};
@@ -252,18 +252,7 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
     }
     let jobs = jobs_of(&spec, &set, &grid)?;
     if args.dry_run {
-        let mut out = String::new();
-        for (i, j) in jobs.iter().enumerate() {
-            let _ = writeln!(
-                out,
-                "{}\t{}\tkp {:?}\tkv {:?}",
-                j.file,
-                grid.label(i),
-                j.scenario.gains.kp.as_slice(),
-                j.scenario.gains.kv.as_slice()
-            );
-        }
-        print_stdout(&out)?;
+        print_dry_run(&jobs, &grid)?;
         return Ok(Status::Success);
     }
     let threads = args
@@ -281,7 +270,67 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
     let Some(dir) = &args.output else {
         bail!("give the output directory with -o DIR")
     };
-    if !args.force {
+    prepare_dir(dir, &jobs, args.force)?;
+    let rows = record_all(&jobs, dir, args, threads, ctx)?;
+    let summary = Summary::new(
+        &spec,
+        &set,
+        &grid,
+        rows,
+        &args.minimize,
+        &limits,
+        args.start_time,
+    );
+    let mut warnings: Vec<&String> = summary
+        .rows
+        .iter()
+        .filter_map(|r| r.report.as_ref())
+        .flat_map(|r| &r.analysis.warnings)
+        .collect();
+    warnings.sort();
+    warnings.dedup();
+    for w in warnings {
+        ctx.warn(w);
+    }
+    let figure = write_outputs(&summary, dir)?;
+    print_result(&summary, dir, figure.as_deref(), args.json)?;
+    let diverged = summary.rows.iter().filter(|r| r.report.is_none()).count();
+    if diverged > 0 {
+        ctx.warn(format!(
+            "{diverged} of {} runs diverged (status `diverged` in the table)",
+            summary.rows.len()
+        ));
+    }
+    ctx.note(format!(
+        "{} runs in {:.1} s on {} threads: {}",
+        summary.rows.len(),
+        started.elapsed().as_secs_f64(),
+        threads.min(jobs.len()),
+        dir.join("SWEEP.md").display()
+    ));
+    Ok(Status::Success)
+}
+
+/// `--dry-run`: each run's file, grid point and gains, one a line.
+fn print_dry_run(jobs: &[Job], grid: &Grid) -> Result<()> {
+    let mut out = String::new();
+    for (i, j) in jobs.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{}\t{}\tkp {:?}\tkv {:?}",
+            j.file,
+            grid.label(i),
+            j.scenario.gains.kp.as_slice(),
+            j.scenario.gains.kv.as_slice()
+        );
+    }
+    print_stdout(&out)
+}
+
+/// Refuses to replace an earlier sweep's outputs without `force`, then
+/// creates `DIR/runs`.
+fn prepare_dir(dir: &Path, jobs: &[Job], force: bool) -> Result<()> {
+    if !force {
         let taken: Vec<String> = OUTPUTS
             .iter()
             .map(|s| s.to_string())
@@ -293,8 +342,19 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
         }
     }
     std::fs::create_dir_all(dir.join("runs"))
-        .with_context(|| dir.join("runs").display().to_string())?;
+        .with_context(|| dir.join("runs").display().to_string())
+}
 
+/// Records and analyzes every run on `threads` workers, each taking the
+/// next job; the rows in job order. The first error (or a cancel) stops
+/// the workers and is returned.
+fn record_all(
+    jobs: &[Job],
+    dir: &Path,
+    args: &SweepArgs,
+    threads: usize,
+    ctx: &Context,
+) -> Result<Vec<Row>> {
     let opts = RecordOptions::default().start_time_ns((args.start_time * 1e9).round() as u64);
     let total: u64 = jobs.iter().map(|j| 2 * j.scenario.ticks()).sum();
     let b = bar(total, ctx.quiet);
@@ -335,35 +395,21 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
     if rows.len() < jobs.len() {
         bail!("the sweep stopped after an error");
     }
+    Ok(rows)
+}
 
-    let summary = Summary::new(
-        &spec,
-        &set,
-        &grid,
-        rows,
-        &args.minimize,
-        &limits,
-        args.start_time,
-    );
-    let mut warnings: Vec<&String> = summary
-        .rows
-        .iter()
-        .filter_map(|r| r.report.as_ref())
-        .flat_map(|r| &r.analysis.warnings)
-        .collect();
-    warnings.sort();
-    warnings.dedup();
-    for w in warnings {
-        ctx.warn(w);
-    }
-    let mut df = table::frame(&summary)?;
+/// Writes `sweep.parquet`, `sweep.csv`, the trade-off figure (removing an
+/// earlier one when there is none) and `SWEEP.md`; returns the figure's
+/// file name.
+fn write_outputs(summary: &Summary, dir: &Path) -> Result<Option<String>> {
+    let mut df = table::frame(summary)?;
     crate::export::write_frame(
         &mut df,
         &dir.join("sweep.parquet"),
         crate::export::Format::Parquet,
     )?;
     crate::export::write_frame(&mut df, &dir.join("sweep.csv"), crate::export::Format::Csv)?;
-    let figure = tradeoff(&summary, dir)?;
+    let figure = tradeoff(summary, dir)?;
     if figure.is_none() {
         // Only reachable with --force (or on a fresh DIR): an earlier sweep's figure would not match.
         let stale = dir.join("sweep_tradeoff.png");
@@ -373,12 +419,16 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
     }
     atomic::write(
         &dir.join("SWEEP.md"),
-        table::markdown(&summary, figure.as_deref()).as_bytes(),
+        markdown::markdown(summary, figure.as_deref()).as_bytes(),
     )?;
+    Ok(figure)
+}
 
+/// Prints the `--json` document, or the best run's line and the files written.
+fn print_result(summary: &Summary, dir: &Path, figure: Option<&str>, json: bool) -> Result<()> {
     let mut out = String::new();
-    if args.json {
-        let doc = table::json(&summary, dir, figure.as_deref());
+    if json {
+        let doc = table::json(summary, dir, figure);
         let _ = writeln!(out, "{}", serde_json::to_string_pretty(&doc)?);
     } else {
         let _ = writeln!(out, "{}", summary.best_line());
@@ -389,31 +439,7 @@ pub fn run(args: &SweepArgs, ctx: &Context) -> Result<Status> {
             let _ = writeln!(out, "{}", dir.join(f).display());
         }
     }
-    print_stdout(&out)?;
-    let diverged = summary.rows.iter().filter(|r| r.report.is_none()).count();
-    if diverged > 0 {
-        ctx.warn(format!(
-            "{diverged} of {} runs diverged (status `diverged` in the table)",
-            summary.rows.len()
-        ));
-    }
-    ctx.note(format!(
-        "{} runs in {:.1} s on {} threads: {}",
-        summary.rows.len(),
-        started.elapsed().as_secs_f64(),
-        threads.min(jobs.len()),
-        dir.join("SWEEP.md").display()
-    ));
-    Ok(Status::Success)
-}
-
-/// Writes `text` to stdout; a closed pipe is an error the CLI ends quietly on.
-pub(crate) fn print_stdout(text: &str) -> Result<()> {
-    use std::io::Write;
-    let mut o = std::io::stdout().lock();
-    o.write_all(text.as_bytes())?;
-    o.flush()?;
-    Ok(())
+    print_stdout(&out)
 }
 
 /// The trade-off figure: objective against peak torque share; returns its file name.
