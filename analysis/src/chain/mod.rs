@@ -144,6 +144,96 @@ fn path_to(
     Ok(path)
 }
 
+/// That `joints` are all in the URDF, none mimics another, and each can
+/// move (revolute, continuous or prismatic); Err naming those that fail.
+fn check_joints(urdf: &Urdf, joints: &[String]) -> Result<(), String> {
+    let missing: Vec<&str> = joints
+        .iter()
+        .filter(|n| urdf.joint(n).is_none())
+        .map(String::as_str)
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "joint{} {} not in the URDF (it has: {})",
+            if missing.len() > 1 { "s" } else { "" },
+            missing.join(", "),
+            urdf.joints
+                .iter()
+                .map(|j| j.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    for name in joints {
+        let Some(j) = urdf.joint(name) else { continue };
+        if let Some(m) = &j.mimic {
+            return Err(format!(
+                "joint {name} mimics joint {m}: mimic joints are not supported"
+            ));
+        }
+        if matches!(j.kind, JointKind::Fixed | JointKind::Other) {
+            return Err(format!(
+                "joint {name} is {} in the URDF, not revolute, continuous or prismatic",
+                j.type_name
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The moving joints along `path` (URDF joint indices, root first), each
+/// with the fixed joints before it folded into its origin; the fixed
+/// transform after the last; warnings about the joints that are not among
+/// `joints` (held at 0). `from_to` names the chain in errors.
+fn moving_joints(
+    urdf: &Urdf,
+    path: &[usize],
+    joints: &[String],
+    from_to: &str,
+) -> Result<(Vec<ChainJoint>, Isometry3<f64>, Vec<String>), String> {
+    let mut warnings = Vec::new();
+    let mut acc = Isometry3::identity();
+    let mut out = Vec::new();
+    for &ji in path {
+        let j = &urdf.joints[ji];
+        match j.kind {
+            JointKind::Fixed => {
+                acc *= j.origin;
+                continue;
+            }
+            JointKind::Other => {
+                return Err(format!(
+                    "joint {} on the chain {from_to} is {}: not supported",
+                    j.name, j.type_name
+                ));
+            }
+            _ => {}
+        }
+        if let Some(m) = &j.mimic {
+            return Err(format!(
+                "joint {} on the chain mimics joint {m}: mimic joints are not supported",
+                j.name
+            ));
+        }
+        let q_index = joints.iter().position(|n| n == &j.name);
+        if q_index.is_none() {
+            warnings.push(format!(
+                "joint {} on the chain {from_to} is not among the analyzed joints: held at 0",
+                j.name
+            ));
+        }
+        out.push(ChainJoint {
+            name: j.name.clone(),
+            kind: j.kind,
+            origin: acc * j.origin,
+            axis: j.axis,
+            q_index,
+        });
+        acc = Isometry3::identity();
+    }
+    Ok((out, acc, warnings))
+}
+
 impl Chain {
     /// The chain through `joints` (the analyzed joints, in the order of the
     /// q vectors), to `tip` or the default tip; with the warnings about
@@ -157,37 +247,7 @@ impl Chain {
             return Err("no joints to build a chain from".into());
         }
         let parent_of = parents(urdf)?;
-        let missing: Vec<&str> = joints
-            .iter()
-            .filter(|n| urdf.joint(n).is_none())
-            .map(String::as_str)
-            .collect();
-        if !missing.is_empty() {
-            return Err(format!(
-                "joint{} {} not in the URDF (it has: {})",
-                if missing.len() > 1 { "s" } else { "" },
-                missing.join(", "),
-                urdf.joints
-                    .iter()
-                    .map(|j| j.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ));
-        }
-        for name in joints {
-            let Some(j) = urdf.joint(name) else { continue };
-            if let Some(m) = &j.mimic {
-                return Err(format!(
-                    "joint {name} mimics joint {m}: mimic joints are not supported"
-                ));
-            }
-            if matches!(j.kind, JointKind::Fixed | JointKind::Other) {
-                return Err(format!(
-                    "joint {name} is {} in the URDF, not revolute, continuous or prismatic",
-                    j.type_name
-                ));
-            }
-        }
+        check_joints(urdf, joints)?;
         let tip = match tip {
             Some(t) => {
                 if !urdf.links.iter().any(|l| l == t)
@@ -211,51 +271,13 @@ impl Chain {
                 ));
             }
         }
-        let mut warnings = Vec::new();
-        let mut acc = Isometry3::identity();
-        let mut out = Vec::new();
-        for &ji in &path {
-            let j = &urdf.joints[ji];
-            match j.kind {
-                JointKind::Fixed => {
-                    acc *= j.origin;
-                    continue;
-                }
-                JointKind::Other => {
-                    return Err(format!(
-                        "joint {} on the chain from {root} to {tip} is {}: not supported",
-                        j.name, j.type_name
-                    ));
-                }
-                _ => {}
-            }
-            if let Some(m) = &j.mimic {
-                return Err(format!(
-                    "joint {} on the chain mimics joint {m}: mimic joints are not supported",
-                    j.name
-                ));
-            }
-            let q_index = joints.iter().position(|n| n == &j.name);
-            if q_index.is_none() {
-                warnings.push(format!(
-                    "joint {} on the chain from {root} to {tip} is not among the analyzed joints: held at 0",
-                    j.name
-                ));
-            }
-            out.push(ChainJoint {
-                name: j.name.clone(),
-                kind: j.kind,
-                origin: acc * j.origin,
-                axis: j.axis,
-                q_index,
-            });
-            acc = Isometry3::identity();
-        }
+        let from_to = format!("from {root} to {tip}");
+        let (out, tail, warnings) = moving_joints(urdf, &path, joints, &from_to)?;
         let mut chain = Chain {
             root,
             tip,
             joints: out,
-            tail: acc,
+            tail,
             plane: None,
             n_q: joints.len(),
         };

@@ -135,7 +135,44 @@ fn draw_arm(
     let Some(&base) = joints.first() else {
         return Ok(());
     };
-    // Base: a triangle under the first joint on a hatched ground line.
+    let under_base = draw_base(chart, base, sizes)?;
+    chart.draw_series(LineSeries::new(
+        joints.clone(),
+        LINK.stroke_width(sizes.px(14.0)),
+    ))?;
+    let r = sizes.px(11.0);
+    let n = joints.len();
+    for &j in joints.iter().take(if n > 1 { n - 1 } else { n }) {
+        chart.draw_series(std::iter::once(Circle::new(j, r, WHITE.filled())))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            j,
+            r,
+            INK.stroke_width(sizes.px(3.0)),
+        )))?;
+    }
+    let mut drawn = Occupancy::default();
+    let px_joints: Vec<(i32, i32)> = joints
+        .iter()
+        .map(|&j| draw::to_px(area, chart, j))
+        .collect();
+    drawn.add_polyline(&px_joints);
+    draw_arrows(area, chart, arm, sizes, &mut drawn)?;
+    // The tool point on top of the arrows' tails.
+    if n > 1 {
+        let tool = px_joints[n - 1];
+        area.draw(&Circle::new(tool, sizes.px(9.0), INK.filled()))?;
+        area.draw(&Circle::new(
+            tool,
+            sizes.px(9.0),
+            WHITE.stroke_width(sizes.px(2.0)),
+        ))?;
+    }
+    draw_names(area, &px_joints, under_base, &drawn, sizes)
+}
+
+/// The base: a triangle under the first joint on a hatched ground line;
+/// returns how far below the joint the hatching reaches, px.
+fn draw_base(chart: &mut Chart<'_, '_>, base: (f64, f64), sizes: &Sizes) -> DrawResult<i32> {
     let (b, g) = (sizes.px(30.0) as i32, sizes.px(44.0) as i32);
     let h = (b as f64 * 1.2) as i32;
     let tri = Polygon::new(vec![(0, 0), (-b, h), (b, h)], LINK.mix(0.6).filled());
@@ -156,29 +193,20 @@ fn draw_arm(
             .plotting_area()
             .draw(&(EmptyElement::at(base) + hatch))?;
     }
-    chart.draw_series(LineSeries::new(
-        joints.clone(),
-        LINK.stroke_width(sizes.px(14.0)),
-    ))?;
-    let r = sizes.px(11.0);
-    let n = joints.len();
-    for &j in joints.iter().take(if n > 1 { n - 1 } else { n }) {
-        chart.draw_series(std::iter::once(Circle::new(j, r, WHITE.filled())))?;
-        chart.draw_series(std::iter::once(Circle::new(
-            j,
-            r,
-            INK.stroke_width(sizes.px(3.0)),
-        )))?;
-    }
-    // Arrows, longest first so collinear ones (a singular configuration)
-    // all show their heads.
+    Ok(h + b / 2)
+}
+
+/// The arrows, longest first so collinear ones (a singular configuration)
+/// all show their heads; a zero arrow is a ring at its tail. Each is noted
+/// in `drawn`.
+fn draw_arrows(
+    area: &Canvas<'_>,
+    chart: &Chart<'_, '_>,
+    arm: &ArmDrawing,
+    sizes: &Sizes,
+    drawn: &mut Occupancy,
+) -> DrawResult {
     let head = f64::from(sizes.px(22.0));
-    let mut drawn = Occupancy::default();
-    let px_joints: Vec<(i32, i32)> = joints
-        .iter()
-        .map(|&j| draw::to_px(area, chart, j))
-        .collect();
-    drawn.add_polyline(&px_joints);
     // (index, tail, tip) in pixels.
     let mut arrows: Vec<(usize, Px, Px)> = arm
         .arrows
@@ -211,23 +239,24 @@ fn draw_arm(
             ))?;
         }
     }
-    // The tool point on top of the arrows' tails.
-    if n > 1 {
-        let tool = px_joints[n - 1];
-        area.draw(&Circle::new(tool, sizes.px(9.0), INK.filled()))?;
-        area.draw(&Circle::new(
-            tool,
-            sizes.px(9.0),
-            WHITE.stroke_width(sizes.px(2.0)),
-        ))?;
-    }
-    // "base" under the hatching, "tool" next to the tool where it hides
-    // the least.
+    Ok(())
+}
+
+/// "base" under the hatching (`under_base` px below the first joint),
+/// "tool" next to the tool where it hides the least of what is `drawn`.
+fn draw_names(
+    area: &Canvas<'_>,
+    px_joints: &[Px],
+    under_base: i32,
+    drawn: &Occupancy,
+    sizes: &Sizes,
+) -> DrawResult {
     let style = font(sizes.caption, true).color(&MUTED);
     let (bx, by) = px_joints[0];
     let (_, th) = layout::text_size(area, "base", &style);
-    let below = by + h + b / 2 + sizes.px(6.0) as i32 + th as i32 / 2;
+    let below = by + under_base + sizes.px(6.0) as i32 + th as i32 / 2;
     layout::text_at(area, "base", &style, (bx, below), HPos::Center)?;
+    let n = px_joints.len();
     if n > 1 {
         let (tx, ty) = px_joints[n - 1];
         let (tw, th) = layout::text_size(area, "tool", &style);

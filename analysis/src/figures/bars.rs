@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;
 
 use super::draw::{clamp_in, to_px};
-use super::layout::{self, Axes};
+use super::layout::{self, Axes, Chart};
 use super::legend::{self, LegendEntry, Swatch};
 use super::output::{render_png, Canvas, DrawResult};
 use super::style::{color, finite_bounds, font, format_value, usable, Sizes, AXIS, INK, MUTED};
@@ -113,6 +113,60 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
     let (bw, _) = body.dim_in_pixel();
     let (area, legend_area) = body.split_horizontally(bw.saturating_sub(legend_w));
 
+    let labels: Vec<Vec<String>> = bc
+        .groups
+        .iter()
+        .map(|g| g.values.iter().map(|&v| format_value(v)).collect())
+        .collect();
+    let fit = fit_axes(&area, bc, &labels, &sizes);
+    let mut chart = layout::draw_axes(&area, &fit.ax, &sizes)?;
+    if fit.ax.y.0 < 0.0 {
+        chart.draw_series(LineSeries::new(
+            vec![(fit.ax.x.0, 0.0), (fit.ax.x.1, 0.0)],
+            AXIS.stroke_width(sizes.px(1.5)),
+        ))?;
+    }
+    draw_values(&area, &mut chart, bc, &labels, fit.vertical, &sizes)?;
+    // Category labels under the axis.
+    let cat_style = font(sizes.tick, false);
+    let (_, pr_y) = chart.plotting_area().get_pixel_range();
+    let top = pr_y.end - area.get_base_pixel().1 + sizes.px(8.0) as i32;
+    let line_h = (sizes.tick * 1.25).round() as i32;
+    for (k, lines) in fit.cats.iter().enumerate() {
+        let (px, _) = to_px(&area, &chart, (k as f64, 0.0));
+        for (i, l) in lines.iter().enumerate() {
+            let cy = top + line_h / 2 + i as i32 * line_h;
+            layout::text_at(&area, l, &cat_style.color(&INK), (px, cy), HPos::Center)?;
+        }
+    }
+    legend::draw_legend(
+        &legend_area,
+        &entries,
+        &sizes,
+        layout::margins(&sizes).0 as i32,
+    )?;
+    Ok(())
+}
+
+/// The axes of a bar chart, fitted to its labels.
+struct Fitted<'s> {
+    ax: Axes<'s>,
+    /// Each category's label lines (at most three).
+    cats: Vec<Vec<String>>,
+    /// Whether the value labels are written upwards (wider than a bar).
+    vertical: bool,
+}
+
+/// Fits the axes to the labels: zero always in range, the category labels
+/// wrapped to their slot (taller labels shrink the plot, so three rounds),
+/// the value labels vertical when wider than a bar, and headroom beyond
+/// the longest bars for them.
+fn fit_axes<'s>(
+    area: &Canvas<'_>,
+    bc: &'s BarChart,
+    labels: &[Vec<String>],
+    sizes: &Sizes,
+) -> Fitted<'s> {
     let n = bc.categories.len();
     let ng = bc.groups.len();
     let bounds = finite_bounds(bc.groups.iter().flat_map(|g| g.values.iter().copied()))
@@ -130,27 +184,22 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
     };
     let cat_style = font(sizes.tick, false);
     let val_style = font(sizes.tick, false);
-    let labels: Vec<Vec<String>> = bc
-        .groups
-        .iter()
-        .map(|g| g.values.iter().map(|&v| format_value(v)).collect())
-        .collect();
     let widest = labels
         .iter()
         .flatten()
-        .map(|s| layout::text_size(&area, s, &val_style).0)
+        .map(|s| layout::text_size(area, s, &val_style).0)
         .max()
         .unwrap_or(0);
     let mut cats = Vec::new();
     let mut vertical = false;
     for _ in 0..3 {
-        let plot = layout::plot_size(&area, &ax, &sizes);
+        let plot = layout::plot_size(area, &ax, sizes);
         let slot = f64::from(plot.0) / n as f64;
         cats = bc
             .categories
             .iter()
             .map(|c| {
-                let mut lines = layout::wrap(&area, c, &cat_style, (slot * 0.95) as u32);
+                let mut lines = layout::wrap(area, c, &cat_style, (slot * 0.95) as u32);
                 if lines.len() > 3 {
                     // The last shown line ends in an ellipsis (fit adds it).
                     let tail = lines[2..].join(" ");
@@ -159,7 +208,7 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
                 }
                 lines
                     .iter()
-                    .map(|l| layout::fit(&area, l, &cat_style, (slot * 0.98) as u32))
+                    .map(|l| layout::fit(area, l, &cat_style, (slot * 0.98) as u32))
                     .collect::<Vec<_>>()
             })
             .collect();
@@ -180,17 +229,24 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
         );
         let span = (hi - lo) / (1.0 - ft - fb).max(0.2);
         ax.y = (lo - fb * span, hi + ft * span);
-        let (_, ny) = layout::tick_counts(plot, &sizes);
-        ax.y_area = layout::y_area(&area, ax.y, ny, ax.y_log, &sizes);
+        let (_, ny) = layout::tick_counts(plot, sizes);
+        ax.y_area = layout::y_area(area, ax.y, ny, ax.y_log, sizes);
     }
-    let mut chart = layout::draw_axes(&area, &ax, &sizes)?;
-    if ax.y.0 < 0.0 {
-        chart.draw_series(LineSeries::new(
-            vec![(ax.x.0, 0.0), (ax.x.1, 0.0)],
-            AXIS.stroke_width(sizes.px(1.5)),
-        ))?;
-    }
-    let bar_w = FILL / ng as f64;
+    Fitted { ax, cats, vertical }
+}
+
+/// The bars, each with its value written beyond its end (n/a, muted, at
+/// zero for a missing value).
+fn draw_values(
+    area: &Canvas<'_>,
+    chart: &mut Chart<'_, '_>,
+    bc: &BarChart,
+    labels: &[Vec<String>],
+    vertical: bool,
+    sizes: &Sizes,
+) -> DrawResult {
+    let val_style = font(sizes.tick, false);
+    let bar_w = FILL / bc.groups.len() as f64;
     let gap = sizes.px(6.0) as i32;
     let vstyle = if vertical {
         val_style.transform(FontTransform::Rotate270)
@@ -205,13 +261,13 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
             let text = &labels[gi][k];
             if v.is_finite() {
                 chart.draw_series(std::iter::once(Rectangle::new(
-                    [(x0, 0.0), clamp_in(&chart, (x1, v))],
+                    [(x0, 0.0), clamp_in(chart, (x1, v))],
                     c.filled(),
                 )))?;
             }
             let end = if v.is_finite() { v } else { 0.0 };
-            let (px, py) = to_px(&area, &chart, ((x0 + x1) / 2.0, end));
-            let (tw, th) = layout::text_size(&area, text, &val_style);
+            let (px, py) = to_px(area, chart, ((x0 + x1) / 2.0, end));
+            let (tw, th) = layout::text_size(area, text, &val_style);
             let up = end >= 0.0;
             let style = if v.is_finite() {
                 vstyle.clone()
@@ -222,33 +278,16 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
                 // Rotated 270°: the anchor is the text's left end, reading upwards.
                 let y = if up { py - gap } else { py + gap + tw as i32 };
                 let x = px - (0.38 * sizes.tick) as i32;
-                super::text::draw(&area, text, &style, (x, y), HPos::Left)?;
+                super::text::draw(area, text, &style, (x, y), HPos::Left)?;
             } else {
                 let cy = if up {
                     py - gap - th as i32 / 2
                 } else {
                     py + gap + th as i32 / 2
                 };
-                layout::text_at(&area, text, &style, (px, cy), HPos::Center)?;
+                layout::text_at(area, text, &style, (px, cy), HPos::Center)?;
             }
         }
     }
-    // Category labels under the axis.
-    let (_, pr_y) = chart.plotting_area().get_pixel_range();
-    let top = pr_y.end - area.get_base_pixel().1 + sizes.px(8.0) as i32;
-    let line_h = (sizes.tick * 1.25).round() as i32;
-    for (k, lines) in cats.iter().enumerate() {
-        let (px, _) = to_px(&area, &chart, (k as f64, 0.0));
-        for (i, l) in lines.iter().enumerate() {
-            let cy = top + line_h / 2 + i as i32 * line_h;
-            layout::text_at(&area, l, &cat_style.color(&INK), (px, cy), HPos::Center)?;
-        }
-    }
-    legend::draw_legend(
-        &legend_area,
-        &entries,
-        &sizes,
-        layout::margins(&sizes).0 as i32,
-    )?;
     Ok(())
 }

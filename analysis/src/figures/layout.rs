@@ -11,7 +11,7 @@ use plotters::style::text_anchor::HPos;
 use plotters::style::FontTransform;
 
 use super::output::{Canvas, DrawResult};
-use super::style::{axis_ticks, font, Sizes, AXIS, GRID, GRID_LIGHT, MUTED};
+use super::style::{axis_ticks, font, AxisTicks, Sizes, AXIS, GRID, GRID_LIGHT, MUTED};
 
 /// A chart with f64 axes on the bitmap backend, ticked by [`ticks`].
 pub(crate) type Chart<'a, 'b> =
@@ -271,14 +271,43 @@ pub(crate) fn draw_axes<'a, 'b>(
     ax: &Axes<'_>,
     sizes: &Sizes,
 ) -> DrawResult<Chart<'a, 'b>> {
-    let (t, r, b, l) = margins(sizes);
     let plot = plot_size(area, ax, sizes);
     let (nx, ny) = tick_counts(plot, sizes);
     let (xt, yt) = (axis_ticks(ax.x, nx, false), axis_ticks(ax.y, ny, ax.y_log));
-    let note_style = font(sizes.caption, false).color(&MUTED);
-    let (x_note, y_note) = (xt.note.clone(), yt.note.clone());
-    // Room above the plot for the y offset note.
-    let t = match &y_note {
+    let chart = draw_mesh(area, ax, sizes, &xt, &yt)?;
+    let tick_style = font(sizes.tick, false);
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let base = area.get_base_pixel();
+    let tick_len = sizes.px(6) as i32;
+    let (x_axis, y_axis) = (py.end - base.1, px.start - base.0);
+    if ax.x_ticks {
+        let cy = x_axis + tick_len + sizes.px(6) as i32 + (sizes.tick * 0.5).round() as i32;
+        for (&v, l) in xt.values.iter().zip(&xt.labels) {
+            let (x, _) = super::draw::to_px(area, &chart, (v, ax.y.0));
+            text_at(area, l, &tick_style, (x, cy), HPos::Center)?;
+        }
+    }
+    let right = y_axis - tick_len - sizes.px(6) as i32;
+    for (&v, l) in yt.values.iter().zip(&yt.labels) {
+        let (_, y) = super::draw::to_px(area, &chart, (ax.x.0, v));
+        text_at(area, l, &tick_style, (right, y), HPos::Right)?;
+    }
+    draw_descriptions(area, &chart, ax, sizes, (xt.note, yt.note))?;
+    Ok(chart)
+}
+
+/// The chart with its margins (room above the plot for the y offset
+/// note), and plotters' grid, axes, tick marks and axis descriptions; the
+/// tick labels are drawn after, with correct glyph spacing (`text`).
+fn draw_mesh<'a, 'b>(
+    area: &'a Canvas<'b>,
+    ax: &Axes<'_>,
+    sizes: &Sizes,
+    xt: &AxisTicks,
+    yt: &AxisTicks,
+) -> DrawResult<Chart<'a, 'b>> {
+    let (t, r, b, l) = margins(sizes);
+    let t = match &yt.note {
         Some(_) => t.max((sizes.caption * 1.5).round() as u32),
         None => t,
     };
@@ -312,38 +341,34 @@ pub(crate) fn draw_axes<'a, 'b>(
         .x_label_area_size(x_area(sizes, !ax.x_label.is_empty()) + ax.x_extra)
         .y_label_area_size(ax.y_area)
         .build_cartesian_2d(x_coord, y_coord)?;
-    // Tick labels are drawn below with correct glyph spacing (`text`);
-    // plotters draws grid, axes, tick marks and the axis descriptions.
     let blank = |_: &f64| String::new();
-    let tick_style = font(sizes.tick, false);
     let mut mesh = chart.configure_mesh();
     mesh.x_label_formatter(&blank)
         .y_label_formatter(&blank)
-        .label_style(tick_style.clone())
+        .label_style(font(sizes.tick, false))
         .axis_desc_style(font(sizes.label, false))
         .bold_line_style(GRID.stroke_width(1))
         .light_line_style(GRID_LIGHT.stroke_width(1))
         .axis_style(AXIS.stroke_width(sizes.px(1.5)))
         .set_all_tick_mark_size(sizes.px(6));
     mesh.draw()?;
+    Ok(chart)
+}
+
+/// Axis descriptions: x centred under the tick labels, y reading upwards
+/// at the left edge, centred on the plot; then the offset notes (x, y) of
+/// labels relative to an offset: y above the plot, x under its right end.
+fn draw_descriptions(
+    area: &Canvas<'_>,
+    chart: &Chart<'_, '_>,
+    ax: &Axes<'_>,
+    sizes: &Sizes,
+    (x_note, y_note): (Option<String>, Option<String>),
+) -> DrawResult {
+    let (_, _, b, l) = margins(sizes);
+    let note_style = font(sizes.caption, false).color(&MUTED);
     let (px, py) = chart.plotting_area().get_pixel_range();
     let base = area.get_base_pixel();
-    let tick_len = sizes.px(6) as i32;
-    let (x_axis, y_axis) = (py.end - base.1, px.start - base.0);
-    if ax.x_ticks {
-        let cy = x_axis + tick_len + sizes.px(6) as i32 + (sizes.tick * 0.5).round() as i32;
-        for (&v, l) in xt.values.iter().zip(&xt.labels) {
-            let (x, _) = super::draw::to_px(area, &chart, (v, ax.y.0));
-            text_at(area, l, &tick_style, (x, cy), HPos::Center)?;
-        }
-    }
-    let right = y_axis - tick_len - sizes.px(6) as i32;
-    for (&v, l) in yt.values.iter().zip(&yt.labels) {
-        let (_, y) = super::draw::to_px(area, &chart, (ax.x.0, v));
-        text_at(area, l, &tick_style, (right, y), HPos::Right)?;
-    }
-    // Axis descriptions: x centred under the tick labels, y reading
-    // upwards at the left edge, centred on the plot.
     let desc = font(sizes.label, false);
     let (_, h) = area.dim_in_pixel();
     if !ax.x_label.is_empty() {
@@ -375,7 +400,7 @@ pub(crate) fn draw_axes<'a, 'b>(
         let y = h as i32 - b as i32 - (sizes.label * 0.75).round() as i32;
         text_at(area, &note, &note_style, (px.end - base.0, y), HPos::Right)?;
     }
-    Ok(chart)
+    Ok(())
 }
 
 /// Minor grid lines of a log10 axis `range`: every digit times a power of

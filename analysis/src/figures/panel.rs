@@ -113,6 +113,11 @@ pub(crate) fn finite_union(bounds: impl Iterator<Item = Bounds>) -> Bounds {
     bounds.fold(None, union)
 }
 
+/// Whether `v` lies in the range from `lo` to `hi` (either way round).
+fn visible(v: f64, lo: f64, hi: f64) -> bool {
+    v >= lo.min(hi) && v <= lo.max(hi)
+}
+
 /// Draws limits, marker lines, the decimated series and marker labels of
 /// `p` into `chart`, whose axes are already drawn on `area`.
 pub(crate) fn draw_panel(
@@ -122,10 +127,29 @@ pub(crate) fn draw_panel(
     pens: &Pens,
     sizes: &Sizes,
 ) -> DrawResult {
-    let xr = chart.x_range();
-    let yr = chart.y_range();
+    let (xr, yr) = (chart.x_range(), chart.y_range());
     let (x0, x1) = (xr.start, xr.end);
-    let visible = |v: f64, lo: f64, hi: f64| v >= lo.min(hi) && v <= lo.max(hi);
+    draw_lines(chart, p, pens)?;
+    let (any, mut drawn) = draw_data(area, chart, p, pens)?;
+    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
+        drawn.add_polyline(&[
+            to_px(area, chart, (x0, hl.y)),
+            to_px(area, chart, (x1, hl.y)),
+        ]);
+    }
+    draw_notes(area, chart, p, &drawn, sizes)?;
+    if !any {
+        let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.start + yr.end) / 2.0));
+        let style = font(sizes.label, false).color(&MUTED);
+        layout::text_at(area, "no data", &style, (cx, cy), HPos::Center)?;
+    }
+    Ok(())
+}
+
+/// The limit lines (horizontal) and marker lines (vertical) in range, dashed.
+fn draw_lines(chart: &mut Chart<'_, '_>, p: &LinePlot, pens: &Pens) -> DrawResult {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let (x0, x1) = (xr.start, xr.end);
     for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
         let style = LIMIT.stroke_width(pens.limit);
         let (on, off) = pens.limit_dash;
@@ -146,9 +170,21 @@ pub(crate) fn draw_panel(
             style,
         ))?;
     }
+    Ok(())
+}
+
+/// The series, decimated to the plot's columns: actual values first,
+/// references (thinner, dashed) on top so they show where the two
+/// coincide, markers last. Returns whether any point was drawn, and the
+/// lines drawn.
+fn draw_data(
+    area: &Canvas<'_>,
+    chart: &mut Chart<'_, '_>,
+    p: &LinePlot,
+    pens: &Pens,
+) -> DrawResult<(bool, Occupancy)> {
+    let xr = chart.x_range();
     let columns = chart.plotting_area().dim_in_pixel().0.max(1) as usize;
-    // Actual values first, references (thinner, dashed) on top so they
-    // show where the two coincide, markers last.
     let mut order: Vec<usize> = (0..p.series.len()).collect();
     order.sort_by_key(|&i| match p.series[i].style {
         SeriesStyle::Solid => 0,
@@ -161,7 +197,7 @@ pub(crate) fn draw_panel(
     for i in order {
         let s = &p.series[i];
         let c = colors[i];
-        let (dt, dy) = decimate_minmax(&s.t, &s.y, (x0, x1), columns);
+        let (dt, dy) = decimate_minmax(&s.t, &s.y, (xr.start, xr.end), columns);
         for run in finite_runs(&dt, &dy) {
             any = true;
             pens.draw_run(area, chart, &run, s.style, c)?;
@@ -169,14 +205,21 @@ pub(crate) fn draw_panel(
             drawn.add_polyline(&px);
         }
     }
-    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
-        drawn.add_polyline(&[
-            to_px(area, chart, (x0, hl.y)),
-            to_px(area, chart, (x1, hl.y)),
-        ]);
-    }
-    // Marker labels: at the top or bottom of their line, right or left of
-    // it, wherever they hide the fewest data and other labels.
+    Ok((any, drawn))
+}
+
+/// The marker lines' labels, at the top or bottom of their line, right or
+/// left of it, wherever they hide the fewest data and other labels; then
+/// the note of values beyond a fixed range, where it hides least.
+fn draw_notes(
+    area: &Canvas<'_>,
+    chart: &Chart<'_, '_>,
+    p: &LinePlot,
+    drawn: &Occupancy,
+    sizes: &Sizes,
+) -> DrawResult {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let (x0, x1) = (xr.start, xr.end);
     let style = font(sizes.caption, false);
     let (left, top) = to_px(area, chart, (x0, yr.end));
     let (right, bottom) = to_px(area, chart, (x1, yr.start));
@@ -211,7 +254,6 @@ pub(crate) fn draw_panel(
             .unwrap_or(candidates[0]);
         labels.push(label_box(area, &vl.label, &style, best, sizes)?);
     }
-    // Values beyond a fixed range: their extremes, where they hide least.
     if let Some(note) = off_scale_note(p, (x0, x1), (yr.start, yr.end)) {
         let (tw, th) = layout::text_size(area, &note, &style);
         let (tw, th) = (tw as i32, th as i32);
@@ -228,11 +270,6 @@ pub(crate) fn draw_panel(
             })
             .unwrap_or(candidates[0]);
         label_box(area, &note, &style.color(&MUTED), best, sizes)?;
-    }
-    if !any {
-        let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.start + yr.end) / 2.0));
-        let style = font(sizes.label, false).color(&MUTED);
-        layout::text_at(area, "no data", &style, (cx, cy), HPos::Center)?;
     }
     Ok(())
 }

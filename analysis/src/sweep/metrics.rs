@@ -115,25 +115,52 @@ fn peak_share(r: &RunReport, kind: LimitKind, joint: Option<usize>) -> Option<f6
     )
 }
 
-fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
-    let mut s: Vec<(String, &'static str, bool, Getter)> = Vec::new();
-    let mut add = |name: String, unit: &'static str, integer: bool, get: Getter| {
-        s.push((name, unit, integer, get))
-    };
+/// A metric's name, unit, whether it is a count, and how it is read from a run.
+type Spec = (String, &'static str, bool, Getter);
+
+fn add(s: &mut Vec<Spec>, name: String, unit: &'static str, integer: bool, get: Getter) {
+    s.push((name, unit, integer, get));
+}
+
+fn specs(n_joints: usize) -> Vec<Spec> {
+    let mut s = Vec::new();
+    tracking_specs(&mut s, n_joints);
+    limit_specs(&mut s, n_joints);
     add(
+        &mut s,
+        "min_manipulability".into(),
+        "m^2",
+        false,
+        Box::new(|r| {
+            r.analysis
+                .singularity
+                .as_ref()
+                .map(|s| s.min_manipulability)
+        }),
+    );
+    s
+}
+
+/// The tracking errors: the headline error, the tool's position and axes,
+/// the joints together and each joint (with its lag).
+fn tracking_specs(s: &mut Vec<Spec>, n_joints: usize) {
+    add(
+        s,
         "rms_error".into(),
         "m|rad",
         false,
         Box::new(|r| rms_position(r).or_else(|| rms_joint(r))),
     );
     add(
+        s,
         "max_abs_error".into(),
         "m|rad",
         false,
         Box::new(|r| max_abs_position(r).or_else(|| max_abs_joint(r))),
     );
-    add("rms_position".into(), "m", false, Box::new(rms_position));
+    add(s, "rms_position".into(), "m", false, Box::new(rms_position));
     add(
+        s,
         "max_abs_position".into(),
         "m",
         false,
@@ -141,20 +168,23 @@ fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
     );
     for (axis, unit) in [("x", "m"), ("y", "m"), ("alpha", "rad")] {
         add(
+            s,
             format!("rms_{axis}"),
             unit,
             false,
             Box::new(move |r| axis_stats(r, axis).map(|s| s.rms)),
         );
         add(
+            s,
             format!("max_abs_{axis}"),
             unit,
             false,
             Box::new(move |r| axis_stats(r, axis).map(|s| s.max_abs)),
         );
     }
-    add("rms_joint".into(), "rad", false, Box::new(rms_joint));
+    add(s, "rms_joint".into(), "rad", false, Box::new(rms_joint));
     add(
+        s,
         "max_abs_joint".into(),
         "rad",
         false,
@@ -163,24 +193,32 @@ fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
     for j in 0..n_joints {
         let k = j + 1;
         add(
+            s,
             format!("rms_q{k}"),
             "rad",
             false,
             Box::new(move |r| r.analysis.tracking.joint.get(j).map(|s| s.rms)),
         );
         add(
+            s,
             format!("max_abs_q{k}"),
             "rad",
             false,
             Box::new(move |r| r.analysis.tracking.joint.get(j).map(|s| s.max_abs)),
         );
         add(
+            s,
             format!("lag_q{k}_s"),
             "s",
             false,
             Box::new(move |r| r.analysis.tracking.joint.get(j).and_then(|s| s.lag_s)),
         );
     }
+}
+
+/// The peak shares of each limit (max over the joints, then per joint) and
+/// the violations (all, then per kind).
+fn limit_specs(s: &mut Vec<Spec>, n_joints: usize) {
     for kind in [
         LimitKind::Torque,
         LimitKind::Velocity,
@@ -188,6 +226,7 @@ fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
     ] {
         let kn = kind_name(kind);
         add(
+            s,
             format!("peak_{kn}_share"),
             "-",
             false,
@@ -195,6 +234,7 @@ fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
         );
         for j in 0..n_joints {
             add(
+                s,
                 format!("peak_{kn}_share_q{}", j + 1),
                 "-",
                 false,
@@ -203,12 +243,14 @@ fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
         }
     }
     add(
+        s,
         "violations".into(),
         "-",
         true,
         Box::new(|r| Some(r.analysis.violations.len() as f64)),
     );
     add(
+        s,
         "violation_samples".into(),
         "-",
         true,
@@ -221,6 +263,7 @@ fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
         LimitKind::Torque,
     ] {
         add(
+            s,
             format!("violation_samples_{}", kind_name(kind)),
             "-",
             true,
@@ -236,18 +279,6 @@ fn specs(n_joints: usize) -> Vec<(String, &'static str, bool, Getter)> {
             }),
         );
     }
-    add(
-        "min_manipulability".into(),
-        "m^2",
-        false,
-        Box::new(|r| {
-            r.analysis
-                .singularity
-                .as_ref()
-                .map(|s| s.min_manipulability)
-        }),
-    );
-    s
 }
 
 /// The metric names for runs of `n_joints` joints, in table order.
