@@ -106,12 +106,8 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
     } else {
         Vec::new()
     };
-    let body = layout::title_band(root, &bc.title, sizes.title, true)?;
-    let caption: Vec<String> = bc.caption.iter().cloned().collect();
-    let body = layout::caption_band(&body, &caption, &sizes)?;
-    let legend_w = legend::legend_width(root, &entries, &sizes, w * 3 / 10);
-    let (bw, _) = body.dim_in_pixel();
-    let (area, legend_area) = body.split_horizontally(bw.saturating_sub(legend_w));
+    let (area, legend_area) =
+        legend::plot_and_legend_areas(root, &bc.title, bc.caption.as_ref(), &entries, &sizes)?;
 
     let labels: Vec<Vec<String>> = bc
         .groups
@@ -139,12 +135,7 @@ fn draw_bars(root: &Canvas<'_>, bc: &BarChart) -> DrawResult {
             layout::text_at(&area, l, &cat_style.color(&INK), (px, cy), HPos::Center)?;
         }
     }
-    legend::draw_legend(
-        &legend_area,
-        &entries,
-        &sizes,
-        layout::margins(&sizes).0 as i32,
-    )?;
+    legend::draw_legend(&legend_area, &entries, &sizes)?;
     Ok(())
 }
 

@@ -6,7 +6,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;
 
-use super::layout::{fit, text_at, text_size, wrap};
+use super::layout::{self, fit, text_at, text_size, wrap};
 use super::output::{Canvas, DrawResult};
 use super::style::{font, Sizes, AXIS, MUTED};
 
@@ -39,6 +39,24 @@ pub(crate) fn push_unique(entries: &mut Vec<LegendEntry>, entry: LegendEntry) {
     if !entries.iter().any(|e| e.label == entry.label) {
         entries.push(entry);
     }
+}
+
+/// The bands of a figure with a legend at its right: the title (bold) on
+/// top, the caption under, and the rest split into the plot's area and the
+/// legend's column (as wide as `entries` need, at most 3/10 of `root`).
+pub(crate) fn plot_and_legend_areas<'b>(
+    root: &Canvas<'b>,
+    title: &str,
+    caption: Option<&String>,
+    entries: &[LegendEntry],
+    sizes: &Sizes,
+) -> DrawResult<(Canvas<'b>, Canvas<'b>)> {
+    let body = layout::title_band(root, title, sizes.title, true)?;
+    let caption: Vec<String> = caption.into_iter().cloned().collect();
+    let body = layout::caption_band(&body, &caption, sizes)?;
+    let legend_w = legend_width(root, entries, sizes, root.dim_in_pixel().0 * 3 / 10);
+    let (bw, _) = body.dim_in_pixel();
+    Ok(body.split_horizontally(bw.saturating_sub(legend_w)))
 }
 
 /// Width of the legend column for `entries`, at most `max_w` (0 if none).
@@ -85,15 +103,11 @@ fn label_lines(
         .collect()
 }
 
-/// Draws the legend box at the top of the legend column `area`, starting
-/// `top` pixels down. Long labels wrap onto several lines; entries that do
-/// not fit become a "+ n more" row.
-pub(crate) fn draw_legend(
-    area: &Canvas<'_>,
-    entries: &[LegendEntry],
-    sizes: &Sizes,
-    top: i32,
-) -> DrawResult {
+/// Draws the legend box at the top of the legend column `area`, level with
+/// the plot (the plot's top margin down). Long labels wrap onto several
+/// lines; entries that do not fit become a "+ n more" row.
+pub(crate) fn draw_legend(area: &Canvas<'_>, entries: &[LegendEntry], sizes: &Sizes) -> DrawResult {
+    let top = layout::margins(sizes).0 as i32;
     if entries.is_empty() {
         return Ok(());
     }

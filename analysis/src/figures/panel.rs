@@ -129,28 +129,34 @@ pub(crate) fn draw_panel(
 ) -> DrawResult {
     let (xr, yr) = (chart.x_range(), chart.y_range());
     let (x0, x1) = (xr.start, xr.end);
-    draw_lines(chart, p, pens)?;
+    let yr = (yr.start, yr.end);
+    draw_lines(chart, p, pens, (x0, x1), yr)?;
     let (any, mut drawn) = draw_data(area, chart, p, pens)?;
-    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
+    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.0, yr.1)) {
         drawn.add_polyline(&[
             to_px(area, chart, (x0, hl.y)),
             to_px(area, chart, (x1, hl.y)),
         ]);
     }
-    draw_notes(area, chart, p, &drawn, sizes)?;
+    draw_notes(area, chart, p, &drawn, sizes, (x0, x1), yr)?;
     if !any {
-        let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.start + yr.end) / 2.0));
+        let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.0 + yr.1) / 2.0));
         let style = font(sizes.label, false).color(&MUTED);
         layout::text_at(area, "no data", &style, (cx, cy), HPos::Center)?;
     }
     Ok(())
 }
 
-/// The limit lines (horizontal) and marker lines (vertical) in range, dashed.
-fn draw_lines(chart: &mut Chart<'_, '_>, p: &LinePlot, pens: &Pens) -> DrawResult {
-    let (xr, yr) = (chart.x_range(), chart.y_range());
-    let (x0, x1) = (xr.start, xr.end);
-    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
+/// The limit lines (horizontal) and marker lines (vertical) in the chart's
+/// ranges (`x0` to `x1`, `yr`), dashed.
+fn draw_lines(
+    chart: &mut Chart<'_, '_>,
+    p: &LinePlot,
+    pens: &Pens,
+    (x0, x1): (f64, f64),
+    yr: (f64, f64),
+) -> DrawResult {
+    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.0, yr.1)) {
         let style = LIMIT.stroke_width(pens.limit);
         let (on, off) = pens.limit_dash;
         chart.draw_series(DashedLineSeries::new(
@@ -164,7 +170,7 @@ fn draw_lines(chart: &mut Chart<'_, '_>, p: &LinePlot, pens: &Pens) -> DrawResul
         let style = MARK.stroke_width(pens.limit);
         let (on, off) = pens.mark_dash;
         chart.draw_series(DashedLineSeries::new(
-            vec![(vl.x, yr.start), (vl.x, yr.end)],
+            vec![(vl.x, yr.0), (vl.x, yr.1)],
             on,
             off,
             style,
@@ -210,19 +216,20 @@ fn draw_data(
 
 /// The marker lines' labels, at the top or bottom of their line, right or
 /// left of it, wherever they hide the fewest data and other labels; then
-/// the note of values beyond a fixed range, where it hides least.
+/// the note of values beyond a fixed range, where it hides least. The
+/// chart's ranges are `x0` to `x1` and `yr`.
 fn draw_notes(
     area: &Canvas<'_>,
     chart: &Chart<'_, '_>,
     p: &LinePlot,
     drawn: &Occupancy,
     sizes: &Sizes,
+    (x0, x1): (f64, f64),
+    yr: (f64, f64),
 ) -> DrawResult {
-    let (xr, yr) = (chart.x_range(), chart.y_range());
-    let (x0, x1) = (xr.start, xr.end);
     let style = font(sizes.caption, false);
-    let (left, top) = to_px(area, chart, (x0, yr.end));
-    let (right, bottom) = to_px(area, chart, (x1, yr.start));
+    let (left, top) = to_px(area, chart, (x0, yr.1));
+    let (right, bottom) = to_px(area, chart, (x1, yr.0));
     let (gap, pad) = (sizes.px(8.0) as i32, sizes.px(4.0) as i32);
     let mut labels: Vec<PxBox> = Vec::new();
     for vl in p
@@ -230,7 +237,7 @@ fn draw_notes(
         .iter()
         .filter(|v| visible(v.x, x0, x1) && !v.label.is_empty())
     {
-        let (px, _) = to_px(area, chart, (vl.x, yr.end));
+        let (px, _) = to_px(area, chart, (vl.x, yr.1));
         let (tw, th) = layout::text_size(area, &vl.label, &style);
         let (tw, th) = (tw as i32, th as i32);
         let (cy_top, cy_bottom) = (top + th / 2 + gap, bottom - th / 2 - gap);
@@ -254,7 +261,7 @@ fn draw_notes(
             .unwrap_or(candidates[0]);
         labels.push(label_box(area, &vl.label, &style, best, sizes)?);
     }
-    if let Some(note) = off_scale_note(p, (x0, x1), (yr.start, yr.end)) {
+    if let Some(note) = off_scale_note(p, (x0, x1), (yr.0, yr.1)) {
         let (tw, th) = layout::text_size(area, &note, &style);
         let (tw, th) = (tw as i32, th as i32);
         let (cy_top, cy_bottom) = (top + th / 2 + gap, bottom - th / 2 - gap);

@@ -354,12 +354,7 @@ fn draw_figure(root: &Canvas<'_>, fig: &Figure) -> DrawResult {
         };
         let mut chart = layout::draw_axes(chart_area, &ax, &sizes)?;
         draw_panel(chart_area, &mut chart, p, &pens, &sizes)?;
-        legend::draw_legend(
-            legend_area,
-            entries,
-            &sizes,
-            layout::margins(&sizes).0 as i32,
-        )?;
+        legend::draw_legend(legend_area, entries, &sizes)?;
     }
     Ok(())
 }

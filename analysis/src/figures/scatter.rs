@@ -106,22 +106,13 @@ fn draw_scatter(root: &Canvas<'_>, plot: &ScatterPlot) -> DrawResult {
     let scene = Scene::new(plot, sizes);
     let entries = scene.legend_entries(plot);
 
-    let body = layout::title_band(root, &plot.title, sizes.title, true)?;
-    let caption: Vec<String> = plot.caption.iter().cloned().collect();
-    let body = layout::caption_band(&body, &caption, &sizes)?;
-    let legend_w = legend::legend_width(root, &entries, &sizes, w * 3 / 10);
-    let (bw, _) = body.dim_in_pixel();
-    let (area, legend_area) = body.split_horizontally(bw.saturating_sub(legend_w));
+    let (area, legend_area) =
+        legend::plot_and_legend_areas(root, &plot.title, plot.caption.as_ref(), &entries, &sizes)?;
 
     let mut chart = scene.draw_axes(&area, plot)?;
     let drawn = scene.draw_marks(&area, &mut chart)?;
     scene.draw_labels(&area, &chart, &drawn)?;
-    legend::draw_legend(
-        &legend_area,
-        &entries,
-        &sizes,
-        layout::margins(&sizes).0 as i32,
-    )?;
+    legend::draw_legend(&legend_area, &entries, &sizes)?;
     Ok(())
 }
 

@@ -217,12 +217,7 @@ pub(crate) fn equal_aspect_chart(
     }
     let mut chart = layout::draw_axes(&area, &ax, sizes)?;
     draw(&area, &mut chart)?;
-    legend::draw_legend(
-        &legend_area,
-        frame.entries,
-        sizes,
-        layout::margins(sizes).0 as i32,
-    )?;
+    legend::draw_legend(&legend_area, frame.entries, sizes)?;
     Ok(())
 }
 

@@ -4,7 +4,7 @@
 
 use std::io::{Result, Write};
 
-use super::InfoReport;
+use super::{InfoReport, TopicInfo};
 use crate::commands::{human_bytes, seconds_ns};
 use crate::ingest::{CompressionMode, Format, SummarySource};
 
@@ -182,24 +182,10 @@ fn print_chunks(out: &mut impl Write, r: &InfoReport) -> Result<()> {
 /// The topics in aligned columns: topic, type, count, rate, encodings.
 fn print_topics(out: &mut impl Write, r: &InfoReport) -> Result<()> {
     writeln!(out, "topics ({}):", r.topics.len())?;
-    let w_topic = r
-        .topics
-        .iter()
-        .map(|t| t.topic.chars().count())
-        .max()
-        .unwrap_or(0);
-    let w_type = r
-        .topics
-        .iter()
-        .map(|t| t.type_name.as_deref().unwrap_or("-").chars().count())
-        .max()
-        .unwrap_or(0);
-    let w_count = r
-        .topics
-        .iter()
-        .map(|t| t.count.to_string().len())
-        .max()
-        .unwrap_or(0);
+    let width = |f: &dyn Fn(&TopicInfo) -> usize| r.topics.iter().map(f).max().unwrap_or(0);
+    let w_topic = width(&|t| t.topic.chars().count());
+    let w_type = width(&|t| t.type_name.as_deref().unwrap_or("-").chars().count());
+    let w_count = width(&|t| t.count.to_string().len());
     for t in &r.topics {
         let rate = t.rate_hz.map_or("-".to_owned(), |h| format!("{h:.2} Hz"));
         let enc = format!(

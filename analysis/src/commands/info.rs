@@ -20,7 +20,7 @@ use anyhow::Context as _;
 use serde::Serialize;
 
 use super::{iso8601_ns, Context, Status};
-use crate::ingest::{CompressionMode, FileSummary, Format, Input, Log, Lost, SummarySource};
+use crate::ingest::{CompressionMode, Format, Input, Log, Lost, SummarySource};
 
 mod text;
 
@@ -198,82 +198,6 @@ pub struct InfoReport {
     pub issues: Vec<String>,
 }
 
-/// Build the report of an opened log.
-pub fn report(log: &Log) -> InfoReport {
-    let (start, end) = log
-        .time_range_ns()
-        .map_or((None, None), |(s, e)| (Some(s), Some(e)));
-    let duration_ns = match (start, end) {
-        (Some(s), Some(e)) => e.saturating_sub(s),
-        _ => 0,
-    };
-    let metadata = log
-        .files
-        .iter()
-        .flat_map(|f| f.metadata.iter())
-        .map(|m| MetadataInfo {
-            name: m.name.clone(),
-            entries: m.metadata.clone(),
-        })
-        .collect();
-    let attachments = log
-        .files
-        .iter()
-        .flat_map(|f| f.attachments.iter())
-        .map(|a| AttachmentInfo {
-            name: a.name.clone(),
-            media_type: a.media_type.clone(),
-            size_bytes: a.data_size,
-            log_time_ns: a.log_time,
-        })
-        .collect();
-    let (kind, bag) = kind_and_bag(&log.input);
-    InfoReport {
-        path: log.path.clone(),
-        kind,
-        storage: log.files.first().map_or(Format::Mcap, |f| f.format),
-        bag,
-        files: log.files.iter().map(file_info).collect(),
-        size_bytes: log.size_bytes(),
-        messages: log.message_count(),
-        start: start.map(Time::new),
-        end: end.map(Time::new),
-        duration_ns,
-        topics: topics(log, duration_ns),
-        chunks: log
-            .files
-            .iter()
-            .map(|f| (f.chunks.len() as u64).max(u64::from(f.statistics.chunk_count)))
-            .sum(),
-        compression: compression(log),
-        rosbag2_compression: Rosbag2Compression::of(log.compression()),
-        metadata,
-        attachments,
-        partial: log.is_partial(),
-        lost: log.lost(),
-        issues: log.warnings(),
-    }
-}
-
-/// One file's line of the report.
-fn file_info(f: &FileSummary) -> FileInfo {
-    FileInfo {
-        path: f.path.clone(),
-        size_bytes: f.size_bytes,
-        storage: f.format,
-        profile: f.header.profile.clone(),
-        library: f.header.library.clone(),
-        source: f.source,
-        messages: f.statistics.message_count,
-        chunks: f.chunks.len() as u64,
-        start: f.time_range_ns().map(|r| Time::new(r.0)),
-        end: f.time_range_ns().map(|r| Time::new(r.1)),
-        truncation: f.truncation_error().map(|e| e.to_string()),
-        lost: f.lost,
-        rosbag2_compression: Rosbag2Compression::of(f.compression),
-    }
-}
-
 /// The channels by topic, then type, with their rates over `duration_ns`.
 fn topics(log: &Log, duration_ns: u64) -> Vec<TopicInfo> {
     let mut topics: Vec<TopicInfo> = log
@@ -317,6 +241,84 @@ fn compression(log: &Log) -> Vec<CompressionInfo> {
         e.uncompressed_bytes += c.uncompressed_size;
     }
     comp.into_values().collect()
+}
+
+/// Build the report of an opened log.
+pub fn report(log: &Log) -> InfoReport {
+    let (start, end) = log
+        .time_range_ns()
+        .map_or((None, None), |(s, e)| (Some(s), Some(e)));
+    let duration_ns = match (start, end) {
+        (Some(s), Some(e)) => e.saturating_sub(s),
+        _ => 0,
+    };
+    let files = log
+        .files
+        .iter()
+        .map(|f| FileInfo {
+            path: f.path.clone(),
+            size_bytes: f.size_bytes,
+            storage: f.format,
+            profile: f.header.profile.clone(),
+            library: f.header.library.clone(),
+            source: f.source,
+            messages: f.statistics.message_count,
+            chunks: f.chunks.len() as u64,
+            start: f.time_range_ns().map(|r| Time::new(r.0)),
+            end: f.time_range_ns().map(|r| Time::new(r.1)),
+            truncation: f.truncation_error().map(|e| e.to_string()),
+            lost: f.lost,
+            rosbag2_compression: Rosbag2Compression::of(f.compression),
+        })
+        .collect();
+    let topics = topics(log, duration_ns);
+    let comp = compression(log);
+    let metadata = log
+        .files
+        .iter()
+        .flat_map(|f| f.metadata.iter())
+        .map(|m| MetadataInfo {
+            name: m.name.clone(),
+            entries: m.metadata.clone(),
+        })
+        .collect();
+    let attachments = log
+        .files
+        .iter()
+        .flat_map(|f| f.attachments.iter())
+        .map(|a| AttachmentInfo {
+            name: a.name.clone(),
+            media_type: a.media_type.clone(),
+            size_bytes: a.data_size,
+            log_time_ns: a.log_time,
+        })
+        .collect();
+    let (kind, bag) = kind_and_bag(&log.input);
+    InfoReport {
+        path: log.path.clone(),
+        kind,
+        storage: log.files.first().map_or(Format::Mcap, |f| f.format),
+        bag,
+        files,
+        size_bytes: log.size_bytes(),
+        messages: log.message_count(),
+        start: start.map(Time::new),
+        end: end.map(Time::new),
+        duration_ns,
+        topics,
+        chunks: log
+            .files
+            .iter()
+            .map(|f| (f.chunks.len() as u64).max(u64::from(f.statistics.chunk_count)))
+            .sum(),
+        compression: comp,
+        rosbag2_compression: Rosbag2Compression::of(log.compression()),
+        metadata,
+        attachments,
+        partial: log.is_partial(),
+        lost: log.lost(),
+        issues: log.warnings(),
+    }
 }
 
 /// `file` or `bag`, with a bag's metadata.
