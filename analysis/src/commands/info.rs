@@ -10,7 +10,7 @@
 //! 8601 UTC; `rate_hz` is a topic's message count over the log's duration
 //! (null when the duration is 0); metadata values in full; `issues` as
 //! sentences ([`Log::warnings`]), which are also printed on stderr, with
-//! `--json` or not.
+//! `--json` or not. The text output is in `info/text.rs`.
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -19,9 +19,10 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use serde::Serialize;
 
-use super::{human_bytes, iso8601_ns, seconds_ns, Context};
-use crate::cli::Status;
+use super::{iso8601_ns, Context, Status};
 use crate::ingest::{CompressionMode, Format, Input, Log, Lost, SummarySource};
+
+mod text;
 
 /// Arguments of `info`.
 #[derive(Debug, clap::Args)]
@@ -197,6 +198,51 @@ pub struct InfoReport {
     pub issues: Vec<String>,
 }
 
+/// The channels by topic, then type, with their rates over `duration_ns`.
+fn topics(log: &Log, duration_ns: u64) -> Vec<TopicInfo> {
+    let mut topics: Vec<TopicInfo> = log
+        .channels
+        .iter()
+        .map(|c| TopicInfo {
+            topic: c.topic.clone(),
+            type_name: c.type_name().map(str::to_owned),
+            count: c.message_count,
+            rate_hz: (duration_ns > 0)
+                .then(|| c.message_count as f64 / (duration_ns as f64 * 1e-9)),
+            message_encoding: c.message_encoding.clone(),
+            schema_encoding: c.schema.as_ref().map(|s| s.encoding.clone()),
+        })
+        .collect();
+    topics.sort_by(|a, b| {
+        a.topic
+            .cmp(&b.topic)
+            .then_with(|| a.type_name.cmp(&b.type_name))
+    });
+    topics
+}
+
+/// The chunks of every file summed by compression, in name order.
+fn compression(log: &Log) -> Vec<CompressionInfo> {
+    let mut comp: BTreeMap<String, CompressionInfo> = BTreeMap::new();
+    for c in log.files.iter().flat_map(|f| f.chunks.iter()) {
+        let name = if c.compression.is_empty() {
+            "none".to_owned()
+        } else {
+            c.compression.clone()
+        };
+        let e = comp.entry(name.clone()).or_insert(CompressionInfo {
+            compression: name,
+            chunks: 0,
+            compressed_bytes: 0,
+            uncompressed_bytes: 0,
+        });
+        e.chunks += 1;
+        e.compressed_bytes += c.compressed_size;
+        e.uncompressed_bytes += c.uncompressed_size;
+    }
+    comp.into_values().collect()
+}
+
 /// Build the report of an opened log.
 pub fn report(log: &Log) -> InfoReport {
     let (start, end) = log
@@ -225,41 +271,8 @@ pub fn report(log: &Log) -> InfoReport {
             rosbag2_compression: Rosbag2Compression::of(f.compression),
         })
         .collect();
-    let mut topics: Vec<TopicInfo> = log
-        .channels
-        .iter()
-        .map(|c| TopicInfo {
-            topic: c.topic.clone(),
-            type_name: c.type_name().map(str::to_owned),
-            count: c.message_count,
-            rate_hz: (duration_ns > 0)
-                .then(|| c.message_count as f64 / (duration_ns as f64 * 1e-9)),
-            message_encoding: c.message_encoding.clone(),
-            schema_encoding: c.schema.as_ref().map(|s| s.encoding.clone()),
-        })
-        .collect();
-    topics.sort_by(|a, b| {
-        a.topic
-            .cmp(&b.topic)
-            .then_with(|| a.type_name.cmp(&b.type_name))
-    });
-    let mut comp: BTreeMap<String, CompressionInfo> = BTreeMap::new();
-    for c in log.files.iter().flat_map(|f| f.chunks.iter()) {
-        let name = if c.compression.is_empty() {
-            "none".to_owned()
-        } else {
-            c.compression.clone()
-        };
-        let e = comp.entry(name.clone()).or_insert(CompressionInfo {
-            compression: name,
-            chunks: 0,
-            compressed_bytes: 0,
-            uncompressed_bytes: 0,
-        });
-        e.chunks += 1;
-        e.compressed_bytes += c.compressed_size;
-        e.uncompressed_bytes += c.uncompressed_size;
-    }
+    let topics = topics(log, duration_ns);
+    let comp = compression(log);
     let metadata = log
         .files
         .iter()
@@ -280,22 +293,7 @@ pub fn report(log: &Log) -> InfoReport {
             log_time_ns: a.log_time,
         })
         .collect();
-    let (kind, bag) = match &log.input {
-        Input::File(_) => ("file", None),
-        Input::Bag { info, .. } => (
-            "bag",
-            info.as_ref().map(|i| {
-                BTreeMap::from([
-                    ("storage_identifier", i.storage_identifier.clone()),
-                    ("version", i.version.to_string()),
-                    ("ros_distro", i.ros_distro.clone()),
-                    ("message_count", i.message_count.to_string()),
-                    ("compression_mode", i.compression_mode.clone()),
-                    ("compression_format", i.compression_format.clone()),
-                ])
-            }),
-        ),
-    };
+    let (kind, bag) = kind_and_bag(&log.input);
     InfoReport {
         path: log.path.clone(),
         kind,
@@ -313,13 +311,33 @@ pub fn report(log: &Log) -> InfoReport {
             .iter()
             .map(|f| (f.chunks.len() as u64).max(u64::from(f.statistics.chunk_count)))
             .sum(),
-        compression: comp.into_values().collect(),
+        compression: comp,
         rosbag2_compression: Rosbag2Compression::of(log.compression()),
         metadata,
         attachments,
         partial: log.is_partial(),
         lost: log.lost(),
         issues: log.warnings(),
+    }
+}
+
+/// `file` or `bag`, with a bag's metadata.
+fn kind_and_bag(input: &Input) -> (&'static str, Option<BTreeMap<&'static str, String>>) {
+    match input {
+        Input::File(_) => ("file", None),
+        Input::Bag { info, .. } => (
+            "bag",
+            info.as_ref().map(|i| {
+                BTreeMap::from([
+                    ("storage_identifier", i.storage_identifier.clone()),
+                    ("version", i.version.to_string()),
+                    ("ros_distro", i.ros_distro.clone()),
+                    ("message_count", i.message_count.to_string()),
+                    ("compression_mode", i.compression_mode.clone()),
+                    ("compression_format", i.compression_format.clone()),
+                ])
+            }),
+        ),
     }
 }
 
@@ -336,226 +354,8 @@ pub fn run(args: &InfoArgs, ctx: &Context) -> anyhow::Result<Status> {
         serde_json::to_writer_pretty(&mut out, &r).context("writing JSON")?;
         writeln!(out)?;
     } else {
-        print_text(&mut out, &r)?;
+        text::print(&mut out, &r)?;
     }
     out.flush()?;
     Ok(Status::partial_if(r.partial))
-}
-
-fn print_text(out: &mut impl Write, r: &InfoReport) -> std::io::Result<()> {
-    let label = |out: &mut dyn Write, k: &str, v: &str| writeln!(out, "{:<13}{v}", format!("{k}:"));
-    label(out, "path", &r.path.display().to_string())?;
-    label(
-        out,
-        "storage",
-        match r.storage {
-            Format::Mcap => "mcap",
-            Format::Ros1 => "ros1 (ROS 1 bag, format 2.0)",
-            Format::Sqlite3 => "sqlite3 (rosbag2)",
-        },
-    )?;
-    if let Some(bag) = &r.bag {
-        let get = |k: &str| bag.get(k).cloned().unwrap_or_default();
-        let distro = get("ros_distro");
-        let distro = if distro.is_empty() {
-            String::new()
-        } else {
-            format!(", ROS {distro}")
-        };
-        label(
-            out,
-            "bag",
-            &format!(
-                "rosbag2 v{}, storage {}{distro}",
-                get("version"),
-                get("storage_identifier")
-            ),
-        )?;
-    }
-    if let Some(c) = r.rosbag2_compression {
-        label(
-            out,
-            "compression",
-            &match c.mode {
-                CompressionMode::File => format!(
-                    "{}, file mode (rosbag2: each split one {0} stream, read from a private decompressed copy)",
-                    c.format
-                ),
-                CompressionMode::Message => format!(
-                    "{}, message mode (rosbag2: each message one {0} frame, decompressed as read)",
-                    c.format
-                ),
-            },
-        )?;
-    }
-    if r.files.len() == 1 && r.kind == "file" {
-        let f = &r.files[0];
-        label(
-            out,
-            "size",
-            &format!("{} ({} bytes)", human_bytes(f.size_bytes), f.size_bytes),
-        )?;
-    } else {
-        label(
-            out,
-            "files",
-            &format!("{} ({} total)", r.files.len(), human_bytes(r.size_bytes)),
-        )?;
-        for f in &r.files {
-            let name = f
-                .path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            writeln!(
-                out,
-                "  {name}  {}  {} messages",
-                human_bytes(f.size_bytes),
-                f.messages
-            )?;
-        }
-    }
-    if let Some(f) = r.files.first() {
-        let lib = if f.library.is_empty() {
-            String::new()
-        } else {
-            format!(" (library: {})", f.library)
-        };
-        label(
-            out,
-            "profile",
-            &format!(
-                "{}{lib}",
-                if f.profile.is_empty() {
-                    "-"
-                } else {
-                    &f.profile
-                }
-            ),
-        )?;
-    }
-    if r.files.iter().any(|f| f.source == SummarySource::Scan) {
-        label(out, "summary", "none usable: read by scanning the data")?;
-    }
-    label(out, "messages", &r.messages.to_string())?;
-    label(out, "duration", &format!("{} s", seconds_ns(r.duration_ns)))?;
-    if let (Some(s), Some(e)) = (&r.start, &r.end) {
-        label(out, "start", &format!("{} ({})", s.iso, s.ns))?;
-        label(out, "end", &format!("{} ({})", e.iso, e.ns))?;
-    }
-    let indexed: u64 = r.compression.iter().map(|c| c.chunks).sum();
-    if indexed > 0 {
-        let by = r
-            .compression
-            .iter()
-            .map(|c| format!("{} {}", c.compression, c.chunks))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let comp: u64 = r.compression.iter().map(|c| c.compressed_bytes).sum();
-        let unc: u64 = r.compression.iter().map(|c| c.uncompressed_bytes).sum();
-        let pct = if unc > 0 {
-            format!(" ({:.1}%)", 100.0 * comp as f64 / unc as f64)
-        } else {
-            String::new()
-        };
-        label(
-            out,
-            "chunks",
-            &format!(
-                "{}: {by}; {} compressed, {} uncompressed{pct}",
-                r.chunks,
-                human_bytes(comp),
-                human_bytes(unc)
-            ),
-        )?;
-    } else if r.chunks > 0 {
-        label(out, "chunks", &format!("{} (no chunk index)", r.chunks))?;
-    } else {
-        label(out, "chunks", "0")?;
-    }
-    writeln!(out, "topics ({}):", r.topics.len())?;
-    let w_topic = r
-        .topics
-        .iter()
-        .map(|t| t.topic.chars().count())
-        .max()
-        .unwrap_or(0);
-    let w_type = r
-        .topics
-        .iter()
-        .map(|t| t.type_name.as_deref().unwrap_or("-").chars().count())
-        .max()
-        .unwrap_or(0);
-    let w_count = r
-        .topics
-        .iter()
-        .map(|t| t.count.to_string().len())
-        .max()
-        .unwrap_or(0);
-    for t in &r.topics {
-        let rate = t.rate_hz.map_or("-".to_owned(), |h| format!("{h:.2} Hz"));
-        let enc = format!(
-            "{}/{}",
-            t.message_encoding,
-            t.schema_encoding.as_deref().unwrap_or("-")
-        );
-        writeln!(
-            out,
-            "  {:<w_topic$}  {:<w_type$}  {:>w_count$} msgs  {rate:>12}  {enc}",
-            t.topic,
-            t.type_name.as_deref().unwrap_or("-"),
-            t.count
-        )?;
-    }
-    if !r.metadata.is_empty() {
-        writeln!(out, "metadata ({}):", r.metadata.len())?;
-        for m in &r.metadata {
-            let entries = m
-                .entries
-                .iter()
-                .map(|(k, v)| {
-                    if v.len() <= 40 && !v.contains('\n') {
-                        format!("{k}={v}")
-                    } else {
-                        format!("{k} ({})", human_bytes(v.len() as u64))
-                    }
-                })
-                .collect::<Vec<_>>()
-                .join(", ");
-            writeln!(out, "  {}: {entries}", m.name)?;
-        }
-    }
-    if !r.attachments.is_empty() {
-        writeln!(out, "attachments ({}):", r.attachments.len())?;
-        for a in &r.attachments {
-            writeln!(
-                out,
-                "  {}  {}  {}",
-                a.name,
-                a.media_type,
-                human_bytes(a.size_bytes)
-            )?;
-        }
-    }
-    for f in &r.files {
-        if let Some(t) = &f.truncation {
-            label(out, "truncated", t)?;
-        }
-    }
-    if !r.lost.is_empty() {
-        let unc = if r.lost.chunks_uncounted > 0 {
-            format!(" ({} chunk(s) not counted)", r.lost.chunks_uncounted)
-        } else {
-            String::new()
-        };
-        label(
-            out,
-            "lost",
-            &format!(
-                "{} corrupt chunk(s), {} message(s){unc}",
-                r.lost.chunks, r.lost.messages
-            ),
-        )?;
-    }
-    Ok(())
 }

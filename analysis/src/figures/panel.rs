@@ -113,6 +113,11 @@ pub(crate) fn finite_union(bounds: impl Iterator<Item = Bounds>) -> Bounds {
     bounds.fold(None, union)
 }
 
+/// Whether `v` lies in the range from `lo` to `hi` (either way round).
+fn visible(v: f64, lo: f64, hi: f64) -> bool {
+    v >= lo.min(hi) && v <= lo.max(hi)
+}
+
 /// Draws limits, marker lines, the decimated series and marker labels of
 /// `p` into `chart`, whose axes are already drawn on `area`.
 pub(crate) fn draw_panel(
@@ -122,11 +127,36 @@ pub(crate) fn draw_panel(
     pens: &Pens,
     sizes: &Sizes,
 ) -> DrawResult {
-    let xr = chart.x_range();
-    let yr = chart.y_range();
+    let (xr, yr) = (chart.x_range(), chart.y_range());
     let (x0, x1) = (xr.start, xr.end);
-    let visible = |v: f64, lo: f64, hi: f64| v >= lo.min(hi) && v <= lo.max(hi);
-    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
+    let yr = (yr.start, yr.end);
+    draw_lines(chart, p, pens, (x0, x1), yr)?;
+    let (any, mut drawn) = draw_data(area, chart, p, pens)?;
+    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.0, yr.1)) {
+        drawn.add_polyline(&[
+            to_px(area, chart, (x0, hl.y)),
+            to_px(area, chart, (x1, hl.y)),
+        ]);
+    }
+    draw_notes(area, chart, p, &drawn, sizes, (x0, x1), yr)?;
+    if !any {
+        let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.0 + yr.1) / 2.0));
+        let style = font(sizes.label, false).color(&MUTED);
+        layout::text_at(area, "no data", &style, (cx, cy), HPos::Center)?;
+    }
+    Ok(())
+}
+
+/// The limit lines (horizontal) and marker lines (vertical) in the chart's
+/// ranges (`x0` to `x1`, `yr`), dashed.
+fn draw_lines(
+    chart: &mut Chart<'_, '_>,
+    p: &LinePlot,
+    pens: &Pens,
+    (x0, x1): (f64, f64),
+    yr: (f64, f64),
+) -> DrawResult {
+    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.0, yr.1)) {
         let style = LIMIT.stroke_width(pens.limit);
         let (on, off) = pens.limit_dash;
         chart.draw_series(DashedLineSeries::new(
@@ -140,15 +170,27 @@ pub(crate) fn draw_panel(
         let style = MARK.stroke_width(pens.limit);
         let (on, off) = pens.mark_dash;
         chart.draw_series(DashedLineSeries::new(
-            vec![(vl.x, yr.start), (vl.x, yr.end)],
+            vec![(vl.x, yr.0), (vl.x, yr.1)],
             on,
             off,
             style,
         ))?;
     }
+    Ok(())
+}
+
+/// The series, decimated to the plot's columns: actual values first,
+/// references (thinner, dashed) on top so they show where the two
+/// coincide, markers last. Returns whether any point was drawn, and the
+/// lines drawn.
+fn draw_data(
+    area: &Canvas<'_>,
+    chart: &mut Chart<'_, '_>,
+    p: &LinePlot,
+    pens: &Pens,
+) -> DrawResult<(bool, Occupancy)> {
+    let xr = chart.x_range();
     let columns = chart.plotting_area().dim_in_pixel().0.max(1) as usize;
-    // Actual values first, references (thinner, dashed) on top so they
-    // show where the two coincide, markers last.
     let mut order: Vec<usize> = (0..p.series.len()).collect();
     order.sort_by_key(|&i| match p.series[i].style {
         SeriesStyle::Solid => 0,
@@ -161,7 +203,7 @@ pub(crate) fn draw_panel(
     for i in order {
         let s = &p.series[i];
         let c = colors[i];
-        let (dt, dy) = decimate_minmax(&s.t, &s.y, (x0, x1), columns);
+        let (dt, dy) = decimate_minmax(&s.t, &s.y, (xr.start, xr.end), columns);
         for run in finite_runs(&dt, &dy) {
             any = true;
             pens.draw_run(area, chart, &run, s.style, c)?;
@@ -169,17 +211,25 @@ pub(crate) fn draw_panel(
             drawn.add_polyline(&px);
         }
     }
-    for hl in p.hlines.iter().filter(|h| visible(h.y, yr.start, yr.end)) {
-        drawn.add_polyline(&[
-            to_px(area, chart, (x0, hl.y)),
-            to_px(area, chart, (x1, hl.y)),
-        ]);
-    }
-    // Marker labels: at the top or bottom of their line, right or left of
-    // it, wherever they hide the fewest data and other labels.
+    Ok((any, drawn))
+}
+
+/// The marker lines' labels, at the top or bottom of their line, right or
+/// left of it, wherever they hide the fewest data and other labels; then
+/// the note of values beyond a fixed range, where it hides least. The
+/// chart's ranges are `x0` to `x1` and `yr`.
+fn draw_notes(
+    area: &Canvas<'_>,
+    chart: &Chart<'_, '_>,
+    p: &LinePlot,
+    drawn: &Occupancy,
+    sizes: &Sizes,
+    (x0, x1): (f64, f64),
+    yr: (f64, f64),
+) -> DrawResult {
     let style = font(sizes.caption, false);
-    let (left, top) = to_px(area, chart, (x0, yr.end));
-    let (right, bottom) = to_px(area, chart, (x1, yr.start));
+    let (left, top) = to_px(area, chart, (x0, yr.1));
+    let (right, bottom) = to_px(area, chart, (x1, yr.0));
     let (gap, pad) = (sizes.px(8.0) as i32, sizes.px(4.0) as i32);
     let mut labels: Vec<PxBox> = Vec::new();
     for vl in p
@@ -187,7 +237,7 @@ pub(crate) fn draw_panel(
         .iter()
         .filter(|v| visible(v.x, x0, x1) && !v.label.is_empty())
     {
-        let (px, _) = to_px(area, chart, (vl.x, yr.end));
+        let (px, _) = to_px(area, chart, (vl.x, yr.1));
         let (tw, th) = layout::text_size(area, &vl.label, &style);
         let (tw, th) = (tw as i32, th as i32);
         let (cy_top, cy_bottom) = (top + th / 2 + gap, bottom - th / 2 - gap);
@@ -211,8 +261,7 @@ pub(crate) fn draw_panel(
             .unwrap_or(candidates[0]);
         labels.push(label_box(area, &vl.label, &style, best, sizes)?);
     }
-    // Values beyond a fixed range: their extremes, where they hide least.
-    if let Some(note) = off_scale_note(p, (x0, x1), (yr.start, yr.end)) {
+    if let Some(note) = off_scale_note(p, (x0, x1), (yr.0, yr.1)) {
         let (tw, th) = layout::text_size(area, &note, &style);
         let (tw, th) = (tw as i32, th as i32);
         let (cy_top, cy_bottom) = (top + th / 2 + gap, bottom - th / 2 - gap);
@@ -228,11 +277,6 @@ pub(crate) fn draw_panel(
             })
             .unwrap_or(candidates[0]);
         label_box(area, &note, &style.color(&MUTED), best, sizes)?;
-    }
-    if !any {
-        let (cx, cy) = to_px(area, chart, ((x0 + x1) / 2.0, (yr.start + yr.end) / 2.0));
-        let style = font(sizes.label, false).color(&MUTED);
-        layout::text_at(area, "no data", &style, (cx, cy), HPos::Center)?;
     }
     Ok(())
 }
