@@ -121,8 +121,10 @@ impl Extracted {
     }
 }
 
-/// Where extracted values go.
-pub(super) trait Sink {
+/// Where the extractor's values go, by slot (an [`Extracted`], the last
+/// scalars, a [`Recording`] of where each was read); not the analyzer's
+/// `feed::Sink`, which takes samples.
+pub(super) trait SlotSink {
     fn num(&mut self, slot: usize, v: f64);
     fn nums(&mut self, slot: usize, v: impl Iterator<Item = f64>);
     fn text(&mut self, slot: usize, span: (usize, usize));
@@ -132,7 +134,7 @@ pub(super) trait Sink {
     fn read_at(&mut self, _slot: usize, _p: Primitive, _at: usize, _n: usize) {}
 }
 
-impl Sink for Extracted {
+impl SlotSink for Extracted {
     #[inline]
     fn num(&mut self, slot: usize, v: f64) {
         if let Some(out) = self.nums.get_mut(slot) {
@@ -158,7 +160,7 @@ impl Sink for Extracted {
 /// Scalar output: each slot keeps the last number found.
 pub(super) struct Scalars<'o>(&'o mut [f64]);
 
-impl Sink for Scalars<'_> {
+impl SlotSink for Scalars<'_> {
     #[inline]
     fn num(&mut self, slot: usize, v: f64) {
         if let Some(out) = self.0.get_mut(slot) {
@@ -255,7 +257,7 @@ impl Extractor {
 
     /// The one test of the wire format per message: each format has its
     /// own compiled walk.
-    fn run(&self, msg: &[u8], sink: &mut impl Sink) -> Result<()> {
+    fn run(&self, msg: &[u8], sink: &mut impl SlotSink) -> Result<()> {
         match self.schema.wire() {
             Wire::Cdr => self.run_in::<CdrWire>(msg, sink, None),
             Wire::Ros1 => self.run_in::<Ros1Wire>(msg, sink, None),
@@ -267,7 +269,7 @@ impl Extractor {
     fn run_in<W: Format>(
         &self,
         msg: &[u8],
-        sink: &mut impl Sink,
+        sink: &mut impl SlotSink,
         log: Option<&RefCell<Vec<Guard>>>,
     ) -> Result<bool> {
         let mut cur = match log {
@@ -284,7 +286,7 @@ impl Extractor {
         &self,
         node: &SelNode,
         cur: &mut Cursor<'_, W>,
-        sink: &mut impl Sink,
+        sink: &mut impl SlotSink,
         top: bool,
     ) -> Res<()> {
         let ty = self.schema.get(node.ty);
@@ -322,7 +324,7 @@ impl Extractor {
         sel: &SelField,
         f: &Field,
         cur: &mut Cursor<'_, W>,
-        sink: &mut impl Sink,
+        sink: &mut impl SlotSink,
     ) -> Res<()> {
         let count = self.count(f, cur)?;
         let n = count.unwrap_or(1);

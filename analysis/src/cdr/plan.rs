@@ -10,7 +10,7 @@
 //! other message is walked, and its layout kept instead.
 
 use super::cursor::{prim_f64, Guard};
-use super::extract::Sink;
+use super::extract::SlotSink;
 use crate::ros2msg::{Primitive, Wire};
 
 /// One value read, in walk order.
@@ -106,7 +106,7 @@ pub(super) struct Plan {
 impl Plan {
     /// Hands `msg`'s values to `sink` as the walk would (`msg` fits).
     #[inline]
-    pub fn replay(&self, msg: &[u8], sink: &mut impl Sink) {
+    pub fn replay(&self, msg: &[u8], sink: &mut impl SlotSink) {
         let le = self.layout.le;
         for r in &self.reads {
             match *r {
@@ -131,13 +131,13 @@ impl Plan {
     }
 }
 
-/// A [`Sink`] that passes values on and notes where each was read.
+/// A [`SlotSink`] that passes values on and notes where each was read.
 pub(super) struct Recording<'a, S> {
     pub inner: &'a mut S,
     pub reads: &'a mut Vec<Read>,
 }
 
-impl<S: Sink> Sink for Recording<'_, S> {
+impl<S: SlotSink> SlotSink for Recording<'_, S> {
     #[inline]
     fn num(&mut self, slot: usize, v: f64) {
         self.inner.num(slot, v)
