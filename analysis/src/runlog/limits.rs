@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use anyhow::{bail, Result};
 use serde::Serialize;
 
+use super::json_vec;
 use crate::chain::urdf::{JointKind, Urdf};
 use crate::metrics::Limits;
 
@@ -51,10 +52,6 @@ pub struct LimitsSource {
     pub qddd_max: Option<LimitSource>,
     /// Torque limits.
     pub tau_max: Option<LimitSource>,
-}
-
-fn json_vec(p: &BTreeMap<String, String>, key: &str) -> Option<Vec<f64>> {
-    p.get(key).and_then(|v| serde_json::from_str(v).ok())
 }
 
 /// One kind: flag (one value or n), else metadata (n values), else URDF.

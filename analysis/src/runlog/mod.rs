@@ -163,7 +163,9 @@ pub fn attachment(log: &Log, name: &str) -> Result<Option<Vec<u8>>> {
     Ok(None)
 }
 
-fn json_vec(p: &BTreeMap<String, String>, key: &str) -> Option<Vec<f64>> {
+/// The metadata value `key` read as a JSON array of numbers (`None` when
+/// absent or not one).
+pub(super) fn json_vec(p: &BTreeMap<String, String>, key: &str) -> Option<Vec<f64>> {
     p.get(key).and_then(|v| serde_json::from_str(v).ok())
 }
 
