@@ -10,7 +10,7 @@
 
 use std::sync::mpsc::{Receiver, SyncSender};
 
-use crate::feed::Sink;
+use crate::feed::{Sample, Sink};
 
 /// Samples in one batch.
 pub(super) const BATCH_OPS: usize = 4096;
@@ -72,21 +72,34 @@ impl Batch {
             at: 0,
         };
         for op in &mut self.ops {
-            match op {
+            let s = match op {
                 Op::Actual(t, [a, b, c, d]) => {
                     let (q, qd, qdd, tau) = (n.take(*a), n.take(*b), n.take(*c), n.take(*d));
-                    to.actual(*t, q, qd, qdd, tau)
+                    Sample::Actual {
+                        t: *t,
+                        q,
+                        qd,
+                        qdd,
+                        tau,
+                    }
                 }
                 Op::Reference(t, [a, b, c]) => {
                     let (q, qd, qdd) = (n.take(*a), n.take(*b), n.take(*c));
-                    to.reference(*t, q, qd, qdd)
+                    Sample::Reference { t: *t, q, qd, qdd }
                 }
-                Op::CommandedTorque(t, a) => to.commanded_torque(*t, n.take(*a)),
-                Op::Pose(t, x) => to.pose(*t, x),
-                Op::PoseReference(t, x) => to.pose_reference(*t, x),
-                Op::TwistReference(t, v) => to.twist_reference(*t, v),
-                Op::Warn(w) => to.warn(std::mem::take(w)),
-            }
+                Op::CommandedTorque(t, a) => Sample::CommandedTorque {
+                    t: *t,
+                    tau: n.take(*a),
+                },
+                Op::Pose(t, x) => Sample::Pose { t: *t, x: *x },
+                Op::PoseReference(t, x) => Sample::PoseReference { t: *t, x: *x },
+                Op::TwistReference(t, v) => Sample::TwistReference { t: *t, v: *v },
+                Op::Warn(w) => {
+                    to.warn(std::mem::take(w));
+                    continue;
+                }
+            };
+            s.send(to);
         }
     }
 
@@ -131,28 +144,21 @@ impl Recorder {
 }
 
 impl Sink for Recorder {
-    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {
+    fn sample(&mut self, s: Sample<'_>) {
         let b = &mut self.batch;
-        let lens = [b.len(q), b.len(qd), b.len(qdd), b.len(tau)];
-        self.push(Op::Actual(t, lens));
-    }
-    fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
-        let b = &mut self.batch;
-        let lens = [b.len(q), b.len(qd), b.len(qdd)];
-        self.push(Op::Reference(t, lens));
-    }
-    fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
-        let n = self.batch.len(tau);
-        self.push(Op::CommandedTorque(t, n));
-    }
-    fn pose(&mut self, t: f64, x: &[f64; 3]) {
-        self.push(Op::Pose(t, *x));
-    }
-    fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
-        self.push(Op::PoseReference(t, *x));
-    }
-    fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
-        self.push(Op::TwistReference(t, *v));
+        let op = match s {
+            Sample::Actual { t, q, qd, qdd, tau } => {
+                Op::Actual(t, [b.len(q), b.len(qd), b.len(qdd), b.len(tau)])
+            }
+            Sample::Reference { t, q, qd, qdd } => {
+                Op::Reference(t, [b.len(q), b.len(qd), b.len(qdd)])
+            }
+            Sample::CommandedTorque { t, tau } => Op::CommandedTorque(t, b.len(tau)),
+            Sample::Pose { t, x } => Op::Pose(t, x),
+            Sample::PoseReference { t, x } => Op::PoseReference(t, x),
+            Sample::TwistReference { t, v } => Op::TwistReference(t, v),
+        };
+        self.push(op);
     }
 }
 

@@ -4,8 +4,8 @@
 //! FK(q), FK(q_d) and the singularity measures over time.
 
 use crate::chain::Chain;
-use crate::feed::Sink;
-use crate::metrics::pairing::Pairer;
+use crate::feed::{Sample, Sink};
+use crate::metrics::pairing::{Pair, Pairer};
 use crate::metrics::Analyzer;
 use crate::series::{PathBuilder, SignalBuilder};
 
@@ -77,33 +77,13 @@ impl Sink for SeriesSink {
         self.joints("qd", t, qd);
         self.joints("qdd", t, qdd);
         self.joints("tau", t, tau);
-        if let Some(c) = &self.chain {
-            let p = c.fk(q).translation.vector;
-            if p.iter().all(|v| v.is_finite()) {
-                self.tool_xy.push(p.x, p.y);
-                self.tool_xz.push(p.x, p.z);
-            }
-        }
-        let mut errs = std::mem::take(&mut self.joint_errs);
-        self.joint_pairs
-            .actual(t, q, &mut |p| push_errors(&mut errs, p));
-        self.joint_errors(errs);
+        self.tool_and_errors(t, q, false);
     }
     fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
         self.joints("q_d", t, q);
         self.joints("qd_d", t, qd);
         self.joints("qdd_d", t, qdd);
-        if let Some(c) = &self.chain {
-            let p = c.fk(q).translation.vector;
-            if p.iter().all(|v| v.is_finite()) {
-                self.tool_xy_d.push(p.x, p.y);
-                self.tool_xz_d.push(p.x, p.z);
-            }
-        }
-        let mut errs = std::mem::take(&mut self.joint_errs);
-        self.joint_pairs
-            .reference(t, q, &mut |p| push_errors(&mut errs, p));
-        self.joint_errors(errs);
+        self.tool_and_errors(t, q, true);
     }
     fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
         self.joints("tau_cmd", t, tau);
@@ -149,7 +129,7 @@ impl Sink for SeriesSink {
 }
 
 /// Appends `t, r - a ...` of a pair to `out`.
-fn push_errors(out: &mut Vec<f64>, (t, a, r): crate::metrics::pairing::Pair) {
+fn push_errors(out: &mut Vec<f64>, (t, a, r): Pair) {
     out.push(t);
     out.extend(r.iter().zip(a).map(|(r, a)| r - a));
 }
@@ -162,6 +142,32 @@ impl SeriesSink {
         if let Some(s) = sigma_min {
             self.push("sigma_min", t, s);
         }
+    }
+
+    /// What a joint sample gives besides its signals: FK(q) of the URDF
+    /// chain into the tool paths (the desired ones when `desired`), where
+    /// finite, and the joint errors of the pairs it completes.
+    fn tool_and_errors(&mut self, t: f64, q: &[f64], desired: bool) {
+        if let Some(c) = &self.chain {
+            let p = c.fk(q).translation.vector;
+            if p.iter().all(|v| v.is_finite()) {
+                let (xy, xz) = if desired {
+                    (&mut self.tool_xy_d, &mut self.tool_xz_d)
+                } else {
+                    (&mut self.tool_xy, &mut self.tool_xz)
+                };
+                xy.push(p.x, p.y);
+                xz.push(p.x, p.z);
+            }
+        }
+        let mut errs = std::mem::take(&mut self.joint_errs);
+        let mut add = |p: Pair<'_>| push_errors(&mut errs, p);
+        if desired {
+            self.joint_pairs.reference(t, q, &mut add);
+        } else {
+            self.joint_pairs.actual(t, q, &mut add);
+        }
+        self.joint_errors(errs);
     }
 
     /// The joint errors `e_q{j} = q_d{j} - q{j}` of `errs` (as
@@ -186,48 +192,25 @@ impl SeriesSink {
     }
 }
 
+/// The analyzer and, when figures are drawn, the series: every sample to
+/// both, the series also given the analyzer's singularity measures of an
+/// actual sample (the desired twist goes to the series alone, the analyzer
+/// dropping it).
 pub(super) struct Tee<'a>(
     pub(super) &'a mut Analyzer,
     pub(super) Option<&'a mut SeriesSink>,
 );
 
 impl Sink for Tee<'_> {
-    fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {
-        Sink::actual(self.0, t, q, qd, qdd, tau);
-        if let Some(s) = &mut self.1 {
-            s.actual(t, q, qd, qdd, tau);
-            if let Some((ts, m, sig)) = self.0.last_singularity().filter(|l| l.0 == t) {
-                s.singularity(ts, m, sig);
+    fn sample(&mut self, s: Sample<'_>) {
+        s.send(&mut *self.0);
+        if let Some(series) = &mut self.1 {
+            s.send(&mut **series);
+            if let Sample::Actual { t, .. } = s {
+                if let Some((ts, m, sig)) = self.0.last_singularity().filter(|l| l.0 == t) {
+                    series.singularity(ts, m, sig);
+                }
             }
-        }
-    }
-    fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
-        Sink::reference(self.0, t, q, qd, qdd);
-        if let Some(s) = &mut self.1 {
-            s.reference(t, q, qd, qdd);
-        }
-    }
-    fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
-        Sink::commanded_torque(self.0, t, tau);
-        if let Some(s) = &mut self.1 {
-            s.commanded_torque(t, tau);
-        }
-    }
-    fn pose(&mut self, t: f64, x: &[f64; 3]) {
-        Sink::pose(self.0, t, x);
-        if let Some(s) = &mut self.1 {
-            s.pose(t, x);
-        }
-    }
-    fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
-        Sink::pose_reference(self.0, t, x);
-        if let Some(s) = &mut self.1 {
-            s.pose_reference(t, x);
-        }
-    }
-    fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
-        if let Some(s) = &mut self.1 {
-            s.twist_reference(t, v);
         }
     }
 }

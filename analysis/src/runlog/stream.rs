@@ -1,9 +1,11 @@
 //! The one pass over the messages: the feeds of the chosen topics (one per
 //! topic and role), every message fed to the [`Analyzer`] and, when asked,
-//! the [`SeriesSink`]; what could not be used (stream issues, undecodable
-//! messages, other types on an analyzed topic, unmatched joint names, the
-//! log's own warnings) becomes the analyzer's warnings. The loop runs here
-//! or, with more than one core, on a worker of its own ([`super::pipeline`]).
+//! the [`SeriesSink`], through the feeds its channel was routed to when
+//! first seen (by channel id: the feeds of its topic that read its type);
+//! what could not be used (stream issues, undecodable messages, other types
+//! on an analyzed topic, unmatched joint names, the log's own warnings)
+//! becomes the analyzer's warnings. The loop runs here or, with more than
+//! one core, on a worker of its own ([`super::pipeline`]).
 
 use std::collections::BTreeMap;
 use std::sync::mpsc;
@@ -15,7 +17,7 @@ use super::sink::{SeriesSink, Tee};
 use super::topics::feed_of;
 use super::{Progress, TopicChoice};
 use crate::feed::{Role, TopicFeed};
-use crate::ingest::{Log, MessageFilter};
+use crate::ingest::{Channel, Log, MessageFilter};
 use crate::metrics::Analyzer;
 
 /// Messages between two calls of the progress callback.
@@ -73,21 +75,73 @@ struct Decoded {
     other_types: BTreeMap<(String, String), (u64, String)>,
 }
 
+/// What the decoding loop does with one channel's messages, resolved when
+/// the channel is first seen: the feeds of its topic that read its type, or
+/// (none does) its messages counted as of another type.
+enum Route {
+    /// Fed to these feeds (indices in the feeds).
+    Feeds(Vec<usize>),
+    /// Not fed: (topic, the channel's type), the type analyzed there (the
+    /// last feed's of the topic, empty if none), and the messages seen.
+    Other {
+        key: (String, String),
+        analyzed: String,
+        count: u64,
+    },
+}
+
+impl Route {
+    fn of(channel: &Channel, feeds: &[Feed]) -> Route {
+        let ty = channel.type_name();
+        let mut analyzed = None;
+        let mut fed = Vec::new();
+        for (i, (f, f_ty)) in feeds.iter().enumerate() {
+            if f.topic != channel.topic {
+                continue;
+            }
+            if f_ty.as_deref() == ty {
+                fed.push(i);
+            } else {
+                analyzed = f_ty.clone();
+            }
+        }
+        if !fed.is_empty() {
+            return Route::Feeds(fed);
+        }
+        Route::Other {
+            key: (
+                channel.topic.clone(),
+                ty.unwrap_or("(no schema)").to_string(),
+            ),
+            analyzed: analyzed.unwrap_or_default(),
+            count: 0,
+        }
+    }
+}
+
 impl Target for Tee<'_> {
     fn warn(&mut self, w: String) {
         self.0.warn(w);
     }
 }
 
-/// The decoding loop: every message of `wanted` through its feeds into `to`.
-fn decode(
-    log: &Log,
+/// What the decoding loop reads: the log, the topics wanted, the run's
+/// start (ns) and the progress callback.
+struct Pass<'a> {
+    log: &'a Log,
     wanted: Vec<String>,
-    feeds: &mut [Feed],
-    to: &mut impl Target,
     start_ns: u64,
-    progress: Option<&Progress>,
-) -> Result<Decoded> {
+    progress: Option<&'a Progress>,
+}
+
+/// The decoding loop: every message of `wanted` through its feeds into `to`.
+fn decode(pass: Pass<'_>, feeds: &mut [Feed], to: &mut impl Target) -> Result<Decoded> {
+    let Pass {
+        log,
+        wanted,
+        start_ns,
+        progress,
+    } = pass;
     let total: u64 = log
         .channels
         .iter()
@@ -105,6 +159,8 @@ fn decode(
         decode_errors: BTreeMap::new(),
         other_types: BTreeMap::new(),
     };
+    // By channel id (the index in the log's channels).
+    let mut routes: Vec<Option<Route>> = Vec::with_capacity(log.channels.len());
     while let Some(m) = stream.next() {
         read += 1;
         if let Some(p) = progress.filter(|_| read % PROGRESS_EVERY == 0) {
@@ -119,13 +175,21 @@ fn decode(
                 continue;
             }
         };
-        let (mut fed, mut not_fed) = (false, None);
-        for (f, ty) in feeds.iter_mut().filter(|(f, _)| f.topic == m.channel.topic) {
-            if m.channel.type_name() != ty.as_deref() {
-                not_fed = ty.clone();
+        let id = m.channel.id;
+        if routes.len() <= id {
+            routes.resize_with(id + 1, || None);
+        }
+        let route = routes[id].get_or_insert_with(|| Route::of(m.channel, feeds));
+        let fed = match route {
+            Route::Feeds(fed) => fed,
+            Route::Other { count, .. } => {
+                *count += 1;
                 continue;
             }
-            fed = true;
+        };
+        d.messages += 1;
+        for &i in fed.iter() {
+            let f = &mut feeds[i].0;
             if let Err(e) = f.feed(to, m.data, m.log_time_ns, start_ns) {
                 let entry = d
                     .decode_errors
@@ -134,21 +198,19 @@ fn decode(
                 entry.0 += 1;
             }
         }
-        if fed {
-            d.messages += 1;
-        } else {
-            let key = (
-                m.channel.topic.clone(),
-                m.channel.type_name().unwrap_or("(no schema)").to_string(),
-            );
-            d.other_types
-                .entry(key)
-                .or_insert((0, not_fed.unwrap_or_default()))
-                .0 += 1;
-        }
     }
     if let Some(p) = progress {
         (p.0)(read, total);
+    }
+    for route in routes.into_iter().flatten() {
+        if let Route::Other {
+            key,
+            analyzed,
+            count,
+        } = route
+        {
+            d.other_types.entry(key).or_insert((0, analyzed)).0 += count;
+        }
     }
     d.issues = stream.take_issues().iter().map(|e| e.to_string()).collect();
     // A corrupt chunk found while reading (the summary looked fine).
@@ -158,14 +220,7 @@ fn decode(
 
 /// [`decode`] on a worker thread, replayed here into `to` (see
 /// [`super::pipeline`]).
-fn decode_on_worker(
-    log: &Log,
-    wanted: Vec<String>,
-    feeds: &mut [Feed],
-    to: &mut impl Target,
-    start_ns: u64,
-    progress: Option<&Progress>,
-) -> Result<Decoded> {
+fn decode_on_worker(pass: Pass<'_>, feeds: &mut [Feed], to: &mut impl Target) -> Result<Decoded> {
     let (tx, rx) = mpsc::sync_channel(pipeline::IN_FLIGHT);
     let (back, spent) = mpsc::sync_channel(pipeline::IN_FLIGHT + 2);
     std::thread::scope(|s| {
@@ -173,7 +228,7 @@ fn decode_on_worker(
             .name("decode".into())
             .spawn_scoped(s, move || {
                 let mut rec = Recorder::new(tx, spent);
-                let d = decode(log, wanted, feeds, &mut rec, start_ns, progress);
+                let d = decode(pass, feeds, &mut rec);
                 rec.flush();
                 d
             })
@@ -206,10 +261,16 @@ pub(super) fn stream(
     wanted.dedup();
     let d = {
         let mut tee = Tee(&mut *analyzer, series);
+        let pass = Pass {
+            log,
+            wanted,
+            start_ns,
+            progress,
+        };
         if decode_thread {
-            decode_on_worker(log, wanted, feeds, &mut tee, start_ns, progress)?
+            decode_on_worker(pass, feeds, &mut tee)?
         } else {
-            decode(log, wanted, feeds, &mut tee, start_ns, progress)?
+            decode(pass, feeds, &mut tee)?
         }
     };
     let Decoded {
@@ -255,4 +316,76 @@ pub(super) fn stream(
         );
     }
     Ok((messages, partial))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::{Feed, Route};
+    use crate::feed::{Role, TopicFeed};
+    use crate::ingest::{Channel, Schema};
+
+    fn channel(id: usize, topic: &str, ty: Option<&str>) -> Channel {
+        Channel {
+            id,
+            topic: topic.into(),
+            message_encoding: "cdr".into(),
+            schema: ty.map(|name| {
+                Arc::new(Schema {
+                    id: 1,
+                    name: name.into(),
+                    encoding: "ros2msg".into(),
+                    data: Vec::new(),
+                })
+            }),
+            schema_id: u16::from(ty.is_some()),
+            metadata: Default::default(),
+            message_count: 0,
+        }
+    }
+
+    fn feed(topic: &str, ty: &str, role: Role) -> Feed {
+        let text = crate::msgdefs::schema_for(ty, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let s = crate::ros2msg::Schema::parse(ty, &text).unwrap_or_else(|e| panic!("{e}"));
+        let f = TopicFeed::new(topic, &s, role, &[]).unwrap_or_else(|e| panic!("{e}"));
+        (f, Some(ty.to_string()))
+    }
+
+    #[test]
+    fn a_channel_goes_to_the_feeds_of_its_topic_that_read_its_type() {
+        let (js, traj) = (
+            "sensor_msgs/msg/JointState",
+            "trajectory_msgs/msg/JointTrajectory",
+        );
+        let feeds = [
+            feed("/a", js, Role::Actual),
+            feed("/b", traj, Role::Reference),
+            feed("/a", js, Role::Reference),
+        ];
+        let fed = |c: &Channel| match Route::of(c, &feeds) {
+            Route::Feeds(f) => f,
+            Route::Other { .. } => Vec::new(),
+        };
+        assert_eq!(fed(&channel(0, "/a", Some(js))), [0, 2]);
+        assert_eq!(fed(&channel(1, "/b", Some(traj))), [1]);
+        // Another type on an analyzed topic, a channel without a schema, a
+        // topic no feed reads: counted as (topic, type), with the type analyzed.
+        for (c, ty, analyzed) in [
+            (channel(2, "/b", Some(js)), js, traj),
+            (channel(3, "/a", None), "(no schema)", js),
+            (channel(4, "/c", Some(js)), js, ""),
+        ] {
+            let Route::Other {
+                key,
+                analyzed: a,
+                count,
+            } = Route::of(&c, &feeds)
+            else {
+                panic!("{} fed", c.topic);
+            };
+            assert_eq!(key, (c.topic.clone(), ty.to_string()));
+            assert_eq!((a.as_str(), count), (analyzed, 0));
+        }
+    }
 }
