@@ -9,16 +9,13 @@ use super::{MessageReader, MessageType, Role};
 use crate::ros2msg::Schema;
 
 /// The type, for [`super::TYPES`].
-pub(super) const TYPE: MessageType = MessageType {
-    name: "control_msgs/msg/JointTrajectoryControllerState",
-    listed: true,
+pub(super) const TYPE: MessageType = MessageType::new(
+    "control_msgs/msg/JointTrajectoryControllerState",
+    &[Role::Actual, Role::Reference, Role::Both],
     reader,
-};
+);
 
-fn reader(schema: &Schema, role: Role, joints: &[String]) -> Option<Box<dyn MessageReader>> {
-    if !matches!(role, Role::Actual | Role::Reference | Role::Both) {
-        return None;
-    }
+fn reader(schema: &Schema, role: Role, joints: &[String]) -> Box<dyn MessageReader> {
     let has = |f: &str| schema.top().field(f).is_some();
     let (r, a) = if has("reference") {
         ("reference", "feedback")
@@ -48,5 +45,5 @@ fn reader(schema: &Schema, role: Role, joints: &[String]) -> Option<Box<dyn Mess
         points: false,
         gives_torque: role != Role::Actual,
     };
-    Some(JointReader::boxed(role, joints, paths, layout))
+    JointReader::boxed(role, joints, paths, layout)
 }

@@ -6,16 +6,13 @@ use super::{MessageReader, MessageType, Role};
 use crate::ros2msg::Schema;
 
 /// The type, for [`super::TYPES`].
-pub(super) const TYPE: MessageType = MessageType {
-    name: "sensor_msgs/msg/JointState",
-    listed: true,
+pub(super) const TYPE: MessageType = MessageType::new(
+    "sensor_msgs/msg/JointState",
+    &[Role::Actual, Role::Reference],
     reader,
-};
+);
 
-fn reader(_: &Schema, role: Role, joints: &[String]) -> Option<Box<dyn MessageReader>> {
-    if !matches!(role, Role::Actual | Role::Reference) {
-        return None;
-    }
+fn reader(_: &Schema, role: Role, joints: &[String]) -> Box<dyn MessageReader> {
     let paths = ["name", "position", "velocity", "effort"].map(String::from);
     let layout = Layout {
         accelerations: None,
@@ -24,5 +21,5 @@ fn reader(_: &Schema, role: Role, joints: &[String]) -> Option<Box<dyn MessageRe
         points: false,
         gives_torque: false,
     };
-    Some(JointReader::boxed(role, joints, paths.to_vec(), layout))
+    JointReader::boxed(role, joints, paths.to_vec(), layout)
 }

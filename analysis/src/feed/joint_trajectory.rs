@@ -7,16 +7,13 @@ use super::{MessageReader, MessageType, Role};
 use crate::ros2msg::Schema;
 
 /// The type, for [`super::TYPES`].
-pub(super) const TYPE: MessageType = MessageType {
-    name: "trajectory_msgs/msg/JointTrajectory",
-    listed: true,
+pub(super) const TYPE: MessageType = MessageType::new(
+    "trajectory_msgs/msg/JointTrajectory",
+    &[Role::Actual, Role::Reference],
     reader,
-};
+);
 
-fn reader(_: &Schema, role: Role, joints: &[String]) -> Option<Box<dyn MessageReader>> {
-    if !matches!(role, Role::Actual | Role::Reference) {
-        return None;
-    }
+fn reader(_: &Schema, role: Role, joints: &[String]) -> Box<dyn MessageReader> {
     let paths = [
         "joint_names",
         "points[*].positions",
@@ -32,5 +29,5 @@ fn reader(_: &Schema, role: Role, joints: &[String]) -> Option<Box<dyn MessageRe
         points: true,
         gives_torque: role == Role::Reference,
     };
-    Some(JointReader::boxed(role, joints, paths.to_vec(), layout))
+    JointReader::boxed(role, joints, paths.to_vec(), layout)
 }

@@ -47,11 +47,37 @@ pub enum Role {
 pub(crate) struct MessageType {
     /// Its name, `pkg/msg/Type`.
     name: &'static str,
+    /// The roles its topics can serve.
+    roles: &'static [Role],
     /// Named among the types analyze reads ([`supported`]).
     listed: bool,
-    /// The reader of a topic of this type (its schema `schema`) in `role`
-    /// for `joints`; `None` when the type can't serve the role.
-    reader: fn(schema: &Schema, role: Role, joints: &[String]) -> Option<Box<dyn MessageReader>>,
+    /// The reader of a topic of this type (its schema `schema`) in one of
+    /// its roles, for `joints`.
+    reader: NewReader,
+}
+
+/// How a type file builds its reader.
+type NewReader = fn(&Schema, Role, &[String]) -> Box<dyn MessageReader>;
+
+impl MessageType {
+    /// `name` serving `roles`, read by `reader`, named among what analyze
+    /// reads.
+    const fn new(name: &'static str, roles: &'static [Role], reader: NewReader) -> Self {
+        MessageType {
+            name,
+            roles,
+            listed: true,
+            reader,
+        }
+    }
+
+    /// The same, not named among what analyze reads (it serves figures).
+    const fn unlisted(self) -> Self {
+        MessageType {
+            listed: false,
+            ..self
+        }
+    }
 }
 
 /// The supported types, in the order [`supported`] names them.
@@ -115,12 +141,13 @@ impl TopicFeed {
                 supported().join(", ")
             )
         })?;
-        let reader = (ty.reader)(schema, role, joints).ok_or_else(|| {
-            format!(
+        if !ty.roles.contains(&role) {
+            return Err(format!(
                 "topic {topic} has type {}, which can't serve as the {role:?} topic",
                 schema.name()
-            )
-        })?;
+            ));
+        }
+        let reader = (ty.reader)(schema, role, joints);
         let mut paths = vec![
             "header.stamp.sec".to_string(),
             "header.stamp.nanosec".to_string(),

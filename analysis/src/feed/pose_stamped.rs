@@ -9,18 +9,16 @@ use crate::cdr::Extracted;
 use crate::ros2msg::Schema;
 
 /// The type, for [`super::TYPES`].
-pub(super) const TYPE: MessageType = MessageType {
-    name: "geometry_msgs/msg/PoseStamped",
-    listed: true,
+pub(super) const TYPE: MessageType = MessageType::new(
+    "geometry_msgs/msg/PoseStamped",
+    &[Role::Pose, Role::PoseReference],
     reader,
-};
+);
 
-fn reader(_: &Schema, role: Role, _: &[String]) -> Option<Box<dyn MessageReader>> {
-    matches!(role, Role::Pose | Role::PoseReference).then(|| {
-        Box::new(PoseReader {
-            desired: role == Role::PoseReference,
-            last_alpha: None,
-        }) as Box<dyn MessageReader>
+fn reader(_: &Schema, role: Role, _: &[String]) -> Box<dyn MessageReader> {
+    Box::new(PoseReader {
+        desired: role == Role::PoseReference,
+        last_alpha: None,
     })
 }
 

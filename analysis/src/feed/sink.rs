@@ -19,63 +19,46 @@ pub trait Sink {
     fn sample(&mut self, _s: Sample<'_>) {}
     /// A measured joint state.
     fn actual(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], tau: &[f64]) {
-        self.sample(Sample::Actual { t, q, qd, qdd, tau })
+        self.sample(Sample::Actual(t, [q, qd, qdd, tau]))
     }
     /// A joint reference.
     fn reference(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) {
-        self.sample(Sample::Reference { t, q, qd, qdd })
+        self.sample(Sample::Reference(t, [q, qd, qdd]))
     }
     /// A commanded torque, N m.
     fn commanded_torque(&mut self, t: f64, tau: &[f64]) {
-        self.sample(Sample::CommandedTorque { t, tau })
+        self.sample(Sample::CommandedTorque(t, tau))
     }
     /// An actual tool pose (x, y, alpha).
     fn pose(&mut self, t: f64, x: &[f64; 3]) {
-        self.sample(Sample::Pose { t, x: *x })
+        self.sample(Sample::Pose(t, *x))
     }
     /// A desired tool pose.
     fn pose_reference(&mut self, t: f64, x: &[f64; 3]) {
-        self.sample(Sample::PoseReference { t, x: *x })
+        self.sample(Sample::PoseReference(t, *x))
     }
     /// A desired tool twist (xdot, ydot, alphadot).
     fn twist_reference(&mut self, t: f64, v: &[f64; 3]) {
-        self.sample(Sample::TwistReference { t, v: *v })
+        self.sample(Sample::TwistReference(t, *v))
     }
 }
 
-/// One [`Sink`] call as a value: the method and its arguments (times s,
-/// units as there).
+/// One [`Sink`] call as a value: the method and its arguments, in order
+/// (times s, units as there).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Sample<'a> {
-    /// [`Sink::actual`].
-    #[allow(missing_docs)]
-    Actual {
-        t: f64,
-        q: &'a [f64],
-        qd: &'a [f64],
-        qdd: &'a [f64],
-        tau: &'a [f64],
-    },
-    /// [`Sink::reference`].
-    #[allow(missing_docs)]
-    Reference {
-        t: f64,
-        q: &'a [f64],
-        qd: &'a [f64],
-        qdd: &'a [f64],
-    },
-    /// [`Sink::commanded_torque`].
-    #[allow(missing_docs)]
-    CommandedTorque { t: f64, tau: &'a [f64] },
-    /// [`Sink::pose`].
-    #[allow(missing_docs)]
-    Pose { t: f64, x: [f64; 3] },
-    /// [`Sink::pose_reference`].
-    #[allow(missing_docs)]
-    PoseReference { t: f64, x: [f64; 3] },
-    /// [`Sink::twist_reference`].
-    #[allow(missing_docs)]
-    TwistReference { t: f64, v: [f64; 3] },
+    /// [`Sink::actual`]: t, [q, qd, qdd, tau].
+    Actual(f64, [&'a [f64]; 4]),
+    /// [`Sink::reference`]: t, [q, qd, qdd].
+    Reference(f64, [&'a [f64]; 3]),
+    /// [`Sink::commanded_torque`]: t, tau.
+    CommandedTorque(f64, &'a [f64]),
+    /// [`Sink::pose`]: t, x.
+    Pose(f64, [f64; 3]),
+    /// [`Sink::pose_reference`]: t, x.
+    PoseReference(f64, [f64; 3]),
+    /// [`Sink::twist_reference`]: t, v.
+    TwistReference(f64, [f64; 3]),
 }
 
 impl Sample<'_> {
@@ -83,12 +66,12 @@ impl Sample<'_> {
     #[inline]
     pub fn send(self, to: &mut (impl Sink + ?Sized)) {
         match self {
-            Sample::Actual { t, q, qd, qdd, tau } => to.actual(t, q, qd, qdd, tau),
-            Sample::Reference { t, q, qd, qdd } => to.reference(t, q, qd, qdd),
-            Sample::CommandedTorque { t, tau } => to.commanded_torque(t, tau),
-            Sample::Pose { t, x } => to.pose(t, &x),
-            Sample::PoseReference { t, x } => to.pose_reference(t, &x),
-            Sample::TwistReference { t, v } => to.twist_reference(t, &v),
+            Sample::Actual(t, [q, qd, qdd, tau]) => to.actual(t, q, qd, qdd, tau),
+            Sample::Reference(t, [q, qd, qdd]) => to.reference(t, q, qd, qdd),
+            Sample::CommandedTorque(t, tau) => to.commanded_torque(t, tau),
+            Sample::Pose(t, x) => to.pose(t, &x),
+            Sample::PoseReference(t, x) => to.pose_reference(t, &x),
+            Sample::TwistReference(t, v) => to.twist_reference(t, &v),
         }
     }
 }

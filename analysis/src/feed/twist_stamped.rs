@@ -7,14 +7,15 @@ use crate::cdr::Extracted;
 use crate::ros2msg::Schema;
 
 /// The type, for [`super::TYPES`].
-pub(super) const TYPE: MessageType = MessageType {
-    name: "geometry_msgs/msg/TwistStamped",
-    listed: false,
+pub(super) const TYPE: MessageType = MessageType::new(
+    "geometry_msgs/msg/TwistStamped",
+    &[Role::TwistReference],
     reader,
-};
+)
+.unlisted();
 
-fn reader(_: &Schema, role: Role, _: &[String]) -> Option<Box<dyn MessageReader>> {
-    (role == Role::TwistReference).then(|| Box::new(TwistReader) as Box<dyn MessageReader>)
+fn reader(_: &Schema, _: Role, _: &[String]) -> Box<dyn MessageReader> {
+    Box::new(TwistReader)
 }
 
 struct TwistReader;

@@ -73,27 +73,12 @@ impl Batch {
         };
         for op in &mut self.ops {
             let s = match op {
-                Op::Actual(t, [a, b, c, d]) => {
-                    let (q, qd, qdd, tau) = (n.take(*a), n.take(*b), n.take(*c), n.take(*d));
-                    Sample::Actual {
-                        t: *t,
-                        q,
-                        qd,
-                        qdd,
-                        tau,
-                    }
-                }
-                Op::Reference(t, [a, b, c]) => {
-                    let (q, qd, qdd) = (n.take(*a), n.take(*b), n.take(*c));
-                    Sample::Reference { t: *t, q, qd, qdd }
-                }
-                Op::CommandedTorque(t, a) => Sample::CommandedTorque {
-                    t: *t,
-                    tau: n.take(*a),
-                },
-                Op::Pose(t, x) => Sample::Pose { t: *t, x: *x },
-                Op::PoseReference(t, x) => Sample::PoseReference { t: *t, x: *x },
-                Op::TwistReference(t, v) => Sample::TwistReference { t: *t, v: *v },
+                Op::Actual(t, lens) => Sample::Actual(*t, lens.map(|l| n.take(l))),
+                Op::Reference(t, lens) => Sample::Reference(*t, lens.map(|l| n.take(l))),
+                Op::CommandedTorque(t, l) => Sample::CommandedTorque(*t, n.take(*l)),
+                Op::Pose(t, x) => Sample::Pose(*t, *x),
+                Op::PoseReference(t, x) => Sample::PoseReference(*t, *x),
+                Op::TwistReference(t, v) => Sample::TwistReference(*t, *v),
                 Op::Warn(w) => {
                     to.warn(std::mem::take(w));
                     continue;
@@ -147,16 +132,12 @@ impl Sink for Recorder {
     fn sample(&mut self, s: Sample<'_>) {
         let b = &mut self.batch;
         let op = match s {
-            Sample::Actual { t, q, qd, qdd, tau } => {
-                Op::Actual(t, [b.len(q), b.len(qd), b.len(qdd), b.len(tau)])
-            }
-            Sample::Reference { t, q, qd, qdd } => {
-                Op::Reference(t, [b.len(q), b.len(qd), b.len(qdd)])
-            }
-            Sample::CommandedTorque { t, tau } => Op::CommandedTorque(t, b.len(tau)),
-            Sample::Pose { t, x } => Op::Pose(t, x),
-            Sample::PoseReference { t, x } => Op::PoseReference(t, x),
-            Sample::TwistReference { t, v } => Op::TwistReference(t, v),
+            Sample::Actual(t, v) => Op::Actual(t, v.map(|v| b.len(v))),
+            Sample::Reference(t, v) => Op::Reference(t, v.map(|v| b.len(v))),
+            Sample::CommandedTorque(t, tau) => Op::CommandedTorque(t, b.len(tau)),
+            Sample::Pose(t, x) => Op::Pose(t, x),
+            Sample::PoseReference(t, x) => Op::PoseReference(t, x),
+            Sample::TwistReference(t, v) => Op::TwistReference(t, v),
         };
         self.push(op);
     }

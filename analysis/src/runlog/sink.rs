@@ -206,7 +206,7 @@ impl Sink for Tee<'_> {
         s.send(&mut *self.0);
         if let Some(series) = &mut self.1 {
             s.send(&mut **series);
-            if let Sample::Actual { t, .. } = s {
+            if let Sample::Actual(t, _) = s {
                 if let Some((ts, m, sig)) = self.0.last_singularity().filter(|l| l.0 == t) {
                     series.singularity(ts, m, sig);
                 }
