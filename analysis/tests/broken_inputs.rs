@@ -820,8 +820,13 @@ impl Fixtures {
     }
 
     fn input_at(&self, path: PathBuf, stage: &'static str) -> Input {
+        // An export's output beside the input, in the test's directory (a
+        // run that names `{out}` must never write into the working
+        // directory, which is the source tree under `cargo test`).
+        let out = path.with_extension("out");
         let vars = BTreeMap::from([
             ("path", path.display().to_string()),
+            ("out", out.display().to_string()),
             ("samples", self.samples.to_string()),
             ("messages", self.messages.to_string()),
         ]);
