@@ -3,9 +3,11 @@
 //! records inside.
 
 use std::io::Read;
+use std::path::Path;
 
 use mcap::records::{op, ChunkHeader};
 
+use super::error::IngestError;
 use super::records::{self, RecordIter};
 
 /// Why a chunk's contents cannot be used.
@@ -17,6 +19,32 @@ pub(crate) enum ChunkFault {
     Bad(String),
     /// CRC of the uncompressed records differs from the stored one.
     Crc { expected: u32, actual: u32 },
+}
+
+impl ChunkFault {
+    /// The error this fault is for the chunk record at `offset` in the
+    /// file at `path`.
+    pub(crate) fn at(self, path: &Path, offset: u64) -> IngestError {
+        let path = path.to_owned();
+        match self {
+            ChunkFault::UnknownCompression(compression) => IngestError::UnknownCompression {
+                path,
+                offset,
+                compression,
+            },
+            ChunkFault::Bad(reason) => IngestError::BadChunk {
+                path,
+                offset,
+                reason,
+            },
+            ChunkFault::Crc { expected, actual } => IngestError::ChunkCrc {
+                path,
+                offset,
+                expected,
+                actual,
+            },
+        }
+    }
 }
 
 /// Decompressors, reused from chunk to chunk.

@@ -58,15 +58,8 @@ pub(crate) fn discover(s: &FileSummary, opts: &ReadOptions) -> Result<Layout> {
         // A scan found every chunk, and no message outside them.
         return Ok(Layout::default());
     }
-    let scan_opts = ScanOptions {
-        decode_chunks: false,
-        verify_crcs: opts.verify_crcs,
-        max_record_bytes: opts.max_record_bytes,
-        skip: skip_ranges(&s.chunks, &s.bad_chunks),
-        stop_at: Some(s.data_end),
-        messages_only: true,
-        salvage: false,
-    };
+    let scan_opts =
+        ScanOptions::for_layout(opts, skip_ranges(&s.chunks, &s.bad_chunks), s.data_end);
     // Only the messages' headers are needed: a large one's data is jumped
     // over, not read (a robot description of hundreds of MB, say).
     let mut scanner = Scanner::new(s.open_file()?, scan_opts).message_cap(Some(SKIP_DATA_ABOVE));

@@ -135,20 +135,7 @@ impl Loader {
             offset,
             reason,
         };
-        let fault = |f: ChunkFault| match f {
-            ChunkFault::UnknownCompression(compression) => IngestError::UnknownCompression {
-                path: path.clone(),
-                offset,
-                compression,
-            },
-            ChunkFault::Bad(reason) => bad(reason),
-            ChunkFault::Crc { expected, actual } => IngestError::ChunkCrc {
-                path: path.clone(),
-                offset,
-                expected,
-                actual,
-            },
-        };
+        let fault = |f: ChunkFault| f.at(&path, offset);
         let (raw, buf, limit) = (&mut self.raw, &mut self.spare, self.limit);
         let read = match fc.file.read_record_at(offset, limit, raw) {
             Ok(op::CHUNK) => Ok(()),

@@ -87,7 +87,6 @@ impl Log {
         let input = source::resolve(path, &mut issues)?;
         let mut files_missing = issues.iter().any(|e| matches!(e, IngestError::BagMetadata { reason, .. } if reason.starts_with("lists `")));
         let mut files = Vec::new();
-        let mut first_err = None;
         let is_bag = matches!(input, Input::Bag { .. });
         for f in input.files() {
             match summarize_file(&f, options) {
@@ -95,9 +94,6 @@ impl Log {
                 Err(e) if is_bag && !matches!(e, IngestError::Io { .. }) => {
                     files_missing = true;
                     issues.push(e);
-                    if first_err.is_none() {
-                        first_err = Some(());
-                    }
                 }
                 Err(e) => return Err(e),
             }

@@ -37,8 +37,8 @@
 //! ([`Log::is_partial`], exit status 4).
 //!
 //! ```no_run
-//! use puma_analyze::ingest::{Decoders, Log, MessageFilter};
-//! # fn main() -> Result<(), puma_analyze::ingest::IngestError> {
+//! use bag_reader::ingest::{Decoders, Log, MessageFilter};
+//! # fn main() -> Result<(), bag_reader::ingest::IngestError> {
 //! let log = Log::open("run.mcap")?;
 //! let mut decoders = Decoders::new();
 //! let mut messages = log.messages(&MessageFilter::new().topic("/joint_states"))?;
@@ -94,10 +94,11 @@ pub struct ReadOptions {
     /// from rosbag2's message compression) read into memory; larger ones
     /// are reported and skipped (default 1 GiB).
     pub max_record_bytes: u64,
-    /// Messages held at once to sort the messages outside chunks of a file
-    /// that has them out of log-time order in more runs than are merged at
-    /// once (default 64 MiB): such a file is read in one pass per this many
-    /// bytes of them.
+    /// Memory in bytes for the messages held at once (each one's data plus a
+    /// small fixed overhead) to sort the messages outside chunks of a file that
+    /// has them out of log-time order in more runs than are merged at once
+    /// (default 64 MiB): such a file is read in one pass per this many bytes
+    /// of them.
     pub sort_bytes: u64,
     /// Chunks of an MCAP file read, decompressed and indexed ahead by a
     /// worker thread while the caller consumes the ones before (default 2

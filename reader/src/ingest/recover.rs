@@ -189,16 +189,7 @@ fn recover_into<W: Write + Seek>(
         .compression_threads(0)
         .create(w)
         .map_err(werr)?;
-    let scan_opts = ScanOptions {
-        decode_chunks: true,
-        verify_crcs: opts.read.verify_crcs,
-        max_record_bytes: opts.read.max_record_bytes,
-        skip: Vec::new(),
-        stop_at: None,
-        messages_only: false,
-        salvage: true,
-    };
-    let mut scanner = Scanner::new(file, scan_opts);
+    let mut scanner = Scanner::new(file, ScanOptions::for_recover(&opts.read));
     // Input schema id to output id and content (name, encoding, data).
     let mut schemas: BTreeMap<u16, (u16, SchemaContent)> = BTreeMap::new();
     let mut channels: BTreeMap<u16, u16> = BTreeMap::new();

@@ -17,6 +17,7 @@ use super::chunk::{self, ChunkFault, Decompressor};
 use super::error::{opcode_name, Cut, IngestError, Result};
 use super::file::McapFile;
 use super::records::{self, Bytes, RecordIter, MESSAGE_HEADER, RECORD_PREFIX};
+use super::ReadOptions;
 
 /// Attachment headers longer than this are reported as bad records.
 const ATTACHMENT_PREFIX_MAX: u64 = 1 << 20;
@@ -48,6 +49,60 @@ pub(crate) struct ScanOptions {
     /// report its complete records ([`ChunkSeen::salvaged`]): unverified,
     /// since the chunk's CRC covers bytes that were never written.
     pub salvage: bool,
+}
+
+impl ScanOptions {
+    /// Every record of the whole file, chunks decompressed: a summary
+    /// built by scanning a file that has none.
+    pub(crate) fn for_summary(read: &ReadOptions) -> Self {
+        ScanOptions {
+            decode_chunks: true,
+            verify_crcs: read.verify_crcs,
+            max_record_bytes: read.max_record_bytes,
+            skip: Vec::new(),
+            stop_at: None,
+            messages_only: false,
+            salvage: false,
+        }
+    }
+
+    /// As [`ScanOptions::for_summary`], and a chunk the file ends inside
+    /// salvaged: `recover`'s walk of a cut-off file.
+    pub(crate) fn for_recover(read: &ReadOptions) -> Self {
+        ScanOptions {
+            salvage: true,
+            ..ScanOptions::for_summary(read)
+        }
+    }
+
+    /// Where the messages outside chunks lie, up to `data_end` (the end of
+    /// the data section): chunks not decompressed, the known ones and
+    /// indexes in `skip` jumped over.
+    pub(crate) fn for_layout(read: &ReadOptions, skip: Vec<(u64, u64)>, data_end: u64) -> Self {
+        ScanOptions {
+            decode_chunks: false,
+            verify_crcs: read.verify_crcs,
+            max_record_bytes: read.max_record_bytes,
+            skip,
+            stop_at: Some(data_end),
+            messages_only: true,
+            salvage: false,
+        }
+    }
+
+    /// The messages outside chunks, read up to `stop_at`: the stream's
+    /// loose runs, the known chunks and indexes in `skip` jumped over.
+    pub(crate) fn for_loose(read: &ReadOptions, skip: Vec<(u64, u64)>, stop_at: u64) -> Self {
+        ScanOptions {
+            decode_chunks: true,
+            verify_crcs: read.verify_crcs,
+            max_record_bytes: read.max_record_bytes,
+            skip,
+            stop_at: Some(stop_at),
+            messages_only: true,
+            salvage: false,
+        }
+    }
 }
 
 /// A chunk whose records passed the checks.
@@ -577,24 +632,7 @@ impl Scanner {
                 });
             }
         };
-        let fault = |f: ChunkFault| match f {
-            ChunkFault::UnknownCompression(compression) => IngestError::UnknownCompression {
-                path: path.clone(),
-                offset,
-                compression,
-            },
-            ChunkFault::Bad(reason) => IngestError::BadChunk {
-                path: path.clone(),
-                offset,
-                reason,
-            },
-            ChunkFault::Crc { expected, actual } => IngestError::ChunkCrc {
-                path: path.clone(),
-                offset,
-                expected,
-                actual,
-            },
-        };
+        let fault = |f: ChunkFault| f.at(&path, offset);
         let limit = self.opts.max_record_bytes;
         let in_buf = match self.decompressor.decompress(
             &header,

@@ -527,15 +527,7 @@ impl<'log> Messages<'log> {
         let mut plan: Vec<&ChunkIndex> = s.chunks.iter().chain(&layout.chunks).collect();
         plan.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
         let skip = skip_ranges(plan.iter().copied(), &s.bad_chunks);
-        let opts = |stop_at: u64| ScanOptions {
-            decode_chunks: true,
-            verify_crcs: log.options.verify_crcs,
-            max_record_bytes: log.options.max_record_bytes,
-            skip: skip.clone(),
-            stop_at: Some(stop_at),
-            messages_only: true,
-            salvage: false,
-        };
+        let opts = |stop_at: u64| ScanOptions::for_loose(&log.options, skip.clone(), stop_at);
         let loose = match &layout.loose {
             LooseOrder::None => Vec::new(),
             LooseOrder::Runs(starts) => {

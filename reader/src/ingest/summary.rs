@@ -509,16 +509,7 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
 /// Build a summary by scanning the whole data section.
 fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
     let mut s = FileSummary::empty(&file, SummarySource::Scan);
-    let scan_opts = ScanOptions {
-        decode_chunks: true,
-        verify_crcs: opts.verify_crcs,
-        max_record_bytes: opts.max_record_bytes,
-        skip: Vec::new(),
-        stop_at: None,
-        messages_only: false,
-        salvage: false,
-    };
-    let mut scanner = Scanner::new(file, scan_opts);
+    let mut scanner = Scanner::new(file, ScanOptions::for_summary(opts));
     let mut loose = 0u64;
     let mut bad_chunks = Vec::new();
     let mut start = u64::MAX;
