@@ -396,56 +396,21 @@ impl Scanner {
             }
             if self.header_pending && pos == HEADER_AT {
                 self.header_pending = false;
-                let r = header_at(&mut self.file, self.opts.max_record_bytes);
-                match self.check(r)? {
-                    HeaderAt::Header(header, next) => {
-                        self.next = next;
-                        self.span = (pos, next - pos);
-                        if self.opts.messages_only {
-                            continue;
-                        }
-                        return Ok(Event::Header(header));
-                    }
-                    HeaderAt::Bad(e, resume) => {
-                        if let Some(next) = resume {
-                            self.next = next;
-                            self.span = (pos, next - pos);
-                        }
-                        return Ok(Event::BadRecord(e));
-                    }
-                    HeaderAt::Cut(_) => {}
+                match self.first_header(pos)? {
+                    Some(ev) => return Ok(ev),
+                    // Skipped, or cut off: read on from `self.next`.
+                    None => continue,
                 }
             }
-            while self.skip_i < self.opts.skip.len() && self.opts.skip[self.skip_i].0 < pos {
-                self.skip_i += 1;
-            }
-            if let Some(&(start, end)) = self.opts.skip.get(self.skip_i) {
-                if start == pos && end > pos {
-                    self.skip_i += 1;
-                    self.next = end;
-                    continue;
-                }
+            if self.skip_known(pos) {
+                continue;
             }
             if pos == self.file.len() {
                 return Ok(self.end(Finish::Truncated(Cut::AfterRecord { offset: pos })));
             }
             let (opcode, len) = match self.file.record_header_at(pos) {
                 Ok(h) => h,
-                Err(IngestError::Truncated { cut, .. }) => {
-                    if let Cut::Record {
-                        opcode: op::CHUNK, ..
-                    } = cut
-                    {
-                        if self.opts.salvage && self.opts.decode_chunks {
-                            let r = self.salvage(pos);
-                            if let Some(seen) = self.check(r)? {
-                                self.pending_end = Some(Finish::Truncated(cut));
-                                return Ok(Event::ChunkStart(seen));
-                            }
-                        }
-                    }
-                    return Ok(self.end(Finish::Truncated(cut)));
-                }
+                Err(IngestError::Truncated { cut, .. }) => return self.cut_off(pos, cut),
                 Err(e) => return self.check(Err(e)),
             };
             let length = RECORD_PREFIX as u64 + len;
@@ -456,128 +421,210 @@ impl Scanner {
             {
                 continue;
             }
-            let too_large = len > self.opts.max_record_bytes;
-            let path = self.file.path().to_owned();
-            let limit = self.opts.max_record_bytes;
-            let too_large_err = || IngestError::RecordTooLarge {
-                path: path.clone(),
-                offset: pos,
-                opcode,
-                len,
-                limit,
-            };
-            match opcode {
-                // Checked (and reported) by `header_at`, which found no
-                // better place to read on from.
-                op::HEADER if pos == HEADER_AT => return Ok(Event::Other),
-                op::CHUNK if !self.opts.decode_chunks => {
-                    let r = self
-                        .file
-                        .read_vec(len.min(CHUNK_HEADER_PREFIX_MAX), &mut self.body);
-                    self.check(r)?;
-                    let header = records::chunk_header_prefix(&self.body).map(|(h, _)| h);
-                    return Ok(Event::ChunkSkipped {
-                        offset: pos,
-                        length,
-                        header,
-                    });
+            return self.record(pos, opcode, len);
+        }
+    }
+
+    /// The record at [`HEADER_AT`], checked by [`header_at`]: its event, or
+    /// `None` when it is skipped ([`ScanOptions::messages_only`]) or cut
+    /// off, the scan going on from `self.next`.
+    fn first_header(&mut self, pos: u64) -> Result<Option<Event<'static>>> {
+        let r = header_at(&mut self.file, self.opts.max_record_bytes);
+        match self.check(r)? {
+            HeaderAt::Header(header, next) => {
+                self.next = next;
+                self.span = (pos, next - pos);
+                if self.opts.messages_only {
+                    return Ok(None);
                 }
-                op::CHUNK if too_large => {
-                    return Ok(Event::BadChunk {
-                        error: too_large_err(),
-                        messages: None,
-                    });
+                Ok(Some(Event::Header(header)))
+            }
+            HeaderAt::Bad(e, resume) => {
+                if let Some(next) = resume {
+                    self.next = next;
+                    self.span = (pos, next - pos);
                 }
-                op::CHUNK => return self.chunk(pos, len),
-                op::DATA_END => return Ok(self.end(Finish::DataEnd(pos))),
-                op::FOOTER => return Ok(self.end(Finish::Footer(pos))),
-                op::MESSAGE_INDEX => {
-                    let mut pre = [0u8; 6];
-                    if len < 6 {
-                        return Ok(self.bad_record(
-                            pos,
-                            opcode,
-                            format!("body of {len} bytes is too short"),
-                        ));
-                    }
-                    let r = self.file.read_exact(&mut pre);
-                    self.check(r)?;
-                    let channel = u16::from_le_bytes([pre[0], pre[1]]);
-                    let bytes = u64::from(u32::from_le_bytes([pre[2], pre[3], pre[4], pre[5]]));
-                    if bytes % 16 != 0 || bytes > len - 6 {
-                        return Ok(self.bad_record(
-                            pos,
-                            opcode,
-                            format!("records array of {bytes} bytes does not fit"),
-                        ));
-                    }
-                    return Ok(Event::MessageIndex {
-                        offset: pos,
-                        length,
-                        channel,
-                        count: bytes / 16,
-                    });
-                }
-                op::ATTACHMENT => return self.attachment(pos, len),
-                op::MESSAGE
-                    if !too_large
-                        && self
-                            .message_cap
-                            .is_some_and(|c| len > c.saturating_add(MESSAGE_HEADER as u64)) =>
-                {
-                    let r = self.file.read_vec(MESSAGE_HEADER as u64, &mut self.body);
-                    self.check(r)?;
-                    let ev = records::message(&self.body).map(|(header, _)| Event::Message {
-                        header,
-                        data: &[],
-                        offset: pos,
-                        chunk: None,
-                        size: len - MESSAGE_HEADER as u64,
-                    });
-                    return Ok(ev.unwrap_or(Event::Other));
-                }
-                op::HEADER | op::SCHEMA | op::CHANNEL | op::MESSAGE | op::METADATA => {
-                    if too_large {
-                        return Ok(Event::BadRecord(too_large_err()));
-                    }
-                    let r = self.file.read_vec(len, &mut self.body);
-                    self.check(r)?;
-                    let body = &self.body[..];
-                    let ev = match opcode {
-                        op::HEADER => records::header(body).map(Event::Header),
-                        op::SCHEMA => records::schema(body).map(|(header, data)| Event::Schema {
-                            header,
-                            data,
-                            chunk: None,
-                        }),
-                        op::CHANNEL => records::channel(body).map(|channel| Event::Channel {
-                            channel,
-                            chunk: None,
-                        }),
-                        op::MESSAGE => records::message(body)
-                            .map(|(header, data)| Event::Message {
-                                header,
-                                data,
-                                offset: pos,
-                                chunk: None,
-                                size: data.len() as u64,
-                            })
-                            .ok_or_else(|| "message record shorter than 22 bytes".to_owned()),
-                        _ => records::metadata(body).map(Event::Metadata),
-                    };
-                    return Ok(match ev {
-                        Ok(ev) => ev,
-                        Err(reason) => Event::BadRecord(IngestError::BadRecord {
-                            path: path.clone(),
-                            offset: pos,
-                            opcode,
-                            reason,
-                        }),
-                    });
-                }
-                _ => return Ok(Event::Other),
+                Ok(Some(Event::BadRecord(e)))
+            }
+            HeaderAt::Cut(_) => Ok(None),
+        }
+    }
+
+    /// Whether a range of [`ScanOptions::skip`] starts at `pos`: then the
+    /// scan goes on at its end.
+    #[inline]
+    fn skip_known(&mut self, pos: u64) -> bool {
+        while self.skip_i < self.opts.skip.len() && self.opts.skip[self.skip_i].0 < pos {
+            self.skip_i += 1;
+        }
+        if let Some(&(start, end)) = self.opts.skip.get(self.skip_i) {
+            if start == pos && end > pos {
+                self.skip_i += 1;
+                self.next = end;
+                return true;
             }
         }
+        false
+    }
+
+    /// The file ends inside the record at `pos`: the end, after the
+    /// complete records of a cut-off chunk when salvaging.
+    fn cut_off(&mut self, pos: u64, cut: Cut) -> Result<Event<'static>> {
+        if let Cut::Record {
+            opcode: op::CHUNK, ..
+        } = cut
+        {
+            if self.opts.salvage && self.opts.decode_chunks {
+                let r = self.salvage(pos);
+                if let Some(seen) = self.check(r)? {
+                    self.pending_end = Some(Finish::Truncated(cut));
+                    return Ok(Event::ChunkStart(seen));
+                }
+            }
+        }
+        Ok(self.end(Finish::Truncated(cut)))
+    }
+
+    /// The event of the record at `pos` with this opcode and body length
+    /// (its place already noted in `self.next` and `self.span`).
+    #[inline]
+    fn record(&mut self, pos: u64, opcode: u8, len: u64) -> Result<Event<'_>> {
+        let too_large = len > self.opts.max_record_bytes;
+        match opcode {
+            // Checked (and reported) by `header_at`, which found no
+            // better place to read on from.
+            op::HEADER if pos == HEADER_AT => Ok(Event::Other),
+            op::CHUNK if !self.opts.decode_chunks => self.skipped_chunk(pos, len),
+            op::CHUNK if too_large => Ok(Event::BadChunk {
+                error: self.too_large(pos, opcode, len),
+                messages: None,
+            }),
+            op::CHUNK => self.chunk(pos, len),
+            op::DATA_END => Ok(self.end(Finish::DataEnd(pos))),
+            op::FOOTER => Ok(self.end(Finish::Footer(pos))),
+            op::MESSAGE_INDEX => self.message_index(pos, len),
+            op::ATTACHMENT => self.attachment(pos, len),
+            op::MESSAGE
+                if !too_large
+                    && self
+                        .message_cap
+                        .is_some_and(|c| len > c.saturating_add(MESSAGE_HEADER as u64)) =>
+            {
+                self.withheld_message(pos, len)
+            }
+            op::HEADER | op::SCHEMA | op::CHANNEL | op::MESSAGE | op::METADATA => {
+                if too_large {
+                    return Ok(Event::BadRecord(self.too_large(pos, opcode, len)));
+                }
+                self.small_record(pos, opcode, len)
+            }
+            _ => Ok(Event::Other),
+        }
+    }
+
+    /// The record at `pos` is longer than [`ScanOptions::max_record_bytes`].
+    fn too_large(&self, offset: u64, opcode: u8, len: u64) -> IngestError {
+        IngestError::RecordTooLarge {
+            path: self.file.path().to_owned(),
+            offset,
+            opcode,
+            len,
+            limit: self.opts.max_record_bytes,
+        }
+    }
+
+    /// A chunk not decompressed: its header, from the first bytes.
+    fn skipped_chunk(&mut self, pos: u64, len: u64) -> Result<Event<'static>> {
+        let r = self
+            .file
+            .read_vec(len.min(CHUNK_HEADER_PREFIX_MAX), &mut self.body);
+        self.check(r)?;
+        let header = records::chunk_header_prefix(&self.body).map(|(h, _)| h);
+        Ok(Event::ChunkSkipped {
+            offset: pos,
+            length: RECORD_PREFIX as u64 + len,
+            header,
+        })
+    }
+
+    /// A message index: its channel and count, the entries unread.
+    fn message_index(&mut self, pos: u64, len: u64) -> Result<Event<'static>> {
+        let opcode = op::MESSAGE_INDEX;
+        let mut pre = [0u8; 6];
+        if len < 6 {
+            return Ok(self.bad_record(pos, opcode, format!("body of {len} bytes is too short")));
+        }
+        let r = self.file.read_exact(&mut pre);
+        self.check(r)?;
+        let channel = u16::from_le_bytes([pre[0], pre[1]]);
+        let bytes = u64::from(u32::from_le_bytes([pre[2], pre[3], pre[4], pre[5]]));
+        if bytes % 16 != 0 || bytes > len - 6 {
+            return Ok(self.bad_record(
+                pos,
+                opcode,
+                format!("records array of {bytes} bytes does not fit"),
+            ));
+        }
+        Ok(Event::MessageIndex {
+            offset: pos,
+            length: RECORD_PREFIX as u64 + len,
+            channel,
+            count: bytes / 16,
+        })
+    }
+
+    /// A message above [`Scanner::message_cap`]: its header and size, the
+    /// data jumped over.
+    fn withheld_message(&mut self, pos: u64, len: u64) -> Result<Event<'static>> {
+        let r = self.file.read_vec(MESSAGE_HEADER as u64, &mut self.body);
+        self.check(r)?;
+        let ev = records::message(&self.body).map(|(header, _)| Event::Message {
+            header,
+            data: &[],
+            offset: pos,
+            chunk: None,
+            size: len - MESSAGE_HEADER as u64,
+        });
+        Ok(ev.unwrap_or(Event::Other))
+    }
+
+    /// A header, schema, channel, message or metadata record, read whole.
+    #[inline]
+    fn small_record(&mut self, pos: u64, opcode: u8, len: u64) -> Result<Event<'_>> {
+        let r = self.file.read_vec(len, &mut self.body);
+        self.check(r)?;
+        let body = &self.body[..];
+        let ev = match opcode {
+            op::HEADER => records::header(body).map(Event::Header),
+            op::SCHEMA => records::schema(body).map(|(header, data)| Event::Schema {
+                header,
+                data,
+                chunk: None,
+            }),
+            op::CHANNEL => records::channel(body).map(|channel| Event::Channel {
+                channel,
+                chunk: None,
+            }),
+            op::MESSAGE => records::message(body)
+                .map(|(header, data)| Event::Message {
+                    header,
+                    data,
+                    offset: pos,
+                    chunk: None,
+                    size: data.len() as u64,
+                })
+                .ok_or_else(|| "message record shorter than 22 bytes".to_owned()),
+            _ => records::metadata(body).map(Event::Metadata),
+        };
+        Ok(match ev {
+            Ok(ev) => ev,
+            Err(reason) => Event::BadRecord(IngestError::BadRecord {
+                path: self.file.path().to_owned(),
+                offset: pos,
+                opcode,
+                reason,
+            }),
+        })
     }
 
     fn attachment(&mut self, pos: u64, len: u64) -> Result<Event<'_>> {
