@@ -419,11 +419,7 @@ impl Loose {
                 }
                 Event::BadChunk { error, messages } => {
                     issues.push(error);
-                    stats.lost.chunks += 1;
-                    match messages {
-                        Some(n) => stats.lost.messages += n,
-                        None => stats.lost.chunks_uncounted += 1,
-                    }
+                    stats.lost.corrupt_chunk(messages);
                 }
                 _ => {}
             }
@@ -559,11 +555,7 @@ impl Window {
                 }
                 Event::BadChunk { error, messages } if first => {
                     issues.push(error);
-                    stats.lost.chunks += 1;
-                    match messages {
-                        Some(n) => stats.lost.messages += n,
-                        None => stats.lost.chunks_uncounted += 1,
-                    }
+                    stats.lost.corrupt_chunk(messages);
                 }
                 _ => {}
             }

@@ -15,11 +15,11 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use mcap::records::MessageHeader;
+use mcap::records::{Channel, MessageHeader, SchemaHeader};
 use mcap::{Compression, WriteOptions};
 use serde::Serialize;
 
-use super::error::{IngestError, Result};
+use super::error::{Cut, IngestError, Result};
 use super::file::McapFile;
 use super::records;
 use super::scan::{Event, Finish, ScanOptions, Scanner};
@@ -158,12 +158,6 @@ fn recover_into<W: Write + Seek>(
 ) -> Result<RecoverReport> {
     let input = file.path().to_owned();
     let len = file.len();
-    let mut report = RecoverReport {
-        input: input.clone(),
-        output: output.to_owned(),
-        input_size_bytes: len,
-        ..Default::default()
-    };
     if len == 0 {
         return Err(IngestError::EmptyFile { path: input });
     }
@@ -172,169 +166,63 @@ fn recover_into<W: Write + Seek>(
     if magic[..] != mcap::MAGIC[..magic.len()] {
         return Err(super::summary::bad_magic(&mut file, &magic));
     }
-    let mut profile = String::new();
-    let mut buf = Vec::new();
-    if let Ok(op) = file.read_record_at(8, 1 << 20, &mut buf) {
-        if op == mcap::records::op::HEADER {
-            if let Ok(h) = records::header(&buf) {
-                profile = h.profile;
-            }
-        }
-    }
-    let werr = |e: mcap::McapError| IngestError::write(output, e);
-    let mut writer = WriteOptions::new()
-        .profile(profile)
+    let writer = WriteOptions::new()
+        .profile(header_profile(&mut file))
         .library(concat!("puma-analyze recover ", env!("CARGO_PKG_VERSION")))
         .compression(Some(Compression::Zstd))
         .compression_threads(0)
         .create(w)
-        .map_err(werr)?;
+        .map_err(werr(output))?;
     let mut scanner = Scanner::new(file, ScanOptions::for_recover(&opts.read));
-    // Input schema id to output id and content (name, encoding, data).
-    let mut schemas: BTreeMap<u16, (u16, SchemaContent)> = BTreeMap::new();
-    let mut channels: BTreeMap<u16, u16> = BTreeMap::new();
-    let mut dropped_channels = BTreeSet::new();
-    let mut unknown: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
-    let mut uncounted_bad = false;
-    let mut salvaging = false;
-    let mut issues = Vec::new();
+    let mut rw = Rewrite::new(writer, input, output, len);
     while let Some(ev) = scanner.next_event() {
         // The writer is dropped unwritten, its temporary file removed.
         crate::cancel::check()?;
         let ev = ev?;
         if !matches!(ev, Event::MessageIndex { .. }) {
-            uncounted_bad = false;
+            rw.uncounted_bad = false;
         }
         match ev {
-            Event::Schema { header, data, .. } => {
-                let content = (header.name.clone(), header.encoding.clone(), data.to_vec());
-                match schemas.get(&header.id) {
-                    Some((_, old)) if *old == content => {}
-                    Some(_) => issues.push(format!(
-                        "schema {} is defined twice with different contents; the first is kept",
-                        header.id
-                    )),
-                    None => {
-                        let id = writer
-                            .add_schema(&header.name, &header.encoding, data)
-                            .map_err(werr)?;
-                        schemas.insert(header.id, (id, content));
-                    }
-                }
-            }
-            Event::Channel { channel, .. } => {
-                if channels.contains_key(&channel.id) {
-                    continue;
-                }
-                let schema_id = if channel.schema_id == 0 {
-                    Some(0)
-                } else {
-                    schemas.get(&channel.schema_id).map(|(id, _)| *id)
-                };
-                match schema_id {
-                    Some(sid) => {
-                        let id = writer
-                            .add_channel(
-                                sid,
-                                &channel.topic,
-                                &channel.message_encoding,
-                                &channel.metadata,
-                            )
-                            .map_err(werr)?;
-                        channels.insert(channel.id, id);
-                    }
-                    None => {
-                        if dropped_channels.insert(channel.id) {
-                            issues.push(
-                                IngestError::MissingSchema {
-                                    path: input.clone(),
-                                    channel: channel.id,
-                                    topic: channel.topic.clone(),
-                                    schema: channel.schema_id,
-                                }
-                                .to_string(),
-                            );
-                        }
-                    }
-                }
-            }
+            Event::Schema { header, data, .. } => rw.schema(&header, data)?,
+            Event::Channel { channel, .. } => rw.channel(&channel)?,
             Event::Message {
                 header,
                 data,
                 offset,
                 chunk,
                 ..
-            } => match channels.get(&header.channel_id) {
-                Some(&id) => {
-                    let h = MessageHeader {
-                        channel_id: id,
-                        ..header
-                    };
-                    writer.write_to_known_channel(&h, data).map_err(werr)?;
-                    report.messages += 1;
-                    if chunk.is_none() {
-                        report.loose_messages += 1;
-                    } else if salvaging {
-                        report.salvaged_messages += 1;
-                    }
-                }
-                None => unknown.entry(header.channel_id).or_insert((offset, 0)).1 += 1,
-            },
+            } => rw.message(header, data, offset, chunk.is_none())?,
             Event::ChunkStart(seen) => {
-                salvaging = seen.salvaged;
+                rw.salvaging = seen.salvaged;
                 if !seen.salvaged {
-                    report.chunks_read += 1;
+                    rw.report.chunks_read += 1;
                 }
             }
-            Event::BadChunk { error, messages } => {
-                issues.push(error.to_string());
-                report.lost.chunks += 1;
-                match messages {
-                    Some(n) => report.lost.messages += n,
-                    None => {
-                        report.lost.chunks_uncounted += 1;
-                        uncounted_bad = true;
-                    }
-                }
-            }
-            Event::MessageIndex { count, .. } => {
-                if uncounted_bad {
-                    report.lost.messages += count;
-                    if report.lost.chunks_uncounted > 0 && count > 0 {
-                        report.lost.chunks_uncounted -= 1;
-                    }
-                }
-            }
+            Event::BadChunk { error, messages } => rw.bad_chunk(&error, messages),
+            Event::MessageIndex { count, .. } => rw.message_index(count),
             Event::Metadata(metadata) => {
-                writer.write_metadata(&metadata).map_err(werr)?;
-                report.metadata += 1;
+                rw.writer.write_metadata(&metadata).map_err(werr(output))?;
+                rw.report.metadata += 1;
             }
             Event::Attachment {
                 header, data_len, ..
             } => {
                 let name = header.name.clone();
-                writer.start_attachment(data_len, header).map_err(werr)?;
-                let crc_ok =
-                    scanner.copy_attachment(|b| writer.put_attachment_bytes(b).map_err(werr))?;
-                writer.finish_attachment().map_err(werr)?;
+                let writer = &mut rw.writer;
+                writer
+                    .start_attachment(data_len, header)
+                    .map_err(werr(output))?;
+                let crc_ok = scanner
+                    .copy_attachment(|b| writer.put_attachment_bytes(b).map_err(werr(output)))?;
+                writer.finish_attachment().map_err(werr(output))?;
                 if !crc_ok {
-                    issues.push(format!("attachment `{name}` fails its CRC; kept as read"));
+                    rw.issues
+                        .push(format!("attachment `{name}` fails its CRC; kept as read"));
                 }
-                report.attachments += 1;
+                rw.report.attachments += 1;
             }
-            Event::BadRecord(e) => issues.push(e.to_string()),
-            Event::End(Finish::Truncated(cut)) => {
-                let from = cut.lost_from(len);
-                report.bytes_lost = len.saturating_sub(from);
-                report.truncation = Some(
-                    IngestError::Truncated {
-                        path: input.clone(),
-                        at: len,
-                        cut,
-                    }
-                    .to_string(),
-                );
-            }
+            Event::BadRecord(e) => rw.issues.push(e.to_string()),
+            Event::End(Finish::Truncated(cut)) => rw.truncated(cut),
             Event::End(_)
             | Event::Header(_)
             | Event::ChunkEnd
@@ -342,24 +230,230 @@ fn recover_into<W: Write + Seek>(
             | Event::Other => {}
         }
     }
-    for (channel, (offset, count)) in unknown {
-        report.lost.messages += count;
-        issues.push(
-            IngestError::UnknownChannel {
-                path: input.clone(),
-                offset,
-                channel,
-                count,
+    rw.finish()
+}
+
+/// The profile of the input's header record, empty if it has none.
+fn header_profile(file: &mut McapFile) -> String {
+    let mut buf = Vec::new();
+    if let Ok(op) = file.read_record_at(8, 1 << 20, &mut buf) {
+        if op == mcap::records::op::HEADER {
+            if let Ok(h) = records::header(&buf) {
+                return h.profile;
+            }
+        }
+    }
+    String::new()
+}
+
+/// The error of a failed write to `output`.
+fn werr(output: &Path) -> impl Fn(mcap::McapError) -> IngestError + '_ {
+    move |e| IngestError::write(output, e)
+}
+
+/// The output being written, and what the scan has met so far.
+struct Rewrite<'a, W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    input: PathBuf,
+    output: &'a Path,
+    /// Input size in bytes.
+    len: u64,
+    report: RecoverReport,
+    issues: Vec<String>,
+    /// Input schema id to output id and content (name, encoding, data).
+    schemas: BTreeMap<u16, (u16, SchemaContent)>,
+    /// Input channel id to output id.
+    channels: BTreeMap<u16, u16>,
+    /// Channels dropped for want of their schema, reported once each.
+    dropped_channels: BTreeSet<u16>,
+    /// Messages of channels never defined: per channel id, the first
+    /// message's offset and the count.
+    unknown: BTreeMap<u16, (u64, u64)>,
+    /// The records just before were a corrupt chunk whose messages were not
+    /// counted: the message indexes that follow count them.
+    uncounted_bad: bool,
+    /// The messages reported are from the salvaged chunk the input ends in.
+    salvaging: bool,
+}
+
+impl<'a, W: Write + Seek> Rewrite<'a, W> {
+    fn new(writer: mcap::Writer<W>, input: PathBuf, output: &'a Path, len: u64) -> Self {
+        Rewrite {
+            writer,
+            report: RecoverReport {
+                input: input.clone(),
+                output: output.to_owned(),
+                input_size_bytes: len,
+                ..Default::default()
+            },
+            input,
+            output,
+            len,
+            issues: Vec::new(),
+            schemas: BTreeMap::new(),
+            channels: BTreeMap::new(),
+            dropped_channels: BTreeSet::new(),
+            unknown: BTreeMap::new(),
+            uncounted_bad: false,
+            salvaging: false,
+        }
+    }
+
+    /// Write a schema the first time its id is met; a second, different
+    /// one under the same id is an issue.
+    fn schema(&mut self, header: &SchemaHeader, data: &[u8]) -> Result<()> {
+        let content = (header.name.clone(), header.encoding.clone(), data.to_vec());
+        match self.schemas.get(&header.id) {
+            Some((_, old)) if *old == content => {}
+            Some(_) => self.issues.push(format!(
+                "schema {} is defined twice with different contents; the first is kept",
+                header.id
+            )),
+            None => {
+                let id = self
+                    .writer
+                    .add_schema(&header.name, &header.encoding, data)
+                    .map_err(werr(self.output))?;
+                self.schemas.insert(header.id, (id, content));
+            }
+        }
+        Ok(())
+    }
+
+    /// Write a channel the first time its id is met, if its schema was
+    /// written; otherwise it is dropped, with an issue.
+    fn channel(&mut self, channel: &Channel) -> Result<()> {
+        if self.channels.contains_key(&channel.id) {
+            return Ok(());
+        }
+        let schema_id = if channel.schema_id == 0 {
+            Some(0)
+        } else {
+            self.schemas.get(&channel.schema_id).map(|(id, _)| *id)
+        };
+        match schema_id {
+            Some(sid) => {
+                let id = self
+                    .writer
+                    .add_channel(
+                        sid,
+                        &channel.topic,
+                        &channel.message_encoding,
+                        &channel.metadata,
+                    )
+                    .map_err(werr(self.output))?;
+                self.channels.insert(channel.id, id);
+            }
+            None => {
+                if self.dropped_channels.insert(channel.id) {
+                    self.issues.push(
+                        IngestError::MissingSchema {
+                            path: self.input.clone(),
+                            channel: channel.id,
+                            topic: channel.topic.clone(),
+                            schema: channel.schema_id,
+                        }
+                        .to_string(),
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Write a message of a written channel; one of a channel never
+    /// defined is counted as lost.
+    #[inline]
+    fn message(
+        &mut self,
+        header: MessageHeader,
+        data: &[u8],
+        offset: u64,
+        loose: bool,
+    ) -> Result<()> {
+        match self.channels.get(&header.channel_id) {
+            Some(&id) => {
+                let h = MessageHeader {
+                    channel_id: id,
+                    ..header
+                };
+                self.writer
+                    .write_to_known_channel(&h, data)
+                    .map_err(werr(self.output))?;
+                self.report.messages += 1;
+                if loose {
+                    self.report.loose_messages += 1;
+                } else if self.salvaging {
+                    self.report.salvaged_messages += 1;
+                }
+            }
+            None => {
+                self.unknown
+                    .entry(header.channel_id)
+                    .or_insert((offset, 0))
+                    .1 += 1
+            }
+        }
+        Ok(())
+    }
+
+    /// A corrupt chunk, lost with its messages (counted by the message
+    /// indexes that follow when the chunk cannot tell).
+    fn bad_chunk(&mut self, error: &IngestError, messages: Option<u64>) {
+        self.issues.push(error.to_string());
+        if self.report.lost.corrupt_chunk(messages) {
+            self.uncounted_bad = true;
+        }
+    }
+
+    /// A message index of `count` messages: those of the corrupt chunk
+    /// before it, if that one's were not counted.
+    fn message_index(&mut self, count: u64) {
+        if self.uncounted_bad {
+            let lost = &mut self.report.lost;
+            lost.messages += count;
+            if lost.chunks_uncounted > 0 && count > 0 {
+                lost.chunks_uncounted -= 1;
+            }
+        }
+    }
+
+    /// The input ends at `cut`: the bytes after the last usable record are lost.
+    fn truncated(&mut self, cut: Cut) {
+        let from = cut.lost_from(self.len);
+        self.report.bytes_lost = self.len.saturating_sub(from);
+        self.report.truncation = Some(
+            IngestError::Truncated {
+                path: self.input.clone(),
+                at: self.len,
+                cut,
             }
             .to_string(),
         );
     }
-    let summary = writer.finish().map_err(werr)?;
-    report.chunks_written = summary.chunk_indexes.len() as u64;
-    report.schemas = summary.schemas.len() as u64;
-    report.channels = summary.channels.len() as u64;
-    let mut w = writer.into_inner();
-    w.flush().map_err(|e| IngestError::io(output, e))?;
-    report.issues = issues;
-    Ok(report)
+
+    /// Count the messages of unknown channels as lost, write the summary
+    /// and flush the output.
+    fn finish(mut self) -> Result<RecoverReport> {
+        for (channel, (offset, count)) in std::mem::take(&mut self.unknown) {
+            self.report.lost.messages += count;
+            self.issues.push(
+                IngestError::UnknownChannel {
+                    path: self.input.clone(),
+                    offset,
+                    channel,
+                    count,
+                }
+                .to_string(),
+            );
+        }
+        let summary = self.writer.finish().map_err(werr(self.output))?;
+        self.report.chunks_written = summary.chunk_indexes.len() as u64;
+        self.report.schemas = summary.schemas.len() as u64;
+        self.report.channels = summary.channels.len() as u64;
+        let mut w = self.writer.into_inner();
+        w.flush().map_err(|e| IngestError::io(self.output, e))?;
+        self.report.issues = self.issues;
+        Ok(self.report)
+    }
 }

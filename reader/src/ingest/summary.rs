@@ -7,14 +7,17 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use mcap::records::{op, AttachmentIndex, Channel, ChunkIndex, Header, Metadata, Statistics};
+use mcap::records::{
+    op, AttachmentIndex, Channel, ChunkIndex, Footer, Header, MessageHeader, Metadata,
+    MetadataIndex, Statistics,
+};
 use serde::Serialize;
 
 use super::error::{Cut, IngestError, Result};
 use super::file::McapFile;
 use super::format::Format;
 use super::records::{self, RecordIter, FOOTER_BODY, RECORD_PREFIX};
-use super::scan::{self, Event, Finish, HeaderAt, ScanOptions, Scanner};
+use super::scan::{self, ChunkSeen, Event, Finish, HeaderAt, ScanOptions, Scanner};
 use super::scratch::{CompressionMode, Scratch};
 use super::ReadOptions;
 
@@ -67,6 +70,22 @@ impl Lost {
         self.chunks += o.chunks;
         self.messages += o.messages;
         self.chunks_uncounted += o.chunks_uncounted;
+    }
+
+    /// Count a corrupt chunk with its `messages`, where it could tell
+    /// them; returns true when it could not (then it is uncounted).
+    pub(crate) fn corrupt_chunk(&mut self, messages: Option<u64>) -> bool {
+        self.chunks += 1;
+        match messages {
+            Some(n) => {
+                self.messages += n;
+                false
+            }
+            None => {
+                self.chunks_uncounted += 1;
+                true
+            }
+        }
     }
 }
 
@@ -327,13 +346,100 @@ enum Indexed {
     },
 }
 
+impl Indexed {
+    /// Scan instead, the summary not bad but not enough.
+    fn scan(has_footer: bool) -> Self {
+        Indexed::Scan {
+            has_footer,
+            note: None,
+        }
+    }
+
+    /// Scan instead: the summary section of the file at `path` is bad.
+    fn bad(path: &std::path::Path, reason: String) -> Self {
+        Indexed::Scan {
+            has_footer: true,
+            note: Some(IngestError::BadSummary {
+                path: path.to_owned(),
+                reason,
+            }),
+        }
+    }
+}
+
+/// What a file's summary section lists (besides what goes straight into
+/// the summary being built).
+struct Listed {
+    stats: Option<Statistics>,
+    metadata_indexes: Vec<MetadataIndex>,
+}
+
 fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
+    let (footer, summary) = match read_summary_section(file, opts)? {
+        Ok(found) => found,
+        Err(instead) => return Ok(instead),
+    };
+    let path = file.path().to_owned();
+    let mut s = FileSummary::empty(file, SummarySource::Index);
+    s.data_end = footer.summary_start;
+    let listed = match list_summary(&mut s, &summary, footer.summary_start) {
+        Ok(listed) => listed,
+        Err(reason) => return Ok(Indexed::bad(&path, reason)),
+    };
+    let Some(stats) = listed.stats else {
+        // Counts are not in the index: scan for them.
+        return Ok(Indexed::scan(true));
+    };
+    // Channels or schemas that live only in the chunks: scan to find them.
+    let no_channel = stats
+        .channel_message_counts
+        .iter()
+        .find(|(id, &n)| n > 0 && !s.channels.contains_key(id));
+    let no_schema = s
+        .channels
+        .values()
+        .find(|c| c.schema_id != 0 && !s.schemas.contains_key(&c.schema_id));
+    if no_channel.is_some() || no_schema.is_some() {
+        return Ok(Indexed::scan(true));
+    }
+    s.statistics = stats;
+    let data_end = footer.summary_start;
+    let before = s.chunks.len();
+    s.chunks.retain(|c| {
+        c.chunk_start_offset
+            .checked_add(c.chunk_length)
+            .is_some_and(|e| e <= data_end)
+    });
+    if s.chunks.len() != before {
+        let reason = format!(
+            "{} chunk index(es) point past the data section",
+            before - s.chunks.len()
+        );
+        return Ok(Indexed::bad(&path, reason));
+    }
+    match scan::header_at(file, opts.max_record_bytes)? {
+        HeaderAt::Header(h, _) => s.header = h,
+        HeaderAt::Bad(e, _) | HeaderAt::Cut(e) => s.issues.push(e),
+    }
+    read_metadata(
+        file,
+        &mut s,
+        &listed.metadata_indexes,
+        opts.max_record_bytes,
+    )?;
+    s.check_schemas();
+    Ok(Indexed::Summary(Box::new(s)))
+}
+
+/// The footer and the summary section's bytes, checked against the
+/// footer's CRC; `Err` is what to do instead when they are missing or bad.
+fn read_summary_section(
+    file: &mut McapFile,
+    opts: &ReadOptions,
+) -> Result<std::result::Result<(Footer, Vec<u8>), Indexed>> {
     let len = file.len();
     if len < MAGIC_LEN + TAIL {
-        return Ok(Indexed::Scan {
-            has_footer: false,
-            note: None,
-        });
+        return Ok(Err(Indexed::scan(false)));
     }
     let mut tail = [0u8; TAIL as usize];
     let footer_off = len - TAIL;
@@ -342,30 +448,15 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
         && tail[1..RECORD_PREFIX] == (FOOTER_BODY as u64).to_le_bytes()
         && tail[TAIL as usize - 8..] == *mcap::MAGIC;
     if !footer_ok {
-        return Ok(Indexed::Scan {
-            has_footer: false,
-            note: None,
-        });
+        return Ok(Err(Indexed::scan(false)));
     }
-    let path = file.path().to_owned();
-    let bad = |reason: String| {
-        Ok(Indexed::Scan {
-            has_footer: true,
-            note: Some(IngestError::BadSummary {
-                path: path.clone(),
-                reason,
-            }),
-        })
-    };
+    let bad = |reason: String| Ok(Err(Indexed::bad(file.path(), reason)));
     let footer = match records::footer(&tail[RECORD_PREFIX..RECORD_PREFIX + FOOTER_BODY]) {
         Ok(f) => f,
         Err(e) => return bad(e),
     };
     if footer.summary_start == 0 {
-        return Ok(Indexed::Scan {
-            has_footer: true,
-            note: None,
-        });
+        return Ok(Err(Indexed::scan(true)));
     }
     if footer.summary_start < MAGIC_LEN || footer.summary_start > footer_off {
         return bad(format!(
@@ -389,27 +480,33 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
         let actual = h.finalize();
         if actual != footer.summary_crc {
             let note = IngestError::SummaryCrc {
-                path,
+                path: file.path().to_owned(),
                 offset: footer.summary_start,
                 expected: footer.summary_crc,
                 actual,
             };
-            return Ok(Indexed::Scan {
+            return Ok(Err(Indexed::Scan {
                 has_footer: true,
                 note: Some(note),
-            });
+            }));
         }
     }
-    let mut s = FileSummary::empty(file, SummarySource::Index);
-    s.data_end = footer.summary_start;
+    Ok(Ok((footer, summary)))
+}
+
+/// Put the schemas, channels, chunk and attachment indexes of the summary
+/// section `summary` (at `summary_start` in the file) into `s`; `Err` names
+/// the first record that does not parse.
+fn list_summary(
+    s: &mut FileSummary,
+    summary: &[u8],
+    summary_start: u64,
+) -> std::result::Result<Listed, String> {
     let mut stats = None;
     let mut metadata_indexes = Vec::new();
-    for rec in RecordIter::new(&summary) {
-        let (at, opcode, body) = match rec {
-            Ok(r) => r,
-            Err(e) => return bad(format!("summary section: {e}")),
-        };
-        let offset = footer.summary_start + at as u64;
+    for rec in RecordIter::new(summary) {
+        let (at, opcode, body) = rec.map_err(|e| format!("summary section: {e}"))?;
+        let offset = summary_start + at as u64;
         let res = match opcode {
             op::SCHEMA => records::schema(body).map(|(h, data)| {
                 let schema = Schema {
@@ -428,66 +525,40 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
             _ => Ok(()),
         };
         if let Err(reason) = res {
-            return bad(format!(
+            return Err(format!(
                 "{} record at offset {offset}: {reason}",
                 super::error::opcode_name(opcode)
             ));
         }
     }
-    let Some(stats) = stats else {
-        // Counts are not in the index: scan for them.
-        return Ok(Indexed::Scan {
-            has_footer: true,
-            note: None,
-        });
-    };
-    // Channels or schemas that live only in the chunks: scan to find them.
-    let no_channel = stats
-        .channel_message_counts
-        .iter()
-        .find(|(id, &n)| n > 0 && !s.channels.contains_key(id));
-    let no_schema = s
-        .channels
-        .values()
-        .find(|c| c.schema_id != 0 && !s.schemas.contains_key(&c.schema_id));
-    if no_channel.is_some() || no_schema.is_some() {
-        return Ok(Indexed::Scan {
-            has_footer: true,
-            note: None,
-        });
-    }
-    s.statistics = stats;
-    let data_end = footer.summary_start;
-    let before = s.chunks.len();
-    s.chunks.retain(|c| {
-        c.chunk_start_offset
-            .checked_add(c.chunk_length)
-            .is_some_and(|e| e <= data_end)
-    });
-    if s.chunks.len() != before {
-        return bad(format!(
-            "{} chunk index(es) point past the data section",
-            before - s.chunks.len()
-        ));
-    }
-    match scan::header_at(file, opts.max_record_bytes)? {
-        HeaderAt::Header(h, _) => s.header = h,
-        HeaderAt::Bad(e, _) | HeaderAt::Cut(e) => s.issues.push(e),
-    }
+    Ok(Listed {
+        stats,
+        metadata_indexes,
+    })
+}
+
+/// Read the metadata records the summary's metadata indexes point to into
+/// `s`; a bad one is an issue.
+fn read_metadata(
+    file: &mut McapFile,
+    s: &mut FileSummary,
+    indexes: &[MetadataIndex],
+    max_record_bytes: u64,
+) -> Result<()> {
     let mut buf = Vec::new();
-    for mi in metadata_indexes {
-        match file.read_record_at(mi.offset, opts.max_record_bytes, &mut buf) {
+    for mi in indexes {
+        match file.read_record_at(mi.offset, max_record_bytes, &mut buf) {
             Ok(op::METADATA) => match records::metadata(&buf) {
                 Ok(m) => s.metadata.push(m),
                 Err(reason) => s.issues.push(IngestError::BadRecord {
-                    path: path.clone(),
+                    path: s.path.clone(),
                     offset: mi.offset,
                     opcode: op::METADATA,
                     reason,
                 }),
             },
             Ok(other) => s.issues.push(IngestError::BadRecord {
-                path: path.clone(),
+                path: s.path.clone(),
                 offset: mi.offset,
                 opcode: other,
                 reason: format!(
@@ -502,32 +573,130 @@ fn read_index(file: &mut McapFile, opts: &ReadOptions) -> Result<Indexed> {
             Err(e) => return Err(e),
         }
     }
-    s.check_schemas();
-    Ok(Indexed::Summary(Box::new(s)))
+    Ok(())
 }
 
 /// Build a summary by scanning the whole data section.
 fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
-    let mut s = FileSummary::empty(&file, SummarySource::Scan);
+    let mut acc = Scanned::new(FileSummary::empty(&file, SummarySource::Scan));
     let mut scanner = Scanner::new(file, ScanOptions::for_summary(opts));
-    let mut loose = 0u64;
-    let mut bad_chunks = Vec::new();
-    let mut start = u64::MAX;
-    let mut end = 0u64;
-    let mut unknown: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
-    // Index into `chunks` of the chunk whose message indexes may follow,
-    // or a corrupt chunk whose messages are counted from them.
-    enum After {
-        Nothing,
-        Chunk(usize),
-        BadUncounted,
-        BadCounted,
-    }
-    let mut after = After::Nothing;
-    let mut header_seen = false;
-    let mut channel_ids = BTreeSet::new();
     while let Some(ev) = scanner.next_event() {
         let ev = ev?;
+        acc.track_after(&ev);
+        match ev {
+            Event::Header(h) => {
+                if !acc.header_seen {
+                    acc.s.header = h;
+                    acc.header_seen = true;
+                }
+            }
+            Event::Schema { header, data, .. } => {
+                acc.s.schemas.entry(header.id).or_insert_with(|| {
+                    Arc::new(Schema {
+                        id: header.id,
+                        name: header.name,
+                        encoding: header.encoding,
+                        data: data.to_vec(),
+                    })
+                });
+            }
+            Event::Channel { channel, .. } => {
+                acc.channel_ids.insert(channel.id);
+                acc.s.add_channel(channel);
+            }
+            Event::Message {
+                header,
+                offset,
+                chunk,
+                ..
+            } => acc.message(&header, offset, chunk.is_none()),
+            Event::ChunkStart(seen) => acc.chunk_start(seen),
+            Event::ChunkEnd => {}
+            Event::BadChunk { error, messages } => acc.bad_chunk(scanner.span(), error, messages),
+            Event::MessageIndex {
+                offset,
+                length,
+                channel,
+                count,
+            } => acc.message_index(offset, length, channel, count),
+            Event::Metadata(metadata) => acc.s.metadata.push(metadata),
+            Event::Attachment {
+                offset,
+                length,
+                header,
+                data_len,
+            } => acc.s.attachments.push(AttachmentIndex {
+                offset,
+                length,
+                log_time: header.log_time,
+                create_time: header.create_time,
+                data_size: data_len,
+                name: header.name,
+                media_type: header.media_type,
+            }),
+            Event::BadRecord(e) => acc.s.issues.push(e),
+            Event::ChunkSkipped { .. } | Event::Other => {}
+            Event::End(end_kind) => match end_kind {
+                Finish::DataEnd(off) | Finish::Footer(off) => acc.s.data_end = off,
+                Finish::StopAt => {}
+                Finish::Truncated(cut) => {
+                    acc.s.data_end = cut.lost_from(acc.s.size_bytes);
+                    acc.s.truncation = Some(cut);
+                }
+            },
+        }
+    }
+    Ok(acc.finish())
+}
+
+/// What the records just scanned were followed by, for the message
+/// indexes that come after a chunk.
+enum After {
+    Nothing,
+    /// Index into `chunks` of the chunk whose message indexes may follow.
+    Chunk(usize),
+    /// A corrupt chunk whose messages are counted from its message indexes.
+    BadUncounted,
+    /// A corrupt chunk whose messages are being counted from them.
+    BadCounted,
+}
+
+/// The summary a scan is building, and what the scan carries from record
+/// to record.
+struct Scanned {
+    s: FileSummary,
+    /// Messages outside chunks.
+    loose: u64,
+    /// Offset and length of each corrupt chunk.
+    bad_chunks: Vec<(u64, u64)>,
+    /// Earliest and latest log time of the messages counted (ns).
+    start: u64,
+    end: u64,
+    /// Messages of channels never defined: per channel id, the first
+    /// message's offset and the count.
+    unknown: BTreeMap<u16, (u64, u64)>,
+    after: After,
+    header_seen: bool,
+    channel_ids: BTreeSet<u16>,
+}
+
+impl Scanned {
+    fn new(s: FileSummary) -> Self {
+        Scanned {
+            s,
+            loose: 0,
+            bad_chunks: Vec::new(),
+            start: u64::MAX,
+            end: 0,
+            unknown: BTreeMap::new(),
+            after: After::Nothing,
+            header_seen: false,
+            channel_ids: BTreeSet::new(),
+        }
+    }
+
+    /// Forget the chunk before unless `ev` may still belong with it.
+    fn track_after(&mut self, ev: &Event<'_>) {
         let keeps_after = matches!(
             ev,
             Event::MessageIndex { .. }
@@ -538,150 +707,105 @@ fn scan(file: McapFile, opts: &ReadOptions) -> Result<FileSummary> {
         );
         // Cut off among the message indexes after a chunk: they name only
         // some of its channels, so the chunk must not be skipped by them.
-        if let (Event::End(Finish::Truncated(_)), After::Chunk(i)) = (&ev, &after) {
-            s.chunks[*i].message_index_offsets.clear();
-            s.chunks[*i].message_index_length = 0;
+        if let (Event::End(Finish::Truncated(_)), After::Chunk(i)) = (ev, &self.after) {
+            self.s.chunks[*i].message_index_offsets.clear();
+            self.s.chunks[*i].message_index_length = 0;
         }
         if !keeps_after {
-            after = After::Nothing;
+            self.after = After::Nothing;
         }
-        match ev {
-            Event::Header(h) => {
-                if !header_seen {
-                    s.header = h;
-                    header_seen = true;
-                }
+    }
+
+    /// Count a message (one of a channel never defined as lost).
+    #[inline]
+    fn message(&mut self, header: &MessageHeader, offset: u64, loose: bool) {
+        if !self.channel_ids.contains(&header.channel_id) {
+            let e = self.unknown.entry(header.channel_id).or_insert((offset, 0));
+            e.1 += 1;
+            return;
+        }
+        let st = &mut self.s.statistics;
+        st.message_count += 1;
+        *st.channel_message_counts
+            .entry(header.channel_id)
+            .or_insert(0) += 1;
+        self.start = self.start.min(header.log_time);
+        self.end = self.end.max(header.log_time);
+        if loose {
+            self.loose += 1;
+        }
+    }
+
+    /// An intact chunk, indexed as the summary section would.
+    fn chunk_start(&mut self, seen: ChunkSeen) {
+        self.s.chunks.push(ChunkIndex {
+            message_start_time: seen.header.message_start_time,
+            message_end_time: seen.header.message_end_time,
+            chunk_start_offset: seen.offset,
+            chunk_length: seen.length,
+            message_index_offsets: BTreeMap::new(),
+            message_index_length: 0,
+            compression: seen.header.compression,
+            compressed_size: seen.header.compressed_size,
+            uncompressed_size: seen.header.uncompressed_size,
+        });
+        self.after = After::Chunk(self.s.chunks.len() - 1);
+    }
+
+    /// A corrupt chunk at `span` (offset, length), lost with its messages.
+    fn bad_chunk(&mut self, span: (u64, u64), error: IngestError, messages: Option<u64>) {
+        self.bad_chunks.push(span);
+        self.s.issues.push(error);
+        if self.s.lost.corrupt_chunk(messages) {
+            self.after = After::BadUncounted;
+        }
+    }
+
+    /// A message index: of the chunk before, or counting the messages of
+    /// the corrupt one before.
+    fn message_index(&mut self, offset: u64, length: u64, channel: u16, count: u64) {
+        match self.after {
+            After::Chunk(i) => {
+                let c = &mut self.s.chunks[i];
+                c.message_index_offsets.insert(channel, offset);
+                c.message_index_length += length;
             }
-            Event::Schema { header, data, .. } => {
-                s.schemas.entry(header.id).or_insert_with(|| {
-                    Arc::new(Schema {
-                        id: header.id,
-                        name: header.name,
-                        encoding: header.encoding,
-                        data: data.to_vec(),
-                    })
-                });
+            After::BadUncounted => {
+                let lost = &mut self.s.lost;
+                lost.messages += count;
+                lost.chunks_uncounted = lost.chunks_uncounted.saturating_sub(1);
+                self.after = After::BadCounted;
             }
-            Event::Channel { channel, .. } => {
-                channel_ids.insert(channel.id);
-                s.add_channel(channel);
-            }
-            Event::Message {
-                header,
+            After::BadCounted => self.s.lost.messages += count,
+            After::Nothing => {}
+        }
+    }
+
+    /// The summary: unknown channels' messages lost, statistics counted.
+    fn finish(self) -> FileSummary {
+        let mut s = self.s;
+        for (channel, (offset, count)) in self.unknown {
+            s.lost.messages += count;
+            s.issues.push(IngestError::UnknownChannel {
+                path: s.path.clone(),
                 offset,
-                chunk,
-                ..
-            } => {
-                if !channel_ids.contains(&header.channel_id) {
-                    let e = unknown.entry(header.channel_id).or_insert((offset, 0));
-                    e.1 += 1;
-                    continue;
-                }
-                s.statistics.message_count += 1;
-                *s.statistics
-                    .channel_message_counts
-                    .entry(header.channel_id)
-                    .or_insert(0) += 1;
-                start = start.min(header.log_time);
-                end = end.max(header.log_time);
-                if chunk.is_none() {
-                    loose += 1;
-                }
-            }
-            Event::ChunkStart(seen) => {
-                s.chunks.push(ChunkIndex {
-                    message_start_time: seen.header.message_start_time,
-                    message_end_time: seen.header.message_end_time,
-                    chunk_start_offset: seen.offset,
-                    chunk_length: seen.length,
-                    message_index_offsets: BTreeMap::new(),
-                    message_index_length: 0,
-                    compression: seen.header.compression,
-                    compressed_size: seen.header.compressed_size,
-                    uncompressed_size: seen.header.uncompressed_size,
-                });
-                after = After::Chunk(s.chunks.len() - 1);
-            }
-            Event::ChunkEnd => {}
-            Event::BadChunk { error, messages } => {
-                bad_chunks.push(scanner.span());
-                s.issues.push(error);
-                s.lost.chunks += 1;
-                match messages {
-                    Some(n) => s.lost.messages += n,
-                    None => {
-                        s.lost.chunks_uncounted += 1;
-                        after = After::BadUncounted;
-                    }
-                }
-            }
-            Event::MessageIndex {
-                offset,
-                length,
                 channel,
                 count,
-            } => match after {
-                After::Chunk(i) => {
-                    let c = &mut s.chunks[i];
-                    c.message_index_offsets.insert(channel, offset);
-                    c.message_index_length += length;
-                }
-                After::BadUncounted => {
-                    s.lost.messages += count;
-                    s.lost.chunks_uncounted = s.lost.chunks_uncounted.saturating_sub(1);
-                    after = After::BadCounted;
-                }
-                After::BadCounted => s.lost.messages += count,
-                After::Nothing => {}
-            },
-            Event::Metadata(metadata) => s.metadata.push(metadata),
-            Event::Attachment {
-                offset,
-                length,
-                header,
-                data_len,
-            } => s.attachments.push(AttachmentIndex {
-                offset,
-                length,
-                log_time: header.log_time,
-                create_time: header.create_time,
-                data_size: data_len,
-                name: header.name,
-                media_type: header.media_type,
-            }),
-            Event::BadRecord(e) => s.issues.push(e),
-            Event::ChunkSkipped { .. } | Event::Other => {}
-            Event::End(end_kind) => match end_kind {
-                Finish::DataEnd(off) | Finish::Footer(off) => s.data_end = off,
-                Finish::StopAt => {}
-                Finish::Truncated(cut) => {
-                    s.data_end = cut.lost_from(s.size_bytes);
-                    s.truncation = Some(cut);
-                }
-            },
+            });
         }
+        let st = &mut s.statistics;
+        if st.message_count > 0 {
+            st.message_start_time = self.start;
+            st.message_end_time = self.end;
+        }
+        st.schema_count = s.schemas.len().min(u16::MAX as usize) as u16;
+        st.channel_count = s.channels.len() as u32;
+        st.chunk_count = s.chunks.len() as u32;
+        st.metadata_count = s.metadata.len() as u32;
+        st.attachment_count = s.attachments.len() as u32;
+        s.loose_messages = Some(self.loose);
+        s.bad_chunks = self.bad_chunks;
+        s.check_schemas();
+        s
     }
-    for (channel, (offset, count)) in unknown {
-        s.lost.messages += count;
-        s.issues.push(IngestError::UnknownChannel {
-            path: s.path.clone(),
-            offset,
-            channel,
-            count,
-        });
-    }
-    let st = &mut s.statistics;
-    if st.message_count > 0 {
-        st.message_start_time = start;
-        st.message_end_time = end;
-    }
-    st.schema_count = s.schemas.len().min(u16::MAX as usize) as u16;
-    st.channel_count = s.channels.len() as u32;
-    st.chunk_count = s.chunks.len() as u32;
-    st.metadata_count = s.metadata.len() as u32;
-    st.attachment_count = s.attachments.len() as u32;
-    s.loose_messages = Some(loose);
-    s.bad_chunks = bad_chunks;
-    s.check_schemas();
-    Ok(s)
 }
