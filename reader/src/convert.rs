@@ -197,134 +197,16 @@ fn write_log<W: Write + Seek>(
         .compression_threads(0)
         .create(w)
         .map_err(werr)?;
-
+    let mut out = Output {
+        writer: &mut writer,
+        path: output,
+        report: &mut report,
+    };
     // Channels first, so that a topic without messages is still listed.
-    let wanted = |topic: &str| opts.topics.is_empty() || opts.topics.iter().any(|t| t == topic);
-    let mut schema_ids: BTreeMap<(String, String, Vec<u8>), u16> = BTreeMap::new();
-    let mut channel_ids: Vec<Option<u16>> = vec![None; log.channels.len()];
-    let mut kept_topics = BTreeSet::new();
-    for c in log.channels.iter().filter(|c| wanted(&c.topic)) {
-        let usable = c
-            .schema
-            .as_ref()
-            .filter(|s| !(s.encoding.is_empty() && needs_schema(&c.message_encoding)));
-        let sid = match usable {
-            Some(s) => {
-                let key = (s.name.clone(), s.encoding.clone(), s.data.clone());
-                match schema_ids.get(&key) {
-                    Some(&id) => id,
-                    None => {
-                        let id = writer
-                            .add_schema(&s.name, &s.encoding, &s.data)
-                            .map_err(werr)?;
-                        schema_ids.insert(key, id);
-                        id
-                    }
-                }
-            }
-            None if needs_schema(&c.message_encoding) => {
-                let why = format!(
-                    "`{}` messages without a schema (no definition of its type was found; pass --msg-path DIR)",
-                    c.message_encoding
-                );
-                report
-                    .warnings
-                    .push(format!("topic `{}`: not converted: {why}", c.topic));
-                report.skipped_topics.insert(c.topic.clone(), why);
-                continue;
-            }
-            None => 0,
-        };
-        let id = writer
-            .add_channel(sid, &c.topic, &c.message_encoding, &c.metadata)
-            .map_err(werr)?;
-        channel_ids[c.id] = Some(id);
-        kept_topics.insert(c.topic.clone());
-    }
-    for t in &opts.topics {
-        if !log.channels.iter().any(|c| &c.topic == t) {
-            return Err(IngestError::UnknownTopics {
-                missing: vec![t.clone()],
-                available: log.topics(),
-            });
-        }
-    }
-
-    let mut seen_metadata: BTreeSet<(String, Vec<(String, String)>)> = BTreeSet::new();
-    for f in &log.files {
-        for m in &f.metadata {
-            let key = (
-                m.name.clone(),
-                m.metadata
-                    .iter()
-                    .map(|(k, v)| (k.clone(), v.clone()))
-                    .collect(),
-            );
-            if seen_metadata.insert(key) {
-                let mut metadata = m.metadata.clone();
-                if m.name == "rosbag2" && f.compression.is_some() {
-                    if let Some(text) = metadata.get_mut("serialized_metadata") {
-                        *text = without_compression(text);
-                    }
-                }
-                writer
-                    .write_metadata(&Metadata {
-                        name: m.name.clone(),
-                        metadata,
-                    })
-                    .map_err(werr)?;
-                report.metadata += 1;
-            }
-        }
-    }
-    for f in &log.files {
-        for a in &f.attachments {
-            match f.read_attachment(a, opts.read.max_record_bytes) {
-                Ok(att) => {
-                    writer.attach(&att).map_err(werr)?;
-                    report.attachments += 1;
-                }
-                Err(why) => report.warnings.push(format!(
-                    "{}: attachment `{}` at offset {} not copied: {why}",
-                    f.path.display(),
-                    a.name,
-                    a.offset
-                )),
-            }
-        }
-    }
-
-    let total: u64 = log
-        .channels
-        .iter()
-        .filter(|c| channel_ids[c.id].is_some())
-        .map(|c| c.message_count)
-        .sum();
-    let mut issues = Vec::new();
-    if !kept_topics.is_empty() {
-        let filter = MessageFilter::new().topics(kept_topics.iter().cloned());
-        let mut messages = log.messages(&filter)?;
-        while let Some(m) = messages.next() {
-            let m = m?;
-            let Some(id) = channel_ids[m.channel.id] else {
-                continue;
-            };
-            let h = MessageHeader {
-                channel_id: id,
-                sequence: m.sequence,
-                log_time: m.log_time_ns,
-                publish_time: m.publish_time_ns,
-            };
-            writer.write_to_known_channel(&h, m.data).map_err(werr)?;
-            report.messages += 1;
-            if report.messages % 65536 == 0 {
-                progress(report.messages, total);
-            }
-        }
-        issues.extend(messages.take_issues());
-        report.lost = messages.stats().lost;
-    }
-    progress(report.messages, total);
+    let channels = out.channels(log, &opts.topics)?;
+    out.metadata(log)?;
+    out.attachments(log, opts.read.max_record_bytes)?;
+    let issues = out.messages(log, &channels, progress)?;
     report.warnings.extend(issues.iter().map(|e| e.to_string()));
     report.lost.add(&log.lost());
     let summary = writer.finish().map_err(werr)?;
@@ -338,4 +220,191 @@ fn write_log<W: Write + Seek>(
         || !report.skipped_topics.is_empty()
         || issues.iter().any(IngestError::is_damage);
     Ok(report)
+}
+
+/// The channels written: per channel of the log, its id in the output
+/// (`None`: not converted), and the topics kept.
+struct Written {
+    ids: Vec<Option<u16>>,
+    topics: BTreeSet<String>,
+}
+
+/// The output being written, and the report of what went into it.
+struct Output<'a, W: Write + Seek> {
+    writer: &'a mut mcap::Writer<W>,
+    /// The output file, for errors.
+    path: &'a Path,
+    report: &'a mut ConvertReport,
+}
+
+impl<W: Write + Seek> Output<'_, W> {
+    /// Write the schemas and channels of `topics` (empty: all), each
+    /// schema once; a channel without a schema its encoding needs is
+    /// skipped, with a warning. A topic the log does not have is an error.
+    fn channels(&mut self, log: &Log, topics: &[String]) -> Result<Written> {
+        let path = self.path;
+        let werr = |e: mcap::McapError| IngestError::write(path, e);
+        let wanted = |topic: &str| topics.is_empty() || topics.iter().any(|t| t == topic);
+        let mut schema_ids: BTreeMap<(String, String, Vec<u8>), u16> = BTreeMap::new();
+        let mut ids: Vec<Option<u16>> = vec![None; log.channels.len()];
+        let mut kept_topics = BTreeSet::new();
+        for c in log.channels.iter().filter(|c| wanted(&c.topic)) {
+            let usable = c
+                .schema
+                .as_ref()
+                .filter(|s| !(s.encoding.is_empty() && needs_schema(&c.message_encoding)));
+            let sid = match usable {
+                Some(s) => {
+                    let key = (s.name.clone(), s.encoding.clone(), s.data.clone());
+                    match schema_ids.get(&key) {
+                        Some(&id) => id,
+                        None => {
+                            let id = self
+                                .writer
+                                .add_schema(&s.name, &s.encoding, &s.data)
+                                .map_err(werr)?;
+                            schema_ids.insert(key, id);
+                            id
+                        }
+                    }
+                }
+                None if needs_schema(&c.message_encoding) => {
+                    let why = format!(
+                        "`{}` messages without a schema (no definition of its type was found; pass --msg-path DIR)",
+                        c.message_encoding
+                    );
+                    self.report
+                        .warnings
+                        .push(format!("topic `{}`: not converted: {why}", c.topic));
+                    self.report.skipped_topics.insert(c.topic.clone(), why);
+                    continue;
+                }
+                None => 0,
+            };
+            let id = self
+                .writer
+                .add_channel(sid, &c.topic, &c.message_encoding, &c.metadata)
+                .map_err(werr)?;
+            ids[c.id] = Some(id);
+            kept_topics.insert(c.topic.clone());
+        }
+        for t in topics {
+            if !log.channels.iter().any(|c| &c.topic == t) {
+                return Err(IngestError::UnknownTopics {
+                    missing: vec![t.clone()],
+                    available: log.topics(),
+                });
+            }
+        }
+        Ok(Written {
+            ids,
+            topics: kept_topics,
+        })
+    }
+
+    /// Write every file's metadata records, each distinct one once
+    /// (rosbag2's with its compression emptied where it was undone).
+    fn metadata(&mut self, log: &Log) -> Result<()> {
+        let path = self.path;
+        let werr = |e: mcap::McapError| IngestError::write(path, e);
+        let mut seen_metadata: BTreeSet<(String, Vec<(String, String)>)> = BTreeSet::new();
+        for f in &log.files {
+            for m in &f.metadata {
+                let key = (
+                    m.name.clone(),
+                    m.metadata
+                        .iter()
+                        .map(|(k, v)| (k.clone(), v.clone()))
+                        .collect(),
+                );
+                if seen_metadata.insert(key) {
+                    let mut metadata = m.metadata.clone();
+                    if m.name == "rosbag2" && f.compression.is_some() {
+                        if let Some(text) = metadata.get_mut("serialized_metadata") {
+                            *text = without_compression(text);
+                        }
+                    }
+                    self.writer
+                        .write_metadata(&Metadata {
+                            name: m.name.clone(),
+                            metadata,
+                        })
+                        .map_err(werr)?;
+                    self.report.metadata += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Copy every file's attachments; one that cannot be read (above
+    /// `max_record_bytes`, damaged) is left out with a warning.
+    fn attachments(&mut self, log: &Log, max_record_bytes: u64) -> Result<()> {
+        let path = self.path;
+        let werr = |e: mcap::McapError| IngestError::write(path, e);
+        for f in &log.files {
+            for a in &f.attachments {
+                match f.read_attachment(a, max_record_bytes) {
+                    Ok(att) => {
+                        self.writer.attach(&att).map_err(werr)?;
+                        self.report.attachments += 1;
+                    }
+                    Err(why) => self.report.warnings.push(format!(
+                        "{}: attachment `{}` at offset {} not copied: {why}",
+                        f.path.display(),
+                        a.name,
+                        a.offset
+                    )),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Copy the messages of the channels written, in reading order, calling
+    /// `progress` every 65536 and at the end; returns the stream's issues.
+    fn messages(
+        &mut self,
+        log: &Log,
+        channels: &Written,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<Vec<IngestError>> {
+        let path = self.path;
+        let werr = |e: mcap::McapError| IngestError::write(path, e);
+        let report = &mut *self.report;
+        let total: u64 = log
+            .channels
+            .iter()
+            .filter(|c| channels.ids[c.id].is_some())
+            .map(|c| c.message_count)
+            .sum();
+        let mut issues = Vec::new();
+        if !channels.topics.is_empty() {
+            let filter = MessageFilter::new().topics(channels.topics.iter().cloned());
+            let mut messages = log.messages(&filter)?;
+            while let Some(m) = messages.next() {
+                let m = m?;
+                let Some(id) = channels.ids[m.channel.id] else {
+                    continue;
+                };
+                let h = MessageHeader {
+                    channel_id: id,
+                    sequence: m.sequence,
+                    log_time: m.log_time_ns,
+                    publish_time: m.publish_time_ns,
+                };
+                self.writer
+                    .write_to_known_channel(&h, m.data)
+                    .map_err(werr)?;
+                report.messages += 1;
+                if report.messages % 65536 == 0 {
+                    progress(report.messages, total);
+                }
+            }
+            issues.extend(messages.take_issues());
+            report.lost = messages.stats().lost;
+        }
+        progress(report.messages, total);
+        Ok(issues)
+    }
 }
