@@ -28,6 +28,7 @@
 //! counted in [`StreamStats::lost`].
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use super::error::{IngestError, Result};
 use super::format::{Format, RawStream};
@@ -178,6 +179,29 @@ struct FileStream<'log> {
     loose: Vec<Loose>,
     /// The worker loading `plan` ahead, when read-ahead is on.
     ahead: Option<Prefetch>,
+}
+
+impl FileStream<'_> {
+    /// The earliest message at the head of the loaded chunks and the
+    /// loose runs, with its log time (ns); the first of equal ones.
+    #[inline]
+    fn earliest(&self) -> Option<(u64, Last)> {
+        let mut best: Option<(u64, Last)> = None;
+        for (i, l) in self.active.iter().enumerate() {
+            let t = l.entries[l.cur].log_time;
+            if best.is_none_or(|(b, _)| t < b) {
+                best = Some((t, Last::Chunk(i)));
+            }
+        }
+        for (i, lo) in self.loose.iter().enumerate() {
+            if let Some((t, _, _, _)) = lo.head {
+                if best.is_none_or(|(b, _)| t < b) {
+                    best = Some((t, Last::Loose(i)));
+                }
+            }
+        }
+        best
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -359,28 +383,7 @@ impl<'log> Messages<'log> {
         if self.cur.is_some() || self.next_file < self.log.files.len() {
             crate::cancel::check()?;
         }
-        if let Some(fs) = self.cur.as_mut() {
-            match self.last {
-                Last::Chunk(i) => {
-                    let l = &mut fs.active[i];
-                    l.cur += 1;
-                    if l.cur == l.entries.len() {
-                        let l = fs.active.remove(i);
-                        match &fs.ahead {
-                            Some(ahead) => ahead.recycle(l.buf),
-                            None => self.loader.recycle(l.buf),
-                        }
-                    }
-                }
-                Last::Loose(i) => {
-                    if let Some(lo) = fs.loose.get_mut(i) {
-                        lo.head = None;
-                    }
-                }
-                Last::Raw | Last::None => {}
-            }
-        }
-        self.last = Last::None;
+        self.step_past_last();
         loop {
             if self.cur.is_none() {
                 if self.next_file >= self.log.files.len() {
@@ -413,20 +416,7 @@ impl<'log> Messages<'log> {
                     lo.pull(&mut fs.ctx, &self.filter, &mut self.stats, &mut self.issues)?;
                 }
             }
-            let mut best: Option<(u64, Last)> = None;
-            for (i, l) in fs.active.iter().enumerate() {
-                let t = l.entries[l.cur].log_time;
-                if best.is_none_or(|(b, _)| t < b) {
-                    best = Some((t, Last::Chunk(i)));
-                }
-            }
-            for (i, lo) in fs.loose.iter().enumerate() {
-                if let Some((t, _, _, _)) = lo.head {
-                    if best.is_none_or(|(b, _)| t < b) {
-                        best = Some((t, Last::Loose(i)));
-                    }
-                }
-            }
+            let best = fs.earliest();
             if let Some(&c) = fs.plan.get(fs.next_plan) {
                 if best.is_none_or(|(b, _)| c.message_start_time <= b) {
                     fs.next_plan += 1;
@@ -462,30 +452,64 @@ impl<'log> Messages<'log> {
                     return Ok(true);
                 }
                 None => {
-                    let fs = self.cur.take();
-                    if let Some(mut fs) = fs {
-                        if let Some(ahead) = fs.ahead.take() {
-                            for (id, (offset, count)) in ahead.finish() {
-                                let e = fs.ctx.unknown.entry(id).or_insert((offset, 0));
-                                e.0 = e.0.min(offset);
-                                e.1 += count;
-                            }
-                        }
-                        for (channel, (offset, count)) in fs.ctx.unknown {
-                            self.stats.lost.messages += count;
-                            self.issues.push(IngestError::UnknownChannel {
-                                path: summary.path.clone(),
-                                offset,
-                                channel,
-                                count,
-                            });
-                        }
-                        for l in fs.active {
-                            self.loader.recycle(l.buf);
-                        }
+                    if let Some(fs) = self.cur.take() {
+                        self.close_file(fs, &summary.path);
                     }
                 }
             }
+        }
+    }
+
+    /// Let go of the message handed out last: its chunk's buffer goes back
+    /// to be reused once all its messages are out.
+    #[inline]
+    fn step_past_last(&mut self) {
+        if let Some(fs) = self.cur.as_mut() {
+            match self.last {
+                Last::Chunk(i) => {
+                    let l = &mut fs.active[i];
+                    l.cur += 1;
+                    if l.cur == l.entries.len() {
+                        let l = fs.active.remove(i);
+                        match &fs.ahead {
+                            Some(ahead) => ahead.recycle(l.buf),
+                            None => self.loader.recycle(l.buf),
+                        }
+                    }
+                }
+                Last::Loose(i) => {
+                    if let Some(lo) = fs.loose.get_mut(i) {
+                        lo.head = None;
+                    }
+                }
+                Last::Raw | Last::None => {}
+            }
+        }
+        self.last = Last::None;
+    }
+
+    /// The file at `path` has no message left: count the messages of
+    /// unknown channels (the read-ahead worker's too) as lost, and keep
+    /// the chunks' buffers.
+    fn close_file(&mut self, mut fs: FileStream<'log>, path: &Path) {
+        if let Some(ahead) = fs.ahead.take() {
+            for (id, (offset, count)) in ahead.finish() {
+                let e = fs.ctx.unknown.entry(id).or_insert((offset, 0));
+                e.0 = e.0.min(offset);
+                e.1 += count;
+            }
+        }
+        for (channel, (offset, count)) in fs.ctx.unknown {
+            self.stats.lost.messages += count;
+            self.issues.push(IngestError::UnknownChannel {
+                path: path.to_owned(),
+                offset,
+                channel,
+                count,
+            });
+        }
+        for l in fs.active {
+            self.loader.recycle(l.buf);
         }
     }
 
