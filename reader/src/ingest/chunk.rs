@@ -85,83 +85,95 @@ impl Decompressor {
                 Ok(false)
             }
             "zstd" => {
-                if self.zstd.is_none() {
-                    let d = zstd::bulk::Decompressor::new()
-                        .map_err(|e| ChunkFault::Bad(format!("zstd init failed: {e}")))?;
-                    self.zstd = Some(d);
-                }
-                let Some(d) = self.zstd.as_mut() else {
-                    return Err(ChunkFault::Bad("zstd unavailable".into()));
-                };
-                // Decompress in one call into room for a plausible ratio.
-                // A chunk that needs more room (or a corrupt one) is
-                // streamed instead, so that the output grows only with the
-                // bytes zstd really produces: a lying size then costs
-                // neither memory nor address space.
-                let first = size.min(plausible(src.len()));
-                out.clear();
-                out.reserve(first);
-                match d.decompress_to_buffer(src, out) {
-                    Ok(n) => {
-                        check_size(n, size)?;
-                        return Ok(true);
-                    }
-                    Err(e) if first == size => {
-                        return Err(ChunkFault::Bad(format!("zstd decompression failed: {e}")))
-                    }
-                    Err(_) => {}
-                }
-                out.clear();
-                let mut dec = zstd::stream::read::Decoder::with_buffer(src)
-                    .map_err(|e| ChunkFault::Bad(format!("zstd init failed: {e}")))?;
-                (&mut dec)
-                    .take(size as u64)
-                    .read_to_end(out)
-                    .map_err(|e| ChunkFault::Bad(format!("zstd decompression failed: {e}")))?;
-                if out.len() == size && dec.read(&mut [0u8; 1]).is_ok_and(|k| k > 0) {
-                    return Err(ChunkFault::Bad(format!(
-                        "zstd chunk decompresses to more than the {size} bytes its header says"
-                    )));
-                }
-                check_size(out.len(), size)?;
+                self.zstd_into(src, size, out)?;
                 Ok(true)
             }
             "lz4" => {
-                out.clear();
-                out.reserve(size.min(plausible(src.len())));
-                let mut input = src;
-                // A chunk may hold several lz4 frames: decode them all, up
-                // to one byte more than the declared size (more is an
-                // error, never silently cut off).
-                while !input.is_empty() {
-                    let mut dec = lz4::Decoder::new(input)
-                        .map_err(|e| ChunkFault::Bad(format!("lz4 init failed: {e}")))?;
-                    let want = (size - out.len().min(size)) as u64 + 1;
-                    (&mut dec)
-                        .take(want)
-                        .read_to_end(out)
-                        .map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
-                    if out.len() > size {
-                        break;
-                    }
-                    let (rest, res) = dec.finish();
-                    res.map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
-                    if rest.len() >= input.len() {
-                        break;
-                    }
-                    input = rest;
-                }
-                if out.len() > size {
-                    return Err(ChunkFault::Bad(format!(
-                        "lz4 chunk decompresses to more than the {size} bytes its header says"
-                    )));
-                }
-                check_size(out.len(), size)?;
+                lz4_into(src, size, out)?;
                 Ok(true)
             }
             other => Err(ChunkFault::UnknownCompression(other.to_owned())),
         }
     }
+
+    /// Decompress the zstd chunk `src` into `out`, `size` bytes as its
+    /// header says.
+    fn zstd_into(&mut self, src: &[u8], size: usize, out: &mut Vec<u8>) -> Result<(), ChunkFault> {
+        if self.zstd.is_none() {
+            let d = zstd::bulk::Decompressor::new()
+                .map_err(|e| ChunkFault::Bad(format!("zstd init failed: {e}")))?;
+            self.zstd = Some(d);
+        }
+        let Some(d) = self.zstd.as_mut() else {
+            return Err(ChunkFault::Bad("zstd unavailable".into()));
+        };
+        // Decompress in one call into room for a plausible ratio. A chunk
+        // that needs more room (or a corrupt one) is streamed instead, so
+        // that the output grows only with the bytes zstd really produces: a
+        // lying size then costs neither memory nor address space.
+        let first = size.min(plausible(src.len()));
+        out.clear();
+        out.reserve(first);
+        match d.decompress_to_buffer(src, out) {
+            Ok(n) => {
+                check_size(n, size)?;
+                return Ok(());
+            }
+            Err(e) if first == size => {
+                return Err(ChunkFault::Bad(format!("zstd decompression failed: {e}")))
+            }
+            Err(_) => {}
+        }
+        out.clear();
+        let mut dec = zstd::stream::read::Decoder::with_buffer(src)
+            .map_err(|e| ChunkFault::Bad(format!("zstd init failed: {e}")))?;
+        (&mut dec)
+            .take(size as u64)
+            .read_to_end(out)
+            .map_err(|e| ChunkFault::Bad(format!("zstd decompression failed: {e}")))?;
+        if out.len() == size && dec.read(&mut [0u8; 1]).is_ok_and(|k| k > 0) {
+            return Err(ChunkFault::Bad(format!(
+                "zstd chunk decompresses to more than the {size} bytes its header says"
+            )));
+        }
+        check_size(out.len(), size)?;
+        Ok(())
+    }
+}
+
+/// Decompress the lz4 chunk `src` into `out`, `size` bytes as its header
+/// says.
+fn lz4_into(src: &[u8], size: usize, out: &mut Vec<u8>) -> Result<(), ChunkFault> {
+    out.clear();
+    out.reserve(size.min(plausible(src.len())));
+    let mut input = src;
+    // A chunk may hold several lz4 frames: decode them all, up to one byte
+    // more than the declared size (more is an error, never silently cut off).
+    while !input.is_empty() {
+        let mut dec = lz4::Decoder::new(input)
+            .map_err(|e| ChunkFault::Bad(format!("lz4 init failed: {e}")))?;
+        let want = (size - out.len().min(size)) as u64 + 1;
+        (&mut dec)
+            .take(want)
+            .read_to_end(out)
+            .map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
+        if out.len() > size {
+            break;
+        }
+        let (rest, res) = dec.finish();
+        res.map_err(|e| ChunkFault::Bad(format!("lz4 decompression failed: {e}")))?;
+        if rest.len() >= input.len() {
+            break;
+        }
+        input = rest;
+    }
+    if out.len() > size {
+        return Err(ChunkFault::Bad(format!(
+            "lz4 chunk decompresses to more than the {size} bytes its header says"
+        )));
+    }
+    check_size(out.len(), size)?;
+    Ok(())
 }
 
 /// Output room to reserve up front for `compressed` bytes (a 32:1 ratio).

@@ -28,6 +28,9 @@ pub(super) enum Indexed {
     Scan(Option<String>),
 }
 
+/// Why the index cannot be used, as a sentence.
+type Unusable = String;
+
 /// Read the summary from the index of the bag `bag` describes.
 pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> Result<Indexed> {
     let len = file.len();
@@ -41,7 +44,31 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
             "the bag header's index_pos {index_pos} is outside the file's {len} bytes"
         ))));
     }
-    let bad = |reason: String| Ok(Indexed::Scan(Some(reason)));
+    let (conns, infos) = match read_index_records(file, index_pos, limit)? {
+        Ok(found) => found,
+        Err(reason) => return Ok(Indexed::Scan(Some(reason))),
+    };
+    if let Err(reason) = check_index(bag, &conns, &infos) {
+        return Ok(Indexed::Scan(Some(reason)));
+    }
+    let mut s = FileSummary::new(file.path(), len, Format::Ros1, SummarySource::Index);
+    s.header = super::header_record();
+    s.data_end = index_pos;
+    let map = conns.fill(&mut s)?;
+    if let Err(reason) = add_chunks(file, &mut s, &infos, &map, index_pos, limit)? {
+        return Ok(Indexed::Scan(Some(reason)));
+    }
+    Ok(Indexed::Summary(Box::new(s)))
+}
+
+/// The connection and chunk info records of the index section, from
+/// `index_pos` to the end of the file.
+fn read_index_records(
+    file: &mut McapFile,
+    index_pos: u64,
+    limit: u64,
+) -> Result<std::result::Result<(Connections, Vec<ChunkInfo>), Unusable>> {
+    let len = file.len();
     let mut conns = Connections::default();
     let mut infos: Vec<ChunkInfo> = Vec::new();
     let (mut header, mut data) = (Vec::new(), Vec::new());
@@ -50,20 +77,20 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
         let head = match read_head(file, pos, limit, &mut header)? {
             Ok(h) => h,
             Err(Fault::Cut(cut)) => {
-                return bad(format!("the index is cut off: the file ends {cut}"))
+                return Ok(Err(format!("the index is cut off: the file ends {cut}")))
             }
             Err(Fault::Bad { reason, .. }) => {
-                return bad(format!("index record at offset {pos}: {reason}"))
+                return Ok(Err(format!("index record at offset {pos}: {reason}")))
             }
         };
         if !matches!(head.op, OP_CONNECTION | OP_CHUNK_INFO) {
-            return bad(format!(
+            return Ok(Err(format!(
                 "a {} record at offset {pos} in the index",
                 super::super::error::ros1_op_name(head.op)
-            ));
+            )));
         }
         if let Err(e) = read_data(file, &head, limit, &mut data)? {
-            return bad(format!("index record at offset {pos}: {e}"));
+            return Ok(Err(format!("index record at offset {pos}: {e}")));
         }
         let parsed = if head.op == OP_CONNECTION {
             records::connection(&header, &data).map(|c| conns.add(c))
@@ -71,15 +98,25 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
             records::chunk_info(&header, &data).map(|c| infos.push(c))
         };
         if let Err(e) = parsed {
-            return bad(format!(
+            return Ok(Err(format!(
                 "{} record at offset {pos} in the index: {e}",
                 super::super::error::ros1_op_name(head.op)
-            ));
+            )));
         }
         pos = head.end();
     }
+    Ok(Ok((conns, infos)))
+}
+
+/// Whether the index has the connections and chunks the bag header counts,
+/// and defines every connection its chunk infos count.
+fn check_index(
+    bag: &BagHeader,
+    conns: &Connections,
+    infos: &[ChunkInfo],
+) -> std::result::Result<(), Unusable> {
     if conns.len() != bag.conn_count as usize || infos.len() != bag.chunk_count as usize {
-        return bad(format!(
+        return Err(format!(
             "the bag header says {} connections and {} chunks, the index has {} and {}",
             bag.conn_count,
             bag.chunk_count,
@@ -93,22 +130,33 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
             .find(|c| !conns.contains(c.0))
             .map(|c| (c.0, i.chunk_pos))
     }) {
-        return bad(format!(
+        return Err(format!(
             "the chunk info of the chunk at offset {pos} counts messages of connection {conn}, which the index does not define"
         ));
     }
-    let mut s = FileSummary::new(file.path(), len, Format::Ros1, SummarySource::Index);
-    s.header = super::header_record();
-    s.data_end = index_pos;
-    let map = conns.fill(&mut s)?;
+    Ok(())
+}
+
+/// Index the chunks `infos` point to into `s` (with the index data
+/// records after each), and count their messages per channel (`map`:
+/// connection id to channel id).
+fn add_chunks(
+    file: &mut McapFile,
+    s: &mut FileSummary,
+    infos: &[ChunkInfo],
+    map: &BTreeMap<u32, u16>,
+    index_pos: u64,
+    limit: u64,
+) -> Result<std::result::Result<(), Unusable>> {
+    let mut header = Vec::new();
     let mut chunks = Vec::with_capacity(infos.len());
     let (mut start, mut end) = (u64::MAX, 0u64);
-    for info in &infos {
+    for info in infos {
         let Some(mut chunk) = chunk_at(file, info, index_pos, limit, &mut header)? else {
-            return bad(format!(
+            return Ok(Err(format!(
                 "the chunk info at chunk_pos {} does not point to a chunk record before the index",
                 info.chunk_pos
-            ));
+            )));
         };
         let indexes = index_data_after(
             file,
@@ -145,7 +193,7 @@ pub(super) fn read(file: &mut McapFile, bag: &BagHeader, opts: &ReadOptions) -> 
     }
     s.statistics.chunk_count = chunks.len() as u32;
     s.chunks = chunks;
-    Ok(Indexed::Summary(Box::new(s)))
+    Ok(Ok(()))
 }
 
 /// The chunk index of the chunk record `info` points to, from its header

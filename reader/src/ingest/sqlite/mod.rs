@@ -59,7 +59,33 @@ pub(crate) fn summarize(
             None => "rosbag2 sqlite3 (no schema table)".into(),
         },
     };
-    // Schemas, one per type, numbered in order of first use.
+    let types = add_schemas(&mut s, &t, opts);
+    add_channels(&mut s, &t.topics, &ids, &types, &mut issues);
+    if let Some(text) = &t.metadata {
+        s.metadata.push(Metadata {
+            name: "rosbag2".into(),
+            metadata: BTreeMap::from([("serialized_metadata".to_owned(), text.clone())]),
+        });
+    }
+    fill_statistics(&mut s, &db.conn, &t.topics, &ids, &mut issues);
+    if first_message_is_a_frame(&db.conn) {
+        s.compression = Some(CompressionMode::Message);
+    }
+    s.issues.extend(issues);
+    Ok(s)
+}
+
+/// The schemas of a database's types: by type name, the schema id; the
+/// types without a definition, with why.
+struct Types<'t> {
+    ids: BTreeMap<&'t str, u16>,
+    no_definition: Vec<(&'t str, String)>,
+}
+
+/// Put one schema per type of `t`'s topics into `s`, numbered in order of
+/// first use; a type without a definition gets a named schema without one
+/// (MCAP's empty schema encoding): `info` shows the type, decoders skip it.
+fn add_schemas<'t>(s: &mut FileSummary, t: &'t tables::Tables, opts: &ReadOptions) -> Types<'t> {
     let mut schema_ids: BTreeMap<&str, u16> = BTreeMap::new();
     let mut no_definition: Vec<(&str, String)> = Vec::new();
     for topic in &t.topics {
@@ -71,44 +97,53 @@ pub(crate) fn summarize(
             no_definition.push((ty, "more than 65535 types in one file".into()));
             continue;
         };
-        match schema_for(&t, topic, opts) {
-            Ok((encoding, data)) => {
-                schema_ids.insert(ty, id);
-                s.schemas.insert(
-                    id,
-                    Arc::new(Schema {
-                        id,
-                        name: ty.to_owned(),
-                        encoding,
-                        data,
-                    }),
-                );
-            }
+        let (encoding, data) = match schema_for(t, topic, opts) {
+            Ok(found) => found,
             Err(reason) => {
-                // Named, without a definition (MCAP's empty schema
-                // encoding): `info` shows the type, decoders skip it.
-                schema_ids.insert(ty, id);
-                s.schemas.insert(
-                    id,
-                    Arc::new(Schema {
-                        id,
-                        name: ty.to_owned(),
-                        encoding: String::new(),
-                        data: Vec::new(),
-                    }),
-                );
                 no_definition.push((ty, reason));
+                (String::new(), Vec::new())
             }
-        }
+        };
+        schema_ids.insert(ty, id);
+        s.schemas.insert(
+            id,
+            Arc::new(Schema {
+                id,
+                name: ty.to_owned(),
+                encoding,
+                data,
+            }),
+        );
     }
-    for (topic, &id) in t.topics.iter().zip(&ids) {
-        let schema_id = schema_ids
+    Types {
+        ids: schema_ids,
+        no_definition,
+    }
+}
+
+/// Put one channel per topic into `s` (`ids`: their channel ids), with
+/// its QoS and type hash as metadata; a topic whose type has no
+/// definition is an issue.
+fn add_channels(
+    s: &mut FileSummary,
+    topics: &[tables::Topic],
+    ids: &[u16],
+    types: &Types<'_>,
+    issues: &mut Vec<IngestError>,
+) {
+    for (topic, &id) in topics.iter().zip(ids) {
+        let schema_id = types
+            .ids
             .get(topic.type_name.as_str())
             .copied()
             .unwrap_or(0);
-        if let Some((_, reason)) = no_definition.iter().find(|(n, _)| *n == topic.type_name) {
+        let no_definition = types
+            .no_definition
+            .iter()
+            .find(|(n, _)| *n == topic.type_name);
+        if let Some((_, reason)) = no_definition {
             issues.push(IngestError::NoDefinition {
-                path: path.to_owned(),
+                path: s.path.clone(),
                 topic: topic.name.clone(),
                 type_name: topic.type_name.clone(),
                 reason: reason.clone(),
@@ -136,18 +171,6 @@ pub(crate) fn summarize(
             },
         );
     }
-    if let Some(text) = &t.metadata {
-        s.metadata.push(Metadata {
-            name: "rosbag2".into(),
-            metadata: BTreeMap::from([("serialized_metadata".to_owned(), text.clone())]),
-        });
-    }
-    fill_statistics(&mut s, &db.conn, &t.topics, &ids, &mut issues);
-    if first_message_is_a_frame(&db.conn) {
-        s.compression = Some(CompressionMode::Message);
-    }
-    s.issues.extend(issues);
-    Ok(s)
 }
 
 /// Whether the first row of `messages` holds a zstd frame (rosbag2's
