@@ -228,31 +228,15 @@ pub(super) fn split_sections(top_name: &str, text: &str, wire: Wire) -> Result<V
             continue;
         }
         if code == "---" {
-            if let (Some((base, _)), None) = (service, split) {
-                if sections.len() == 1 {
-                    split = Some(line_no);
-                    sections[0].name = format!("{base}_Request");
-                    sections.push(section(format!("{base}_Response")));
-                    continue;
-                }
-            }
-            return Err(SchemaError::Syntax {
-                message: top_name.to_owned(),
-                line: line_no,
-                reason: match split {
-                    Some(first) => format!(
-                        "a second `---` (the first is on line {first}): a service definition \
-                         has one, between request and response"
-                    ),
-                    None if service.is_some() => {
-                        "`---` after the dependencies: a service's `---` comes before them".into()
-                    }
-                    None => "`---` in a message definition (only `pkg/srv/Name_Event`, \
-                             `_Request` and `_Response` types are service definitions)"
-                        .into(),
-                },
-                text: code.to_owned(),
-            });
+            split = Some(service_divider(
+                top_name,
+                service,
+                split,
+                line_no,
+                code,
+                &mut sections,
+            )?);
+            continue;
         }
         let section = sections.len() - 1;
         let parsed = match wire {
@@ -277,28 +261,73 @@ pub(super) fn split_sections(top_name: &str, text: &str, wire: Wire) -> Result<V
         });
     }
     if let (Some((base, part)), Some(_)) = (service, split) {
-        match part {
-            ServicePart::Request => sections[0].name = top_name.to_owned(),
-            ServicePart::Response => sections.swap(0, 1),
-            ServicePart::Event => {
-                let field = |ty: String, name: &str| RawLine {
-                    ty,
-                    name: name.to_owned(),
-                    constant: None,
-                    default: None,
-                    line: 0,
-                };
-                let mut event = section(top_name.to_owned());
-                event.lines = vec![
-                    field("service_msgs/msg/ServiceEventInfo".into(), "info"),
-                    field(format!("{base}_Request[<=1]"), "request"),
-                    field(format!("{base}_Response[<=1]"), "response"),
-                ];
-                sections.insert(0, event);
-            }
-        }
+        arrange_service(&mut sections, top_name, base, part);
     }
     Ok(sections)
+}
+
+/// A `---` line (line `line_no`) of the definition of `top_name`: in a
+/// service definition the one between request and response, whose line is
+/// returned (section 0 becomes the request, a response section follows);
+/// anywhere else, or a second one, an error.
+fn service_divider(
+    top_name: &str,
+    service: Option<(&str, ServicePart)>,
+    split: Option<usize>,
+    line_no: usize,
+    code: &str,
+    sections: &mut Vec<Section>,
+) -> Result<usize> {
+    if let (Some((base, _)), None) = (service, split) {
+        if sections.len() == 1 {
+            sections[0].name = format!("{base}_Request");
+            sections.push(section(format!("{base}_Response")));
+            return Ok(line_no);
+        }
+    }
+    Err(SchemaError::Syntax {
+        message: top_name.to_owned(),
+        line: line_no,
+        reason: match split {
+            Some(first) => format!(
+                "a second `---` (the first is on line {first}): a service definition \
+                 has one, between request and response"
+            ),
+            None if service.is_some() => {
+                "`---` after the dependencies: a service's `---` comes before them".into()
+            }
+            None => "`---` in a message definition (only `pkg/srv/Name_Event`, \
+                     `_Request` and `_Response` types are service definitions)"
+                .into(),
+        },
+        text: code.to_owned(),
+    })
+}
+
+/// Put the sections of a service definition (request, response, then the
+/// dependencies) in the order `part` of service `base` wants: the type
+/// named `top_name` first (an `_Event` section made of the other two).
+fn arrange_service(sections: &mut Vec<Section>, top_name: &str, base: &str, part: ServicePart) {
+    match part {
+        ServicePart::Request => sections[0].name = top_name.to_owned(),
+        ServicePart::Response => sections.swap(0, 1),
+        ServicePart::Event => {
+            let field = |ty: String, name: &str| RawLine {
+                ty,
+                name: name.to_owned(),
+                constant: None,
+                default: None,
+                line: 0,
+            };
+            let mut event = section(top_name.to_owned());
+            event.lines = vec![
+                field("service_msgs/msg/ServiceEventInfo".into(), "info"),
+                field(format!("{base}_Request[<=1]"), "request"),
+                field(format!("{base}_Response[<=1]"), "response"),
+            ];
+            sections.insert(0, event);
+        }
+    }
 }
 
 /// Parse `TYPE NAME`, `TYPE NAME DEFAULT` or `TYPE NAME=VALUE` (comment

@@ -160,53 +160,7 @@ impl Resolver {
             };
             let (token, array) = parse_type_token(&raw.ty, self.wire).map_err(syntax)?;
             if let Some(value) = &raw.constant {
-                let element = match token {
-                    TypeToken::Element(
-                        e @ (ElementType::Primitive(_)
-                        | ElementType::String { .. }
-                        | ElementType::WString { .. }),
-                    ) if array == ArrayKind::Single => e,
-                    _ => {
-                        return Err(syntax(format!(
-                            "constant `{}` must have a primitive or string type",
-                            raw.name
-                        )))
-                    }
-                };
-                let ty = FieldType { element, array };
-                // rosidl's rules for ROS 2 texts (see the module docs of
-                // `msg`); ROS 1 constants keep genmsg's.
-                let literal = if self.wire == Wire::Cdr {
-                    if !is_constant_name(&raw.name) {
-                        return Err(syntax(format!(
-                            "constant name `{}` is not upper snake case (A-Z, 0-9, single `_` \
-                             between them, as rosidl and rosbags require)",
-                            raw.name
-                        )));
-                    }
-                    if let ElementType::String { max_len: Some(_) }
-                    | ElementType::WString { max_len: Some(_) } = ty.element
-                    {
-                        return Err(syntax(format!(
-                            "constant `{}` has a bounded string type: rosidl's constants are \
-                             `string` or `wstring`",
-                            raw.name
-                        )));
-                    }
-                    let literal = parse_value(&ty, value).map_err(|e| {
-                        syntax(format!("bad value of constant `{}`: {e}", raw.name))
-                    })?;
-                    Some(literal)
-                } else {
-                    None
-                };
-                constants.push(Constant {
-                    name: raw.name.clone(),
-                    ty,
-                    value: value.clone(),
-                    literal,
-                    line: raw.line,
-                });
+                constants.push(self.constant(raw, value, token, array, &syntax)?);
                 continue;
             }
             if fields.iter().any(|f| f.name == raw.name) {
@@ -242,6 +196,64 @@ impl Resolver {
             });
         }
         Ok((fields, constants))
+    }
+
+    /// The constant of line `raw`, `TYPE NAME=value`, its type already
+    /// parsed (`token`, `array`); `syntax` makes the error naming the line.
+    fn constant(
+        &self,
+        raw: &RawLine,
+        value: &str,
+        token: TypeToken<'_>,
+        array: ArrayKind,
+        syntax: &dyn Fn(String) -> SchemaError,
+    ) -> Result<Constant> {
+        let element = match token {
+            TypeToken::Element(
+                e @ (ElementType::Primitive(_)
+                | ElementType::String { .. }
+                | ElementType::WString { .. }),
+            ) if array == ArrayKind::Single => e,
+            _ => {
+                return Err(syntax(format!(
+                    "constant `{}` must have a primitive or string type",
+                    raw.name
+                )))
+            }
+        };
+        let ty = FieldType { element, array };
+        // rosidl's rules for ROS 2 texts (see the module docs of
+        // `msg`); ROS 1 constants keep genmsg's.
+        let literal = if self.wire == Wire::Cdr {
+            if !is_constant_name(&raw.name) {
+                return Err(syntax(format!(
+                    "constant name `{}` is not upper snake case (A-Z, 0-9, single `_` \
+                     between them, as rosidl and rosbags require)",
+                    raw.name
+                )));
+            }
+            if let ElementType::String { max_len: Some(_) }
+            | ElementType::WString { max_len: Some(_) } = ty.element
+            {
+                return Err(syntax(format!(
+                    "constant `{}` has a bounded string type: rosidl's constants are \
+                     `string` or `wstring`",
+                    raw.name
+                )));
+            }
+            let literal = parse_value(&ty, value)
+                .map_err(|e| syntax(format!("bad value of constant `{}`: {e}", raw.name)))?;
+            Some(literal)
+        } else {
+            None
+        };
+        Ok(Constant {
+            name: raw.name.clone(),
+            ty,
+            value: value.to_owned(),
+            literal,
+            line: raw.line,
+        })
     }
 
     /// The section a type token of section `from` refers to.
