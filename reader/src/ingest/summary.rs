@@ -62,6 +62,22 @@ impl Lost {
         self.messages += o.messages;
         self.chunks_uncounted += o.chunks_uncounted;
     }
+
+    /// Count a corrupt chunk with its `messages`, where it could tell
+    /// them; returns true when it could not (then it is uncounted).
+    pub(crate) fn corrupt_chunk(&mut self, messages: Option<u64>) -> bool {
+        self.chunks += 1;
+        match messages {
+            Some(n) => {
+                self.messages += n;
+                false
+            }
+            None => {
+                self.chunks_uncounted += 1;
+                true
+            }
+        }
+    }
 }
 
 /// The contents of one MCAP file, without its messages.

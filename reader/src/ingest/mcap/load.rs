@@ -123,20 +123,7 @@ impl Loader {
             offset,
             reason,
         };
-        let fault = |f: ChunkFault| match f {
-            ChunkFault::UnknownCompression(compression) => IngestError::UnknownCompression {
-                path: path.clone(),
-                offset,
-                compression,
-            },
-            ChunkFault::Bad(reason) => bad(reason),
-            ChunkFault::Crc { expected, actual } => IngestError::ChunkCrc {
-                path: path.clone(),
-                offset,
-                expected,
-                actual,
-            },
-        };
+        let fault = |f: ChunkFault| f.at(&path, offset);
         let (raw, buf, limit) = (&mut self.raw, &mut self.spare, self.limit);
         let read = match fc.file.read_record_at(offset, limit, raw) {
             Ok(op::CHUNK) => Ok(()),
@@ -420,11 +407,7 @@ impl Loose {
                 }
                 Event::BadChunk { error, messages } => {
                     issues.push(error);
-                    stats.lost.chunks += 1;
-                    match messages {
-                        Some(n) => stats.lost.messages += n,
-                        None => stats.lost.chunks_uncounted += 1,
-                    }
+                    stats.lost.corrupt_chunk(messages);
                 }
                 _ => {}
             }
@@ -560,11 +543,7 @@ impl Window {
                 }
                 Event::BadChunk { error, messages } if first => {
                     issues.push(error);
-                    stats.lost.chunks += 1;
-                    match messages {
-                        Some(n) => stats.lost.messages += n,
-                        None => stats.lost.chunks_uncounted += 1,
-                    }
+                    stats.lost.corrupt_chunk(messages);
                 }
                 _ => {}
             }
