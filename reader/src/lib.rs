@@ -94,6 +94,7 @@ pub mod cdr;
 pub mod convert;
 pub mod ingest;
 pub mod msgdefs;
+pub mod pipeline;
 pub mod ros2msg;
 pub mod schema;
 
