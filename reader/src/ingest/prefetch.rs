@@ -2,10 +2,11 @@
 //! decompresses, checks and indexes a file's chunks in the stream's plan
 //! order while the caller consumes the messages of the chunks before.
 //!
-//! Owns: the worker (its own file handle and [`Loader`]) and the hand-over:
-//! a bounded channel of [`Prefetched`] chunks (at most `depth` loaded
-//! chunks wait, so memory stays at a few chunks whatever the file's size),
-//! and the buffers handed back for reuse. The stream takes the chunks in
+//! Owns: the worker (its own file handle and [`Loader`]) and the hand-over,
+//! a [`crate::pipeline::Stage`]: at most `depth` loaded [`Prefetched`]
+//! chunks wait, so memory stays at a few chunks whatever the file's size,
+//! and the chunks' buffers come back for reuse. A panic of the worker is an
+//! error naming the file; dropping the stream joins the worker. The stream takes the chunks in
 //! exactly the order and at exactly the points it would load them itself
 //! ([`super::stream`]), so the messages, their order, the statistics and
 //! the issues are the same with and without read-ahead, to the bit; only
@@ -15,8 +16,7 @@
 //! (read in the caller's thread, as without read-ahead).
 
 use std::collections::BTreeMap;
-use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
-use std::thread::JoinHandle;
+use std::path::PathBuf;
 
 use mcap::records::ChunkIndex;
 
@@ -26,6 +26,7 @@ use super::load::{FileCtx, Loaded, Loader};
 use super::stream::{MessageFilter, StreamStats};
 use super::summary::FileSummary;
 use super::{IngestError, ReadOptions};
+use crate::pipeline::{Batches, Filler, Stage};
 
 /// One chunk of the plan, loaded by the worker.
 pub(super) struct Prefetched {
@@ -42,9 +43,9 @@ type Unknown = BTreeMap<u16, (u64, u64)>;
 
 /// The worker of one file.
 pub(super) struct Prefetch {
-    rx: Receiver<Prefetched>,
-    recycle: Sender<Vec<u8>>,
-    worker: Option<JoinHandle<Unknown>>,
+    /// Loaded chunks in, their buffers back (`None` once it ended early).
+    stage: Option<Stage<'static, Batches<Prefetched, Vec<u8>>, Unknown>>,
+    path: PathBuf,
 }
 
 impl Prefetch {
@@ -60,37 +61,47 @@ impl Prefetch {
     ) -> Result<Prefetch> {
         let path = &summary.path;
         let file = summary.open_file()?;
-        let (tx, rx) = mpsc::sync_channel(depth.max(1));
-        let (recycle, returned) = mpsc::channel();
         let options = options.clone();
-        let worker = std::thread::Builder::new()
-            .name("mcap-read-ahead".into())
-            .spawn(move || work(file, accept, plan, filter, options, tx, returned))
-            .map_err(|e| IngestError::io(path, e))?;
+        let stage = Stage::spawn("mcap-read-ahead", depth, move |filler| {
+            work(file, accept, plan, filter, options, filler)
+        })
+        .map_err(|e| IngestError::io(path, e))?;
         Ok(Prefetch {
-            rx,
-            recycle,
-            worker: Some(worker),
+            stage: Some(stage),
+            path: path.clone(),
         })
     }
 
-    /// The next chunk of the plan, `None` when the worker has ended.
-    pub fn next(&mut self) -> Option<Prefetched> {
-        self.rx.recv().ok()
+    /// The next chunk of the plan; an error when the worker has ended
+    /// before it (it panicked), or [`IngestError::Cancelled`] when the
+    /// stream is cancelled while waiting for it.
+    pub fn next(&mut self) -> Result<Prefetched> {
+        if let Some(p) = self.stage.as_ref().map(|s| s.next()).transpose()?.flatten() {
+            return Ok(p);
+        }
+        let why = match self.stage.take().map(Stage::finish) {
+            Some(Err(p)) => std::io::Error::other(p),
+            _ => std::io::Error::other("the read-ahead worker stopped"),
+        };
+        Err(IngestError::io(&self.path, why))
     }
 
     /// Give a read-out chunk's buffer back to the worker.
     pub fn recycle(&self, buf: Vec<u8>) {
-        let _ = self.recycle.send(buf);
+        if let Some(s) = &self.stage {
+            s.give_back(buf);
+        }
     }
 
     /// Wait for the worker (after the whole plan was taken) and return the
     /// messages it found on channels the file does not define.
-    pub fn finish(mut self) -> Unknown {
-        self.worker
-            .take()
-            .and_then(|w| w.join().ok())
-            .unwrap_or_default()
+    pub fn finish(self) -> Result<Unknown> {
+        match self.stage {
+            Some(s) => s
+                .finish()
+                .map_err(|p| IngestError::io(&self.path, std::io::Error::other(p))),
+            None => Ok(Unknown::new()),
+        }
     }
 }
 
@@ -100,8 +111,7 @@ fn work(
     plan: Vec<ChunkIndex>,
     filter: MessageFilter,
     options: ReadOptions,
-    tx: SyncSender<Prefetched>,
-    returned: Receiver<Vec<u8>>,
+    filler: Filler<Prefetched, Vec<u8>>,
 ) -> Unknown {
     let mut loader = Loader::new(&options);
     let mut ctx = FileCtx {
@@ -110,14 +120,14 @@ fn work(
         unknown: BTreeMap::new(),
     };
     for c in &plan {
-        while let Ok(buf) = returned.try_recv() {
+        while let Some(buf) = filler.spent() {
             loader.recycle(buf);
         }
         let mut stats = StreamStats::default();
         let mut issues = Vec::new();
         let result = loader.load(&mut ctx, c, &filter, &mut stats, &mut issues);
         let fatal = result.is_err();
-        let sent = tx.send(Prefetched {
+        let sent = filler.send(Prefetched {
             result,
             stats,
             issues,

@@ -432,12 +432,7 @@ impl<'log> Messages<'log> {
                     fs.next_plan += 1;
                     let loaded = match fs.ahead.as_mut() {
                         Some(ahead) => {
-                            let Some(p) = ahead.next() else {
-                                return Err(IngestError::io(
-                                    &summary.path,
-                                    std::io::Error::other("the read-ahead worker stopped"),
-                                ));
-                            };
+                            let p = ahead.next()?;
                             self.stats.add_loaded(&p.stats);
                             self.issues.extend(p.issues);
                             p.result?
@@ -465,7 +460,7 @@ impl<'log> Messages<'log> {
                     let fs = self.cur.take();
                     if let Some(mut fs) = fs {
                         if let Some(ahead) = fs.ahead.take() {
-                            for (id, (offset, count)) in ahead.finish() {
+                            for (id, (offset, count)) in ahead.finish()? {
                                 let e = fs.ctx.unknown.entry(id).or_insert((offset, 0));
                                 e.0 = e.0.min(offset);
                                 e.1 += count;

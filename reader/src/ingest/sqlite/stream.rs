@@ -10,9 +10,10 @@
 //!
 //! Rows go to the caller in batches (at most [`BATCH_ROWS`] rows or
 //! [`BATCH_BYTES`] of data, the blobs copied into one buffer), through a
-//! channel of [`IN_FLIGHT`] batches; spent batches come back to be refilled,
-//! so memory stays at a few batches whatever the file's size. The query
-//! starts on the first `advance`, when the wanted channels are known.
+//! [`crate::pipeline::Stage`] of [`pipeline::IN_FLIGHT`] batches; spent
+//! batches come back to be refilled, so memory stays at a few batches
+//! whatever the file's size. The query starts on the first `advance`, when
+//! the wanted channels are known.
 //!
 //! With a [`MessageFilter::max_data_bytes`] cap the query selects
 //! `CASE WHEN length(data) <= cap THEN data END, length(data)`: SQLite
@@ -22,12 +23,12 @@
 //!
 //! A database error mid-stream ("database disk image is malformed") ends
 //! the file with an issue naming it and the last good timestamp; the
-//! messages before it stand (a partial result). Dropping the stream
-//! interrupts the query and joins the thread.
+//! messages before it stand (a partial result); a panic of the thread is
+//! an error naming the file. Dropping the stream interrupts the query and
+//! joins the thread.
 
 use std::path::PathBuf;
-use std::sync::mpsc::{self, Receiver, SyncSender};
-use std::thread::JoinHandle;
+use std::sync::mpsc::{self, SyncSender};
 
 use rusqlite::types::ValueRef;
 
@@ -37,13 +38,12 @@ use super::super::stream::{MessageFilter, StreamStats};
 use super::super::summary::FileSummary;
 use super::super::{IngestError, ReadOptions, Result};
 use super::{channel_ids, db, tables};
+use crate::pipeline::{self, Batches, Filler, Stage};
 
 /// Most rows in one batch.
 const BATCH_ROWS: usize = 4096;
 /// Most blob bytes in one batch (a larger single blob is a batch of its own).
 const BATCH_BYTES: usize = 4 << 20;
-/// Batches on their way to the caller at once.
-const IN_FLIGHT: usize = 2;
 
 /// One row: channel, timestamp (ns), where its blob is in the batch's data
 /// (`len` 0 when withheld), its size in the database (bytes).
@@ -71,10 +71,8 @@ enum Event {
 }
 
 struct Running {
-    rx: Receiver<Event>,
-    recycle: SyncSender<Batch>,
+    stage: Stage<'static, Batches<Event, Batch>, ()>,
     interrupt: Option<rusqlite::InterruptHandle>,
-    thread: Option<JoinHandle<()>>,
 }
 
 /// The [`RawStream`] of one `.db3` file.
@@ -118,35 +116,26 @@ impl<'s> SqliteStream<'s> {
             Some(0) => -1,
             Some(e) => e as i64 - 1,
         };
-        let (tx, rx) = mpsc::sync_channel(IN_FLIGHT);
-        let (recycle, spent) = mpsc::sync_channel(IN_FLIGHT + 2);
         let (handle_tx, handle_rx) = mpsc::sync_channel(1);
         let max_blob = self.max_blob;
         let cap = filter.max_data_bytes.map(|c| c.min(i64::MAX as u64) as i64);
         let in_storage_order = self.summary.stored_in_time_order && start == 0 && end == i64::MAX;
-        let thread = std::thread::Builder::new()
-            .name("sqlite-reader".into())
-            .spawn(move || {
-                let q = Query {
-                    path,
-                    scratch,
-                    wanted,
-                    start,
-                    end,
-                    max_blob,
-                    cap,
-                    in_storage_order,
-                };
-                q.run(&tx, &spent, &handle_tx)
-            })
-            .map_err(|e| IngestError::io(&self.summary.path, e))?;
+        let stage = Stage::spawn("sqlite-reader", pipeline::IN_FLIGHT, move |filler| {
+            let q = Query {
+                path,
+                scratch,
+                wanted,
+                start,
+                end,
+                max_blob,
+                cap,
+                in_storage_order,
+            };
+            q.run(&filler, &handle_tx)
+        })
+        .map_err(|e| IngestError::io(&self.summary.path, e))?;
         let interrupt = handle_rx.recv().ok();
-        self.running = Some(Running {
-            rx,
-            recycle,
-            interrupt,
-            thread: Some(thread),
-        });
+        self.running = Some(Running { stage, interrupt });
         Ok(())
     }
 }
@@ -176,25 +165,32 @@ impl RawStream for SqliteStream<'_> {
             let Some(run) = self.running.as_ref() else {
                 return Ok(false);
             };
-            match run.rx.recv() {
-                Ok(Event::Rows(b)) => {
+            match run.stage.next()? {
+                Some(Event::Rows(b)) => {
                     let mut old = std::mem::replace(&mut self.batch, b);
                     old.rows.clear();
                     old.data.clear();
-                    let _ = run.recycle.try_send(old);
+                    run.stage.give_back(old);
                     self.next = 0;
                 }
-                Ok(Event::Skipped(e)) => {
+                Some(Event::Skipped(e)) => {
                     stats.lost.messages += 1;
                     issues.push(e);
                 }
-                Ok(Event::Failed(e)) => {
+                Some(Event::Failed(e)) => {
                     issues.push(e);
                     self.done = true;
                     return Ok(false);
                 }
-                Err(_) => {
+                None => {
                     self.done = true;
+                    let run = self.running.take();
+                    if let Some(Err(p)) = run.map(|r| r.stage.finish()) {
+                        return Err(IngestError::io(
+                            &self.summary.path,
+                            std::io::Error::other(p),
+                        ));
+                    }
                     return Ok(false);
                 }
             }
@@ -232,15 +228,12 @@ impl RawStream for SqliteStream<'_> {
 
 impl Drop for SqliteStream<'_> {
     fn drop(&mut self) {
-        if let Some(mut run) = self.running.take() {
+        if let Some(run) = self.running.take() {
             if let Some(h) = &run.interrupt {
                 h.interrupt();
             }
-            let thread = run.thread.take();
-            drop(run);
-            if let Some(t) = thread {
-                let _ = t.join();
-            }
+            // Hangs up and joins the thread.
+            drop(run.stage);
         }
     }
 }
@@ -261,21 +254,17 @@ struct Query {
 }
 
 impl Query {
-    fn run(
-        self,
-        tx: &SyncSender<Event>,
-        spent: &Receiver<Batch>,
-        handle_tx: &SyncSender<rusqlite::InterruptHandle>,
-    ) {
-        if let Err(e) = self.rows(tx, spent, handle_tx) {
-            let _ = tx.send(Event::Failed(e));
+    fn run(self, filler: &Filler<Event, Batch>, handle_tx: &SyncSender<rusqlite::InterruptHandle>) {
+        if let Err(e) = self.rows(filler, handle_tx) {
+            let _ = filler.send(Event::Failed(e));
         }
     }
 
+    /// Runs the query, sending its rows in batches; `Ok` also when the
+    /// stream has gone.
     fn rows(
         &self,
-        tx: &SyncSender<Event>,
-        spent: &Receiver<Batch>,
+        filler: &Filler<Event, Batch>,
         handle_tx: &SyncSender<rusqlite::InterruptHandle>,
     ) -> Result<()> {
         let path = &self.path;
@@ -283,50 +272,18 @@ impl Query {
         let _ = handle_tx.send(db.conn.get_interrupt_handle());
         let mut ignored = Vec::new();
         let t = tables::read(&db.conn, path, &mut ignored)?;
-        let ids = channel_ids(path, &t.topics)?;
-        // topic id -> channel, sorted by topic id (a binary search per
-        // row, no hashing).
-        let mut by_topic: Vec<(i64, u16)> = Vec::new();
-        for (topic, &c) in t.topics.iter().zip(&ids) {
-            if self.wanted.binary_search(&c).is_ok() && !by_topic.iter().any(|b| b.0 == topic.id) {
-                by_topic.push((topic.id, c));
-            }
-        }
-        by_topic.sort_unstable();
+        let by_topic = self.wanted_topics(&t.topics)?;
         if by_topic.is_empty() || self.start > self.end {
             return Ok(());
         }
-        // Every topic wanted: no `IN` test per row in SQLite (rows of no
-        // topic are dropped below, by the lookup).
-        let topics = if by_topic.len() >= t.topics.len() {
-            String::new()
-        } else {
-            let list: Vec<String> = by_topic.iter().map(|(k, _)| k.to_string()).collect();
-            format!("topic_id IN ({}) AND ", list.join(","))
-        };
-        let data = match self.cap {
-            Some(c) => format!("CASE WHEN length(data) <= {c} THEN data END, length(data)"),
-            None => "data".to_owned(),
-        };
-        let sql = if self.in_storage_order {
-            format!(
-                "SELECT topic_id, timestamp, {data} FROM messages NOT INDEXED \
-                 WHERE {topics}?1 <= ?2 ORDER BY id"
-            )
-        } else {
-            format!(
-                "SELECT topic_id, timestamp, {data} FROM messages WHERE {topics}\
-                 timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
-            )
-        };
-        let what = "table `messages`";
+        let sql = self.sql(&by_topic, t.topics.len());
         let mut st = db
             .conn
             .prepare(&sql)
-            .map_err(|e| db::error(path, what, e))?;
+            .map_err(|e| db::error(path, MESSAGES, e))?;
         let mut rows = st
             .query([self.start, self.end])
-            .map_err(|e| db::error(path, what, e))?;
+            .map_err(|e| db::error(path, MESSAGES, e))?;
         let mut batch = Batch::default();
         let mut last_good: Option<u64> = None;
         loop {
@@ -340,84 +297,157 @@ impl Query {
                     };
                     return Err(db::error(
                         path,
-                        format!("{what}, reading on {after}; the rows after it are not read"),
+                        format!("{MESSAGES}, reading on {after}; the rows after it are not read"),
                         e,
                     ));
                 }
             };
-            let topic_id = match r.get_ref(0) {
-                Ok(ValueRef::Integer(i)) => i,
-                _ => continue,
-            };
-            // Non-integer timestamps pass SQL's range (they compare as
-            // reals or text): the summary counted them; skip.
-            let time_ns = match r.get_ref(1) {
-                Ok(ValueRef::Integer(i)) if i >= 0 => i as u64,
-                _ => continue,
-            };
-            let Ok(k) = by_topic.binary_search_by_key(&topic_id, |b| b.0) else {
-                continue;
-            };
-            let channel = by_topic[k].1;
-            // Above the cap: only the length was read (NULL data is not).
-            let withheld = match (self.cap, r.get_ref(2), r.get_ref(3)) {
-                (Some(_), Ok(ValueRef::Null), Ok(ValueRef::Integer(n))) => Some(n.max(0) as u64),
-                _ => None,
-            };
-            let blob = match r.get_ref(2) {
-                _ if withheld.is_some() => &[][..],
-                Ok(ValueRef::Blob(b)) | Ok(ValueRef::Text(b)) => b,
-                _ => {
-                    let e = db::error(
-                        path,
-                        format!("{what}, topic_id {topic_id}, timestamp {time_ns} ns"),
-                        "data is NULL or not a blob: skipped",
-                    );
-                    if tx.send(Event::Skipped(e)).is_err() {
+            let (row, blob) = match self.row(r, &by_topic) {
+                Got::Nothing => continue,
+                Got::Lost(e) => {
+                    if filler.send(Event::Skipped(e)).is_err() {
                         return Ok(());
                     }
                     continue;
                 }
+                Got::Message(row, blob) => (row, blob),
             };
-            let size = withheld.unwrap_or(blob.len() as u64);
-            if size > self.max_blob {
-                let e = db::error(
-                    path,
-                    format!("{what}, topic_id {topic_id}, timestamp {time_ns} ns"),
-                    format!(
-                        "{size} bytes of data, above the limit of {}: skipped",
-                        self.max_blob
-                    ),
-                );
-                if tx.send(Event::Skipped(e)).is_err() {
-                    return Ok(());
-                }
-                continue;
-            }
-            if !batch.rows.is_empty()
-                && (batch.rows.len() >= BATCH_ROWS || batch.data.len() + blob.len() > BATCH_BYTES)
-            {
-                let next = spent.try_recv().unwrap_or_default();
-                if tx
-                    .send(Event::Rows(std::mem::replace(&mut batch, next)))
+            if batch.full_before(blob.len()) {
+                if filler
+                    .send(Event::Rows(std::mem::take(&mut batch)))
                     .is_err()
                 {
                     return Ok(());
                 }
+                batch = filler.fresh();
             }
-            batch.rows.push(Row {
-                channel,
-                time_ns,
-                start: batch.data.len(),
-                len: blob.len(),
-                size,
-            });
-            batch.data.extend_from_slice(blob);
-            last_good = Some(time_ns);
+            batch.push(row, blob);
+            last_good = Some(row.time_ns);
         }
         if !batch.rows.is_empty() {
-            let _ = tx.send(Event::Rows(batch));
+            let _ = filler.send(Event::Rows(batch));
         }
         Ok(())
+    }
+
+    /// Topic id -> channel of the wanted topics, sorted by topic id (a
+    /// binary search per row, no hashing).
+    fn wanted_topics(&self, topics: &[tables::Topic]) -> Result<Vec<(i64, u16)>> {
+        let ids = channel_ids(&self.path, topics)?;
+        let mut by_topic: Vec<(i64, u16)> = Vec::new();
+        for (topic, &c) in topics.iter().zip(&ids) {
+            if self.wanted.binary_search(&c).is_ok() && !by_topic.iter().any(|b| b.0 == topic.id) {
+                by_topic.push((topic.id, c));
+            }
+        }
+        by_topic.sort_unstable();
+        Ok(by_topic)
+    }
+
+    /// The query for the topics of `by_topic`, of `topics` in the file.
+    fn sql(&self, by_topic: &[(i64, u16)], topics: usize) -> String {
+        // Every topic wanted: no `IN` test per row in SQLite (rows of no
+        // topic are dropped by the lookup in `row`).
+        let topics = if by_topic.len() >= topics {
+            String::new()
+        } else {
+            let list: Vec<String> = by_topic.iter().map(|(k, _)| k.to_string()).collect();
+            format!("topic_id IN ({}) AND ", list.join(","))
+        };
+        let data = match self.cap {
+            Some(c) => format!("CASE WHEN length(data) <= {c} THEN data END, length(data)"),
+            None => "data".to_owned(),
+        };
+        if self.in_storage_order {
+            format!(
+                "SELECT topic_id, timestamp, {data} FROM messages NOT INDEXED \
+                 WHERE {topics}?1 <= ?2 ORDER BY id"
+            )
+        } else {
+            format!(
+                "SELECT topic_id, timestamp, {data} FROM messages WHERE {topics}\
+                 timestamp >= ?1 AND timestamp <= ?2 ORDER BY timestamp, id"
+            )
+        }
+    }
+
+    /// What the query's row `r` gives (`start` in the row is left to
+    /// [`Batch::push`]).
+    fn row<'r>(&self, r: &'r rusqlite::Row<'_>, by_topic: &[(i64, u16)]) -> Got<'r> {
+        let topic_id = match r.get_ref(0) {
+            Ok(ValueRef::Integer(i)) => i,
+            _ => return Got::Nothing,
+        };
+        // Non-integer timestamps pass SQL's range (they compare as
+        // reals or text): the summary counted them; skip.
+        let time_ns = match r.get_ref(1) {
+            Ok(ValueRef::Integer(i)) if i >= 0 => i as u64,
+            _ => return Got::Nothing,
+        };
+        let Ok(k) = by_topic.binary_search_by_key(&topic_id, |b| b.0) else {
+            return Got::Nothing;
+        };
+        let channel = by_topic[k].1;
+        // Above the cap: only the length was read (NULL data is not).
+        let withheld = match (self.cap, r.get_ref(2), r.get_ref(3)) {
+            (Some(_), Ok(ValueRef::Null), Ok(ValueRef::Integer(n))) => Some(n.max(0) as u64),
+            _ => None,
+        };
+        let what = || format!("{MESSAGES}, topic_id {topic_id}, timestamp {time_ns} ns");
+        let blob = match r.get_ref(2) {
+            _ if withheld.is_some() => &[][..],
+            Ok(ValueRef::Blob(b)) | Ok(ValueRef::Text(b)) => b,
+            _ => {
+                let why = "data is NULL or not a blob: skipped";
+                return Got::Lost(db::error(&self.path, what(), why));
+            }
+        };
+        let size = withheld.unwrap_or(blob.len() as u64);
+        if size > self.max_blob {
+            let why = format!(
+                "{size} bytes of data, above the limit of {}: skipped",
+                self.max_blob
+            );
+            return Got::Lost(db::error(&self.path, what(), why));
+        }
+        let row = Row {
+            channel,
+            time_ns,
+            start: 0,
+            len: blob.len(),
+            size,
+        };
+        Got::Message(row, blob)
+    }
+}
+
+/// The table the query reads, as errors name it.
+const MESSAGES: &str = "table `messages`";
+
+/// What one row of the query gives.
+enum Got<'r> {
+    /// Not a message of a wanted topic, or a timestamp the summary
+    /// counted: skipped without a word.
+    Nothing,
+    /// A message that cannot be read: an issue, counted as lost.
+    Lost(IngestError),
+    /// A message and its blob (empty when withheld).
+    Message(Row, &'r [u8]),
+}
+
+impl Batch {
+    /// Whether a blob of `len` bytes starts the next batch.
+    fn full_before(&self, len: usize) -> bool {
+        !self.rows.is_empty()
+            && (self.rows.len() >= BATCH_ROWS || self.data.len() + len > BATCH_BYTES)
+    }
+
+    /// Appends `row` with its blob.
+    fn push(&mut self, row: Row, blob: &[u8]) {
+        self.rows.push(Row {
+            start: self.data.len(),
+            ..row
+        });
+        self.data.extend_from_slice(blob);
     }
 }
