@@ -5,11 +5,11 @@
 //!
 //! Owns: the two ends ([`Filler`], which sends full batches and takes spent
 //! ones back, and [`Batches`], which receives them and hands them back),
-//! and [`Stage`], which runs one end on a thread of its own and keeps the
-//! other for the caller. The worker is the producer ([`Stage::spawn`],
-//! [`Stage::spawn_scoped`]: MCAP read-ahead, the sqlite3 query, the
-//! decoding loop of `analyze`) or the consumer
-//! ([`Stage::spawn_consumer_scoped`]: one per table writer of `export`).
+//! and [`Stage`], which runs one end on a thread of its own ([`Stage::spawn`],
+//! or [`Stage::scoped`] for work that borrows) and keeps the other for the
+//! caller. The worker is the producer (MCAP read-ahead, the sqlite3 query,
+//! the decoding loop of `analyze`) or the consumer (one per table writer of
+//! `export`).
 //!
 //! The guarantees, tested below:
 //! - **Bounded**: at most `in_flight` batches wait in the channel; a
@@ -33,6 +33,7 @@
 //! Does not own: what a batch holds, when it is full, what an error inside
 //! the work means (that travels in the batches or in the worker's output).
 
+use std::io;
 use std::ops::Deref;
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, SyncSender};
 use std::thread::{JoinHandle, Scope, ScopedJoinHandle};
@@ -144,74 +145,29 @@ pub struct Stage<'scope, E, O> {
     name: String,
 }
 
-impl<T, R, O> Stage<'static, Batches<T, R>, O>
-where
-    T: Send + 'static,
-    R: Send + 'static,
-    O: Send + 'static,
-{
-    /// Starts the producer `work` on a thread named `name`; the caller
-    /// receives. The thread is joined when the stage is finished or
-    /// dropped.
-    pub fn spawn<F>(name: &str, in_flight: usize, work: F) -> std::io::Result<Self>
-    where
-        F: FnOnce(Filler<T, R>) -> O + Send + 'static,
-    {
-        let (filler, batches) = bounded(in_flight);
-        let handle = std::thread::Builder::new()
-            .name(name.into())
-            .spawn(move || work(filler))?;
-        Ok(Stage::new(batches, Handle::Owned(handle), name))
+impl<E, O: Send + 'static> Stage<'static, E, O> {
+    /// Starts `run` on a thread named `name`. `run` holds one end of a
+    /// [`bounded`] pair (a [`Filler`] for a producing worker, [`Batches`]
+    /// for a consuming one), and the caller the other one, `end`. The
+    /// thread is joined when the stage is finished or dropped.
+    pub fn spawn(name: &str, end: E, run: impl FnOnce() -> O + Send + 'static) -> io::Result<Self> {
+        let handle = std::thread::Builder::new().name(name.into()).spawn(run)?;
+        Ok(Stage::new(end, Handle::Owned(handle), name))
     }
 }
 
-impl<'scope, T, R, O> Stage<'scope, Batches<T, R>, O>
-where
-    T: Send + 'scope,
-    R: Send + 'scope,
-    O: Send + 'scope,
-{
-    /// [`Stage::spawn`] in `scope`, so that `work` may borrow.
-    pub fn spawn_scoped<'env, F>(
+impl<'scope, E, O: Send + 'scope> Stage<'scope, E, O> {
+    /// [`Stage::spawn`] in `scope`, so that `run` may borrow.
+    pub fn scoped<'env>(
         scope: &'scope Scope<'scope, 'env>,
         name: &str,
-        in_flight: usize,
-        work: F,
-    ) -> std::io::Result<Self>
-    where
-        F: FnOnce(Filler<T, R>) -> O + Send + 'scope,
-    {
-        let (filler, batches) = bounded(in_flight);
+        end: E,
+        run: impl FnOnce() -> O + Send + 'scope,
+    ) -> io::Result<Self> {
         let handle = std::thread::Builder::new()
             .name(name.into())
-            .spawn_scoped(scope, move || work(filler))?;
-        Ok(Stage::new(batches, Handle::Scoped(handle), name))
-    }
-}
-
-impl<'scope, T, R, O> Stage<'scope, Filler<T, R>, O>
-where
-    T: Send + 'scope,
-    R: Send + 'scope,
-    O: Send + 'scope,
-{
-    /// Starts the consumer `work` on a thread named `name` in `scope`; the
-    /// caller fills. `work` sees the end of its batches when the caller
-    /// finishes or drops the stage.
-    pub fn spawn_consumer_scoped<'env, F>(
-        scope: &'scope Scope<'scope, 'env>,
-        name: &str,
-        in_flight: usize,
-        work: F,
-    ) -> std::io::Result<Self>
-    where
-        F: FnOnce(Batches<T, R>) -> O + Send + 'scope,
-    {
-        let (filler, batches) = bounded(in_flight);
-        let handle = std::thread::Builder::new()
-            .name(name.into())
-            .spawn_scoped(scope, move || work(batches))?;
-        Ok(Stage::new(filler, Handle::Scoped(handle), name))
+            .spawn_scoped(scope, run)?;
+        Ok(Stage::new(end, Handle::Scoped(handle), name))
     }
 }
 

@@ -6,12 +6,13 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use bag_reader::cancel::{self, Cancelled};
-use bag_reader::pipeline::{Filler, Stage};
+use bag_reader::pipeline::{bounded, Filler, Stage};
 
 #[test]
 fn a_waiting_consumer_sees_the_cancel_and_a_waiting_batch_still_comes() {
     let (release_tx, release) = mpsc::channel::<()>();
-    let stage = Stage::spawn("test-cancel", 2, move |filler: Filler<u32>| {
+    let (filler, batches): (Filler<u32>, _) = bounded(2);
+    let stage = Stage::spawn("test-cancel", batches, move || {
         filler.send(7u32).unwrap();
         // Stalled (as SQLite sorting, or a huge chunk), until released.
         let _ = release.recv();

@@ -26,7 +26,7 @@ use super::load::{FileCtx, Loaded, Loader};
 use super::stream::{MessageFilter, StreamStats};
 use super::summary::FileSummary;
 use super::{IngestError, ReadOptions};
-use crate::pipeline::{Batches, Filler, Stage};
+use crate::pipeline::{self, Batches, Filler, Stage};
 
 /// One chunk of the plan, loaded by the worker.
 pub(super) struct Prefetched {
@@ -62,7 +62,8 @@ impl Prefetch {
         let path = &summary.path;
         let file = summary.open_file()?;
         let options = options.clone();
-        let stage = Stage::spawn("mcap-read-ahead", depth, move |filler| {
+        let (filler, batches) = pipeline::bounded(depth);
+        let stage = Stage::spawn("mcap-read-ahead", batches, move || {
             work(file, accept, plan, filter, options, filler)
         })
         .map_err(|e| IngestError::io(path, e))?;

@@ -6,7 +6,7 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
-use super::{Batches, Filler, Stage, Stopped};
+use super::{bounded, Batches, Filler, Stage, Stopped};
 
 /// A batch that counts how many of its kind are alive, in the static it
 /// is given (one per test: the tests run in parallel).
@@ -38,7 +38,8 @@ fn never_more_than_in_flight_plus_two_batches_alive() {
     static MOST: AtomicUsize = AtomicUsize::new(0);
     const IN_FLIGHT: usize = 3;
     const BATCHES: u64 = 200;
-    let stage = Stage::spawn("test-bounded", IN_FLIGHT, |filler| {
+    let (filler, batches) = bounded(IN_FLIGHT);
+    let stage = Stage::spawn("test-bounded", batches, move || {
         for i in 0..BATCHES {
             let mut b = filler.spent().unwrap_or_else(|| Counted::new(&LIVE, &MOST));
             b.items.clear();
@@ -71,7 +72,8 @@ fn never_more_than_in_flight_plus_two_batches_alive() {
 
 #[test]
 fn batches_come_in_order_and_the_output_after() {
-    let stage = Stage::spawn("test-order", 2, |filler| {
+    let (filler, batches) = bounded(2);
+    let stage = Stage::spawn("test-order", batches, move || {
         for i in 0..10_000u32 {
             let mut b: Vec<u32> = filler.fresh();
             b.clear();
@@ -94,7 +96,8 @@ fn batches_come_in_order_and_the_output_after() {
 #[test]
 fn dropping_the_stage_stops_and_joins_the_producer() {
     static STOPPED: AtomicBool = AtomicBool::new(false);
-    let stage = Stage::spawn("test-early-drop", 2, |filler| {
+    let (filler, batches) = bounded(2);
+    let stage = Stage::spawn("test-early-drop", batches, move || {
         // Endless: only the consumer's hanging up ends it.
         loop {
             let b: Vec<u8> = filler.fresh();
@@ -118,7 +121,9 @@ fn dropping_the_stage_stops_and_joins_the_producer() {
 fn dropping_a_consumer_stage_ends_its_batches() {
     let total = AtomicUsize::new(0);
     std::thread::scope(|s| {
-        let stage = Stage::spawn_consumer_scoped(s, "test-consumer", 2, |batches| {
+        let total = &total;
+        let (filler, batches) = bounded(2);
+        let stage = Stage::scoped(s, "test-consumer", filler, move || {
             let mut n = 0;
             while let Some(b) = batches.next().unwrap() {
                 n += 1;
@@ -141,7 +146,8 @@ fn dropping_a_consumer_stage_ends_its_batches() {
 
 #[test]
 fn a_producer_error_ends_the_batches_and_comes_from_finish() {
-    let stage = Stage::spawn("test-producer-error", 2, |filler: Filler<u32>| {
+    let (filler, batches): (Filler<u32>, _) = bounded(2);
+    let stage = Stage::spawn("test-producer-error", batches, move || {
         for i in 0..3u32 {
             filler.send(i).map_err(|e| e.to_string())?;
         }
@@ -159,12 +165,12 @@ fn a_producer_error_ends_the_batches_and_comes_from_finish() {
 #[test]
 fn a_consumer_error_stops_the_caller_sending() {
     std::thread::scope(|s| {
-        let stage =
-            Stage::spawn_consumer_scoped(s, "test-consumer-error", 1, |batches: Batches<u32>| {
-                let first: Option<u32> = batches.next().unwrap();
-                Err::<(), String>(format!("cannot write {first:?}"))
-            })
-            .unwrap();
+        let (filler, batches): (_, Batches<u32>) = bounded(1);
+        let stage = Stage::scoped(s, "test-consumer-error", filler, move || {
+            let first: Option<u32> = batches.next().unwrap();
+            Err::<(), String>(format!("cannot write {first:?}"))
+        })
+        .unwrap();
         // The worker took one and stopped: a later send fails, not hangs.
         let mut sent = 0;
         while stage.send(sent).is_ok() {
@@ -177,7 +183,8 @@ fn a_consumer_error_stops_the_caller_sending() {
 
 #[test]
 fn a_worker_panic_is_an_error_not_a_hang() {
-    let stage = Stage::spawn("test-panic", 2, |filler: Filler<u8>| {
+    let (filler, batches): (Filler<u8>, _) = bounded(2);
+    let stage = Stage::spawn("test-panic", batches, move || {
         filler.send(1u8).unwrap();
         if filler.spent().is_none() {
             panic!("index out of bounds: the len is 3 but the index is 7");
@@ -193,7 +200,8 @@ fn a_worker_panic_is_an_error_not_a_hang() {
 
     // A scoped consumer's panic, too.
     std::thread::scope(|s| {
-        let stage = Stage::spawn_consumer_scoped(s, "test-panic-consumer", 1, |b: Batches<u8>| {
+        let (filler, b): (_, Batches<u8>) = bounded(1);
+        let stage = Stage::scoped(s, "test-panic-consumer", filler, move || {
             let _: Option<u8> = b.next().unwrap();
             panic!("{} bytes short", 12);
         })

@@ -120,7 +120,8 @@ impl<'s> SqliteStream<'s> {
         let max_blob = self.max_blob;
         let cap = filter.max_data_bytes.map(|c| c.min(i64::MAX as u64) as i64);
         let in_storage_order = self.summary.stored_in_time_order && start == 0 && end == i64::MAX;
-        let stage = Stage::spawn("sqlite-reader", pipeline::IN_FLIGHT, move |filler| {
+        let (filler, batches) = pipeline::bounded(pipeline::IN_FLIGHT);
+        let stage = Stage::spawn("sqlite-reader", batches, move || {
             let q = Query {
                 path,
                 scratch,
