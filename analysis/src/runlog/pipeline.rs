@@ -5,17 +5,18 @@
 //! calls the same [`Sink`] methods with the same values in the same order,
 //! so the statistics are unchanged to the last bit (`tests/parallel.rs`).
 //!
-//! Memory stays at [`IN_FLIGHT`] batches of [`BATCH_OPS`] samples whatever
-//! the log's length: spent batches go back to the worker to be refilled.
+//! The batches travel through a [`bag_reader::pipeline::Stage`]
+//! ([`super::stream`] starts it): memory stays at
+//! [`bag_reader::pipeline::IN_FLIGHT`] batches of [`BATCH_OPS`] samples
+//! whatever the log's length, spent batches go back to the worker to be
+//! refilled.
 
-use std::sync::mpsc::{Receiver, SyncSender};
+use bag_reader::pipeline::Filler;
 
 use crate::feed::Sink;
 
 /// Samples in one batch.
 pub(super) const BATCH_OPS: usize = 4096;
-/// Batches on their way to the replaying thread at once.
-pub(super) const IN_FLIGHT: usize = 2;
 
 /// Where the decoding loop sends samples and warnings.
 pub(super) trait Target: Sink {
@@ -90,7 +91,8 @@ impl Batch {
         }
     }
 
-    fn clear(&mut self) {
+    /// Empties the batch, keeping its memory for the next.
+    pub(super) fn clear(&mut self) {
         self.ops.clear();
         self.nums.clear();
     }
@@ -99,16 +101,14 @@ impl Batch {
 /// The worker's [`Target`]: records calls, sends full batches on.
 pub(super) struct Recorder {
     batch: Batch,
-    tx: SyncSender<Batch>,
-    spent: Receiver<Batch>,
+    filler: Filler<Batch>,
 }
 
 impl Recorder {
-    pub(super) fn new(tx: SyncSender<Batch>, spent: Receiver<Batch>) -> Self {
+    pub(super) fn new(filler: Filler<Batch>) -> Self {
         Recorder {
             batch: Batch::default(),
-            tx,
-            spent,
+            filler,
         }
     }
 
@@ -124,9 +124,9 @@ impl Recorder {
         if self.batch.ops.is_empty() {
             return;
         }
-        let mut next = self.spent.try_recv().unwrap_or_default();
-        next.clear();
-        let _ = self.tx.send(std::mem::replace(&mut self.batch, next));
+        let _ = self.filler.send(std::mem::take(&mut self.batch));
+        self.batch = self.filler.fresh();
+        self.batch.clear();
     }
 }
 
@@ -166,10 +166,4 @@ impl Target for Recorder {
 /// one core.
 pub(super) fn default_decode_thread() -> bool {
     std::thread::available_parallelism().map_or(1, |n| n.get()) > 1
-}
-
-/// Hands the replaying side's spent batch back.
-pub(super) fn give_back(back: &SyncSender<Batch>, mut b: Batch) {
-    b.clear();
-    let _ = back.try_send(b);
 }

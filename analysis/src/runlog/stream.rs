@@ -6,11 +6,11 @@
 //! or, with more than one core, on a worker of its own ([`super::pipeline`]).
 
 use std::collections::BTreeMap;
-use std::sync::mpsc;
 
 use anyhow::{anyhow, Result};
+use bag_reader::pipeline::{self, Stage};
 
-use super::pipeline::{self, Recorder, Target};
+use super::pipeline::{Recorder, Target};
 use super::sink::{SeriesSink, Tee};
 use super::topics::feed_of;
 use super::{Progress, TopicChoice};
@@ -166,25 +166,21 @@ fn decode_on_worker(
     start_ns: u64,
     progress: Option<&Progress>,
 ) -> Result<Decoded> {
-    let (tx, rx) = mpsc::sync_channel(pipeline::IN_FLIGHT);
-    let (back, spent) = mpsc::sync_channel(pipeline::IN_FLIGHT + 2);
     std::thread::scope(|s| {
-        let worker = std::thread::Builder::new()
-            .name("decode".into())
-            .spawn_scoped(s, move || {
-                let mut rec = Recorder::new(tx, spent);
-                let d = decode(log, wanted, feeds, &mut rec, start_ns, progress);
-                rec.flush();
-                d
-            })
-            .map_err(|e| anyhow!("cannot start the decoding thread: {e}"))?;
-        for mut batch in rx {
+        let (filler, batches) = pipeline::bounded(pipeline::IN_FLIGHT);
+        let stage = Stage::scoped(s, "decode", batches, move || {
+            let mut rec = Recorder::new(filler);
+            let d = decode(log, wanted, feeds, &mut rec, start_ns, progress);
+            rec.flush();
+            d
+        })
+        .map_err(|e| anyhow!("cannot start the decoding thread: {e}"))?;
+        while let Some(mut batch) = stage.next()? {
             batch.replay(to);
-            pipeline::give_back(&back, batch);
+            batch.clear();
+            stage.give_back(batch);
         }
-        worker
-            .join()
-            .map_err(|_| anyhow!("the decoding thread stopped"))?
+        stage.finish()?
     })
 }
 
