@@ -5,14 +5,19 @@
 //! one thread writes; what the workers report carries stream indices and
 //! is merged in stream order ([`Outcome::merge`]).
 //!
-//! Memory stays bounded: at most [`IN_FLIGHT`] batches of [`BATCH_BYTES`]
-//! wait for each worker, and spent batches come back to be refilled.
+//! Each worker is the consuming end of a [`Stage`] of its own (one stage
+//! per worker rather than one stage with many consumers: a topic's batches
+//! must reach the one worker that owns its tables, so the routing is ours
+//! either way, and per-worker stages keep the stage one-to-one). Memory
+//! stays bounded: at most [`pipeline::IN_FLIGHT`] batches of
+//! [`BATCH_BYTES`] wait for each worker, and spent batches come back to be
+//! refilled.
 
 use std::collections::BTreeMap;
-use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
-use std::thread::{Scope, ScopedJoinHandle};
+use std::thread::Scope;
 
 use anyhow::{anyhow, Result};
+use bag_reader::pipeline::{self, Batches, Filler, Stage};
 
 use super::tables::{Outcome, Row, Tables};
 use crate::ingest::Channel;
@@ -21,8 +26,6 @@ use crate::ingest::Channel;
 const BATCH_MESSAGES: usize = 4096;
 /// Message bytes in one batch, about.
 const BATCH_BYTES: usize = 1 << 20;
-/// Batches queued for one worker at once.
-const IN_FLIGHT: usize = 2;
 
 /// One message in a batch; its bytes end at `end` in [`Batch::data`] and
 /// start where the previous one's end.
@@ -94,9 +97,7 @@ pub(super) struct Fanout<'scope> {
     /// Channel id -> worker.
     route: Vec<Option<usize>>,
     filling: Vec<Batch>,
-    to: Vec<Option<SyncSender<Batch>>>,
-    back: Vec<Receiver<Batch>>,
-    handles: Vec<ScopedJoinHandle<'scope, Result<Outcome>>>,
+    workers: Vec<Stage<'scope, Filler<Batch>, Result<Outcome>>>,
 }
 
 impl<'scope> Fanout<'scope> {
@@ -107,24 +108,22 @@ impl<'scope> Fanout<'scope> {
         channels: &'env [Channel],
         parts: Vec<Tables<'env>>,
         route: Vec<Option<usize>>,
-    ) -> Self {
+    ) -> Result<Self> {
         let mut fan = Fanout {
             route,
             filling: Vec::new(),
-            to: Vec::new(),
-            back: Vec::new(),
-            handles: Vec::new(),
+            workers: Vec::new(),
         };
         for tables in parts {
-            let (tx, rx) = mpsc::sync_channel::<Batch>(IN_FLIGHT);
-            let (back_tx, back_rx) = mpsc::channel::<Batch>();
-            fan.handles
-                .push(scope.spawn(move || work(tables, channels, rx, back_tx)));
-            fan.to.push(Some(tx));
-            fan.back.push(back_rx);
+            let (filler, batches) = pipeline::bounded(pipeline::IN_FLIGHT);
+            let stage = Stage::scoped(scope, "export", filler, move || {
+                work(tables, channels, batches)
+            })
+            .map_err(|e| anyhow!("cannot start an export worker: {e}"))?;
+            fan.workers.push(stage);
             fan.filling.push(Batch::default());
         }
-        fan
+        Ok(fan)
     }
 
     /// Queues one message for its topic's worker. `Err` when that worker
@@ -154,47 +153,43 @@ impl<'scope> Fanout<'scope> {
     }
 
     fn send(&mut self, w: usize) -> Result<()> {
-        let fresh = self.back[w].try_recv().unwrap_or_default();
-        let full = std::mem::replace(&mut self.filling[w], fresh);
-        match &self.to[w] {
-            Some(tx) => tx
-                .send(full)
-                .map_err(|_| anyhow!("an export worker stopped")),
-            None => Ok(()),
-        }
+        let full = std::mem::take(&mut self.filling[w]);
+        let sent = self.workers[w].send(full);
+        self.filling[w] = self.workers[w].fresh();
+        sent.map_err(|_| anyhow!("an export worker stopped"))
     }
 
     /// Sends what is buffered, waits for the workers to write their tables,
-    /// and returns their merged outcome, or the first worker's error.
+    /// and returns their merged outcome, or the first worker's error (a
+    /// worker's panic is an error too).
     pub fn finish(mut self) -> Result<Outcome> {
         for w in 0..self.filling.len() {
             if !self.filling[w].items.is_empty() {
                 // A stopped worker's error is returned below.
                 let _ = self.send(w);
             }
-            self.to[w] = None;
         }
         let mut parts = Vec::new();
-        for h in self.handles {
-            match h.join() {
-                Ok(r) => parts.push(r?),
-                Err(p) => std::panic::resume_unwind(p),
-            }
+        for r in Stage::finish_all(std::mem::take(&mut self.workers)) {
+            parts.push(r??);
         }
         Ok(Outcome::merge(parts))
+    }
+}
+
+impl Drop for Fanout<'_> {
+    /// Hangs up on every worker at once (they drop or write their tables
+    /// side by side), then joins them.
+    fn drop(&mut self) {
+        let _ = Stage::finish_all(std::mem::take(&mut self.workers));
     }
 }
 
 /// A worker: pushes each batch's messages into its tables, then finishes
 /// them when the reading thread hangs up, unless [`pumalab::cancel`] was
 /// requested: then the tables are dropped, their temporary files removed.
-fn work(
-    mut tables: Tables<'_>,
-    channels: &[Channel],
-    rx: Receiver<Batch>,
-    back: Sender<Batch>,
-) -> Result<Outcome> {
-    for mut batch in rx {
+fn work(mut tables: Tables<'_>, channels: &[Channel], batches: Batches<Batch>) -> Result<Outcome> {
+    while let Some(mut batch) = batches.next()? {
         pumalab::cancel::check()?;
         let mut start = 0;
         for it in &batch.items {
@@ -212,7 +207,7 @@ fn work(
         }
         batch.clear();
         // The reading thread may be done and gone.
-        let _ = back.send(batch);
+        batches.give_back(batch);
     }
     pumalab::cancel::check()?;
     tables.finish()

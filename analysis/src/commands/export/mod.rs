@@ -152,7 +152,7 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
             .collect();
         let channels = &log.channels;
         std::thread::scope(|s| {
-            let mut fan = Fanout::start(s, channels, parts, route);
+            let mut fan = Fanout::start(s, channels, parts, route)?;
             let mut index = 0u64;
             while let Some(m) = stream.next() {
                 match m {
