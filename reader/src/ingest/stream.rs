@@ -361,12 +361,7 @@ impl<'log> Messages<'log> {
                     fs.next_plan += 1;
                     let loaded = match fs.ahead.as_mut() {
                         Some(ahead) => {
-                            let Some(p) = ahead.next() else {
-                                return Err(IngestError::io(
-                                    &summary.path,
-                                    std::io::Error::other("the read-ahead worker stopped"),
-                                ));
-                            };
+                            let p = ahead.next()?;
                             self.stats.add_loaded(&p.stats);
                             self.issues.extend(p.issues);
                             p.result?
@@ -392,7 +387,7 @@ impl<'log> Messages<'log> {
                 }
                 None => {
                     if let Some(fs) = self.cur.take() {
-                        self.close_file(fs, &summary.path);
+                        self.close_file(fs, &summary.path)?;
                     }
                 }
             }
@@ -430,9 +425,9 @@ impl<'log> Messages<'log> {
     /// The file at `path` has no message left: count the messages of
     /// unknown channels (the read-ahead worker's too) as lost, and keep
     /// the chunks' buffers.
-    fn close_file(&mut self, mut fs: FileStream<'log>, path: &Path) {
+    fn close_file(&mut self, mut fs: FileStream<'log>, path: &Path) -> Result<()> {
         if let Some(ahead) = fs.ahead.take() {
-            for (id, (offset, count)) in ahead.finish() {
+            for (id, (offset, count)) in ahead.finish()? {
                 let e = fs.ctx.unknown.entry(id).or_insert((offset, 0));
                 e.0 = e.0.min(offset);
                 e.1 += count;
@@ -450,6 +445,7 @@ impl<'log> Messages<'log> {
         for l in fs.active {
             self.loader.recycle(l.buf);
         }
+        Ok(())
     }
 
     fn open_file(&self, fi: usize) -> Result<Open<'log>> {

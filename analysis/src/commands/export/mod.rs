@@ -234,7 +234,7 @@ impl<'a> Pass<'a> {
             .map(|_| Tables::new(self.args, self.targets, self.t0))
             .collect();
         std::thread::scope(|s| {
-            let mut fan = Fanout::start(s, channels, parts, route);
+            let mut fan = Fanout::start(s, channels, parts, route)?;
             let mut index = 0u64;
             while let Some(m) = stream.next() {
                 match m {
