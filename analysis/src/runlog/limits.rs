@@ -10,7 +10,6 @@ use std::collections::BTreeMap;
 use anyhow::{bail, Result};
 use serde::Serialize;
 
-use super::json_vec;
 use crate::chain::urdf::{JointKind, Urdf};
 use crate::metrics::Limits;
 
@@ -197,6 +196,12 @@ pub(super) fn gather(
             tau_max: s_tau,
         },
     ))
+}
+
+/// The metadata value `key` read as a JSON array of numbers (`None` when
+/// absent or not one).
+pub(super) fn json_vec(p: &BTreeMap<String, String>, key: &str) -> Option<Vec<f64>> {
+    p.get(key).and_then(|v| serde_json::from_str(v).ok())
 }
 
 #[cfg(test)]

@@ -30,6 +30,7 @@ use crate::metrics::pairing::Pairer;
 use crate::metrics::{Analysis, Analyzer, Config, Limits};
 use crate::series::{PathBuilder, RunData, Signal};
 pub use description::{ChainInfo, ROBOT_DESCRIPTION};
+use limits::json_vec;
 pub use limits::{LimitSource, LimitsSource};
 use sink::SeriesSink;
 pub use topics::choose_topics;
@@ -161,12 +162,6 @@ pub fn attachment(log: &Log, name: &str) -> Result<Option<Vec<u8>>> {
         return Ok(Some(a.data.into_owned()));
     }
     Ok(None)
-}
-
-/// The metadata value `key` read as a JSON array of numbers (`None` when
-/// absent or not one).
-pub(super) fn json_vec(p: &BTreeMap<String, String>, key: &str) -> Option<Vec<f64>> {
-    p.get(key).and_then(|v| serde_json::from_str(v).ok())
 }
 
 /// What the stages before the stream found wrong: warnings for the report,
