@@ -331,6 +331,7 @@ fn summarize_format(
     }
     let mut head = vec![0u8; file.len().min(16) as usize];
     file.read_at(0, &mut head)?;
+    #[cfg(not(all(feature = "ros1", feature = "sqlite")))]
     let not_built = |format, feature| IngestError::FormatNotBuilt {
         path: path.to_owned(),
         format,
@@ -345,9 +346,58 @@ fn summarize_format(
         Some(Format::Sqlite3) => super::sqlite::summarize(path, scratch, options),
         #[cfg(not(feature = "sqlite"))]
         Some(Format::Sqlite3) => Err(not_built("sqlite3", "sqlite")),
-        _ => {
-            let _ = not_built;
-            super::mcap::summary::summarize(file, &head, options)
+        _ => super::mcap::summary::summarize(file, &head, options),
+    }
+}
+
+/// In a build without a format, its files are refused naming the feature.
+#[cfg(all(test, not(all(feature = "ros1", feature = "sqlite"))))]
+mod tests {
+    use super::*;
+
+    fn open_err(name: &str, head: &[u8]) -> IngestError {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = dir.path().join(name);
+        let mut bytes = head.to_vec();
+        bytes.resize(4096, 0);
+        std::fs::write(&path, bytes).expect("writing the input");
+        match Log::open(&path) {
+            Ok(_) => panic!("{name}: opened without its format's feature"),
+            Err(e) => e,
         }
+    }
+
+    #[cfg(not(feature = "sqlite"))]
+    #[test]
+    fn a_db3_names_the_sqlite_feature() {
+        let e = open_err("bag.db3", b"SQLite format 3\0");
+        assert!(
+            matches!(
+                e,
+                IngestError::FormatNotBuilt {
+                    feature: "sqlite",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("bag.db3") && !e.is_damage(), "{e}");
+    }
+
+    #[cfg(not(feature = "ros1"))]
+    #[test]
+    fn a_ros1_bag_names_the_ros1_feature() {
+        let e = open_err("run.bag", b"#ROSBAG V2.0\n");
+        assert!(
+            matches!(
+                e,
+                IngestError::FormatNotBuilt {
+                    feature: "ros1",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("run.bag") && !e.is_damage(), "{e}");
     }
 }
