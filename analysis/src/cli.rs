@@ -116,6 +116,7 @@ impl Cli {
                     .unwrap_or(crate::ingest::DEFAULT_SCRATCH_BYTES),
                 ..Default::default()
             },
+            collect: None,
         }
     }
 }

@@ -119,6 +119,39 @@ fn analyze_all<'p>(
 
 /// Runs `analyze`.
 pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
+    let reports = reports(args, ctx)?;
+    // The table first: a reader that closes stdout early (`| head`) must
+    // not cost it.
+    if let Some(t) = &args.table {
+        write_table(&reports, t)?;
+        ctx.note(format!("wrote {} ({} runs)", t.display(), reports.len()));
+    }
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        let v = if reports.len() == 1 {
+            serde_json::to_string_pretty(&reports[0])?
+        } else {
+            serde_json::to_string_pretty(&reports)?
+        };
+        writeln!(out, "{v}")?;
+    } else {
+        for r in &reports {
+            writeln!(out, "{}", text(r))?;
+        }
+    }
+    let violated = reports.iter().any(|r| !r.analysis.violations.is_empty());
+    let partial = reports.iter().any(|r| r.partial);
+    Ok(if args.fail_on_violation && violated {
+        Status::Violation
+    } else {
+        Status::partial_if(partial)
+    })
+}
+
+/// The report of every run of `args.paths` (directories expanded), in
+/// their order, with a progress bar unless quiet; each run's warnings are
+/// warned, prefixed by its path. The first run that fails stops it.
+pub fn reports(args: &AnalyzeArgs, ctx: &Context) -> Result<Vec<RunReport>> {
     let opts = args.options()?;
     let paths = expand_paths(&args.paths)?;
     let jobs = args
@@ -157,10 +190,8 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
     });
     pb.finish_and_clear();
     let mut reports = Vec::new();
-    let mut partial = false;
     for r in results {
         let (p, r) = r?;
-        partial |= r.partial;
         let prefix = p.display().to_string();
         for w in &r.analysis.warnings {
             if w.starts_with(&prefix) {
@@ -171,31 +202,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
         }
         reports.push(r);
     }
-    // The table first: a reader that closes stdout early (`| head`) must
-    // not cost it.
-    if let Some(t) = &args.table {
-        write_table(&reports, t)?;
-        ctx.note(format!("wrote {} ({} runs)", t.display(), reports.len()));
-    }
-    let mut out = std::io::stdout().lock();
-    if args.json {
-        let v = if reports.len() == 1 {
-            serde_json::to_string_pretty(&reports[0])?
-        } else {
-            serde_json::to_string_pretty(&reports)?
-        };
-        writeln!(out, "{v}")?;
-    } else {
-        for r in &reports {
-            writeln!(out, "{}", text(r))?;
-        }
-    }
-    let violated = reports.iter().any(|r| !r.analysis.violations.is_empty());
-    Ok(if args.fail_on_violation && violated {
-        Status::Violation
-    } else {
-        Status::partial_if(partial)
-    })
+    Ok(reports)
 }
 
 /// The human-readable summary of one run.

@@ -115,6 +115,47 @@ pub struct CatArgs {
     pub limit: Option<u64>,
 }
 
+/// Writes messages as `cat`'s lines (without the newline), keeping each
+/// channel's fixed part once made.
+pub struct Lines {
+    /// Per channel: the bytes after the log time, up to the message.
+    prefixes: Vec<Option<Vec<u8>>>,
+}
+
+impl Lines {
+    /// For the channels of `log`.
+    pub fn new(log: &Log) -> Self {
+        Lines {
+            prefixes: vec![None; log.channels.len()],
+        }
+    }
+
+    /// Writes one message: `{"log_time":..,"topic":..,"type":..,"message":..}`.
+    pub fn write(
+        &mut self,
+        out: &mut impl Write,
+        channel: &crate::ingest::Channel,
+        log_time_ns: u64,
+        value: &impl serde::Serialize,
+    ) -> std::io::Result<()> {
+        if self.prefixes.len() <= channel.id {
+            self.prefixes.resize(channel.id + 1, None);
+        }
+        let prefix = self.prefixes[channel.id].get_or_insert_with(|| {
+            let mut p = b",\"topic\":".to_vec();
+            let _ = serde_json::to_writer(&mut p, &channel.topic);
+            p.extend_from_slice(b",\"type\":");
+            let _ = serde_json::to_writer(&mut p, &channel.type_name());
+            p.extend_from_slice(b",\"message\":");
+            p
+        });
+        write!(out, "{{\"log_time\":{log_time_ns}")?;
+        out.write_all(prefix)?;
+        serde_json::to_writer(&mut *out, value)?;
+        out.write_all(b"}")
+    }
+}
+
 /// Run `cat`.
 pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
     let log = Log::open_with(&args.path, &ctx.read)?;
@@ -129,8 +170,7 @@ pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::with_capacity(1 << 16, stdout.lock());
     let mut decoders = Decoders::new();
-    // Per channel: the bytes after the log time, up to the message.
-    let mut prefixes: Vec<Option<Vec<u8>>> = vec![None; log.channels.len()];
+    let mut lines = Lines::new(&log);
     let mut failures = vec![0u64; log.channels.len()];
     let (mut printed, mut skipped) = (0u64, 0u64);
     let result: anyhow::Result<()> = (|| {
@@ -140,18 +180,8 @@ pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
             let channel = m.channel;
             match decoders.decode(channel, m.log_time_ns, m.data) {
                 Ok(Some(value)) => {
-                    let prefix = prefixes[channel.id].get_or_insert_with(|| {
-                        let mut p = b",\"topic\":".to_vec();
-                        let _ = serde_json::to_writer(&mut p, &channel.topic);
-                        p.extend_from_slice(b",\"type\":");
-                        let _ = serde_json::to_writer(&mut p, &channel.type_name());
-                        p.extend_from_slice(b",\"message\":");
-                        p
-                    });
-                    write!(out, "{{\"log_time\":{}", m.log_time_ns)?;
-                    out.write_all(prefix)?;
-                    serde_json::to_writer(&mut out, &value)?;
-                    out.write_all(b"}\n")?;
+                    lines.write(&mut out, channel, m.log_time_ns, &value)?;
+                    out.write_all(b"\n")?;
                     printed += 1;
                 }
                 Ok(None) => skipped += 1,

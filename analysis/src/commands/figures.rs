@@ -37,6 +37,27 @@ pub struct FiguresArgs {
 
 /// Runs `figures`.
 pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
+    let out = render(args, ctx)?;
+    let mut stdout = std::io::stdout().lock();
+    if args.json {
+        writeln!(stdout, "{}", serde_json::to_string_pretty(&out)?)?;
+    } else {
+        for f in out["figures"].as_array().into_iter().flatten() {
+            let file = f["file"].as_str().unwrap_or_default();
+            writeln!(stdout, "{}", args.output.join(file).display())?;
+        }
+    }
+    ctx.note(format!(
+        "{} figures in {}",
+        out["figures"].as_array().map_or(0, |f| f.len()),
+        args.output.display()
+    ));
+    Ok(Status::partial_if(out["partial"] == true))
+}
+
+/// Renders the figures and `CAPTIONS.md` into `args.output`, and returns
+/// what `--json` prints: `{"figures", "runs", "partial", "warnings"}`.
+pub fn render(args: &FiguresArgs, ctx: &Context) -> Result<serde_json::Value> {
     let paths = expand_paths(&args.paths)?;
     let jobs = args
         .jobs
@@ -62,25 +83,11 @@ pub fn run(args: &FiguresArgs, ctx: &Context) -> Result<Status> {
         &args.output.join("CAPTIONS.md"),
         captions_markdown(&figs).as_bytes(),
     )?;
-    let mut stdout = std::io::stdout().lock();
-    if args.json {
-        // Which run each stem is: figures are named `{stem}_{kind}.png`.
-        let named: Vec<_> = runs
-            .iter()
-            .zip(crate::report::run_stems(&runs))
-            .map(|(r, stem)| serde_json::json!({"source": r.report.source, "name": r.report.name, "stem": stem}))
-            .collect();
-        let out = serde_json::json!({ "figures": figs, "runs": named, "partial": partial, "warnings": warnings });
-        writeln!(stdout, "{}", serde_json::to_string_pretty(&out)?)?;
-    } else {
-        for f in &figs {
-            writeln!(stdout, "{}", args.output.join(&f.file).display())?;
-        }
-    }
-    ctx.note(format!(
-        "{} figures in {}",
-        figs.len(),
-        args.output.display()
-    ));
-    Ok(Status::partial_if(partial))
+    // Which run each stem is: figures are named `{stem}_{kind}.png`.
+    let named: Vec<_> = runs
+        .iter()
+        .zip(crate::report::run_stems(&runs))
+        .map(|(r, stem)| serde_json::json!({"source": r.report.source, "name": r.report.name, "stem": stem}))
+        .collect();
+    Ok(serde_json::json!({ "figures": figs, "runs": named, "partial": partial, "warnings": warnings }))
 }

@@ -13,10 +13,22 @@ use polars::prelude::*;
 
 use crate::runlog::{LimitSource, RunReport};
 
+/// Writes [`frame`] to `path`: Parquet, or CSV for a `.csv` name.
+pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
+    let mut df = frame(reports)?;
+    let format = if path.extension().is_some_and(|e| e == "csv") {
+        crate::export::Format::Csv
+    } else {
+        crate::export::Format::Parquet
+    };
+    crate::export::write_frame(&mut df, path, format)
+}
+
 /// One row per run: identification, gains, tracking, peaks, violations,
 /// the tool-space error, singularity proximity and where each limit came
-/// from (see [`any_arm_columns`]).
-pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
+/// from (see [`any_arm_columns`]). The `joint{k}` columns go up to the
+/// largest joint count of the runs (null where a run has fewer).
+pub fn frame(reports: &[RunReport]) -> Result<DataFrame> {
     let n_j = reports.iter().map(|r| r.joints.len()).max().unwrap_or(0);
     let col_s = |name: &str, f: &dyn Fn(&RunReport) -> Option<String>| -> Column {
         Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into()
@@ -100,13 +112,7 @@ pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
         }));
     }
     cols.extend(any_arm_columns(reports));
-    let mut df = DataFrame::new(reports.len(), cols)?;
-    let format = if path.extension().is_some_and(|e| e == "csv") {
-        crate::export::Format::Csv
-    } else {
-        crate::export::Format::Parquet
-    };
-    crate::export::write_frame(&mut df, path, format)
+    Ok(DataFrame::new(reports.len(), cols)?)
 }
 
 /// A finite value, else None (a null in the table, as in the JSON).

@@ -203,12 +203,35 @@ pub struct Context {
     pub quiet: bool,
     /// How logs are opened (`--msg-path`): every `Log::open_with` of a command.
     pub read: crate::ingest::ReadOptions,
+    /// Where warnings go instead of stderr, when set (an embedding such as
+    /// the Python bindings, which hands them to its own warning system).
+    pub collect: Option<Warnings>,
+}
+
+/// The warnings of a command, collected in the order they were made
+/// (shared between threads: a command may warn from its workers).
+#[derive(Debug, Clone, Default)]
+pub struct Warnings(std::sync::Arc<std::sync::Mutex<Vec<String>>>);
+
+impl Warnings {
+    /// Adds one.
+    pub fn push(&self, msg: String) {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).push(msg);
+    }
+
+    /// Those collected so far, removed.
+    pub fn take(&self) -> Vec<String> {
+        std::mem::take(&mut *self.0.lock().unwrap_or_else(|e| e.into_inner()))
+    }
 }
 
 impl Context {
-    /// Print a warning on stderr unless quiet.
+    /// Print a warning on stderr unless quiet (or collect it, see
+    /// [`Context::collect`]).
     pub fn warn(&self, msg: impl Display) {
-        if !self.quiet {
+        if let Some(c) = &self.collect {
+            c.push(msg.to_string());
+        } else if !self.quiet {
             let _ = writeln!(std::io::stderr(), "warning: {msg}");
         }
     }

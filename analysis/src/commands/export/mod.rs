@@ -26,8 +26,10 @@ use crate::ingest::{Channel, IngestError, Log, MessageFilter, Messages};
 
 mod fanout;
 pub mod manifest;
+pub mod memory;
 mod tables;
 
+use crate::export::writer::Target;
 use fanout::Fanout;
 use tables::{Outcome, Row, Tables, Written};
 
@@ -66,12 +68,12 @@ const PROGRESS_EVERY: u64 = 4096;
 /// (or under `--generic`, the reference path), else two per core (the
 /// topics differ in cost, and more sets than cores even out the load),
 /// at most one per topic.
-fn worker_count(args: &ExportArgs, chosen: &[String]) -> usize {
+fn worker_count(generic: bool, topics: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if cores <= 1 || args.generic {
+    if cores <= 1 || generic {
         return 1;
     }
-    (2 * cores).min(chosen.len()).min(8)
+    (2 * cores).min(topics).min(8)
 }
 
 /// Runs `export`.
@@ -81,21 +83,82 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
     for w in &warnings {
         ctx.warn(w);
     }
-    let chosen = chosen_topics(args, &log)?;
+    let chosen = chosen_topics(&args.path, &args.topics, &log)?;
     std::fs::create_dir_all(&args.output).with_context(|| args.output.display().to_string())?;
-    let targets = manifest::targets(&args.output, &chosen, args.format, args.force)?;
+    let files = manifest::targets(&args.output, &chosen, args.format, args.force)?;
+    let request = Request {
+        topics: &chosen,
+        targets: files
+            .iter()
+            .map(|(t, p)| {
+                let target = Target::File {
+                    path: p.clone(),
+                    format: args.format,
+                };
+                (t.clone(), target)
+            })
+            .collect(),
+        filter: MessageFilter::new().topics(chosen.clone()),
+        batch_rows: crate::export::BATCH_ROWS,
+        generic: args.generic,
+    };
+    let built = build(&log, &request, ctx, &mut warnings)?;
+    let written = write_manifest(args, &log, &files, built.written, ctx, &mut warnings)?;
+    failed_warnings(&built.failed, ctx, &mut warnings);
+    let partial = built.partial || !built.failed.is_empty();
+    if args.json {
+        let v = serde_json::json!({"files": written, "partial": partial, "warnings": warnings});
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            serde_json::to_string_pretty(&v)?
+        )?;
+    }
+    Ok(Status::partial_if(partial))
+}
+
+/// The tables one pass builds: which topics, where each goes, which
+/// messages (the filter's topics and time window), in what batches, and
+/// whether through the generic path.
+struct Request<'r> {
+    topics: &'r [String],
+    targets: BTreeMap<String, Target>,
+    filter: MessageFilter,
+    batch_rows: usize,
+    generic: bool,
+}
+
+/// What one pass built.
+struct Built {
+    /// The tables, in topic order.
+    written: Vec<Written>,
+    /// Per topic: messages that could not be decoded.
+    failed: BTreeMap<String, u64>,
+    /// Whether part of the log could not be read (damage, a read error);
+    /// decode failures are in `failed`.
+    partial: bool,
+}
+
+/// One pass over `log` into the tables of `request` (on this thread or
+/// fanned out to workers), with a progress bar unless quiet; what went
+/// wrong is warned and added to `warnings`.
+fn build(
+    log: &Log,
+    request: &Request<'_>,
+    ctx: &Context,
+    warnings: &mut Vec<String>,
+) -> Result<Built> {
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
-    let workers = worker_count(args, &chosen);
-    let mut stream = log.messages(&MessageFilter::new().topics(chosen.clone()))?;
+    let workers = worker_count(request.generic, request.topics.len());
+    let mut stream = log.messages(&request.filter)?;
     let total = log
         .channels
         .iter()
-        .filter(|c| targets.contains_key(&c.topic))
+        .filter(|c| request.targets.contains_key(&c.topic))
         .map(|c| c.message_count)
         .sum();
     let mut pass = Pass {
-        args,
-        targets: &targets,
+        request,
         t0,
         pb: super::progress::bar(
             total,
@@ -103,13 +166,13 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
             "export [{elapsed_precise}] [{bar:30}] {pos}/{len} messages, ETA {eta}",
         ),
         ctx,
-        warnings: &mut warnings,
+        warnings,
         read_error: false,
     };
     let outcome = if workers <= 1 {
         pass.serial(&mut stream)?
     } else {
-        pass.fanout(&mut stream, &log.channels, &chosen, workers)?
+        pass.fanout(&mut stream, &log.channels, request.topics, workers)?
     };
     let read_error = pass.read_error;
     for (_, e) in &outcome.failures {
@@ -123,43 +186,39 @@ pub fn run(args: &ExportArgs, ctx: &Context) -> Result<Status> {
         ctx.warn(&e);
         warnings.push(e.to_string());
     }
-    let written = write_manifest(args, &log, &targets, outcome.written, ctx, &mut warnings)?;
-    let failed = outcome.failed;
-    for (t, n) in &failed {
+    Ok(Built {
+        written: outcome.written,
+        failed: outcome.failed,
+        partial: log.is_partial() || !stream.stats().lost.is_empty() || read_error,
+    })
+}
+
+/// Warns of the messages of each topic that could not be decoded.
+fn failed_warnings(failed: &BTreeMap<String, u64>, ctx: &Context, warnings: &mut Vec<String>) {
+    for (t, n) in failed {
         let w = format!("{n} messages on {t} could not be decoded and were not exported");
         ctx.warn(&w);
         warnings.push(w);
     }
-    let partial =
-        log.is_partial() || !stream.stats().lost.is_empty() || !failed.is_empty() || read_error;
-    if args.json {
-        let v = serde_json::json!({"files": written, "partial": partial, "warnings": warnings});
-        writeln!(
-            std::io::stdout().lock(),
-            "{}",
-            serde_json::to_string_pretty(&v)?
-        )?;
-    }
-    Ok(Status::partial_if(partial))
 }
 
 /// The topics to export, each once, in the order given (default: all);
 /// `Err` naming the log's topics when one is not in the log.
-fn chosen_topics(args: &ExportArgs, log: &Log) -> Result<Vec<String>> {
+fn chosen_topics(path: &std::path::Path, asked: &[String], log: &Log) -> Result<Vec<String>> {
     let topics = log.topics();
-    for t in &args.topics {
+    for t in asked {
         if !topics.contains(t) {
             bail!(
                 "{}: no topic {t}; the log has: {}",
-                args.path.display(),
+                path.display(),
                 topics.join(", ")
             );
         }
     }
-    let mut chosen: Vec<String> = if args.topics.is_empty() {
+    let mut chosen: Vec<String> = if asked.is_empty() {
         topics.clone()
     } else {
-        args.topics.clone()
+        asked.to_vec()
     };
     // A topic given twice is one table.
     let mut seen = std::collections::BTreeSet::new();
@@ -170,9 +229,7 @@ fn chosen_topics(args: &ExportArgs, log: &Log) -> Result<Vec<String>> {
 /// One pass over the stream into the tables, on this thread or fanned out
 /// to workers: the progress bar, and the read errors noted as warnings.
 struct Pass<'a> {
-    args: &'a ExportArgs,
-    /// Each topic's file.
-    targets: &'a BTreeMap<String, PathBuf>,
+    request: &'a Request<'a>,
     /// The log's first time, ns (the tables' time in s counts from it).
     t0: u64,
     pb: ProgressBar,
@@ -197,9 +254,15 @@ impl<'a> Pass<'a> {
         }
     }
 
+    /// No tables yet.
+    fn tables(&self) -> Tables<'a> {
+        let r = self.request;
+        Tables::new(&r.targets, r.batch_rows, r.generic, self.t0)
+    }
+
     /// Every table built on this thread.
     fn serial(&mut self, stream: &mut Messages<'_>) -> Result<Outcome> {
-        let mut tables = Tables::new(self.args, self.targets, self.t0);
+        let mut tables = self.tables();
         let mut index = 0u64;
         while let Some(m) = stream.next() {
             match m {
@@ -231,7 +294,7 @@ impl<'a> Pass<'a> {
     ) -> Result<Outcome> {
         let route = fanout::route(channels, chosen, workers);
         let parts = (0..workers)
-            .map(|_| Tables::new(self.args, self.targets, self.t0))
+            .map(|_| self.tables())
             .collect();
         std::thread::scope(|s| {
             let mut fan = Fanout::start(s, channels, parts, route)?;
@@ -274,11 +337,7 @@ fn write_manifest(
     let mut tables = Vec::new();
     for w in outcome {
         let topic = &w.topic;
-        if !w.dropped.is_empty() {
-            let msg = format!("{topic}: columns that first appeared after the first {} rows were not exported: {}", crate::export::BATCH_ROWS, w.dropped.iter().cloned().collect::<Vec<_>>().join(", "));
-            ctx.warn(&msg);
-            warnings.push(msg);
-        }
+        dropped_warning(&w, crate::export::BATCH_ROWS, ctx, warnings);
         let path = targets.get(topic).cloned().unwrap_or_default();
         ctx.note(format!("{}: {} rows from {topic}", path.display(), w.rows));
         let type_name = manifest::topic_type(&log.channels, topic);
@@ -297,4 +356,18 @@ fn write_manifest(
     }
     manifest::write(&args.output, &args.path, args.format, &tables)?;
     Ok(written)
+}
+
+/// Warns of the columns of a table that first appeared after its first
+/// batch (of `batch_rows`), which were not kept.
+fn dropped_warning(w: &Written, batch_rows: usize, ctx: &Context, warnings: &mut Vec<String>) {
+    if !w.dropped.is_empty() {
+        let msg = format!(
+            "{}: columns that first appeared after the first {batch_rows} rows were not exported: {}",
+            w.topic,
+            w.dropped.iter().cloned().collect::<Vec<_>>().join(", ")
+        );
+        ctx.warn(&msg);
+        warnings.push(msg);
+    }
 }

@@ -1,17 +1,18 @@
 //! The tables of a set of topics: each message of those topics decoded
 //! (the fast CDR path, or the generic value tree) and pushed as a row into
-//! its topic's [`TopicWriter`], which writes batches as they fill. One
+//! its topic's [`TopicWriter`], which hands on batches as they fill (to a
+//! file, memory or a channel: its [`Target`]). One
 //! [`Tables`] is owned by one thread; [`super::fanout`] gives each worker
 //! its own topics. What a message raised (a decode failure, an undecodable
 //! channel) is kept with the message's index in the stream, so that the
 //! caller reports it in stream order however the topics were split.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::PathBuf;
 
 use anyhow::Result;
+use polars::prelude::DataFrame;
 
-use super::ExportArgs;
+use crate::export::writer::Target;
 use crate::export::TopicWriter;
 use crate::ingest::{Channel, Decoded, Decoders, IngestError};
 
@@ -37,6 +38,8 @@ pub(super) struct Written {
     pub rows: u64,
     /// Columns first seen after the first batch, not written.
     pub dropped: BTreeSet<String>,
+    /// The batches, for [`Target::Memory`].
+    pub frames: Vec<DataFrame>,
 }
 
 /// What a set of topics gave once finished.
@@ -72,9 +75,12 @@ impl Outcome {
 
 /// The tables of some topics under construction.
 pub(super) struct Tables<'a> {
-    args: &'a ExportArgs,
-    /// Output file of every chosen topic.
-    targets: &'a BTreeMap<String, PathBuf>,
+    /// Where each chosen topic's table goes.
+    targets: &'a BTreeMap<String, Target>,
+    /// Rows per batch.
+    batch_rows: usize,
+    /// Every message through the generic value tree (the reference path).
+    generic: bool,
     /// The log's first time, ns (`t_s` is counted from it).
     t0_ns: u64,
     writers: Vec<(String, TopicWriter)>,
@@ -86,10 +92,16 @@ pub(super) struct Tables<'a> {
 
 impl<'a> Tables<'a> {
     /// No tables yet.
-    pub fn new(args: &'a ExportArgs, targets: &'a BTreeMap<String, PathBuf>, t0_ns: u64) -> Self {
+    pub fn new(
+        targets: &'a BTreeMap<String, Target>,
+        batch_rows: usize,
+        generic: bool,
+        t0_ns: u64,
+    ) -> Self {
         Tables {
-            args,
             targets,
+            batch_rows,
+            generic,
             t0_ns,
             writers: Vec::new(),
             by_topic: BTreeMap::new(),
@@ -121,7 +133,7 @@ impl<'a> Tables<'a> {
         // messages all fail to decode gets no file.
         let mut slot = self.by_channel.get(channel.id).copied().flatten();
         let fast = match (self.decoders.kind(channel), slot) {
-            (kind, Some(i)) if !self.args.generic => kind.schema().map(|schema| {
+            (kind, Some(i)) if !self.generic => kind.schema().map(|schema| {
                 self.writers[i]
                     .1
                     .table
@@ -163,10 +175,10 @@ impl<'a> Tables<'a> {
             let i = match self.by_topic.get(&channel.topic) {
                 Some(&i) => i,
                 None => {
-                    let Some(p) = self.targets.get(&channel.topic) else {
+                    let Some(target) = self.targets.get(&channel.topic) else {
                         return Ok(());
                     };
-                    let w = TopicWriter::create(p, self.args.format)?;
+                    let w = TopicWriter::to(target.clone(), self.batch_rows)?;
                     self.writers.push((channel.topic.clone(), w));
                     self.by_topic
                         .insert(channel.topic.clone(), self.writers.len() - 1);
@@ -194,11 +206,12 @@ impl<'a> Tables<'a> {
     pub fn finish(mut self) -> Result<Outcome> {
         for (topic, mut w) in self.writers {
             let dropped = std::mem::take(&mut w.dropped);
-            let rows = w.finish()?;
+            let done = w.finish()?;
             self.outcome.written.push(Written {
                 topic,
-                rows,
+                rows: done.rows,
                 dropped,
+                frames: done.frames,
             });
         }
         self.outcome.written.sort_by(|a, b| a.topic.cmp(&b.topic));
