@@ -152,7 +152,22 @@ pub fn run(args: &AnalyzeArgs, ctx: &Context) -> Result<Status> {
 /// their order, with a progress bar unless quiet; each run's warnings are
 /// warned, prefixed by its path. The first run that fails stops it.
 pub fn reports(args: &AnalyzeArgs, ctx: &Context) -> Result<Vec<RunReport>> {
-    let opts = args.options()?;
+    reports_with(args, ctx, None)
+}
+
+/// [`reports`], each log decoded on a thread of its own beside its
+/// statistics or not (`decode_thread`; default: when logs are not
+/// analyzed side by side). A worker of a cluster analyzing one log per
+/// core takes `Some(false)`, as `--jobs` > 1 does.
+pub fn reports_with(
+    args: &AnalyzeArgs,
+    ctx: &Context,
+    decode_thread: Option<bool>,
+) -> Result<Vec<RunReport>> {
+    let opts = AnalyzeOptions {
+        decode_thread,
+        ..args.options()?
+    };
     let paths = expand_paths(&args.paths)?;
     let jobs = args
         .jobs

@@ -156,58 +156,87 @@ impl Lines {
     }
 }
 
+/// What [`lines`] printed.
+#[derive(Debug, Clone, Copy)]
+pub struct Printed {
+    /// Lines given out.
+    pub lines: u64,
+    /// Whether part of the log could not be read or decoded.
+    pub partial: bool,
+}
+
 /// Run `cat`.
 pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
     let log = Log::open_with(&args.path, &ctx.read)?;
-    for w in log.warnings() {
-        ctx.warn(w);
-    }
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
     let mut filter = MessageFilter::new().topics(args.topics.iter().cloned());
     filter.start_ns = args.start.map(|t| t.resolve(t0));
     filter.end_ns = args.end.map(|t| t.resolve(t0));
-    let mut messages = log.messages(&filter)?;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::with_capacity(1 << 16, stdout.lock());
+    let printed = lines(&log, &filter, args.limit, ctx, &mut |line| {
+        out.write_all(line)?;
+        out.write_all(b"\n")?;
+        Ok(())
+    })
+    .and_then(|p| {
+        out.flush()?;
+        Ok(p)
+    });
+    match printed {
+        Ok(p) => Ok(Status::partial_if(p.partial)),
+        Err(e) if is_broken_pipe(&e) => Ok(Status::Success),
+        Err(e) => Err(e).context("cat"),
+    }
+}
+
+/// Every message `filter` selects (at most `limit`), decoded, as `cat`'s
+/// line (without the newline) given to `emit`, in log-time order; what
+/// could not be read or decoded is warned. An `Err` of `emit` stops it.
+pub fn lines(
+    log: &Log,
+    filter: &MessageFilter,
+    limit: Option<u64>,
+    ctx: &Context,
+    emit: &mut dyn FnMut(&[u8]) -> anyhow::Result<()>,
+) -> anyhow::Result<Printed> {
+    for w in log.warnings() {
+        ctx.warn(w);
+    }
+    let mut messages = log.messages(filter)?;
     let mut decoders = Decoders::new();
-    let mut lines = Lines::new(&log);
+    let mut lines = Lines::new(log);
+    let mut line = Vec::with_capacity(256);
     let mut failures = vec![0u64; log.channels.len()];
     let (mut printed, mut skipped) = (0u64, 0u64);
-    let result: anyhow::Result<()> = (|| {
-        while args.limit.is_none_or(|l| printed < l) {
-            let Some(m) = messages.next() else { break };
-            let m = m?;
-            let channel = m.channel;
-            match decoders.decode(channel, m.log_time_ns, m.data) {
-                Ok(Some(value)) => {
-                    lines.write(&mut out, channel, m.log_time_ns, &value)?;
-                    out.write_all(b"\n")?;
-                    printed += 1;
-                }
-                Ok(None) => skipped += 1,
-                Err(e) => {
-                    skipped += 1;
-                    failures[channel.id] += 1;
-                    if failures[channel.id] <= DECODE_WARNINGS_PER_CHANNEL {
+    while limit.is_none_or(|l| printed < l) {
+        let Some(m) = messages.next() else { break };
+        let m = m?;
+        let channel = m.channel;
+        match decoders.decode(channel, m.log_time_ns, m.data) {
+            Ok(Some(value)) => {
+                line.clear();
+                lines.write(&mut line, channel, m.log_time_ns, &value)?;
+                emit(&line)?;
+                printed += 1;
+            }
+            Ok(None) => skipped += 1,
+            Err(e) => {
+                skipped += 1;
+                if let Some(n) = failures.get_mut(channel.id) {
+                    *n += 1;
+                    if *n <= DECODE_WARNINGS_PER_CHANNEL {
                         ctx.warn(e);
                     }
                 }
             }
-            for issue in decoders.take_issues() {
-                ctx.warn(issue);
-            }
-            for issue in messages.take_issues() {
-                ctx.warn(issue);
-            }
         }
-        out.flush()?;
-        Ok(())
-    })();
-    if let Err(e) = result {
-        if is_broken_pipe(&e) {
-            return Ok(Status::Success);
+        for issue in decoders.take_issues() {
+            ctx.warn(issue);
         }
-        return Err(e).context("cat");
+        for issue in messages.take_issues() {
+            ctx.warn(issue);
+        }
     }
     for issue in messages.take_issues() {
         ctx.warn(issue);
@@ -225,6 +254,8 @@ pub fn run(args: &CatArgs, ctx: &Context) -> anyhow::Result<Status> {
             "{lost_chunks} corrupt chunk(s) skipped, {lost} message(s) lost"
         ));
     }
-    let partial = skipped > 0 || log.is_partial() || !stats.lost.is_empty();
-    Ok(Status::partial_if(partial))
+    Ok(Printed {
+        lines: printed,
+        partial: skipped > 0 || log.is_partial() || !stats.lost.is_empty(),
+    })
 }

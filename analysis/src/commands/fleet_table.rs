@@ -29,7 +29,18 @@ pub fn write_table(reports: &[RunReport], path: &Path) -> Result<()> {
 /// from (see [`any_arm_columns`]). The `joint{k}` columns go up to the
 /// largest joint count of the runs (null where a run has fewer).
 pub fn frame(reports: &[RunReport]) -> Result<DataFrame> {
-    let n_j = reports.iter().map(|r| r.joints.len()).max().unwrap_or(0);
+    frame_with_joints(reports, 0)
+}
+
+/// [`frame`] with `joint{k}` columns up to at least `joints` (a
+/// dataset's schema before its rows: `frame_with_joints(&[], n)`).
+pub fn frame_with_joints(reports: &[RunReport], joints: usize) -> Result<DataFrame> {
+    let n_j = reports
+        .iter()
+        .map(|r| r.joints.len())
+        .max()
+        .unwrap_or(0)
+        .max(joints);
     let col_s = |name: &str, f: &dyn Fn(&RunReport) -> Option<String>| -> Column {
         Series::new(name.into(), reports.iter().map(f).collect::<Vec<_>>()).into()
     };

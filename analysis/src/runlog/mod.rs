@@ -380,6 +380,14 @@ fn run_data(
     }
 }
 
+/// The joints `analyze_log` would analyze (from the options, the file's
+/// parameters or the actual topic's first message), without reading on.
+pub fn joints(log: &Log, opts: &AnalyzeOptions) -> Result<Vec<String>> {
+    let params = parameters(log);
+    let (_, actual_topic) = topics_stage(log, opts, &params)?;
+    joints_stage(log, opts, &params, &actual_topic)
+}
+
 /// Analyzes `log` in one pass; with `opts.series_columns`, also returns the
 /// plot series of the run.
 pub fn analyze_log(log: &Log, opts: &AnalyzeOptions) -> Result<(RunReport, Option<RunData>)> {

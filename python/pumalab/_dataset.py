@@ -1,0 +1,146 @@
+"""One schema per dataset, for the engines (:mod:`pumalab.ray`,
+:mod:`pumalab.dask`, :mod:`pumalab.spark`), which need it before the rows.
+
+A topic's columns depend on its data (arrays are named by joint), and the
+fleet table's ``joint{k}`` columns on the largest joint count of the set,
+so neither is known from the message definitions alone. They are derived
+before any bag is read in full:
+
+- a topic's table: from each bag's summary (its topics and types) and the
+  first batch of that topic (:data:`pumalab.BATCH_ROWS` messages, which fix
+  a table's columns, as for ``export``), then the union over the bags in
+  order of first appearance (a type that differs between bags is promoted,
+  as ``pyarrow.unify_schemas(promote_options="permissive")`` does);
+- the fleet table: the columns of ``analyze --table`` for the largest joint
+  count of the bags, each found from the bag's flags, parameters or first
+  joint-state message (:func:`pumalab._native.joints`).
+
+Each bag's table is then conformed to the dataset's schema: a column it
+lacks is null, the columns are in the schema's order and of its types.
+Needs pyarrow.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from . import _native, _msg_path, _path, _paths, _time, Table, BATCH_ROWS
+
+
+def _pa() -> Any:
+    try:
+        import pyarrow
+    except ImportError as e:  # pragma: no cover - the engines all bring pyarrow
+        raise ImportError("the engines need pyarrow: python3 -m pip install pyarrow") from e
+    return pyarrow
+
+
+def topic_schema(paths: Sequence[Any], topic: str, msg_path: Optional[Sequence[Any]] = None) -> Any:
+    """The ``pyarrow.Schema`` of ``topic``'s table over ``paths`` (the union).
+
+    Raises :class:`pumalab.Error` when no bag has a decodable message on it.
+    """
+    pa = _pa()
+    from .errors import Error
+
+    schemas = []
+    for p in _paths("paths", paths):
+        native = _native.schema(p, topic, _msg_path(msg_path))
+        if native is not None:
+            schemas.append(pa.table(Table(native)).schema)
+    if not schemas:
+        raise Error(f"{topic}: no message decodes in any of the {len(paths)} bag(s)")
+    return pa.unify_schemas(schemas, promote_options="permissive")
+
+
+def fleet_schema(paths: Sequence[Any], msg_path: Optional[Sequence[Any]] = None, **flags: Any) -> Any:
+    """The ``pyarrow.Schema`` of ``analyze --table`` over ``paths``."""
+    pa = _pa()
+    joints = max((len(_native.joints(p, _msg_path(msg_path), **flags)) for p in _paths("paths", paths)), default=0)
+    return pa.table(Table(_native.table_schema(joints))).schema
+
+
+def fleet_schema_for(joints: int) -> Any:
+    """The ``pyarrow.Schema`` of ``analyze --table`` for ``joints`` joints."""
+    pa = _pa()
+    return pa.table(Table(_native.table_schema(int(joints)))).schema
+
+
+def joint_count(path: Any, msg_path: Optional[Sequence[Any]] = None, **flags: Any) -> int:
+    """How many joints ``analyze`` analyzes in ``path``."""
+    return len(_native.joints(_path("path", path), _msg_path(msg_path), **flags))
+
+
+def conform(table: Any, schema: Any) -> Any:
+    """``table`` (a ``pyarrow.Table``) with exactly ``schema``'s columns, in
+    its order and types; a column it lacks is all null."""
+    pa = _pa()
+    cols = []
+    for field in schema:
+        if field.name in table.column_names:
+            c = table.column(field.name)
+            if c.type != field.type:
+                c = c.cast(field.type)
+            cols.append(c)
+        else:
+            cols.append(pa.nulls(table.num_rows, field.type))
+    return pa.Table.from_arrays(cols, schema=schema)
+
+
+def fleet_row(path: Any, schema: Any, msg_path: Optional[Sequence[Any]] = None, **flags: Any) -> Any:
+    """One bag's ``analyze --table`` row as a ``pyarrow.Table`` of ``schema``,
+    analyzed on one thread (as ``analyze --jobs N`` analyzes each log)."""
+    pa = _pa()
+    native, _partial, _warnings = _native.table([_path("path", path)], 1, _msg_path(msg_path), single_thread=True, **flags)
+    return conform(pa.table(Table(native)), schema)
+
+
+def read_part(path: Any, topic: str, schema: Any, start: Any = None, end: Any = None,
+              msg_path: Optional[Sequence[Any]] = None) -> Any:
+    """One bag's (or one window of it) table of ``topic`` conformed to ``schema``."""
+    pa = _pa()
+    found, _partial, _warnings = _native.read(_path("path", path), [topic], _time("start", start),
+                                             _time("end", end), _msg_path(msg_path))
+    if not found:
+        return schema.empty_table()
+    return conform(pa.table(Table(found[0][2])), schema)
+
+
+def splits(path: Any, topic: str, target_bytes: int = 128 << 20) -> List[Tuple[Optional[str], Optional[str]]]:
+    """Windows of log time ``(start, end)`` (seconds from the log's start,
+    as ``cat`` times; end exclusive) that split ``path`` for reading ``topic`` in parallel: one
+    per ``target_bytes`` of the file, at most one per chunk; ``[(None,
+    None)]`` for a file that needs no split. The windows partition the
+    log's time, so every message is in exactly one."""
+    import json
+
+    p = _path("path", path)
+    try:
+        size = os.path.getsize(p) if os.path.isfile(p) else 0
+    except OSError:
+        size = 0
+    if size <= target_bytes:
+        return [(None, None)]
+    info = json.loads(_native.info(p, None))
+    chunks = int(info.get("chunks") or 0)
+    duration = int(info.get("duration_ns") or 0)
+    if not chunks or duration <= 0:
+        return [(None, None)]
+    n = max(1, min(chunks, math.ceil(size / target_bytes)))
+    if n == 1:
+        return [(None, None)]
+    # Seconds from the log's start (below 1e9 s: relative, as `cat` reads them).
+    edges = [(duration + 1) * i // n for i in range(n + 1)]
+    out: List[Tuple[Optional[str], Optional[str]]] = []
+    for i in range(n):
+        lo = None if i == 0 else _ns_text(edges[i])
+        hi = None if i == n - 1 else _ns_text(edges[i + 1])
+        out.append((lo, hi))
+    return out
+
+
+def _ns_text(ns: int) -> str:
+    """A time from the log's start in ns as the seconds text ``cat`` takes (exact)."""
+    return f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d}"

@@ -1,0 +1,116 @@
+"""Fixtures of the Python package's tests (run by
+``analysis/tests/python_package.rs``, which builds the wheel, installs it
+into a temporary virtualenv and runs pytest there).
+
+The recordings are made by the ``puma-record`` binary the Rust suite built,
+and the tests compare with the ``puma-analyze`` binary's outputs: both are
+found in ``PUMALAB_BIN_DIR`` (set by the Rust test; a run of pytest without
+it skips every test that needs them, saying so).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any, Dict, List
+
+import pytest
+
+
+def _bin_dir() -> Path:
+    d = os.environ.get("PUMALAB_BIN_DIR")
+    if not d:
+        pytest.skip("PUMALAB_BIN_DIR is not set (the directory of puma-record and puma-analyze); "
+                    "run the suite with `cargo test --workspace`")
+    return Path(d)
+
+
+@pytest.fixture(scope="session")
+def bins() -> Dict[str, Path]:
+    """The binaries: ``{"record": ..., "analyze": ...}``."""
+    d = _bin_dir()
+    out = {"record": d / "puma-record", "analyze": d / "puma-analyze"}
+    for k, p in out.items():
+        if not p.exists():
+            pytest.fail(f"{p} does not exist (PUMALAB_BIN_DIR={d})")
+    return out
+
+
+def record(bins: Dict[str, Path], out: Path, scenario: str = "proj2_tuned", *sets: str) -> Path:
+    """Records ``scenario`` (with ``--set`` overrides) into ``out``."""
+    args = [str(bins["record"]), scenario, "-o", str(out)]
+    for s in sets:
+        args += ["--set", s]
+    subprocess.run(args, check=True, capture_output=True)
+    return out
+
+
+@pytest.fixture(scope="session")
+def recording(bins: Dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 2-second proj2_tuned recording (14 k messages, every topic of a run)."""
+    return record(bins, tmp_path_factory.mktemp("rec") / "p2.mcap", "proj2_tuned", "duration=2")
+
+
+@pytest.fixture(scope="session")
+def fleet(bins: Dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> List[Path]:
+    """Four short runs of different scenarios and gains, in one directory."""
+    d = tmp_path_factory.mktemp("fleet")
+    return [
+        record(bins, d / "a_tuned.mcap", "proj2_tuned", "duration=1"),
+        record(bins, d / "b_low.mcap", "proj2_low", "duration=1"),
+        record(bins, d / "c_high.mcap", "proj2_high", "duration=1.5"),
+        record(bins, d / "d_kp.mcap", "proj2_tuned", "duration=1", "gains.kp=[800,600,200]"),
+    ]
+
+
+def cli(bins: Dict[str, Path], *args: Any, check: bool = True) -> subprocess.CompletedProcess:
+    """Runs ``puma-analyze ARGS`` (quiet), output captured as text."""
+    return subprocess.run([str(bins["analyze"]), "--quiet", *map(str, args)],
+                          check=check, capture_output=True, text=True)
+
+
+def cli_json(bins: Dict[str, Path], *args: Any) -> Any:
+    """``puma-analyze ARGS`` 's JSON on stdout (status 0 or 4)."""
+    r = cli(bins, *args, check=False)
+    if r.returncode not in (0, 4):
+        raise AssertionError(f"puma-analyze {' '.join(map(str, args))}: status {r.returncode}: {r.stderr}")
+    return json.loads(r.stdout)
+
+
+def cli_export(bins: Dict[str, Path], log: Path, out: Path, *topics: str) -> Dict[str, Path]:
+    """``export`` of ``log`` (every topic, or ``topics``) into ``out``:
+    topic -> its Parquet file, from the manifest."""
+    args: List[Any] = ["export", log, "-o", out, "--force"]
+    for t in topics:
+        args += ["--topic", t]
+    r = cli(bins, *args, check=False)
+    assert r.returncode in (0, 4), r.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    return {t["topic"]: out / t["file"] for t in manifest["tables"]}
+
+
+@pytest.fixture
+def has(request: pytest.FixtureRequest):
+    """``has("ray")``: imports an optional module or skips (fails under
+    ``PUMALAB_REQUIRE_PY=1``) naming it."""
+
+    def check(module: str) -> Any:
+        import importlib
+
+        try:
+            return importlib.import_module(module)
+        except ImportError:
+            msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
+            if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
+                pytest.fail(msg)
+            pytest.skip(msg)
+
+    return check
+
+
+def which_java() -> bool:
+    """Whether a ``java`` runs here (Spark needs Java 17)."""
+    return shutil.which("java") is not None
