@@ -92,6 +92,13 @@ def cli_export(bins: Dict[str, Path], log: Path, out: Path, *topics: str) -> Dic
     return {t["topic"]: out / t["file"] for t in manifest["tables"]}
 
 
+def required() -> bool:
+    """Whether optional packages are required (CI, or ``PUMALAB_REQUIRE_PY=1``),
+    as ``tests/support/python.rs`` decides."""
+    ci = os.environ.get("CI", "")
+    return os.environ.get("PUMALAB_REQUIRE_PY") == "1" or (ci not in ("", "0", "false"))
+
+
 @pytest.fixture
 def has(request: pytest.FixtureRequest):
     """``has("ray")``: imports an optional module or skips (fails under
@@ -104,7 +111,7 @@ def has(request: pytest.FixtureRequest):
             return importlib.import_module(module)
         except ImportError:
             msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
-            if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
+            if required():
                 pytest.fail(msg)
             pytest.skip(msg)
 
