@@ -114,3 +114,38 @@ def has(request: pytest.FixtureRequest):
 def which_java() -> bool:
     """Whether a ``java`` runs here (Spark needs Java 17)."""
     return shutil.which("java") is not None
+
+
+# ---------------------------------------------------------------------------
+# The core API's fixtures (test_read.py, test_api.py, test_errors.py,
+# test_host.py); the builders are in fixtures_formats.py.
+
+
+@pytest.fixture(scope="session")
+def formats(recording: Path, tmp_path_factory: pytest.TempPathFactory) -> Dict[str, Path]:
+    """The ``recording`` in every format: ``{"mcap": ..., "ros1": ...,
+    "db3": ...}`` (the ROS 1 bag and the ``.db3`` written by Python
+    rosbags / sqlite3 from its messages)."""
+    from fixtures_formats import db3_of, ros1_bag_of
+
+    d = tmp_path_factory.mktemp("formats")
+    return {
+        "mcap": recording,
+        "ros1": ros1_bag_of(recording, d / "p2.bag"),
+        "db3": db3_of(recording, d / "p2.db3"),
+    }
+
+
+@pytest.fixture(scope="session")
+def service_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``analysis/tests/py/service_events.py``'s MCAP of service events."""
+    from fixtures_formats import service_events_bag
+
+    return service_events_bag(tmp_path_factory.mktemp("srv") / "services.mcap")
+
+
+@pytest.fixture(scope="session")
+def long_recording(bins: Dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 25-second proj2_tuned recording (180 k messages): long enough that
+    a read takes a few hundred milliseconds."""
+    return record(bins, tmp_path_factory.mktemp("long") / "long.mcap", "proj2_tuned", "duration=25")
