@@ -507,7 +507,7 @@ def analyze(
     r = json.loads(_native.analyze([p], _msg_path(msg_path), **flags))
     for one in r if isinstance(r, list) else [r]:
         if one.get("partial"):
-            _partial(True, one.get("analysis", {}).get("warnings", []), strict, one.get("source", p))
+            _partial(True, one.get("warnings", []), strict, one.get("source", p))
     return r
 
 
