@@ -312,9 +312,6 @@ def test_damage_keeps_what_can_be_read(damaged: Dict[str, List[Tuple[str, Path]]
     assert b.partial is True and b.warnings == t.warnings
 
 
-@pytest.mark.xfail(strict=True, reason="bug: a topic whose schema does not parse is left out of read() "
-                   "with a line in .warnings, but partial is False: no PartialLogWarning, strict=True "
-                   "does not raise (export --json says partial: false too; cat exits 4)")
 def test_a_topic_lost_to_a_bad_schema_is_a_partial_read(damaged: Dict[str, List[Tuple[str, Path]]]) -> None:
     (_, p), = damaged["flipped byte in a schema"]
     with warnings.catch_warnings():

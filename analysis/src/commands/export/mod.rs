@@ -178,18 +178,23 @@ fn build(
     for (_, e) in &outcome.failures {
         ctx.warn(e);
     }
+    // A channel whose messages cannot be decoded (no schema, a schema
+    // that does not parse) is not in the tables: the result is partial,
+    // as `cat`'s is.
+    let mut undecodable = false;
     for e in stream
         .take_issues()
         .into_iter()
         .chain(outcome.issues.into_iter().map(|(_, e)| e))
     {
+        undecodable |= matches!(e, IngestError::UnsupportedChannel { .. });
         ctx.warn(&e);
         warnings.push(e.to_string());
     }
     Ok(Built {
         written: outcome.written,
         failed: outcome.failed,
-        partial: log.is_partial() || !stream.stats().lost.is_empty() || read_error,
+        partial: log.is_partial() || !stream.stats().lost.is_empty() || read_error || undecodable,
     })
 }
 
