@@ -23,6 +23,14 @@ import pytest
 import pumalab
 
 
+
+def _sigint_default() -> None:
+    """In a child before exec: SIGINT at its default, so that Python
+    installs its own handler as in a terminal (a shell's background job,
+    as CI may run, starts with SIGINT ignored, which Python keeps)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _rows(path: str) -> int:
     return sum(t.num_rows for t in pumalab.read(path).values())
 
@@ -152,7 +160,7 @@ sys.exit(0 if again == n else 4)
 
 
 def test_ctrl_c_stops_a_long_read(long_recording: Path) -> None:
-    r = subprocess.run([sys.executable, "-c", CTRL_C, str(long_recording)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-c", CTRL_C, str(long_recording)], capture_output=True, text=True, preexec_fn=_sigint_default,
                        timeout=120)
     print(r.stdout.strip())
     assert r.returncode == 0, f"status {r.returncode}\n{r.stdout}\n{r.stderr[-3000:]}"
@@ -184,7 +192,7 @@ print(f"latency={latency:.4f} clock={n}")
 
 
 def test_ctrl_c_stops_iterating_messages(long_recording: Path) -> None:
-    r = subprocess.run([sys.executable, "-c", CTRL_C_ITER, str(long_recording)], capture_output=True,
+    r = subprocess.run([sys.executable, "-c", CTRL_C_ITER, str(long_recording)], capture_output=True, preexec_fn=_sigint_default,
                        text=True, timeout=120)
     print(r.stdout.strip())
     assert r.returncode == 0, f"status {r.returncode}\n{r.stdout}\n{r.stderr[-3000:]}"
@@ -205,11 +213,12 @@ def test_no_signal_handler_is_installed(recording: Path) -> None:
         "assert before == after_import == after_calls, (before, after_import, after_calls)\n"
         "print('ok')\n"
     )
-    r = subprocess.run([sys.executable, "-c", code, str(recording)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-c", code, str(recording)], capture_output=True, text=True, preexec_fn=_sigint_default, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-3000:]
     # And in this process.
+    before = signal.getsignal(signal.SIGINT)
     pumalab.read(recording, "/tf")
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def _digest(tables: Any) -> Dict[str, Any]:
