@@ -271,7 +271,7 @@ fn analyze_args(
         Command::Analyze(a) => {
             // The values clap takes but the analysis refuses (NaN limits).
             if let Err(e) = a.options() {
-                let msg = format!("{e:#}");
+                let msg = pumalab::error::chain_message(e.chain());
                 let name = msg
                     .trim_start_matches("--")
                     .split(':')

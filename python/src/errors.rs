@@ -1,6 +1,6 @@
 //! Rust errors as the exceptions of `pumalab.errors` (defined in Python,
 //! where their docs are): the class from what the error is, the message
-//! the CLI prints (`{:#}`: file, offset, topic, and the causes).
+//! the CLI prints (file, offset, topic, and each cause once).
 
 use bag_reader::ingest::IngestError;
 use pyo3::prelude::*;
@@ -43,9 +43,9 @@ fn ingest_class(e: &IngestError) -> &'static str {
     }
 }
 
-/// The exception for `e`.
+/// The exception for `e`, with the CLI's message (each cause said once).
 pub fn to_py(py: Python<'_>, e: &anyhow::Error) -> PyErr {
-    let msg = format!("{e:#}");
+    let msg = pumalab::error::chain_message(e.chain());
     if puma_analyze::commands::interrupt::is_cancelled(e) {
         return exception(py, "Cancelled", msg);
     }
