@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
 from . import _native, _msg_path, _path, _paths, _time, Table, BATCH_ROWS
 
@@ -45,9 +45,14 @@ def topic_schema(paths: Sequence[Any], topic: str, msg_path: Optional[Sequence[A
     pa = _pa()
     from .errors import Error
 
+    from .errors import TopicNotFoundError
+
     schemas = []
     for p in _paths("paths", paths):
-        native = _native.schema(p, topic, _msg_path(msg_path))
+        try:
+            native = _native.schema(p, topic, _msg_path(msg_path))
+        except TopicNotFoundError:  # this bag has no such topic: the others give the columns
+            continue
         if native is not None:
             schemas.append(pa.table(Table(native)).schema)
     if not schemas:
@@ -144,3 +149,109 @@ def splits(path: Any, topic: str, target_bytes: int = 128 << 20) -> List[Tuple[O
 def _ns_text(ns: int) -> str:
     """A time from the log's start in ns as the seconds text ``cat`` takes (exact)."""
     return f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d}"
+
+
+# --- Helpers shared by the engines' read tasks (pumalab.ray, pumalab.dask) ---
+
+
+def local_paths(paths: Any) -> List[str]:
+    """The logs an engine reads, as the paths its workers open.
+
+    The one place where an engine turns its ``paths`` argument into inputs:
+    today a path (or a list of them) that every worker sees alike (a local
+    disk, NFS, a FUSE mount), each a log file or a rosbag2 bag directory, in
+    the order given. Object storage (``s3://``) would plug in here.
+    """
+    return _paths("paths", paths)
+
+
+def with_source(table: Any, source: str, name: Optional[str]) -> Any:
+    """``table`` with a last column ``name`` holding ``source`` (the path the
+    row came from, as ``analyze --table``'s ``source``); unchanged when
+    ``name`` is ``None``."""
+    if name is None:
+        return table
+    pa = _pa()
+    return table.append_column(pa.field(name, pa.string_view()), pa.array([source] * table.num_rows, pa.string_view()))
+
+
+def source_schema(schema: Any, name: Optional[str]) -> Any:
+    """``schema`` with the ``source`` column of :func:`with_source`."""
+    if name is None:
+        return schema
+    pa = _pa()
+    from .errors import ArgumentError
+
+    if name in schema.names:
+        raise ArgumentError(f"source_column: the topic already has a column {name!r}; give another name or None")
+    return schema.append(pa.field(name, pa.string_view()))
+
+
+def read_parts(path: str, topic: str, schema: Any, start: Optional[str] = None, end: Optional[str] = None,
+               msg_path: Optional[Sequence[Any]] = None, source_column: Optional[str] = None,
+               batch_rows: int = BATCH_ROWS) -> Iterator[Any]:
+    """One bag's (or one window of it) table of ``topic`` as a stream of
+    ``pyarrow.Table`` batches conformed to ``schema`` (which includes the
+    ``source_column`` if one is named), in bounded memory. A bag without
+    ``topic`` gives no batch (the dataset's schema comes from the others)."""
+    pa = _pa()
+    from . import batches
+    from .errors import TopicNotFoundError
+
+    topic_fields = schema if source_column is None else pa.schema([f for f in schema if f.name != source_column])
+    try:
+        stream = batches(path, topic, batch_rows, start, end, msg_path)
+    except TopicNotFoundError:
+        return
+    for t in stream:
+        yield conform(with_source(conform(pa.table(t), topic_fields), path, source_column), schema)
+
+
+def topic_rows(path: str, topic: str) -> Optional[int]:
+    """How many messages ``path`` has on ``topic``, from its summary
+    (``None`` when the summary does not say)."""
+    import json
+
+    try:
+        info = json.loads(_native.info(path, None))
+    except Exception:
+        return None
+    for t in info.get("topics") or []:
+        if t.get("topic") == topic:
+            c = t.get("count")
+            return int(c) if c is not None else None
+    return 0
+
+
+def pandas_of(table: Any) -> Any:
+    """A ``pyarrow.Table`` as a pandas DataFrame with Arrow-backed dtypes
+    (``pandas.ArrowDtype``), string_view cast to string first: the one
+    conversion of both the partitions and the ``meta`` of
+    :mod:`pumalab.dask`, so their dtypes agree (a null keeps an integer
+    column's type, which NumPy dtypes would turn into float)."""
+    pa = _pa()
+    import pandas as pd
+
+    return table.cast(no_views(table.schema)).to_pandas(types_mapper=pd.ArrowDtype)
+
+
+def _no_view(t: Any) -> Any:
+    pa = _pa()
+    if pa.types.is_string_view(t):
+        return pa.string()
+    if pa.types.is_binary_view(t):
+        return pa.binary()
+    if pa.types.is_list(t):
+        return pa.list_(_no_view(t.value_type))
+    if pa.types.is_large_list(t):
+        return pa.large_list(_no_view(t.value_type))
+    return t
+
+
+def no_views(schema: Any) -> Any:
+    """``schema`` with ``string_view`` (``binary_view``) fields as
+    ``string`` (``binary``): the layout Ray's and pandas' conversions take
+    (pandas' ``ArrowDtype("string_view")`` has no scalar type, which
+    ``ray.data.Dataset.to_pandas`` needs)."""
+    pa = _pa()
+    return pa.schema([pa.field(f.name, _no_view(f.type), f.nullable, f.metadata) for f in schema], metadata=schema.metadata)

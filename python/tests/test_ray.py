@@ -1,0 +1,178 @@
+"""pumalab.ray on a real local Ray cluster (``ray.init(num_cpus=2)``, started
+once for the module): its Datasets equal the CLI's outputs on the same bags
+(``export``'s Parquet, ``analyze --table``'s Parquet)."""
+
+from __future__ import annotations
+
+import importlib
+import os
+from pathlib import Path
+from typing import Any, Dict, List
+
+import pytest
+
+from conftest import cli, cli_export
+
+
+def _require(module: str) -> Any:
+    """Imports ``module`` or skips (fails under ``PUMALAB_REQUIRE_PY=1``), as conftest's ``has``."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
+        if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
+            pytest.fail(msg)
+        pytest.skip(msg)
+
+
+@pytest.fixture(scope="module")
+def ray_cluster() -> Any:
+    ray = _require("ray")
+    # Workers are fresh processes started from this one's environment, so
+    # they import the same pumalab (PYTHONPATH included): no runtime_env,
+    # which would start a dedicated worker per task.
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ctx = ray.data.DataContext.get_current()
+    ctx.enable_progress_bars = False
+    ctx.print_on_execution_start = False
+    yield ray
+    ray.shutdown()
+
+
+def _arrow(ray: Any, ds: Any) -> Any:
+    """A Dataset's blocks, checked to share its schema, as one pyarrow Table."""
+    import pyarrow as pa
+
+    blocks = ray.get(ds.to_arrow_refs())
+    schema = ds.schema().base_schema
+    for b in blocks:
+        assert b.schema == schema, f"a block's schema differs from the Dataset's:\n{b.schema}\n{schema}"
+    return pa.concat_tables(blocks) if blocks else schema.empty_table()
+
+
+def _export_concat(bins: Dict[str, Path], logs: List[Path], topic: str, out: Path) -> Any:
+    """The CLI's ``export`` Parquet of ``topic`` of each log, with ``source``, concatenated."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from pumalab import _dataset
+
+    tables = []
+    for i, log in enumerate(logs):
+        files = cli_export(bins, log, out / f"x{i}", topic)
+        if topic not in files:
+            continue
+        t = pq.read_table(files[topic])
+        t = t.append_column("source", pa.array([str(log)] * t.num_rows, pa.string()))
+        tables.append(t.cast(_dataset.no_views(t.schema)))
+    return pa.concat_tables(tables, promote_options="permissive")
+
+
+def _sorted(t: Any, *keys: str) -> Any:
+    return t.sort_by([(k, "ascending") for k in keys])
+
+
+def test_read_bags_equals_export_of_each_bag(ray_cluster: Any, bins: Dict[str, Path], fleet: List[Path],
+                                             tmp_path: Path) -> None:
+    import pumalab.ray
+
+    ds = pumalab.ray.read_bags(fleet, "/joint_states")
+    assert len(pumalab.ray.BagDatasource(fleet, "/joint_states").get_read_tasks(2)) == len(fleet)
+    got = _sorted(_arrow(ray_cluster, ds), "log_time_ns", "source")
+    want = _sorted(_export_concat(bins, fleet, "/joint_states", tmp_path), "log_time_ns", "source")
+    assert got.column_names == want.column_names
+    assert got.schema == want.schema
+    assert got.num_rows == want.num_rows > 0
+    assert got.equals(want)
+    assert sorted(set(got.column("source").to_pylist())) == sorted(map(str, fleet))
+
+
+def test_split_file_gives_the_rows_of_one_task(ray_cluster: Any, bins: Dict[str, Path], recording: Path,
+                                               tmp_path: Path) -> None:
+    import pumalab
+    import pumalab.ray
+
+    small = max(1, recording.stat().st_size // 8)
+    tasks = pumalab.ray.BagDatasource(recording, "/joint_states", target_bytes=small).get_read_tasks(2)
+    chunks = pumalab.info(recording)["chunks"]
+    assert 1 < len(tasks) <= chunks, (len(tasks), chunks)
+    split = _arrow(ray_cluster, pumalab.ray.read_bags(recording, "/joint_states", target_bytes=small))
+    whole = _arrow(ray_cluster, pumalab.ray.read_bags(recording, "/joint_states"))
+    count = next(t["count"] for t in pumalab.info(recording)["topics"] if t["topic"] == "/joint_states")
+    assert split.num_rows == whole.num_rows == count
+    # Each message in exactly one window: no duplicate, none lost.
+    assert len(set(split.column("log_time_ns").to_pylist())) == count
+    assert _sorted(split, "log_time_ns").equals(_sorted(whole, "log_time_ns"))
+    want = _export_concat(bins, [recording], "/joint_states", tmp_path)
+    assert _sorted(split, "log_time_ns").equals(_sorted(want, "log_time_ns"))
+
+
+def _cli_table(bins: Dict[str, Path], logs: List[Any], out: Path) -> Any:
+    import pyarrow.parquet as pq
+
+    from pumalab import _dataset
+
+    r = cli(bins, "analyze", *logs, "--table", out, check=False)
+    assert r.returncode in (0, 4), r.stderr
+    t = pq.read_table(out)
+    return t.cast(_dataset.no_views(t.schema))
+
+
+def test_analyze_bags_equals_the_cli_table(ray_cluster: Any, bins: Dict[str, Path], fleet: List[Path],
+                                           tmp_path: Path) -> None:
+    import pumalab.ray
+
+    got = _sorted(_arrow(ray_cluster, pumalab.ray.analyze_bags(fleet)), "source")
+    # The directory, as a user runs it: its logs are the fleet, in path order.
+    want = _sorted(_cli_table(bins, [fleet[0].parent], tmp_path / "t.parquet"), "source")
+    assert got.schema == want.schema
+    assert got.num_rows == len(fleet)
+    # Exact: each row is the same library call on the same bag (one thread
+    # either way), so every float is bit-identical.
+    assert got.equals(want), _first_difference(got, want)
+
+
+def _first_difference(a: Any, b: Any) -> str:
+    for name in a.column_names:
+        x, y = a.column(name).to_pylist(), b.column(name).to_pylist()
+        if x != y:
+            return f"{name}: {x} != {y}"
+    return "no column differs"
+
+
+def test_a_bag_lacking_columns_gives_nulls(ray_cluster: Any, bins: Dict[str, Path], fleet: List[Path],
+                                           tmp_path: Path) -> None:
+    import pyarrow as pa
+
+    import pumalab.ray
+
+    # A second schema: a run without its pose topics (no operational error).
+    nopose = tmp_path / "nopose.mcap"
+    r = cli(bins, "convert", fleet[0], "-o", nopose, "--topic", "/joint_states", "--topic", "/joint_reference",
+            "--topic", "/joint_actual", check=False)
+    assert r.returncode == 0, r.stderr
+    logs = [fleet[1], nopose]
+
+    got = _sorted(_arrow(ray_cluster, pumalab.ray.analyze_bags(logs)), "source")
+    want = _sorted(_cli_table(bins, logs, tmp_path / "t.parquet"), "source")
+    assert got.equals(want), _first_difference(got, want)
+    row = {k: v[0] for k, v in got.filter(pa.compute.equal(got["source"], str(nopose))).to_pydict().items()}
+    assert row["rms_x"] is None and row["max_abs_alpha"] is None
+    assert row["rms_q1"] is not None
+
+    # A topic the converted bag lacks: its rows come from the other bag only.
+    poses = _arrow(ray_cluster, pumalab.ray.read_bags(logs, "/ee_pose"))
+    assert set(poses.column("source").to_pylist()) == {str(fleet[1])}
+    assert _sorted(poses, "log_time_ns").equals(_sorted(_export_concat(bins, [fleet[1]], "/ee_pose", tmp_path),
+                                                        "log_time_ns"))
+
+    # A schema given with a fourth joint: its columns are null, the rest as read.
+    from pumalab import _dataset
+
+    base = _dataset.topic_schema(logs, "/joint_states")
+    wide = base.append(pa.field("position.q4", pa.float64()))
+    js = _arrow(ray_cluster, pumalab.ray.read_bags(logs, "/joint_states", schema=wide))
+    assert js.column("position.q4").null_count == js.num_rows > 0
+    plain = _arrow(ray_cluster, pumalab.ray.read_bags(logs, "/joint_states"))
+    assert _sorted(js.drop_columns(["position.q4"]), "log_time_ns", "source").equals(
+        _sorted(plain, "log_time_ns", "source").select([n for n in js.column_names if n != "position.q4"]))
