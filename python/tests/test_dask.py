@@ -1,0 +1,168 @@
+"""pumalab.dask on a real local Dask cluster (``distributed.LocalCluster``,
+2 worker processes of one thread, started once for the module): its
+DataFrames equal the CLI's outputs on the same bags (``export``'s Parquet,
+``analyze --table``'s Parquet), and their ``meta`` agrees with the data."""
+
+from __future__ import annotations
+
+import importlib
+import os
+from pathlib import Path
+from typing import Any, Dict, List
+
+import pytest
+
+from conftest import cli, cli_export
+
+
+def _require(module: str) -> Any:
+    """Imports ``module`` or skips (fails under ``PUMALAB_REQUIRE_PY=1``), as conftest's ``has``."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
+        if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
+            pytest.fail(msg)
+        pytest.skip(msg)
+
+
+@pytest.fixture(scope="module")
+def client() -> Any:
+    _require("dask.dataframe")
+    distributed = _require("distributed")
+    # Worker processes are spawned from this one's environment, so they
+    # import the same pumalab (PYTHONPATH included).
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as c:
+            yield c
+
+
+def _computed(df: Any) -> Any:
+    """A Dask DataFrame computed on the cluster, checked against its meta."""
+    import pandas as pd
+
+    out = df.compute()
+    assert list(out.columns) == list(df._meta.columns)
+    assert dict(out.dtypes) == dict(df._meta.dtypes), "the partitions' dtypes differ from meta"
+    assert all(isinstance(t, pd.ArrowDtype) for t in out.dtypes)
+    return out.reset_index(drop=True)
+
+
+def _arrow_of(df: Any) -> Any:
+    import pyarrow as pa
+
+    return pa.Table.from_pandas(df, preserve_index=False)
+
+
+def _export_concat(bins: Dict[str, Path], logs: List[Path], topic: str, out: Path) -> Any:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from pumalab import _dataset
+
+    tables = []
+    for i, log in enumerate(logs):
+        files = cli_export(bins, log, out / f"x{i}", topic)
+        if topic not in files:
+            continue
+        t = pq.read_table(files[topic])
+        t = t.append_column("source", pa.array([str(log)] * t.num_rows, pa.string()))
+        tables.append(t.cast(_dataset.no_views(t.schema)))
+    return pa.concat_tables(tables, promote_options="permissive")
+
+
+def _cli_table(bins: Dict[str, Path], logs: List[Any], out: Path) -> Any:
+    import pyarrow.parquet as pq
+
+    from pumalab import _dataset
+
+    r = cli(bins, "analyze", *logs, "--table", out, check=False)
+    assert r.returncode in (0, 4), r.stderr
+    t = pq.read_table(out)
+    return t.cast(_dataset.no_views(t.schema))
+
+
+def _sorted(t: Any, *keys: str) -> Any:
+    return t.sort_by([(k, "ascending") for k in keys])
+
+
+def _first_difference(a: Any, b: Any) -> str:
+    for name in a.column_names:
+        x, y = a.column(name).to_pylist(), b.column(name).to_pylist()
+        if x != y:
+            return f"{name}: {x} != {y}"
+    return "no column differs"
+
+
+def test_read_bags_equals_export_of_each_bag(client: Any, bins: Dict[str, Path], fleet: List[Path],
+                                             tmp_path: Path) -> None:
+    import pumalab.dask
+
+    df = pumalab.dask.read_bags(fleet, "/joint_states")
+    assert df.npartitions == len(fleet)
+    got = _sorted(_arrow_of(_computed(df)), "log_time_ns", "source")
+    want = _sorted(_export_concat(bins, fleet, "/joint_states", tmp_path), "log_time_ns", "source")
+    assert got.column_names == want.column_names
+    assert got.schema == want.schema, f"{got.schema}\n!=\n{want.schema}"
+    assert got.num_rows == want.num_rows > 0
+    assert got.equals(want), _first_difference(got, want)
+    # The work ran on the cluster's two worker processes.
+    assert len(client.scheduler_info()["workers"]) == 2
+
+
+def test_analyze_bags_equals_the_cli_table(client: Any, bins: Dict[str, Path], fleet: List[Path],
+                                           tmp_path: Path) -> None:
+    import pumalab.dask
+
+    df = pumalab.dask.analyze_bags(fleet)
+    assert df.npartitions == len(fleet)
+    got = _sorted(_arrow_of(_computed(df)), "source")
+    want = _sorted(_cli_table(bins, [fleet[0].parent], tmp_path / "t.parquet"), "source")
+    assert got.schema == want.schema, f"{got.schema}\n!=\n{want.schema}"
+    assert got.num_rows == len(fleet)
+    # Exact: each row is the same library call on the same bag (one thread
+    # either way), and Arrow-backed pandas keeps every float64 bit for bit.
+    assert got.equals(want), _first_difference(got, want)
+
+
+def test_a_bag_lacking_columns_gives_nulls(client: Any, bins: Dict[str, Path], fleet: List[Path],
+                                           tmp_path: Path) -> None:
+    import pyarrow as pa
+
+    import pumalab.dask
+    from pumalab import _dataset
+
+    nopose = tmp_path / "nopose.mcap"
+    r = cli(bins, "convert", fleet[0], "-o", nopose, "--topic", "/joint_states", "--topic", "/joint_reference",
+            "--topic", "/joint_actual", check=False)
+    assert r.returncode == 0, r.stderr
+    logs = [fleet[1], nopose]
+
+    rows = _computed(pumalab.dask.analyze_bags(logs))
+    got = _sorted(_arrow_of(rows), "source")
+    assert got.equals(_sorted(_cli_table(bins, logs, tmp_path / "t.parquet"), "source"))
+    mine = rows[rows["source"] == str(nopose)].iloc[0]
+    assert pd_isna(mine["rms_x"]) and pd_isna(mine["max_abs_alpha"]) and not pd_isna(mine["rms_q1"])
+
+    poses = _computed(pumalab.dask.read_bags(logs, "/ee_pose"))
+    assert set(poses["source"]) == {str(fleet[1])}
+    assert _sorted(_arrow_of(poses), "log_time_ns").equals(
+        _sorted(_export_concat(bins, [fleet[1]], "/ee_pose", tmp_path), "log_time_ns"))
+
+    # A schema with a fourth joint: null, and an unsigned column keeps its
+    # type (ArrowDtype: no float64 from NumPy's missing values).
+    base = _dataset.topic_schema(logs, "/joint_states")
+    wide = base.append(pa.field("position.q4", pa.float64())).append(pa.field("seq.q4", pa.uint64()))
+    js = _computed(pumalab.dask.read_bags(logs, "/joint_states", schema=wide))
+    assert js["position.q4"].isna().all() and js["seq.q4"].isna().all() and len(js) > 0
+    assert str(js["seq.q4"].dtype) == "uint64[pyarrow]"
+    plain = _computed(pumalab.dask.read_bags(logs, "/joint_states"))
+    keep = [c for c in js.columns if c not in ("position.q4", "seq.q4")]
+    assert _sorted(_arrow_of(js[keep]), "log_time_ns", "source").equals(
+        _sorted(_arrow_of(plain), "log_time_ns", "source"))
+
+
+def pd_isna(v: Any) -> bool:
+    import pandas as pd
+
+    return bool(pd.isna(v))
