@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterator, List, NamedTuple, Optional, Sequence, Tuple
 
 from . import _native, _msg_path, _path, _paths, _time, Table, BATCH_ROWS
 
@@ -154,15 +154,43 @@ def _ns_text(ns: int) -> str:
 # --- Helpers shared by the engines' read tasks (pumalab.ray, pumalab.dask) ---
 
 
-def local_paths(paths: Any) -> List[str]:
-    """The logs an engine reads, as the paths its workers open.
+class Input(NamedTuple):
+    """One log an engine reads: ``open``, the path its workers open, and
+    ``source``, the path as the user gave it (the ``source`` column, as
+    ``analyze --table`` writes it)."""
+
+    open: str
+    source: str
+
+
+def local_paths(paths: Any) -> List[Input]:
+    """The logs an engine reads, as the inputs its workers open.
 
     The one place where an engine turns its ``paths`` argument into inputs:
     today a path (or a list of them) that every worker sees alike (a local
     disk, NFS, a FUSE mount), each a log file or a rosbag2 bag directory, in
-    the order given. Object storage (``s3://``) would plug in here.
+    the order given. A relative path is made absolute here, on the driver
+    (a worker's working directory is its own). Object storage (``s3://``)
+    would plug in here.
     """
-    return _paths("paths", paths)
+    return [Input(os.path.abspath(p), p) for p in _paths("paths", paths)]
+
+
+def local_msg_path(msg_path: Optional[Sequence[Any]]) -> Optional[List[str]]:
+    """``msg_path`` (directories of ``.msg`` definitions) as the workers
+    open them: absolute, as :func:`local_paths`."""
+    dirs = _msg_path(msg_path)
+    return None if dirs is None else [os.path.abspath(d) for d in dirs]
+
+
+def fleet_row_of(log: Input, schema: Any, msg_path: Optional[Sequence[Any]] = None, **flags: Any) -> Any:
+    """:func:`fleet_row` of ``log``, its ``source`` the path as given."""
+    pa = _pa()
+    t = fleet_row(log.open, schema, msg_path, **flags)
+    if "source" in t.column_names:
+        i = t.column_names.index("source")
+        t = t.set_column(i, schema.field("source"), pa.array([log.source] * t.num_rows, schema.field("source").type))
+    return t
 
 
 def with_source(table: Any, source: str, name: Optional[str]) -> Any:
@@ -189,10 +217,10 @@ def source_schema(schema: Any, name: Optional[str]) -> Any:
 
 def read_parts(path: str, topic: str, schema: Any, start: Optional[str] = None, end: Optional[str] = None,
                msg_path: Optional[Sequence[Any]] = None, source_column: Optional[str] = None,
-               batch_rows: int = BATCH_ROWS) -> Iterator[Any]:
+               batch_rows: int = BATCH_ROWS, source: Optional[str] = None) -> Iterator[Any]:
     """One bag's (or one window of it) table of ``topic`` as a stream of
     ``pyarrow.Table`` batches conformed to ``schema`` (which includes the
-    ``source_column`` if one is named), in bounded memory. A bag without
+    ``source_column`` if one is named: ``source``, default ``path``), in bounded memory. A bag without
     ``topic`` gives no batch (the dataset's schema comes from the others)."""
     pa = _pa()
     from . import batches
@@ -204,7 +232,7 @@ def read_parts(path: str, topic: str, schema: Any, start: Optional[str] = None, 
     except TopicNotFoundError:
         return
     for t in stream:
-        yield conform(with_source(conform(pa.table(t), topic_fields), path, source_column), schema)
+        yield conform(with_source(conform(pa.table(t), topic_fields), source or path, source_column), schema)
 
 
 def topic_rows(path: str, topic: str) -> Optional[int]:

@@ -23,18 +23,20 @@ Paths are what the workers see (a local disk, NFS, a FUSE mount): every
 worker opens them itself, so pumalab must be installed where the workers
 run.
 
-Example::
+Example (the tests run it on a fleet of runs in ``runs/``)::
 
+    import glob
     from distributed import Client
     import pumalab.dask
 
-    client = Client()                          # or a cluster's address
+    client = Client()                            # a local cluster, or Client("tcp://scheduler:8786")
     logs = sorted(glob.glob("runs/*.mcap"))
+
     js = pumalab.dask.read_bags(logs, "/joint_states")
     peak = js.groupby("source")["effort.q1"].max().compute()
 
-    fleet = pumalab.dask.analyze_bags(logs).compute()   # as `analyze --table`
-    print(fleet.sort_values("rms_q1").tail(3)[["source", "rms_q1"]])
+    fleet = pumalab.dask.analyze_bags(logs).compute()   # one row per run, as `analyze --table`
+    print(fleet.sort_values("rms_q1").tail(2)[["source", "rms_q1"]])
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ import dask.dataframe as dd
 import pandas as pd
 import pyarrow as pa
 
-from . import _dataset, _msg_path
+from . import _dataset
 
 __all__ = ["read_bags", "analyze_bags", "meta_of"]
 
@@ -61,8 +63,9 @@ class _ReadLog:
     def __init__(self, topic: str, schema: pa.Schema, msg_path: Optional[Sequence[str]], source: Optional[str]):
         self.topic, self.schema, self.msg_path, self.source = topic, schema, msg_path, source
 
-    def __call__(self, path: str) -> pd.DataFrame:
-        parts = list(_dataset.read_parts(path, self.topic, self.schema, None, None, self.msg_path, self.source))
+    def __call__(self, log: _dataset.Input) -> pd.DataFrame:
+        parts = list(_dataset.read_parts(log.open, self.topic, self.schema, None, None, self.msg_path, self.source,
+                                         source=log.source))
         table = pa.concat_tables(parts) if parts else self.schema.empty_table()
         return _dataset.pandas_of(table)
 
@@ -73,8 +76,8 @@ class _AnalyzeLog:
     def __init__(self, schema: pa.Schema, msg_path: Optional[Sequence[str]], flags: dict):
         self.schema, self.msg_path, self.flags = schema, msg_path, flags
 
-    def __call__(self, path: str) -> pd.DataFrame:
-        return _dataset.pandas_of(_dataset.fleet_row(path, self.schema, self.msg_path, **self.flags))
+    def __call__(self, log: _dataset.Input) -> pd.DataFrame:
+        return _dataset.pandas_of(_dataset.fleet_row_of(log, self.schema, self.msg_path, **self.flags))
 
 
 def read_bags(
@@ -100,8 +103,8 @@ def read_bags(
     if not isinstance(topic, str):
         raise TypeError(f"topic must be a topic name (str), not {type(topic).__name__}")
     ps = _dataset.local_paths(paths)
-    mp = _msg_path(msg_path)
-    base = schema if schema is not None else _dataset.topic_schema(ps, topic, mp)
+    mp = _dataset.local_msg_path(msg_path)
+    base = schema if schema is not None else _dataset.topic_schema([p.open for p in ps], topic, mp)
     if not isinstance(base, pa.Schema):
         raise TypeError(f"schema must be a pyarrow.Schema, not {type(base).__name__}")
     full = _dataset.source_schema(base, source_column)
@@ -116,7 +119,7 @@ def analyze_bags(paths: Any, *, msg_path: Optional[Sequence[Any]] = None, **flag
     partition per log. ``flags`` are ``analyze``'s (see :func:`pumalab.analyze`),
     the same for every log."""
     ps = _dataset.local_paths(paths)
-    mp = _msg_path(msg_path)
-    schema = _dataset.fleet_schema(ps, mp, **flags)
+    mp = _dataset.local_msg_path(msg_path)
+    schema = _dataset.fleet_schema([p.open for p in ps], mp, **flags)
     return dd.from_map(_AnalyzeLog(schema, mp, dict(flags)), ps, meta=meta_of(schema),
                        label="pumalab-analyze-bags", enforce_metadata=False)

@@ -24,18 +24,22 @@ Paths are what the workers see (a local disk, NFS, a FUSE mount): every
 worker opens them itself, so pumalab must be installed where the workers
 run (``runtime_env={"pip": ["pumalab"]}`` or the cluster's image).
 
-Example::
+Example (the tests run it on a fleet of runs in ``runs/``)::
 
-    import ray, pumalab.ray
+    import glob
+    import ray
+    import pumalab.ray
 
-    ray.init()
+    ray.init()                                   # or ray.init(address="auto") on a cluster
     logs = sorted(glob.glob("runs/*.mcap"))
+
     js = pumalab.ray.read_bags(logs, "/joint_states")
-    print(js.schema())           # log_time_ns, t_s, ..., position.q1, ..., source
+    print(js.schema())                           # log_time_ns, t_s, ..., position.q1, ..., source
     peak = js.groupby("source").max("effort.q1").to_pandas()
 
-    fleet = pumalab.ray.analyze_bags(logs)     # one row per run, as `analyze --table`
-    worst = fleet.sort("rms_q1", descending=True).take(3)
+    fleet = pumalab.ray.analyze_bags(logs)       # one row per run, as `analyze --table`
+    worst = fleet.sort("rms_q1", descending=True).take(2)
+    print([(r["source"], r["rms_q1"]) for r in worst])
 """
 
 from __future__ import annotations
@@ -47,7 +51,7 @@ import ray.data
 from ray.data.block import BlockMetadata
 from ray.data.datasource import Datasource, ReadTask
 
-from . import _dataset, _msg_path
+from . import _dataset
 
 __all__ = ["read_bags", "analyze_bags", "BagDatasource", "FleetDatasource"]
 
@@ -82,8 +86,9 @@ class BagDatasource(Datasource):
             raise ValueError(f"target_bytes: {target_bytes!r} is not a positive number of bytes")
         self._paths = _dataset.local_paths(paths)
         self._topic = topic
-        self._msg_path = _msg_path(msg_path)
-        base = schema if schema is not None else _dataset.topic_schema(self._paths, topic, self._msg_path)
+        self._msg_path = _dataset.local_msg_path(msg_path)
+        base = schema if schema is not None else _dataset.topic_schema([p.open for p in self._paths], topic,
+                                                                      self._msg_path)
         if not isinstance(base, pa.Schema):
             raise TypeError(f"schema must be a pyarrow.Schema, not {type(base).__name__}")
         self._source_column = source_column
@@ -94,12 +99,12 @@ class BagDatasource(Datasource):
         # once on the driver. A window's rows are known only once read (its
         # estimate is the log's share), so its metadata leaves num_rows out.
         self._parts: List[tuple] = []
-        for p in self._paths:
-            windows = _dataset.splits(p, topic, target_bytes)
-            rows = _dataset.topic_rows(p, topic)
+        for log in self._paths:
+            windows = _dataset.splits(log.open, topic, target_bytes)
+            rows = _dataset.topic_rows(log.open, topic)
             for start, end in windows:
                 exact = rows if len(windows) == 1 else None
-                self._parts.append((p, start, end, exact, None if rows is None else rows // len(windows)))
+                self._parts.append((log, start, end, exact, None if rows is None else rows // len(windows)))
 
     @property
     def schema(self) -> pa.Schema:
@@ -121,15 +126,17 @@ class BagDatasource(Datasource):
                        data_context: Any = None) -> List[ReadTask]:
         topic, schema, msg_path, source = self._topic, self._schema, self._msg_path, self._source_column
         tasks = []
-        for p, start, end, rows, estimate in self._parts:
+        for log, start, end, rows, estimate in self._parts:
 
-            def read(p: str = p, start: Optional[str] = start, end: Optional[str] = end) -> Iterable[pa.Table]:
-                yield from _dataset.read_parts(p, topic, schema, start, end, msg_path, source)
+            def read(log: _dataset.Input = log, start: Optional[str] = start,
+                     end: Optional[str] = end) -> Iterable[pa.Table]:
+                yield from _dataset.read_parts(log.open, topic, schema, start, end, msg_path, source,
+                                               source=log.source)
 
             meta = BlockMetadata(
                 num_rows=rows,
                 size_bytes=None if estimate is None else estimate * self._row_bytes,
-                input_files=[p],
+                input_files=[log.open],
                 exec_stats=None,
             )
             tasks.append(ReadTask(read, meta, schema=schema, per_task_row_limit=per_task_row_limit))
@@ -143,9 +150,9 @@ class FleetDatasource(Datasource):
     def __init__(self, paths: Any, *, msg_path: Optional[Sequence[Any]] = None, **flags: Any):
         super().__init__()
         self._paths = _dataset.local_paths(paths)
-        self._msg_path = _msg_path(msg_path)
+        self._msg_path = _dataset.local_msg_path(msg_path)
         self._flags = flags
-        self._schema = _dataset.no_views(_dataset.fleet_schema(self._paths, self._msg_path, **flags))
+        self._schema = _dataset.no_views(_dataset.fleet_schema([p.open for p in self._paths], self._msg_path, **flags))
 
     @property
     def schema(self) -> pa.Schema:
@@ -161,12 +168,12 @@ class FleetDatasource(Datasource):
                        data_context: Any = None) -> List[ReadTask]:
         schema, msg_path, flags = self._schema, self._msg_path, self._flags
         tasks = []
-        for p in self._paths:
+        for log in self._paths:
 
-            def read(p: str = p) -> Iterable[pa.Table]:
-                return [_dataset.fleet_row(p, schema, msg_path, **flags)]
+            def read(log: _dataset.Input = log) -> Iterable[pa.Table]:
+                return [_dataset.fleet_row_of(log, schema, msg_path, **flags)]
 
-            meta = BlockMetadata(num_rows=1, size_bytes=_row_bytes(schema), input_files=[p], exec_stats=None)
+            meta = BlockMetadata(num_rows=1, size_bytes=_row_bytes(schema), input_files=[log.open], exec_stats=None)
             tasks.append(ReadTask(read, meta, schema=schema, per_task_row_limit=per_task_row_limit))
         return tasks
 

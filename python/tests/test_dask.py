@@ -166,3 +166,42 @@ def pd_isna(v: Any) -> bool:
     import pandas as pd
 
     return bool(pd.isna(v))
+
+
+def docstring_example(doc: str) -> str:
+    """The code block after ``Example ...::`` in a module docstring (dedented)."""
+    import textwrap
+
+    lines = doc.split("\n")
+    at = next(i for i, line in enumerate(lines) if line.startswith("Example") and line.endswith("::"))
+    block = []
+    for line in lines[at + 1:]:
+        if line and not line.startswith("    "):
+            break
+        block.append(line)
+    return textwrap.dedent("\n".join(block)).strip() + "\n"
+
+
+def test_the_docstring_example_runs(client: Any, bins: Dict[str, Path], fleet: List[Path], tmp_path: Path,
+                                    monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
+    """The module docstring's example (quoted in the README) runs as written
+    on the fleet in ``runs/``, its ``Client()`` pointed at the module's
+    cluster, and its results are the CLI's."""
+    import pyarrow.compute as pc
+
+    import pumalab.dask
+
+    code = docstring_example(pumalab.dask.__doc__ or "")
+    assert "Client()" in code
+    (tmp_path / "runs").symlink_to(fleet[0].parent, target_is_directory=True)
+    monkeypatch.chdir(tmp_path)
+    ns: Dict[str, Any] = {}
+    exec(compile(code.replace("Client()", f"Client({client.scheduler.address!r})"), "pumalab.dask example", "exec"), ns)
+    assert len(ns["peak"]) == len(fleet)
+    for log in fleet:
+        export = _export_concat(bins, [log], "/joint_states", tmp_path / log.stem)
+        assert ns["peak"][f"runs/{log.name}"] == pc.max(export["effort.q1"]).as_py()
+    want = _sorted(_cli_table(bins, ["runs"], tmp_path / "t.parquet"), "source")
+    assert _sorted(_arrow_of(ns["fleet"].reset_index(drop=True)), "source").equals(want)
+    assert "rms_q1" in capsys.readouterr().out
+    ns["client"].close()

@@ -176,3 +176,43 @@ def test_a_bag_lacking_columns_gives_nulls(ray_cluster: Any, bins: Dict[str, Pat
     plain = _arrow(ray_cluster, pumalab.ray.read_bags(logs, "/joint_states"))
     assert _sorted(js.drop_columns(["position.q4"]), "log_time_ns", "source").equals(
         _sorted(plain, "log_time_ns", "source").select([n for n in js.column_names if n != "position.q4"]))
+
+
+def docstring_example(doc: str) -> str:
+    """The code block after ``Example ...::`` in a module docstring (dedented)."""
+    import textwrap
+
+    lines = doc.split("\n")
+    at = next(i for i, line in enumerate(lines) if line.startswith("Example") and line.endswith("::"))
+    block = []
+    for line in lines[at + 1:]:
+        if line and not line.startswith("    "):
+            break
+        block.append(line)
+    return textwrap.dedent("\n".join(block)).strip() + "\n"
+
+
+def test_the_docstring_example_runs(ray_cluster: Any, bins: Dict[str, Path], fleet: List[Path],
+                                    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
+    """The module docstring's example (quoted in the README) runs as written
+    on the fleet in ``runs/``, the cluster already started (``ray.init()``
+    joins it), and its results are the CLI's."""
+    import pyarrow.compute as pc
+
+    import pumalab.ray
+
+    code = docstring_example(pumalab.ray.__doc__ or "")
+    assert "ray.init()" in code
+    (tmp_path / "runs").symlink_to(fleet[0].parent, target_is_directory=True)
+    monkeypatch.chdir(tmp_path)
+    ns: Dict[str, Any] = {}
+    exec(compile(code.replace("ray.init()", "ray.init(ignore_reinit_error=True)"), "pumalab.ray example", "exec"), ns)
+    want = _cli_table(bins, [fleet[0].parent], tmp_path / "t.parquet")
+    peak = ns["peak"].set_index("source")["max(effort.q1)"]
+    assert len(peak) == len(fleet)
+    for log in fleet:
+        export = _export_concat(bins, [log], "/joint_states", tmp_path / log.stem)
+        assert peak[f"runs/{log.name}"] == pc.max(export["effort.q1"]).as_py()
+    top = sorted(want.column("rms_q1").to_pylist(), reverse=True)[:2]
+    assert [r["rms_q1"] for r in ns["worst"]] == top
+    assert "position.q1" in capsys.readouterr().out
