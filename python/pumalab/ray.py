@@ -20,6 +20,12 @@ Strings are Arrow ``string`` columns: pumalab's tables hold
 not take (pandas' ``ArrowDtype`` of ``string_view`` has no scalar type), so
 the blocks are cast to ``string`` (values unchanged).
 
+Column names hold dots (``position.q1``, as ``export`` names them): Ray's
+string expressions (``filter(expr="...")``) read a dot as an attribute, so
+name such a column with ``ray.data.expressions.col("position.q1")``;
+``select_columns``, ``max`` and the other name-taking calls take them as
+they are.
+
 Paths are what the workers see (a local disk, NFS, a FUSE mount): every
 worker opens them itself, so pumalab must be installed where the workers
 run (``runtime_env={"pip": ["pumalab"]}`` or the cluster's image).
@@ -29,17 +35,18 @@ Example (the tests run it on a fleet of runs in ``runs/``)::
     import glob
     import ray
     import pumalab.ray
+    from ray.data.expressions import col
 
     ray.init()                                   # or ray.init(address="auto") on a cluster
     logs = sorted(glob.glob("runs/*.mcap"))
 
     js = pumalab.ray.read_bags(logs, "/joint_states")
     print(js.schema())                           # log_time_ns, t_s, ..., position.q1, ..., source
-    peak = js.groupby("source").max("effort.q1").to_pandas()
+    peak = js.max("effort.q1")                   # over every run
+    fast = js.filter(expr=col("velocity.q3") > 0.7).count()   # col(): names hold dots
 
-    fleet = pumalab.ray.analyze_bags(logs)       # one row per run, as `analyze --table`
-    worst = fleet.sort("rms_q1", descending=True).take(2)
-    print([(r["source"], r["rms_q1"]) for r in worst])
+    fleet = pumalab.ray.analyze_bags(logs).to_pandas()   # one row per run, as `analyze --table`
+    print(fleet.nlargest(2, "rms_q1")[["source", "rms_q1"]])
 """
 
 from __future__ import annotations

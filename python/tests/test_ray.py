@@ -207,12 +207,12 @@ def test_the_docstring_example_runs(ray_cluster: Any, bins: Dict[str, Path], fle
     monkeypatch.chdir(tmp_path)
     ns: Dict[str, Any] = {}
     exec(compile(code.replace("ray.init()", "ray.init(ignore_reinit_error=True)"), "pumalab.ray example", "exec"), ns)
-    want = _cli_table(bins, [fleet[0].parent], tmp_path / "t.parquet")
-    peak = ns["peak"].set_index("source")["max(effort.q1)"]
-    assert len(peak) == len(fleet)
-    for log in fleet:
-        export = _export_concat(bins, [log], "/joint_states", tmp_path / log.stem)
-        assert peak[f"runs/{log.name}"] == pc.max(export["effort.q1"]).as_py()
-    top = sorted(want.column("rms_q1").to_pylist(), reverse=True)[:2]
-    assert [r["rms_q1"] for r in ns["worst"]] == top
+    want = _sorted(_cli_table(bins, ["runs"], tmp_path / "t.parquet"), "source")
+    export = _export_concat(bins, fleet, "/joint_states", tmp_path)
+    assert ns["peak"] == pc.max(export["effort.q1"]).as_py()
+    assert ns["fast"] == pc.sum(pc.greater(export["velocity.q3"], 0.7)).as_py() > 0
+    import pyarrow as pa
+
+    got = _sorted(pa.Table.from_pandas(ns["fleet"], preserve_index=False), "source")
+    assert got.equals(want), _first_difference(got, want)
     assert "position.q1" in capsys.readouterr().out
