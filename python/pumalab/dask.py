@@ -16,8 +16,9 @@ is read in full; a column a log lacks is null). The partitions and the
 (``pandas.ArrowDtype``: ``uint64[pyarrow]``, ``double[pyarrow]``,
 ``string[pyarrow]``), so that a null keeps an integer column's type and
 ``meta`` always agrees with the data. pumalab's strings are Arrow
-``string_view``; they are cast to ``string`` (values unchanged), the
-layout pandas' string operations take.
+``string_view``; they are cast to ``string`` (values unchanged): pyarrow
+has no ``take`` kernel for ``string_view``, which a ``groupby`` of such a
+column needs (``ArrowNotImplementedError: array_take``).
 
 Paths are what the workers see (a local disk, NFS, a FUSE mount): every
 worker opens them itself, so pumalab must be installed where the workers

@@ -122,6 +122,8 @@ def test_analyze_bags_equals_the_cli_table(ray_cluster: Any, bins: Dict[str, Pat
                                            tmp_path: Path) -> None:
     import pumalab.ray
 
+    # One read task (one CPU) per bag.
+    assert len(pumalab.ray.FleetDatasource(fleet).get_read_tasks(2)) == len(fleet)
     got = _sorted(_arrow(ray_cluster, pumalab.ray.analyze_bags(fleet)), "source")
     # The directory, as a user runs it: its logs are the fleet, in path order.
     want = _sorted(_cli_table(bins, [fleet[0].parent], tmp_path / "t.parquet"), "source")
