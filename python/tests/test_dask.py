@@ -205,3 +205,39 @@ def test_the_docstring_example_runs(client: Any, bins: Dict[str, Path], fleet: L
     assert _sorted(_arrow_of(ns["fleet"].reset_index(drop=True)), "source").equals(want)
     assert "rms_q1" in capsys.readouterr().out
     ns["client"].close()
+
+
+def test_flags_reach_every_task(client: Any, bins: Dict[str, Path], fleet: List[Path], tmp_path: Path) -> None:
+    """analyze's flags go to every bag's task: two joints (no ``joint3``
+    columns) and a velocity limit, as ``--joints q1,q2 --qd-max 0.5``."""
+    import pumalab.dask
+
+    logs = fleet[:2]
+    df = pumalab.dask.analyze_bags(logs, joints=["q1", "q2"], qd_max=0.5)
+    assert "joint3" not in df.columns and "joint2" in df.columns
+    got = _sorted(_arrow_of(_computed(df)), "source")
+    r = cli(bins, "analyze", *logs, "--joints", "q1,q2", "--qd-max", "0.5", "--table", tmp_path / "t.parquet",
+            check=False)
+    assert r.returncode in (0, 4), r.stderr
+    import pyarrow.parquet as pq
+
+    from pumalab import _dataset
+
+    want = pq.read_table(tmp_path / "t.parquet")
+    want = _sorted(want.cast(_dataset.no_views(want.schema)), "source")
+    assert got.equals(want), _first_difference(got, want)
+    plain = _sorted(_arrow_of(_computed(pumalab.dask.analyze_bags(logs))), "source")
+    assert got.column("violations").to_pylist() != plain.column("violations").to_pylist()
+
+
+def test_a_missing_log_is_named_before_any_task(client: Any, fleet: List[Path], tmp_path: Path) -> None:
+    import pumalab
+    import pumalab.dask
+
+    missing = tmp_path / "nope.mcap"
+    with pytest.raises(pumalab.LogNotFoundError, match="nope.mcap"):
+        pumalab.dask.read_bags([fleet[0], missing], "/joint_states")
+    with pytest.raises(pumalab.LogNotFoundError, match="nope.mcap"):
+        pumalab.dask.analyze_bags([fleet[0], missing])
+    with pytest.raises(pumalab.Error, match="/no_such_topic"):
+        pumalab.dask.read_bags(fleet, "/no_such_topic")
