@@ -102,16 +102,16 @@ class BagDatasource(Datasource):
         self._schema = _dataset.no_views(_dataset.source_schema(base, source_column))
         self._target = target_bytes
         self._row_bytes = _row_bytes(self._schema)
-        # (path, start, end, exact rows or None, estimated rows), planned
-        # once on the driver. A window's rows are known only once read (its
-        # estimate is the log's share), so its metadata leaves num_rows out.
+        # (log, start, end, estimated rows), planned once on the driver. The
+        # summary's count is only an estimate of the rows (a message that
+        # does not decode has none, a window holds a share of them), so the
+        # metadata leaves num_rows out: Ray's count() would trust it.
         self._parts: List[tuple] = []
         for log in self._paths:
             windows = _dataset.splits(log.open, topic, target_bytes)
             rows = _dataset.topic_rows(log.open, topic)
             for start, end in windows:
-                exact = rows if len(windows) == 1 else None
-                self._parts.append((log, start, end, exact, None if rows is None else rows // len(windows)))
+                self._parts.append((log, start, end, None if rows is None else rows // len(windows)))
 
     @property
     def schema(self) -> pa.Schema:
@@ -123,7 +123,7 @@ class BagDatasource(Datasource):
 
     def estimate_inmemory_data_size(self) -> Optional[int]:
         total = 0
-        for _p, _s, _e, _exact, rows in self._parts:
+        for _log, _s, _e, rows in self._parts:
             if rows is None:
                 return None
             total += rows * self._row_bytes
@@ -133,7 +133,7 @@ class BagDatasource(Datasource):
                        data_context: Any = None) -> List[ReadTask]:
         topic, schema, msg_path, source = self._topic, self._schema, self._msg_path, self._source_column
         tasks = []
-        for log, start, end, rows, estimate in self._parts:
+        for log, start, end, estimate in self._parts:
 
             def read(log: _dataset.Input = log, start: Optional[str] = start,
                      end: Optional[str] = end) -> Iterable[pa.Table]:
@@ -141,7 +141,7 @@ class BagDatasource(Datasource):
                                                source=log.source)
 
             meta = BlockMetadata(
-                num_rows=rows,
+                num_rows=None,
                 size_bytes=None if estimate is None else estimate * self._row_bytes,
                 input_files=[log.open],
                 exec_stats=None,

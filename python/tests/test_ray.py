@@ -98,6 +98,7 @@ def test_split_file_gives_the_rows_of_one_task(ray_cluster: Any, bins: Dict[str,
     assert 1 < len(tasks) <= chunks, (len(tasks), chunks)
     split = _arrow(ray_cluster, pumalab.ray.read_bags(recording, "/joint_states", target_bytes=small))
     whole = _arrow(ray_cluster, pumalab.ray.read_bags(recording, "/joint_states"))
+    assert pumalab.ray.read_bags(recording, "/joint_states", target_bytes=small).count() == whole.num_rows
     count = next(t["count"] for t in pumalab.info(recording)["topics"] if t["topic"] == "/joint_states")
     assert split.num_rows == whole.num_rows == count
     # Each message in exactly one window: no duplicate, none lost.
