@@ -18,6 +18,12 @@ before any bag is read in full:
 Each bag's table is then conformed to the dataset's schema: a column it
 lacks is null, the columns are in the schema's order and of its types.
 Needs pyarrow.
+
+It also holds what the engines' read tasks share: :func:`local_paths` (the
+one place where paths become the inputs workers open), :func:`read_parts`
+(a bag's or a window's conformed batches, with a ``source`` column),
+:func:`fleet_row_of`, :func:`no_views` and :func:`pandas_of` (the one
+Arrow-to-pandas conversion of :mod:`pumalab.dask`).
 """
 
 from __future__ import annotations

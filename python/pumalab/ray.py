@@ -23,8 +23,7 @@ the blocks are cast to ``string`` (values unchanged).
 Column names hold dots (``position.q1``, as ``export`` names them): Ray's
 string expressions (``filter(expr="...")``) read a dot as an attribute, so
 name such a column with ``ray.data.expressions.col("position.q1")``;
-``select_columns``, ``max`` and the other name-taking calls take them as
-they are.
+``select_columns``, ``sort`` and ``max`` take them as they are.
 
 Paths are what the workers see (a local disk, NFS, a FUSE mount): every
 worker opens them itself, so pumalab must be installed where the workers
