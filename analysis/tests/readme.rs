@@ -6,8 +6,8 @@
 //! ```sql blocks must return rows from DuckDB. The runs are built-in
 //! pumalab runs and a UR5e bag with its URDF (`py/any_arm_bag.py`), so the
 //! any-arm columns (tool-space error, singularity, limit sources) are
-//! queried on real values. The Spark block (```python, `pyspark`) is not
-//! run: there is no Java or Spark here. The Rust block is `ignore`d by
+//! queried on real values. The Spark block (```python, `pyspark`) is run
+//! by `python/tests/test_spark.py` (a `local[2]` session needs Java). The Rust block is `ignore`d by
 //! rustdoc and not compiled here either.
 
 use std::path::Path;
@@ -139,7 +139,7 @@ fn the_fleet_examples_run_on_a_table_that_analyze_writes() {
             && sql.iter().any(|q| q.contains("time_below_sigma_min_s")),
         "README.md's {SECTION:?} must query the tables and their singularity columns in DuckDB: {sql:?}"
     );
-    block(&blocks, "python", "pyspark"); // present, not run: no Java or Spark here
+    block(&blocks, "python", "pyspark"); // present; run by python/tests/test_spark.py
     if !python::ready(&["polars", "duckdb", "rosbags", "numpy"]) {
         return;
     }
