@@ -20,12 +20,15 @@ This module owns the Spark integration:
   :func:`spark_schema`: how pumalab's Arrow tables meet Spark (below).
 
 **One schema before the rows.** ``mapInArrow`` needs the output schema
-first. It is derived by a cheap Spark job over the paths (so paths are the
-ones the executors see): the largest joint count of the bags
-(:func:`pumalab._dataset.joint_count`, then
-:func:`pumalab._dataset.fleet_schema_for`) for :func:`analyze_bags`; each
-bag's first-batch columns of the topic, unified on the driver (a column a
-bag lacks is null), for :func:`read_bags`.
+first, so each bag is looked up before it is read: its joint count
+(:func:`pumalab._dataset.joint_count`; the largest gives
+:func:`pumalab._dataset.fleet_schema_for`) for :func:`analyze_bags`; its
+topic's first-batch columns and its read windows for :func:`read_bags`,
+unified on the driver in path order (a column a bag lacks is null; a type
+that differs is promoted). The look-ups run on the driver when it sees
+every bag and there are at most :data:`DRIVER_LOOKUP_MAX` of them, else as
+one cheap Spark job over the paths, so paths are the ones the executors
+see (``discover="cluster"`` forces the job, ``"driver"`` the driver).
 
 **Dotted names become struct columns.** export flattens a message with
 ``.`` (``header.stamp.sec``, ``position.q1``), and Spark resolves a dot as a
@@ -299,8 +302,36 @@ def _ids(batches: Iterator[Any]) -> Iterator[int]:
             yield int(i)
 
 
+#: Up to this many bags, all of which the driver sees, are looked up on the
+#: driver (``discover="auto"``); more, or one it does not see, by a Spark job.
+DRIVER_LOOKUP_MAX: int = 32
+
+
+def _discover(spark: Any, ps: List[str], look: Any, partitions: Optional[int], discover: str) -> List[str]:
+    """``look(path) -> str`` of every path, in order: on the driver (threads)
+    or in one Spark job over the paths (``discover``: ``"auto"``,
+    ``"driver"``, ``"cluster"``)."""
+    import os
+
+    if discover not in ("auto", "driver", "cluster"):
+        raise ValueError(f"discover: {discover!r} is not 'auto', 'driver' or 'cluster'")
+    if discover == "driver" or (discover == "auto" and len(ps) <= DRIVER_LOOKUP_MAX
+                                and all(os.path.exists(p) for p in ps)):
+        with ThreadPoolExecutor(max_workers=max(1, min(len(ps), os.cpu_count() or 1))) as pool:
+            return list(pool.map(look, ps))
+    pa = _pa()
+    out = pa.schema([("id", pa.int64()), ("found", pa.string())])
+
+    def job(batches: Iterator[Any]) -> Iterator[Any]:
+        for i in _ids(batches):
+            yield pa.RecordBatch.from_pydict({"id": [i], "found": [look(ps[i])]}, schema=out)
+
+    got = _index_frame(spark, len(ps), partitions).mapInArrow(job, "id long, found string").collect()
+    return [r[1] for r in sorted(got, key=lambda r: r[0])]
+
+
 def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequence[Any]] = None,
-                 partitions: Optional[int] = None, **flags: Any) -> Any:
+                 partitions: Optional[int] = None, discover: str = "auto", **flags: Any) -> Any:
     """One row per bag, the row of ``puma-analyze analyze PATHS --table``,
     as a ``pyspark.sql.DataFrame`` computed on the executors.
 
@@ -311,6 +342,9 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
         partitions: Spark tasks (default: one per bag, at most 4 x the
             default parallelism); each task analyzes its bags on one
             thread per bag.
+        discover: where the joint counts are found: ``"auto"`` (on the
+            driver for up to :data:`DRIVER_LOOKUP_MAX` bags it sees, else by
+            a Spark job), ``"driver"`` or ``"cluster"``.
         **flags: ``analyze``'s flags (as for :func:`pumalab.analyze`).
 
     The schema is that of ``--table`` for the largest joint count of the
@@ -324,15 +358,9 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
     ps = _paths("paths", paths)
     mp = _msg_path(msg_path)
     _check_flags(flags)
+    found = _discover(spark, ps, lambda p: str(_dataset.joint_count(p, mp, **flags)), partitions, discover)
+    joints = max((int(n) for n in found), default=0)
     ids = _index_frame(spark, len(ps), partitions)
-
-    def count(batches: Iterator[Any]) -> Iterator[Any]:
-        for i in _ids(batches):
-            n = _dataset.joint_count(ps[i], mp, **flags)
-            yield pa.RecordBatch.from_pydict({"joints": [n]}, schema=pa.schema([("joints", pa.int64())]))
-
-    found = ids.mapInArrow(count, "joints long").agg({"joints": "max"}).collect()
-    joints = int(found[0][0] or 0) if found else 0
     native_schema = _dataset.fleet_schema_for(joints)
     out_schema = spark_arrow_schema(native_schema, nested=False)
 
@@ -353,29 +381,26 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
 
 
 def _parts_and_schemas(spark: Any, ps: List[str], topic: str, mp: Optional[List[str]],
-                       partitions: Optional[int], need_schema: bool) -> Tuple[List[Tuple[str, Optional[str], Optional[str]]], Any]:
+                       need_schema: bool, discover: str, split_bytes: int) -> Tuple[List[Tuple[str, Optional[str], Optional[str]]], Any]:
     """The read tasks (path, start, end) of ``topic`` over ``ps`` and the
-    unified topic schema (``None`` when not ``need_schema``), found by one
-    Spark job."""
+    unified topic schema (``None`` when not ``need_schema``)."""
+    import base64
+
     pa = _pa()
-    ids = _index_frame(spark, len(ps), partitions)
-    out = pa.schema([("id", pa.int64()), ("schema", pa.binary()), ("splits", pa.string())])
 
-    def look(batches: Iterator[Any]) -> Iterator[Any]:
-        for i in _ids(batches):
-            s = b""
-            if need_schema:
-                native = _native.schema(ps[i], topic, mp)
-                if native is not None:
-                    s = pa.table(_dataset.Table(native)).schema.serialize().to_pybytes()
-            sp = json.dumps(_dataset.splits(ps[i], topic))
-            yield pa.RecordBatch.from_pydict({"id": [i], "schema": [s], "splits": [sp]}, schema=out)
+    def look(path: str) -> str:
+        s = ""
+        if need_schema:
+            native = _native.schema(path, topic, mp)
+            if native is not None:
+                s = base64.b64encode(pa.table(_dataset.Table(native)).schema.serialize().to_pybytes()).decode()
+        return json.dumps({"schema": s, "splits": _dataset.splits(path, topic, split_bytes)})
 
-    got = sorted(ids.mapInArrow(look, "id long, schema binary, splits string").collect(), key=lambda r: r[0])
-    parts = [(ps[r[0]], lo, hi) for r in got for lo, hi in json.loads(r[2])]
+    got = [json.loads(f) for f in _discover(spark, ps, look, None, discover)]
+    parts = [(p, lo, hi) for p, g in zip(ps, got) for lo, hi in g["splits"]]
     schema = None
     if need_schema:
-        schemas = [pa.ipc.read_schema(pa.py_buffer(bytes(r[1]))) for r in got if r[1]]
+        schemas = [pa.ipc.read_schema(pa.py_buffer(base64.b64decode(g["schema"]))) for g in got if g["schema"]]
         if not schemas:
             from .errors import Error
 
@@ -393,7 +418,8 @@ def _read_part(part: Tuple[str, Optional[str], Optional[str]], topic: str, nativ
 
 
 def read_bags(spark: Any, paths: Sequence[Any], topic: str, *, msg_path: Optional[Sequence[Any]] = None,
-              schema: Any = None, nested: bool = True) -> Any:
+              schema: Any = None, nested: bool = True, discover: str = "auto",
+              split_bytes: int = 128 << 20) -> Any:
     """``topic`` of every bag in ``paths`` as one ``pyspark.sql.DataFrame``:
     the rows of ``export``'s table of the topic, bag after bag, with the
     dotted names nested and the types mapped (module docstring). One task
@@ -407,12 +433,19 @@ def read_bags(spark: Any, paths: Sequence[Any], topic: str, *, msg_path: Optiona
         schema: the topic's flat ``pyarrow.Schema`` (export's names and
             types), to skip deriving it (the union of each bag's first batch).
         nested: nest dotted names into structs (default) or keep them flat.
+        discover: where each bag's first batch and windows are looked up
+            (as for :func:`analyze_bags`).
+        split_bytes: a file larger than this is read in time windows, about
+            one per ``split_bytes`` of the file (at most one per chunk),
+            each a task.
     """
     ps = _paths("paths", paths)
     if not isinstance(topic, str):
         raise TypeError(f"topic must be a topic name (str), not {type(topic).__name__}")
     mp = _msg_path(msg_path)
-    parts, found = _parts_and_schemas(spark, ps, topic, mp, None, schema is None)
+    if isinstance(split_bytes, bool) or not isinstance(split_bytes, int) or split_bytes < 1:
+        raise ValueError(f"split_bytes: {split_bytes!r} is not a positive number")
+    parts, found = _parts_and_schemas(spark, ps, topic, mp, schema is None, discover, split_bytes)
     native_schema = schema if schema is not None else found
     out_schema = spark_arrow_schema(native_schema, nested=nested)
     ids = spark.range(0, len(parts), 1, max(1, len(parts)))
@@ -447,7 +480,8 @@ def _datasource_class() -> Any:
 
         def partitions(self) -> List[Any]:
             topic = self.source._topic()
-            return [_Part(p, lo, hi) for p in self.source._paths() for lo, hi in _dataset.splits(p, topic)]
+            size = int(self.source.options.get("split_bytes", 128 << 20))
+            return [_Part(p, lo, hi) for p in self.source._paths() for lo, hi in _dataset.splits(p, topic, size)]
 
         def read(self, partition: Any) -> Iterator[Any]:
             s = self.source
@@ -458,7 +492,8 @@ def _datasource_class() -> Any:
     class PumalabDataSource(DataSource):
         """``spark.read.format("pumalab")``: options ``topic`` (required),
         ``path`` (``load``'s argument: a bag or a comma-separated list),
-        ``msg_path`` (comma-separated), ``nested`` (``true``/``false``).
+        ``msg_path`` (comma-separated), ``nested`` (``true``/``false``),
+        ``split_bytes`` (as for :func:`read_bags`).
         One partition per bag (or per :func:`pumalab._dataset.splits`
         window); rows, names and types as :func:`read_bags`. The schema is
         derived on the driver from the bags' first batches."""

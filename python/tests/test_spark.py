@@ -102,6 +102,7 @@ def spark(work: Path) -> Iterator[Any]:
             .config("spark.default.parallelism", "2")
             .config("spark.executorEnv.PYTHONPATH", pythonpath)
             .config("spark.python.worker.reuse", "true")
+            .config("spark.ui.showConsoleProgress", "false")
             .config("spark.driver.memory", "1g")
             .getOrCreate()
         )
@@ -182,7 +183,7 @@ def test_analyze_bags_equals_the_cli_table(spark: Any, bins: Dict[str, Path], fl
     cli(bins, "analyze", fleet[0].parent, "--table", out)
     want = to_spark_arrow(pq.read_table(out), nested=False)
 
-    df = analyze_bags(spark, [str(p) for p in fleet], partitions=2)
+    df = analyze_bags(spark, [str(p) for p in fleet], partitions=2, discover="cluster")
     assert df.columns == want.column_names
     assert df.schema["start_ns"].dataType == LongType() and df.schema["violations"].dataType == LongType()
     got = df.toArrow()
@@ -200,7 +201,7 @@ def test_read_bags_and_the_data_source_equal_export(spark: Any, bins: Dict[str, 
     flat = [pq.read_table(cli_export(bins, p, tmp_path / p.stem, topic)[topic]) for p in fleet]
     want = to_spark_arrow(pa.concat_tables(flat, promote_options="permissive"))
 
-    df = read_bags(spark, [str(p) for p in fleet], topic)
+    df = read_bags(spark, [str(p) for p in fleet], topic)  # looked up on the driver
     got = df.toArrow()
     assert got.schema.names == want.schema.names
     assert got.num_rows == want.num_rows > 0
@@ -218,6 +219,21 @@ def test_read_bags_and_the_data_source_equal_export(spark: Any, bins: Dict[str, 
     assert ds.rdd.getNumPartitions() == len(fleet)  # one per bag (these are small)
     assert ds.schema == df.schema
     assert ds.toArrow().to_pylist() == want.to_pylist()
+
+    # A file larger than split_bytes is read in time windows, one task each,
+    # and every message is in exactly one of them.
+    from pumalab._dataset import splits
+
+    big, size = fleet[2], fleet[2].stat().st_size // 3
+    windows = splits(big, topic, size)
+    assert len(windows) > 1, windows
+    one = to_spark_arrow(flat[2]).to_pylist()
+    split = read_bags(spark, [str(big)], topic, split_bytes=size)
+    assert split.rdd.getNumPartitions() == len(windows)
+    assert split.toArrow().to_pylist() == one
+    ds = (spark.read.format("pumalab").option("topic", topic).option("split_bytes", str(size)).load(str(big)))
+    assert ds.rdd.getNumPartitions() == len(windows)
+    assert ds.toArrow().to_pylist() == one
 
 
 def test_the_readme_spark_block_runs_on_a_table_that_analyze_writes(spark: Any, bins: Dict[str, Path], fleet: List[Path],
