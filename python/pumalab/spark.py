@@ -296,6 +296,17 @@ def _index_frame(spark: Any, n: int, partitions: Optional[int]) -> Any:
     return spark.range(0, n, 1, min(partitions, n))
 
 
+def _task_cpus() -> int:
+    """The cores Spark gave this task (``spark.task.cpus``, default 1)."""
+    try:
+        from pyspark import TaskContext
+
+        ctx = TaskContext.get()
+        return max(1, int(ctx.cpus())) if ctx is not None else 1
+    except Exception:
+        return 1
+
+
 def _ids(batches: Iterator[Any]) -> Iterator[int]:
     for b in batches:
         for i in b.column(0).to_pylist():
@@ -340,8 +351,9 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
         paths: the bags (files or bag directories) as the executors see them.
         msg_path: directories of ``.msg`` definitions (``--msg-path``).
         partitions: Spark tasks (default: one per bag, at most 4 x the
-            default parallelism); each task analyzes its bags on one
-            thread per bag.
+            default parallelism). Each bag is analyzed on one thread
+            (:func:`pumalab._dataset.fleet_row`); a task runs
+            ``spark.task.cpus`` of its bags at once (default 1).
         discover: where the joint counts are found: ``"auto"`` (on the
             driver for up to :data:`DRIVER_LOOKUP_MAX` bags it sees, else by
             a Spark job), ``"driver"`` or ``"cluster"``.
@@ -373,7 +385,7 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
             row = _dataset.fleet_row(ps[i], native_schema, mp, **flags)
             return to_spark_arrow(row, ps[i], nested=False)
 
-        with ThreadPoolExecutor(max_workers=len(mine)) as pool:
+        with ThreadPoolExecutor(max_workers=max(1, min(len(mine), _task_cpus()))) as pool:
             for t in pool.map(one, mine):
                 yield from _batches(t.cast(out_schema))
 
