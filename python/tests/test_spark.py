@@ -104,6 +104,9 @@ def spark(work: Path) -> Iterator[Any]:
             .config("spark.python.worker.reuse", "true")
             .config("spark.ui.showConsoleProgress", "false")
             .config("spark.driver.memory", "1g")
+            # A short-lived JVM on 2 busy cores: C1 only and the serial GC start
+            # it and run these small jobs about a third faster (measured here).
+            .config("spark.driver.extraJavaOptions", "-XX:TieredStopAtLevel=1 -XX:+UseSerialGC")
             .getOrCreate()
         )
     finally:
