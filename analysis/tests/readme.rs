@@ -7,8 +7,8 @@
 //! pumalab runs and a UR5e bag with its URDF (`py/any_arm_bag.py`), so the
 //! any-arm columns (tool-space error, singularity, limit sources) are
 //! queried on real values. The Spark block (```python, `pyspark`) is run
-//! by `python/tests/test_spark.py` (a `local[2]` session needs Java). The Rust block is `ignore`d by
-//! rustdoc and not compiled here either.
+//! by `python/tests/test_spark.py` (a `local[2]` session needs Java), not
+//! here. The Rust block is `ignore`d by rustdoc and not compiled here either.
 
 use std::path::Path;
 use std::process::Command;
