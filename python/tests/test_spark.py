@@ -175,7 +175,7 @@ def _to_pandas(table: Any) -> Any:
     return table.to_pandas().sort_values("source").reset_index(drop=True)
 
 
-def test_analyze_bags_equals_the_cli_table(spark: Any, bins: Dict[str, Path], fleet: List[Path], tmp_path: Path, pa: Any) -> None:
+def test_analyze_bags_equals_the_cli_table(bins: Dict[str, Path], spark: Any, fleet: List[Path], tmp_path: Path, pa: Any) -> None:
     import pandas
     import pyarrow.parquet as pq
     from pyspark.sql.types import LongType
@@ -195,7 +195,7 @@ def test_analyze_bags_equals_the_cli_table(spark: Any, bins: Dict[str, Path], fl
     pandas.testing.assert_frame_equal(_to_pandas(got), _to_pandas(want.cast(got.schema)), check_exact=True)
 
 
-def test_read_bags_and_the_data_source_equal_export(spark: Any, bins: Dict[str, Path], fleet: List[Path], tmp_path: Path, pa: Any) -> None:
+def test_read_bags_and_the_data_source_equal_export(bins: Dict[str, Path], spark: Any, fleet: List[Path], tmp_path: Path, pa: Any) -> None:
     import pyarrow.parquet as pq
 
     from pumalab.spark import read_bags, register, to_spark_arrow
@@ -230,15 +230,18 @@ def test_read_bags_and_the_data_source_equal_export(spark: Any, bins: Dict[str, 
     big, size = fleet[2], fleet[2].stat().st_size // 3
     windows = splits(big, topic, size)
     assert len(windows) > 1, windows
-    one = to_spark_arrow(flat[2]).to_pylist()
-    split = read_bags(spark, [str(big)], topic, split_bytes=size)
+    # A given schema is the columns (one the bag lacks is null, nested too).
+    given = flat[2].schema.append(pa.field("extra.flag", pa.uint8()))
+    one = to_spark_arrow(flat[2].append_column("extra.flag", pa.nulls(flat[2].num_rows, pa.uint8()))).to_pylist()
+    split = read_bags(spark, [str(big)], topic, split_bytes=size, schema=given)
     assert split.rdd.getNumPartitions() == len(windows)
+    assert split.schema["extra"].dataType.simpleString() == "struct<flag:smallint>"
     assert split.toArrow().to_pylist() == one
     ds = spark.read.format("pumalab").option("topic", topic).option("split_bytes", str(size)).load(str(big))
     assert ds.rdd.getNumPartitions() == len(windows)  # its windows are read as read_bags' are
 
 
-def test_the_readme_spark_block_runs_on_a_table_that_analyze_writes(spark: Any, bins: Dict[str, Path], fleet: List[Path],
+def test_the_readme_spark_block_runs_on_a_table_that_analyze_writes(bins: Dict[str, Path], spark: Any, fleet: List[Path],
                                                                     work: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     blocks = [body for info, body in _readme_blocks(SECTION) if info == "python" and "pyspark" in body]
     assert len(blocks) == 1, f"README.md's {SECTION!r} must hold one ```python block with pyspark: {blocks}"
@@ -255,7 +258,7 @@ def test_the_readme_spark_block_runs_on_a_table_that_analyze_writes(spark: Any, 
     assert sum(r["runs"] for r in per_controller) == len(fleet)
 
 
-def test_a_missing_bag_fails_the_job_naming_it(spark: Any, fleet: List[Path], tmp_path: Path) -> None:
+def test_a_missing_bag_fails_the_job_naming_it(bins: Dict[str, Path], spark: Any, fleet: List[Path], tmp_path: Path) -> None:
     from pumalab.spark import analyze_bags, read_bags
 
     missing = tmp_path / "no_such_run.mcap"
