@@ -360,7 +360,7 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
         **flags: ``analyze``'s flags (as for :func:`pumalab.analyze`).
 
     The schema is that of ``--table`` for the largest joint count of the
-    bags (a Spark job finds it), with the unsigned mapping of the module's
+    bags (looked up as ``discover`` says), with the unsigned mapping of the module's
     docstring (``start_ns``, ``messages``, ``violations``,
     ``violation_samples`` are ``bigint``); the ``--table`` has no dotted
     names, so nothing is nested. A bag that cannot be read fails the job
@@ -392,33 +392,60 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
     return ids.mapInArrow(rows, spark_schema(out_schema))
 
 
-def _parts_and_schemas(spark: Any, ps: List[str], topic: str, mp: Optional[List[str]],
-                       need_schema: bool, discover: str, split_bytes: int) -> Tuple[List[Tuple[str, Optional[str], Optional[str]]], Any]:
-    """The read tasks (path, start, end) of ``topic`` over ``ps`` and the
-    unified topic schema (``None`` when not ``need_schema``)."""
+def _look(path: str, topic: str, mp: Optional[List[str]], need_schema: bool, split_bytes: int) -> str:
+    """One bag's look-up for reading ``topic``, as JSON: its flat schema
+    (base64 of the Arrow IPC schema; empty when no message decodes or
+    the bag lacks the topic), its read windows, and whether it has the topic."""
     import base64
 
+    from .errors import TopicNotFoundError
+
     pa = _pa()
-
-    def look(path: str) -> str:
-        s = ""
+    s = ""
+    try:
+        native = _native.schema(path, topic, mp) if need_schema else None
         if need_schema:
-            native = _native.schema(path, topic, mp)
-            if native is not None:
-                s = base64.b64encode(pa.table(_dataset.Table(native)).schema.serialize().to_pybytes()).decode()
-        return json.dumps({"schema": s, "splits": _dataset.splits(path, topic, split_bytes)})
+            splits = _dataset.splits(path, topic, split_bytes)
+        else:
+            # Without a schema to find, ask the reader whether the topic is there at all.
+            topics = {t.get("topic", t.get("name")) for t in json.loads(_native.info(path, mp)).get("topics", [])}
+            if topic not in topics:
+                raise TopicNotFoundError(topic)
+            splits = _dataset.splits(path, topic, split_bytes)
+    except TopicNotFoundError:
+        return json.dumps({"schema": "", "splits": [], "has": False})
+    if native is not None:
+        s = base64.b64encode(pa.table(_dataset.Table(native)).schema.serialize().to_pybytes()).decode()
+    return json.dumps({"schema": s, "splits": splits, "has": True})
 
-    got = [json.loads(f) for f in _discover(spark, ps, look, None, discover)]
+
+def _unify(found: List[Dict[str, Any]], topic: str, count: int) -> Any:
+    """The union of the looked-up schemas, in path order (permissive promotion)."""
+    import base64
+
+    from .errors import Error, TopicNotFoundError
+
+    pa = _pa()
+    if not any(g["has"] for g in found):
+        raise TopicNotFoundError(f"{topic}: not in any of the {count} bag(s)")
+    schemas = [pa.ipc.read_schema(pa.py_buffer(base64.b64decode(g["schema"]))) for g in found if g["schema"]]
+    if not schemas:
+        raise Error(f"{topic}: no message decodes in any of the {count} bag(s)")
+    return pa.unify_schemas(schemas, promote_options="permissive")
+
+
+def _parts_and_schemas(spark: Any, ps: List[str], topic: str, mp: Optional[List[str]],
+                       need_schema: bool, discover: str, split_bytes: int) -> Tuple[List[Tuple[str, Optional[str], Optional[str]]], Any]:
+    """The read tasks (path, start, end) of ``topic`` over ``ps`` (a bag
+    that lacks the topic has none: it adds no rows) and the unified topic
+    schema (``None`` when not ``need_schema``)."""
+    got = [json.loads(f) for f in _discover(spark, ps, lambda p: _look(p, topic, mp, need_schema, split_bytes), None, discover)]
     parts = [(p, lo, hi) for p, g in zip(ps, got) for lo, hi in g["splits"]]
-    schema = None
-    if need_schema:
-        schemas = [pa.ipc.read_schema(pa.py_buffer(base64.b64decode(g["schema"]))) for g in got if g["schema"]]
-        if not schemas:
-            from .errors import Error
+    if not need_schema and not parts:
+        from .errors import TopicNotFoundError
 
-            raise Error(f"{topic}: no message decodes in any of the {len(ps)} bag(s)")
-        schema = pa.unify_schemas(schemas, promote_options="permissive")
-    return parts, schema
+        raise TopicNotFoundError(f"{topic}: not in any of the {len(ps)} bag(s)")
+    return parts, (_unify(got, topic, len(ps)) if need_schema else None)
 
 
 def _read_part(part: Tuple[str, Optional[str], Optional[str]], topic: str, native_schema: Any,
@@ -493,7 +520,10 @@ def _datasource_class() -> Any:
         def partitions(self) -> List[Any]:
             topic = self.source._topic()
             size = int(self.source.options.get("split_bytes", 128 << 20))
-            return [_Part(p, lo, hi) for p in self.source._paths() for lo, hi in _dataset.splits(p, topic, size)]
+            mp = self.source._msg_path()
+            # A bag that lacks the topic has no partition (it adds no rows).
+            return [_Part(p, lo, hi) for p in self.source._paths()
+                    for lo, hi in json.loads(_look(p, topic, mp, False, size))["splits"]]
 
         def read(self, partition: Any) -> Iterator[Any]:
             s = self.source
@@ -507,8 +537,9 @@ def _datasource_class() -> Any:
         ``msg_path`` (comma-separated), ``nested`` (``true``/``false``),
         ``split_bytes`` (as for :func:`read_bags`).
         One partition per bag (or per :func:`pumalab._dataset.splits`
-        window); rows, names and types as :func:`read_bags`. The schema is
-        derived on the driver from the bags' first batches."""
+        window; a bag that lacks the topic adds no rows); rows, names and
+        types as :func:`read_bags`. The schema is derived on the driver
+        from the bags' first batches."""
 
         @classmethod
         def name(cls) -> str:
@@ -536,7 +567,9 @@ def _datasource_class() -> Any:
         def _native_schema(self) -> Any:
             cached = getattr(self, "_schema_cache", None)
             if cached is None:
-                cached = _dataset.topic_schema(self._paths(), self._topic(), self._msg_path())
+                ps, topic, mp = self._paths(), self._topic(), self._msg_path()
+                found = [json.loads(_look(p, topic, mp, True, 1 << 62)) for p in ps]
+                cached = _unify(found, topic, len(ps))
                 self._schema_cache = cached
             return cached
 

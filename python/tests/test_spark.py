@@ -223,6 +223,18 @@ def test_read_bags_and_the_data_source_equal_export(bins: Dict[str, Path], spark
     assert ds.schema == df.schema
     assert ds.toArrow().to_pylist() == want.to_pylist()
 
+    # A bag without the topic adds no rows (and no partition).
+    import pumalab
+
+    no_js = tmp_path / "no_joint_states.mcap"
+    pumalab.convert(fleet[0], no_js, ["/clock", "/tf"])
+    mixed = read_bags(spark, [str(no_js), str(fleet[0])], topic)
+    assert mixed.toArrow().to_pylist() == to_spark_arrow(flat[0]).to_pylist()
+    ds = spark.read.format("pumalab").option("topic", topic).load(f"{no_js},{fleet[0]}")
+    assert ds.rdd.getNumPartitions() == 1
+    with pytest.raises(pumalab.TopicNotFoundError, match="not in any of the 1 bag"):
+        read_bags(spark, [str(no_js)], topic)
+
     # A file larger than split_bytes is read in time windows, one task each,
     # and every message is in exactly one of them.
     from pumalab._dataset import splits
