@@ -25,7 +25,8 @@ first, so each bag is looked up before it is read: its joint count
 :func:`pumalab._dataset.fleet_schema_for`) for :func:`analyze_bags`; its
 topic's first-batch columns and its read windows for :func:`read_bags`,
 unified on the driver in path order (a column a bag lacks is null; a type
-that differs is promoted). The look-ups run on the driver when it sees
+that differs is promoted; a bag without the topic adds no rows, and a topic
+in no bag is :class:`pumalab.TopicNotFoundError`). The look-ups run on the driver when it sees
 every bag and there are at most :data:`DRIVER_LOOKUP_MAX` of them, else as
 one cheap Spark job over the paths, so paths are the ones the executors
 see (``discover="cluster"`` forces the job, ``"driver"`` the driver).
