@@ -70,6 +70,7 @@ Source API) and pyarrow.
 from __future__ import annotations
 
 import json
+import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
@@ -368,8 +369,11 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
     with pumalab's error, naming the file.
     """
     pa = _pa()
-    ps = _paths("paths", paths)
-    mp = _msg_path(msg_path)
+    # Absolute on the driver (an executor's working directory is its own);
+    # `source` keeps each path as given, as `--table` writes it.
+    logs = _dataset.local_paths(paths)
+    ps = [log.open for log in logs]
+    mp = _dataset.local_msg_path(msg_path)
     _check_flags(flags)
     found = _discover(spark, ps, lambda p: str(_dataset.joint_count(p, mp, **flags)), partitions, discover)
     joints = max((int(n) for n in found), default=0)
@@ -383,8 +387,8 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
             return
 
         def one(i: int) -> Any:
-            row = _dataset.fleet_row(ps[i], native_schema, mp, **flags)
-            return to_spark_arrow(row, ps[i], nested=False)
+            row = _dataset.fleet_row_of(logs[i], native_schema, mp, **flags)
+            return to_spark_arrow(row, logs[i].source, nested=False)
 
         with ThreadPoolExecutor(max_workers=max(1, min(len(mine), _task_cpus()))) as pool:
             for t in pool.map(one, mine):
@@ -479,10 +483,10 @@ def read_bags(spark: Any, paths: Sequence[Any], topic: str, *, msg_path: Optiona
             one per ``split_bytes`` of the file (at most one per chunk),
             each a task.
     """
-    ps = _paths("paths", paths)
+    ps = [log.open for log in _dataset.local_paths(paths)]
     if not isinstance(topic, str):
         raise TypeError(f"topic must be a topic name (str), not {type(topic).__name__}")
-    mp = _msg_path(msg_path)
+    mp = _dataset.local_msg_path(msg_path)
     if isinstance(split_bytes, bool) or not isinstance(split_bytes, int) or split_bytes < 1:
         raise ValueError(f"split_bytes: {split_bytes!r} is not a positive number")
     parts, found = _parts_and_schemas(spark, ps, topic, mp, schema is None, discover, split_bytes)
@@ -550,7 +554,9 @@ def _datasource_class() -> Any:
             raw = self.options.get("path") or self.options.get("paths")
             if not raw:
                 raise ValueError("pumalab: give the bags: .load('a.mcap,b.mcap') or .option('path', ...)")
-            return [p.strip() for p in raw.split(",") if p.strip()]
+            # Spark runs a data source in its own Python workers: a relative
+            # path is resolved against their working directory (the JVM's).
+            return [os.path.abspath(p.strip()) for p in raw.split(",") if p.strip()]
 
         def _topic(self) -> str:
             t = self.options.get("topic")

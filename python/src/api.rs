@@ -86,7 +86,8 @@ fn selection(
         .cloned()
         .collect();
     if !missing.is_empty() {
-        return Err(IngestError::UnknownTopics { missing, available }.into());
+        let e = anyhow::Error::from(IngestError::UnknownTopics { missing, available });
+        return Err(e.context(log.path.display().to_string()));
     }
     let t0 = log.time_range_ns().map_or(0, |r| r.0);
     Ok(Selection {

@@ -42,3 +42,30 @@ def test_readme_block_runs(index, recording, fleet, tmp_path, has):
         shutil.copy(f, tmp_path / "runs" / f.name)
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 0, f"README block {index} failed:\n{code}\n--- stderr\n{r.stderr[-4000:]}"
+
+
+def _section(heading: str) -> str:
+    text = README.read_text()
+    start = text.index(f"\n{heading}\n")
+    end = text.find("\n## ", start + 1)
+    return text[start : end if end >= 0 else len(text)]
+
+
+def _words(code: str) -> str:
+    return " ".join(code.split())
+
+
+def test_the_ray_and_dask_examples_are_the_modules_own():
+    """README.md's Ray and Dask examples are their modules' docstring
+    examples, which test_ray.py and test_dask.py run on a real cluster (the
+    Spark example is run by test_spark.py)."""
+    import pumalab.dask
+    import pumalab.ray
+
+    section = _section("## Python on clusters")
+    found = re.findall(r"^```python\n(.*?)^```", section, re.S | re.M)
+    ray_blocks = [b for b in found if "pumalab.ray" in b]
+    dask_blocks = [b for b in found if "pumalab.dask" in b]
+    assert len(ray_blocks) == 1 and len(dask_blocks) == 1, found
+    assert _words(ray_blocks[0]) in _words(pumalab.ray.__doc__ or "")
+    assert _words(dask_blocks[0]) in _words(pumalab.dask.__doc__ or "")

@@ -9,6 +9,7 @@ nesting and the unsigned mapping are also tested on plain pyarrow tables.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import sys
@@ -282,9 +283,6 @@ def test_a_missing_bag_fails_the_job_naming_it(bins: Dict[str, Path], spark: Any
         analyze_bags(spark, [str(fleet[0])], bogus=1)
 
 
-@pytest.mark.xfail(strict=True, reason="native-layer bug: the bindings' LogNotFoundError repeats the OS error "
-                   "('X: No such file or directory (os error 2): No such file or directory (os error 2)'); "
-                   "the CLI says it once")
 def test_a_missing_bag_error_says_its_cause_once(tmp_path: Path) -> None:
     import pumalab
 
@@ -292,3 +290,26 @@ def test_a_missing_bag_error_says_its_cause_once(tmp_path: Path) -> None:
     with pytest.raises(pumalab.LogNotFoundError) as e:
         pumalab.info(missing)
     assert str(e.value).count("os error 2") == 1, str(e.value)
+
+
+def test_the_readme_engine_example_runs(bins: Dict[str, Path], spark: Any, fleet: List[Path], work: Path,
+                                        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, pa: Any) -> None:
+    """README.md's "### On Spark" example (section "## Python on clusters")
+    runs as written on the fleet in ``runs/`` (``getOrCreate()`` joins the
+    module's session), and its results are the CLI's."""
+    blocks = [body for info, body in _readme_blocks("## Python on clusters")
+              if info == "python" and "pumalab.spark" in body]
+    assert len(blocks) == 1, blocks
+    (tmp_path / "runs").symlink_to(fleet[0].parent, target_is_directory=True)
+    monkeypatch.chdir(tmp_path)
+    ns: Dict[str, Any] = {}
+    exec(compile(blocks[0], "README.md (On Spark)", "exec"), ns)
+    # One row per bag; every message of /joint_states of every bag (the
+    # recordings decode whole: info's count is export's rows).
+    assert ns["runs"].count() == len(fleet)
+    rows = 0
+    for f in fleet:
+        topics = json.loads(cli(bins, "info", f, "--json").stdout)["topics"]
+        rows += next(t["count"] for t in topics if t["topic"] == "/joint_states")
+    assert ns["js"].count() == rows
+    assert ns["df"].count() == rows
