@@ -9,7 +9,10 @@ to rosbags as its bag directory):
   table (best of N): messages/s, and the ratio against the release
   ``puma-analyze analyze FILE --json`` wall time (best of N);
 - rosbags decoding every message (``AnyReader``, ``deserialize`` each;
-  once): the speed-up of ``pumalab.read`` over it;
+  once; with ``--rosbags-seconds S`` only the messages of the log's first
+  S seconds, the speed-ups then being ratios of rates, rosbags' open
+  left out of its rate): the speed-up of
+  ``pumalab.read`` over it;
 - ``/joint_states`` as a DataFrame: ``pumalab.read(FILE,
   "/joint_states")[...].to_polars()`` (best of N) against rosbags
   (``AnyReader`` on that connection only, deserialize, pandas; once), and
@@ -36,7 +39,8 @@ analyze DIR --jobs 2 --table T.parquet``; when ``pumalab.ray`` /
 Prints a Markdown table per part, then one JSON document of every figure.
 
 Usage: benches/python_read.py [--bin DIR] [--repeat N] [--fleet DIR]
-                              [--skip-rosbags] [--no-engines] FILE...
+                              [--skip-rosbags] [--rosbags-seconds S]
+                              [--no-engines] FILE...
   --bin DIR  directory of the release puma-analyze (default target/release)
 """
 import argparse
@@ -117,33 +121,42 @@ def rosbags_typestore():
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-def rosbags_all(path):
-    """rosbags decoding every message; messages."""
+def window(r, seconds):
+    """AnyReader.messages' start/stop keywords for the first `seconds` of the log."""
+    return {} if seconds is None else {"start": r.start_time, "stop": r.start_time + int(seconds * 1e9)}
+
+
+def rosbags_all(path, seconds=None):
+    """rosbags decoding every message (of the first `seconds`); messages."""
     from rosbags.highlevel import AnyReader
 
     n = 0
+    t0 = time.perf_counter()
     with AnyReader([rosbags_path(path)], default_typestore=rosbags_typestore()) as r:
-        for conn, _t, raw in r.messages():
+        opened = time.perf_counter() - t0
+        for conn, _t, raw in r.messages(**window(r, seconds)):
             r.deserialize(raw, conn.msgtype)
             n += 1
-    return n
+    return n, opened
 
 
-def rosbags_joint_states(path):
-    """/joint_states as a pandas DataFrame through rosbags; rows."""
+def rosbags_joint_states(path, seconds=None):
+    """/joint_states (of the first `seconds`) as a pandas DataFrame through rosbags; rows."""
     import pandas as pd
     from rosbags.highlevel import AnyReader
 
     cols = {"log_time_ns": []}
+    t0 = time.perf_counter()
     with AnyReader([rosbags_path(path)], default_typestore=rosbags_typestore()) as r:
+        opened = time.perf_counter() - t0
         conns = [c for c in r.connections if c.topic == "/joint_states"]
-        for conn, t, raw in r.messages(connections=conns):
+        for conn, t, raw in r.messages(connections=conns, **window(r, seconds)):
             m = r.deserialize(raw, conn.msgtype)
             cols["log_time_ns"].append(t)
             for field in ("position", "velocity", "effort"):
                 for name, v in zip(m.name, getattr(m, field)):
                     cols.setdefault(f"{field}.{name}", []).append(float(v))
-    return len(pd.DataFrame(cols))
+    return len(pd.DataFrame(cols)), opened
 
 
 def mcap_chunks(path):
@@ -258,20 +271,27 @@ def bench_file(path, a):
     f["rss_import_bytes"], f["rss_bytes"], f["payload_bytes"] = base, r["rss_bytes"], r["payload_bytes"]
     f["rss_over_goal"] = r["rss_bytes"] / (1.5 * r["payload_bytes"] + 50 * MB)
     if not a.skip_rosbags:
+        # With --rosbags-seconds, rosbags reads the first S seconds only and
+        # the speed-ups compare rates (messages or rows per second).
         gc.collect()
         t0 = time.perf_counter()
-        n = rosbags_all(path)
+        n, opened = rosbags_all(path, a.rosbags_seconds)
         f["rosbags_all_s"] = time.perf_counter() - t0
-        if n != f["messages"]:
+        f["rosbags_all_msgs"], f["rosbags_all_open_s"] = n, opened
+        if a.rosbags_seconds is None and n != f["messages"]:
             print(f"warning: {path}: rosbags decoded {n} messages, pumalab's tables {f['messages']} rows", file=sys.stderr)
-        f["speedup_all"] = f["rosbags_all_s"] / f["read_s"]
+        # a window's rate leaves out the open (in rosbags' favour)
+        spent = f["rosbags_all_s"] - (opened if a.rosbags_seconds is not None else 0)
+        f["speedup_all"] = f["read_msgs_per_s"] / (n / spent)
         gc.collect()
         t0 = time.perf_counter()
-        rows = rosbags_joint_states(path)
+        rows, opened = rosbags_joint_states(path, a.rosbags_seconds)
         f["rosbags_js_s"] = time.perf_counter() - t0
-        if rows != f["js_rows"]:
+        f["rosbags_js_rows"], f["rosbags_js_open_s"] = rows, opened
+        spent = f["rosbags_js_s"] - (opened if a.rosbags_seconds is not None else 0)
+        if a.rosbags_seconds is None and rows != f["js_rows"]:
             print(f"warning: {path}: rosbags /joint_states {rows} rows, pumalab {f['js_rows']}", file=sys.stderr)
-        f["speedup_js"] = f["rosbags_js_s"] / f["js_pumalab_s"]
+        f["speedup_js"] = (f["js_rows"] / f["js_pumalab_s"]) / (rows / spent)
     f["load_after"] = loadavg()
     return f
 
@@ -325,14 +345,22 @@ def bench_engines(paths, a):
                 _count(pray.analyze_bags(paths[:2]))
                 out[f"ray_analyze_{w}w_s"], _ = best_of(a.repeat, lambda: _count(pray.analyze_bags(paths)))
                 if w == 2 and a.mcap:
-                    out["ray_read_bags_s"], n1 = best_of(1, lambda: _count(pray.read_bags([a.mcap])))
-                    out["ray_read_mcap_s"], n2 = best_of(1, lambda: ray.data.read_mcap(a.mcap).count())
-                    out["ray_read_rows"], out["ray_read_mcap_rows"] = n1, n2
+                    # warm-up of both read paths on a small bag (not timed)
+                    ray.data.read_mcap(paths[0]).materialize().count()
+                    pray.read_bags([paths[0]], "/joint_states").materialize().count()
+                    out["ray_read_mcap_s"], out["ray_read_mcap_rows"] = best_of(
+                        1, lambda: _count(ray.data.read_mcap(a.mcap)))
+                    out["ray_read_bags_js_s"], out["ray_read_bags_js_rows"] = best_of(
+                        1, lambda: _count(pray.read_bags([a.mcap], "/joint_states")))
+                    topics = _topic_names(a.mcap)
+                    out["ray_read_bags_all_s"], out["ray_read_bags_all_rows"] = best_of(
+                        1, lambda: sum(_count(pray.read_bags([a.mcap], t)) for t in topics))
             finally:
                 ray.shutdown()
         out["ray_analyze_2_over_1"] = out["ray_analyze_1w_s"] / out["ray_analyze_2w_s"]
-        if "ray_read_bags_s" in out:
-            out["ray_read_mcap_over_read_bags"] = out["ray_read_mcap_s"] / out["ray_read_bags_s"]
+        if "ray_read_mcap_s" in out:
+            out["ray_read_mcap_over_read_bags_js"] = out["ray_read_mcap_s"] / out["ray_read_bags_js_s"]
+            out["ray_read_mcap_over_read_bags_all"] = out["ray_read_mcap_s"] / out["ray_read_bags_all_s"]
     try:
         import pumalab.dask as pdask
     except ImportError as e:
@@ -348,10 +376,17 @@ def bench_engines(paths, a):
     return out
 
 
+def _topic_names(path):
+    """The topics of a log, from ``pumalab.info``."""
+    return [t["topic"] if "topic" in t else t["name"] for t in pumalab.info(path)["topics"]]
+
+
 def _count(x):
     """Rows of a Ray Dataset, a Dask DataFrame or anything with a length."""
     if hasattr(x, "count") and hasattr(x, "materialize"):
-        return x.count()
+        # materialized first: count() alone may answer from the read
+        # tasks' metadata without running them
+        return x.materialize().count()
     if hasattr(x, "compute"):
         return len(x.compute())
     return len(x)
@@ -367,7 +402,7 @@ def nan(f, k):
 
 def report(files, fleet):
     print("\n`pumalab.read` of every topic, then `polars.DataFrame` of each table:\n")
-    print("| file | messages | read + polars s (read, polars) | M msg/s (goal) | `analyze --json` s | read / analyze (goal <= 1.5) | rosbags, every message s | speed-up (goal) |")
+    print("| file | messages | read + polars s (read, polars) | M msg/s (goal) | `analyze --json` s | read / analyze (goal <= 1.5) | rosbags, every message: messages, s | speed-up in msg/s (goal) |")
     print("|---|---|---|---|---|---|---|---|")
     for f in files:
         db3 = f["format"] == "db3"
@@ -377,16 +412,16 @@ def report(files, fleet):
             f"| {Path(f['file']).name} | {f['messages']} | {f['read_s']:.2f} ({f['read_native_s']:.2f}, {f['read_polars_s']:.3f}) "
             f"| {f['read_msgs_per_s']/1e6:.2f} (>= {g_rate/1e6:.1f}): {verdict(f['read_msgs_per_s'] >= g_rate)} "
             f"| {f['analyze_s']:.2f} | {f['read_over_analyze']:.2f}: {verdict(f['read_over_analyze'] <= 1.5)} "
-            f"| {nan(f, 'rosbags_all_s'):.1f} | {ra:.1f}x (>= {g_all}x): {verdict(ra >= g_all)} |"
+            f"| {f.get('rosbags_all_msgs', '-')}, {nan(f, 'rosbags_all_s'):.1f} | {ra:.1f}x (>= {g_all}x): {verdict(ra >= g_all)} |"
         )
     print("\n`/joint_states` as a DataFrame (pumalab: `read(f, \"/joint_states\")[...].to_polars()`):\n")
-    print("| file | rows | pumalab s | rosbags + pandas s | speed-up (goal) | floor s | floor | pumalab / floor (goal <= 1.3) |")
+    print("| file | rows | pumalab s | rosbags + pandas: rows, s | speed-up in rows/s (goal) | floor s | floor | pumalab / floor (goal <= 1.3) |")
     print("|---|---|---|---|---|---|---|---|")
     for f in files:
         g_js = 15 if f["format"] == "db3" else 30
         rj = nan(f, "speedup_js")
         print(
-            f"| {Path(f['file']).name} | {f['js_rows']} | {f['js_pumalab_s']:.3f} | {nan(f, 'rosbags_js_s'):.1f} "
+            f"| {Path(f['file']).name} | {f['js_rows']} | {f['js_pumalab_s']:.3f} | {f.get('rosbags_js_rows', '-')}, {nan(f, 'rosbags_js_s'):.1f} "
             f"| {rj:.0f}x (>= {g_js}x): {verdict(rj >= g_js)} | {f['floor_s']:.3f} | {f['floor_what']} "
             f"| {f['js_over_floor']:.2f}: {verdict(f['js_over_floor'] <= 1.3)} |"
         )
@@ -413,8 +448,11 @@ def report(files, fleet):
                 print(f"| `pumalab.{eng}.analyze_bags`, 1 / 2 workers | {r[f'{eng}_analyze_1w_s']:.3f} / {r[f'{eng}_analyze_2w_s']:.3f} | {r[f'{eng}_analyze_2_over_1']:.2f} | >= 1.7: {verdict(r[f'{eng}_analyze_2_over_1'] >= 1.7)} |")
             elif eng in r:
                 print(f"| `pumalab.{eng}` | | {r[eng]} | |")
-        if "ray_read_bags_s" in r:
-            print(f"| `pumalab.ray.read_bags` vs `ray.data.read_mcap` | {r['ray_read_bags_s']:.2f} / {r['ray_read_mcap_s']:.2f} | {r['ray_read_mcap_over_read_bags']:.2f} | > 1: {verdict(r['ray_read_mcap_over_read_bags'] > 1)} |")
+        if "ray_read_mcap_s" in r:
+            print(f"| `ray.data.read_mcap(f).materialize()` (raw bytes, {r['ray_read_mcap_rows']} rows) | {r['ray_read_mcap_s']:.2f} | | |")
+            for k, what in (("js", "`/joint_states`"), ("all", "every topic, one Dataset each, one after the other")):
+                v = r[f"ray_read_mcap_over_read_bags_{k}"]
+                print(f"| `pumalab.ray.read_bags([f], topic).materialize()`, {what} ({r[f'ray_read_bags_{k}_rows']} rows) | {r[f'ray_read_bags_{k}_s']:.2f} | read_mcap / read_bags = {v:.2f} | > 1: {verdict(v > 1)} |")
 
 
 def main():
@@ -424,6 +462,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--fleet")
     ap.add_argument("--skip-rosbags", action="store_true")
+    ap.add_argument("--rosbags-seconds", type=float, default=None,
+                    help="rosbags reads the first S seconds of each log only; speed-ups compare rates")
     ap.add_argument("--no-engines", action="store_true")
     a = ap.parse_args()
     a.mcap = next((f for f in a.files if f.endswith(".mcap")), None)
