@@ -64,14 +64,15 @@ pub struct ExportArgs {
 /// Messages between two updates of the progress bar.
 const PROGRESS_EVERY: u64 = 4096;
 
-/// Threads that build tables: one when there is one core or one topic
-/// (or under `--generic`, the reference path), else two per core (the
-/// topics differ in cost, and more sets than cores even out the load),
-/// at most one per topic.
+/// Threads that build tables beside the reading thread: none (the tables
+/// are built on the reading thread) when there is one core, no topic, or
+/// under `--generic` (the reference path); else two per core (the topics
+/// differ in cost, and more sets than cores even out the load), at most
+/// one per topic, so that even one topic's table is built beside the read.
 fn worker_count(generic: bool, topics: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if cores <= 1 || generic {
-        return 1;
+    if cores <= 1 || generic || topics == 0 {
+        return 0;
     }
     (2 * cores).min(topics).min(8)
 }
@@ -169,7 +170,7 @@ fn build(
         warnings,
         read_error: false,
     };
-    let outcome = if workers <= 1 {
+    let outcome = if workers == 0 {
         pass.serial(&mut stream)?
     } else {
         pass.fanout(&mut stream, &log.channels, request.topics, workers)?
