@@ -67,7 +67,14 @@ fn ensure_recorder(bins: &Path) {
         Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
             .current_dir(root())
             .env("CARGO_TARGET_DIR", target)
-            .args(["build", "-p", "pumalab", "--bin", "puma-record", "--profile"])
+            .args([
+                "build",
+                "-p",
+                "pumalab",
+                "--bin",
+                "puma-record",
+                "--profile",
+            ])
             .arg(profile(bins)),
     );
 }

@@ -8,13 +8,13 @@
 use std::path::PathBuf;
 
 use bag_reader::ingest::{IngestError, Log, MessageFilter, ReadOptions};
+use polars::prelude::DataFrame;
+use puma_analyze::cli::Command;
+use puma_analyze::commands::analyze as analyze_cmd;
 use puma_analyze::commands::cat::{self, parse_time};
 use puma_analyze::commands::export::memory::{self, Selection};
-use puma_analyze::commands::analyze as analyze_cmd;
 use puma_analyze::commands::info as info_cmd;
 use puma_analyze::commands::{fleet_table, Context, Warnings};
-use puma_analyze::cli::Command;
-use polars::prelude::DataFrame;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -108,7 +108,11 @@ fn info(py: Python<'_>, path: PathBuf, msg_path: Option<Vec<PathBuf>>) -> PyResu
 }
 
 /// The tables of `read`: `([(topic, type, table)], partial, warnings)`.
-type Tables = (Vec<(String, Option<String>, NativeTable)>, bool, Vec<String>);
+type Tables = (
+    Vec<(String, Option<String>, NativeTable)>,
+    bool,
+    Vec<String>,
+);
 
 /// Every selected topic's table, as `export` builds it.
 #[pyfunction]
@@ -158,7 +162,14 @@ fn schema(
         let (tx, rx) = std::sync::mpsc::sync_channel(0);
         let first = std::thread::scope(|s| {
             let worker = s.spawn(|| {
-                memory::stream_table(&log, &topic, &sel, puma_analyze::export::BATCH_ROWS, tx, &ctx)
+                memory::stream_table(
+                    &log,
+                    &topic,
+                    &sel,
+                    puma_analyze::export::BATCH_ROWS,
+                    tx,
+                    &ctx,
+                )
             });
             let first = rx.recv().ok();
             drop(rx);
@@ -167,7 +178,9 @@ fn schema(
                 (Some(df), _) => Ok(Some(df)),
                 (None, Ok(Ok(_))) => Ok(None),
                 (None, Ok(Err(e))) => Err(e),
-                (None, Err(_)) => Err(anyhow::anyhow!("internal error: the schema's reader stopped")),
+                (None, Err(_)) => Err(anyhow::anyhow!(
+                    "internal error: the schema's reader stopped"
+                )),
             }
         })?;
         Ok(first.map(|df| NativeTable::new(vec![df.head(Some(0))], &DataFrame::empty())))

@@ -97,7 +97,10 @@ where
                     ))
                 }
                 Err(RecvTimeoutError::Disconnected) => {
-                    return Err(errors::base(py, "internal error: the worker stopped".into()))
+                    return Err(errors::base(
+                        py,
+                        "internal error: the worker stopped".into(),
+                    ))
                 }
                 Err(RecvTimeoutError::Timeout) => {
                     if let Err(interrupt) = py.check_signals() {
@@ -116,7 +119,11 @@ where
 /// `KeyboardInterrupt` sets the cancel flag and is raised.
 pub fn recv<T: Send>(py: Python<'_>, rx: &Mutex<mpsc::Receiver<T>>) -> PyResult<Option<T>> {
     loop {
-        let wait = || rx.lock().unwrap_or_else(|e| e.into_inner()).recv_timeout(POLL);
+        let wait = || {
+            rx.lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .recv_timeout(POLL)
+        };
         match py.detach(wait) {
             Ok(v) => return Ok(Some(v)),
             Err(RecvTimeoutError::Disconnected) => return Ok(None),

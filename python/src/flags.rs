@@ -84,10 +84,7 @@ pub fn argv(
             )));
         }
         let value = if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
-            let items: Vec<String> = v
-                .try_iter()?
-                .map(|i| text(&i?))
-                .collect::<PyResult<_>>()?;
+            let items: Vec<String> = v.try_iter()?.map(|i| text(&i?)).collect::<PyResult<_>>()?;
             items.join(",")
         } else {
             text(&v)?
@@ -99,7 +96,11 @@ pub fn argv(
 
 /// Parses `puma-analyze ARGS` (the `args` of a subcommand); a refused
 /// value is an `ArgumentError` naming the keyword of `kwargs` it came from.
-pub fn parse(py: Python<'_>, args: Vec<OsString>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Command> {
+pub fn parse(
+    py: Python<'_>,
+    args: Vec<OsString>,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Command> {
     let mut full: Vec<OsString> = vec!["puma-analyze".into(), "--quiet".into()];
     full.extend(args);
     let matches = Cli::command().try_get_matches_from(full);

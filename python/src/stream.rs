@@ -131,13 +131,19 @@ impl BatchStream {
     /// Whether part of the log could not be read (`None` until the end).
     #[getter]
     fn partial(&self) -> Option<bool> {
-        self.worker.lock().unwrap_or_else(|e| e.into_inner()).partial()
+        self.worker
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .partial()
     }
 
     /// What could not be read or decoded (complete at the end).
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.worker.lock().unwrap_or_else(|e| e.into_inner()).warnings()
+        self.worker
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .warnings()
     }
 }
 
@@ -176,12 +182,18 @@ impl LineStream {
     /// Whether part of the log could not be read (`None` until the end).
     #[getter]
     fn partial(&self) -> Option<bool> {
-        self.worker.lock().unwrap_or_else(|e| e.into_inner()).partial()
+        self.worker
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .partial()
     }
 
     /// What could not be read or decoded (complete at the end).
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.worker.lock().unwrap_or_else(|e| e.into_inner()).warnings()
+        self.worker
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .warnings()
     }
 }

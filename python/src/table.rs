@@ -53,7 +53,8 @@ impl NativeTable {
                 .map(move |rb| {
                     let len = rb.len();
                     let arrays = rb.into_arrays();
-                    Ok(Box::new(StructArray::new(dtype.clone(), len, arrays, None)) as Box<dyn Array>)
+                    Ok(Box::new(StructArray::new(dtype.clone(), len, arrays, None))
+                        as Box<dyn Array>)
                 })
                 .collect::<Vec<_>>()
         });

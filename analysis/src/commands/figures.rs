@@ -89,5 +89,7 @@ pub fn render(args: &FiguresArgs, ctx: &Context) -> Result<serde_json::Value> {
         .zip(crate::report::run_stems(&runs))
         .map(|(r, stem)| serde_json::json!({"source": r.report.source, "name": r.report.name, "stem": stem}))
         .collect();
-    Ok(serde_json::json!({ "figures": figs, "runs": named, "partial": partial, "warnings": warnings }))
+    Ok(
+        serde_json::json!({ "figures": figs, "runs": named, "partial": partial, "warnings": warnings }),
+    )
 }

@@ -77,10 +77,7 @@ pub fn read_tables(log: &Log, selection: &Selection, ctx: &Context) -> Result<Ta
     let chosen = chosen_topics(&log.path, &selection.topics, log)?;
     let request = Request {
         topics: &chosen,
-        targets: chosen
-            .iter()
-            .map(|t| (t.clone(), Target::Memory))
-            .collect(),
+        targets: chosen.iter().map(|t| (t.clone(), Target::Memory)).collect(),
         filter: selection.filter(&chosen),
         batch_rows: crate::export::BATCH_ROWS,
         generic: false,

@@ -299,9 +299,7 @@ impl<'a> Pass<'a> {
         workers: usize,
     ) -> Result<Outcome> {
         let route = fanout::route(channels, chosen, workers);
-        let parts = (0..workers)
-            .map(|_| self.tables())
-            .collect();
+        let parts = (0..workers).map(|_| self.tables()).collect();
         std::thread::scope(|s| {
             let mut fan = Fanout::start(s, channels, parts, route)?;
             let mut index = 0u64;
