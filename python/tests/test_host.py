@@ -9,7 +9,6 @@ the same results; forked and spawned workers read as the parent does.
 from __future__ import annotations
 
 import multiprocessing as mp
-import os
 import signal
 import subprocess
 import sys
@@ -85,48 +84,33 @@ print(best)
 """
 
 
-def _procs(path: Path, n: int, reads: int = 3) -> float:
-    """The slowest of ``n`` processes' best read time, run at once."""
-    ps = [subprocess.Popen([sys.executable, "-c", PROC_READS, str(path), str(reads)], stdout=subprocess.PIPE,
-                           text=True) for _ in range(n)]
-    return max(float(p.communicate(timeout=120)[0]) for p in ps)
+def test_two_threads_read_side_by_side(long_recording: Path) -> None:
+    """Two reads started at once in two threads run at the same time: each
+    call's interval (entry to return) overlaps the other's for most of the
+    shorter one. A call that held the GIL while reading would keep the
+    other thread out of its own call until it returned (no overlap). Not
+    a timing ratio: the machine may be too busy for a speed-up, never for
+    the overlap."""
+    spans: List[tuple] = []
+    go = threading.Barrier(2)
 
-
-def _threads(path: Path, reads: int = 3) -> float:
-    """Two threads reading at once: the best wall time of ``reads`` rounds."""
-    best = float("inf")
-    for _ in range(reads):
-        results: List[int] = []
-        ths = [threading.Thread(target=lambda: results.append(_rows(str(path)))) for _ in range(2)]
+    def one() -> None:
+        go.wait()
         t0 = time.perf_counter()
-        for t in ths:
-            t.start()
-        for t in ths:
-            t.join()
-        best = min(best, time.perf_counter() - t0)
-        assert len(results) == 2 and results[0] == results[1] > 100_000
-    return best
+        n = _rows(str(long_recording))
+        spans.append((t0, time.perf_counter(), n))
 
-
-def test_two_threads_read_side_by_side(long_recording: Path, one_read_s: float) -> None:
-    """Two reads in two threads take clearly less than twice one read, as
-    two processes (no GIL shared) do on this machine: the bound is 1.8x, or
-    15 % above what two processes manage when the machine is too busy for
-    that (a read holding the GIL would take 2x)."""
-    if (os.cpu_count() or 1) < 2:
-        pytest.skip("one core: threads cannot run side by side")
-    two = _threads(long_recording)
-    ratio = two / one_read_s
-    if ratio < 1.8:
-        print(f"one read {one_read_s:.3f} s, two in threads {two:.3f} s: {ratio:.2f}x")
-        return
-    # A busy machine: compare with processes, measured now.
-    p1, p2 = _procs(long_recording, 1), _procs(long_recording, 2)
-    two = min(two, _threads(long_recording))
-    ratio, proc_ratio = two / one_read_s, p2 / p1
-    print(f"one read {one_read_s:.3f} s, two in threads {two:.3f} s: {ratio:.2f}x; "
-          f"processes: {p1:.3f} s alone, {p2:.3f} s two at once: {proc_ratio:.2f}x")
-    assert ratio < max(1.8, 1.15 * proc_ratio), (ratio, proc_ratio)
+    ths = [threading.Thread(target=one) for _ in range(2)]
+    for t in ths:
+        t.start()
+    for t in ths:
+        t.join()
+    (a0, a1, na), (b0, b1, nb) = spans
+    assert na == nb > 100_000
+    overlap = min(a1, b1) - max(a0, b0)
+    shorter = min(a1 - a0, b1 - b0)
+    print(f"reads of {a1 - a0:.3f} s and {b1 - b0:.3f} s overlap for {overlap:.3f} s")
+    assert overlap > 0.5 * shorter, spans
 
 
 CTRL_C = r"""
