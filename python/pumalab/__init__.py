@@ -323,25 +323,24 @@ def read(
     return result
 
 
-class Batches:
-    """One topic's table as a stream of :class:`Table` batches
-    (:func:`batches`). Iterate it once; ``partial`` and ``warnings`` are
-    complete when the iteration ends. :meth:`to_arrow_reader` gives a
-    ``pyarrow.RecordBatchReader`` of the same stream."""
+class _Stream:
+    """What :class:`Batches` and :class:`Messages` share: a native stream
+    iterated once, whose end warns (or raises, when strict) of a log read
+    in part."""
 
-    def __init__(self, native: Any, topic: str, source: str, strict: bool):
+    def __init__(self, native: Any, source: str, strict: bool):
         self._native = native
-        self.topic = topic
         self._source = source
         self._strict = strict
         self._done = False
 
-    def __iter__(self) -> "Batches":
+    def __iter__(self) -> Any:
         return self
 
-    def __next__(self) -> Table:
+    def _next_native(self) -> Any:
+        """The native stream's next item; at its end, the partial warning once."""
         try:
-            return Table(next(self._native), self.topic)
+            return next(self._native)
         except StopIteration:
             if not self._done:
                 self._done = True
@@ -357,6 +356,23 @@ class Batches:
     def warnings(self) -> List[str]:
         """What was lost or not decoded (complete at the end)."""
         return list(self._native.warnings)
+
+
+class Batches(_Stream):
+    """One topic's table as a stream of :class:`Table` batches
+    (:func:`batches`). Iterate it once; ``partial`` and ``warnings`` are
+    complete when the iteration ends. :meth:`to_arrow_reader` gives a
+    ``pyarrow.RecordBatchReader`` of the same stream."""
+
+    def __init__(self, native: Any, topic: str, source: str, strict: bool):
+        super().__init__(native, source, strict)
+        self.topic = topic
+
+    def __iter__(self) -> "Batches":
+        return self
+
+    def __next__(self) -> Table:
+        return Table(self._next_native(), self.topic)
 
     def to_arrow_reader(self) -> Any:
         """The rest of the stream as a ``pyarrow.RecordBatchReader`` (needs pyarrow)."""
@@ -409,45 +425,26 @@ def batches(
     return Batches(native, topic, p, strict)
 
 
-class Messages:
+class Messages(_Stream):
     """Decoded messages as dicts, in log-time order (:func:`messages`):
     ``{"log_time": ns, "topic": ..., "type": ..., "message": {...}}``, as
     ``puma-analyze cat`` prints them."""
 
     def __init__(self, native: Any, source: str, strict: bool):
-        self._native = native
-        self._source = source
-        self._strict = strict
+        super().__init__(native, source, strict)
         self._chunk: List[str] = []
         self._at = 0
-        self._done = False
 
     def __iter__(self) -> "Messages":
         return self
 
     def __next__(self) -> Dict[str, Any]:
         while self._at >= len(self._chunk):
-            try:
-                self._chunk = next(self._native)
-                self._at = 0
-            except StopIteration:
-                if not self._done:
-                    self._done = True
-                    _partial(bool(self._native.partial), self._native.warnings, self._strict, self._source)
-                raise
+            self._chunk = self._next_native()
+            self._at = 0
         line = self._chunk[self._at]
         self._at += 1
         return json.loads(line)
-
-    @property
-    def partial(self) -> Optional[bool]:
-        """Whether part of the log could not be read (``None`` until the end)."""
-        return self._native.partial
-
-    @property
-    def warnings(self) -> List[str]:
-        """What could not be read or decoded (complete at the end)."""
-        return list(self._native.warnings)
 
 
 def messages(

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Dict, Iterator, List, NamedTuple, Optional, Sequence, Tuple
+from typing import Any, Iterator, List, NamedTuple, Optional, Sequence, Tuple
 
 from . import _native, _msg_path, _path, _paths, _time, Table, BATCH_ROWS
 
@@ -263,7 +263,6 @@ def pandas_of(table: Any) -> Any:
     conversion of both the partitions and the ``meta`` of
     :mod:`pumalab.dask`, so their dtypes agree (a null keeps an integer
     column's type, which NumPy dtypes would turn into float)."""
-    pa = _pa()
     import pandas as pd
 
     return table.cast(no_views(table.schema)).to_pandas(types_mapper=pd.ArrowDtype)

@@ -18,21 +18,12 @@ class NativeTable:
     def num_batches(self) -> int: ...
     def __arrow_c_stream__(self, requested_schema: Any = None) -> Any: ...
 
-class BatchStream(Iterator[NativeTable]):
-    """One topic's table, batch by batch, off a worker thread."""
+class Stream(Iterator[Any]):
+    """An iterator off a worker thread: ``NativeTable`` batches
+    (:func:`batches`) or chunks of ``cat``'s lines, JSON text (:func:`messages`)."""
 
-    def __iter__(self) -> "BatchStream": ...
-    def __next__(self) -> NativeTable: ...
-    @property
-    def partial(self) -> Optional[bool]: ...
-    @property
-    def warnings(self) -> List[str]: ...
-
-class LineStream(Iterator[List[str]]):
-    """``cat``'s lines (JSON text), in chunks, off a worker thread."""
-
-    def __iter__(self) -> "LineStream": ...
-    def __next__(self) -> List[str]: ...
+    def __iter__(self) -> "Stream": ...
+    def __next__(self) -> Any: ...
     @property
     def partial(self) -> Optional[bool]: ...
     @property
@@ -57,7 +48,7 @@ def batches(
     start: Optional[str] = None,
     end: Optional[str] = None,
     msg_path: Optional[Sequence[str]] = None,
-) -> BatchStream:
+) -> Stream:
     """One topic's table in batches of ``batch_rows``."""
 def messages(
     path: str,
@@ -65,7 +56,7 @@ def messages(
     start: Optional[str] = None,
     end: Optional[str] = None,
     msg_path: Optional[Sequence[str]] = None,
-) -> LineStream:
+) -> Stream:
     """``cat``'s lines."""
 def analyze(paths: Sequence[str], msg_path: Optional[Sequence[str]] = None, **flags: Any) -> str:
     """``analyze --json``, as JSON text."""

@@ -74,7 +74,7 @@ import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
-from . import _native, _paths, _msg_path, BATCH_ROWS
+from . import _native, BATCH_ROWS
 from . import _dataset
 
 __all__ = [
@@ -368,7 +368,6 @@ def analyze_bags(spark: Any, paths: Sequence[Any], *, msg_path: Optional[Sequenc
     names, so nothing is nested. A bag that cannot be read fails the job
     with pumalab's error, naming the file.
     """
-    pa = _pa()
     # Absolute on the driver (an executor's working directory is its own);
     # `source` keeps each path as given, as `--table` writes it.
     logs = _dataset.local_paths(paths)

@@ -19,7 +19,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::call::released;
-use crate::stream::{BatchStream, LineStream};
+use crate::stream::Stream;
 use crate::table::NativeTable;
 use crate::{errors, flags};
 
@@ -198,7 +198,7 @@ fn batches(
     start: Option<String>,
     end: Option<String>,
     msg_path: Option<Vec<PathBuf>>,
-) -> PyResult<BatchStream> {
+) -> PyResult<Stream> {
     if batch_rows == 0 {
         return Err(errors::argument(py, "batch_rows", "must be at least 1"));
     }
@@ -209,7 +209,7 @@ fn batches(
         let sel = selection(&log, Some(vec![topic.clone()]), window)?;
         Ok((log, sel))
     })?;
-    BatchStream::start(move |tx| {
+    Stream::batches(move |tx| {
         let (ctx, _) = context(read);
         let s = memory::stream_table(&log, &topic, &sel, batch_rows, tx, &ctx)?;
         Ok((s.partial, s.warnings))
@@ -230,7 +230,7 @@ fn messages(
     start: Option<String>,
     end: Option<String>,
     msg_path: Option<Vec<PathBuf>>,
-) -> PyResult<LineStream> {
+) -> PyResult<Stream> {
     let window = window(py, start, end)?;
     let read = read_options(msg_path);
     let (log, sel) = released(py, || {
@@ -238,7 +238,7 @@ fn messages(
         let sel = selection(&log, topics, window)?;
         Ok((log, sel))
     })?;
-    LineStream::start(move |tx| {
+    Stream::lines(move |tx| {
         let (ctx, warnings) = context(read);
         let mut filter = MessageFilter::new().topics(sel.topics.iter().cloned());
         filter.start_ns = sel.start_ns;

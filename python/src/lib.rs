@@ -25,8 +25,7 @@ mod table;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<table::NativeTable>()?;
-    m.add_class::<stream::BatchStream>()?;
-    m.add_class::<stream::LineStream>()?;
+    m.add_class::<stream::Stream>()?;
     api::register(m)?;
     m.add("BATCH_ROWS", puma_analyze::export::BATCH_ROWS)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

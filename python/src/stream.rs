@@ -97,84 +97,66 @@ impl<T> Drop for Worker<T> {
     }
 }
 
-/// One topic's table, batch by batch (`pumalab.batches`).
-#[pyclass(module = "pumalab._native")]
-pub struct BatchStream {
-    worker: Mutex<Worker<DataFrame>>,
+/// What a [`Stream`] gives.
+enum Items {
+    /// One topic's table, batch by batch (`pumalab.batches`).
+    Batches(Worker<DataFrame>),
+    /// Messages as `cat`'s lines, in chunks (`pumalab.messages`).
+    Lines(Worker<Vec<String>>),
 }
 
-impl BatchStream {
-    /// Batches sent by `work` (two in flight at most).
-    pub fn start(
+/// An iterator off a worker thread: tables (`batches`) or chunks of
+/// `cat`'s lines (`messages`).
+#[pyclass(module = "pumalab._native")]
+pub struct Stream {
+    items: Mutex<Items>,
+}
+
+impl Stream {
+    /// Batches sent by `work` (one waiting at most).
+    pub fn batches(
         work: impl FnOnce(mpsc::SyncSender<DataFrame>) -> Ending + Send + 'static,
     ) -> anyhow::Result<Self> {
-        Ok(BatchStream {
-            worker: Mutex::new(Worker::start(1, work)?),
-        })
-    }
-}
-
-#[pymethods]
-impl BatchStream {
-    fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
-        slf
+        Ok(Self::of(Items::Batches(Worker::start(1, work)?)))
     }
 
-    fn __next__(&self, py: Python<'_>) -> PyResult<NativeTable> {
-        let mut w = self.worker.lock().unwrap_or_else(|e| e.into_inner());
-        match w.next(py)? {
-            Some(df) => Ok(NativeTable::new(vec![df], &DataFrame::empty())),
-            None => Err(PyStopIteration::new_err(())),
-        }
-    }
-
-    /// Whether part of the log could not be read (`None` until the end).
-    #[getter]
-    fn partial(&self) -> Option<bool> {
-        self.worker
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .partial()
-    }
-
-    /// What could not be read or decoded (complete at the end).
-    #[getter]
-    fn warnings(&self) -> Vec<String> {
-        self.worker
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .warnings()
-    }
-}
-
-/// Messages as `cat`'s lines, in chunks (`pumalab.messages`).
-#[pyclass(module = "pumalab._native")]
-pub struct LineStream {
-    worker: Mutex<Worker<Vec<String>>>,
-}
-
-impl LineStream {
     /// Chunks of lines sent by `work`.
-    pub fn start(
+    pub fn lines(
         work: impl FnOnce(mpsc::SyncSender<Vec<String>>) -> Ending + Send + 'static,
     ) -> anyhow::Result<Self> {
-        Ok(LineStream {
-            worker: Mutex::new(Worker::start(4, work)?),
-        })
+        Ok(Self::of(Items::Lines(Worker::start(4, work)?)))
+    }
+
+    fn of(items: Items) -> Self {
+        Stream {
+            items: Mutex::new(items),
+        }
+    }
+
+    fn items(&self) -> std::sync::MutexGuard<'_, Items> {
+        self.items.lock().unwrap_or_else(|e| e.into_inner())
     }
 }
 
 #[pymethods]
-impl LineStream {
+impl Stream {
     fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
         slf
     }
 
-    /// The next chunk of lines (JSON text, one message each).
-    fn __next__(&self, py: Python<'_>) -> PyResult<Vec<String>> {
-        let mut w = self.worker.lock().unwrap_or_else(|e| e.into_inner());
-        match w.next(py)? {
-            Some(lines) => Ok(lines),
+    /// The next table (a `NativeTable`) or chunk of lines (JSON text, one
+    /// message each).
+    fn __next__(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let next = match &mut *self.items() {
+            Items::Batches(w) => w.next(py)?.map(|df| {
+                Py::new(py, NativeTable::new(vec![df], &DataFrame::empty())).map(|t| t.into_any())
+            }),
+            Items::Lines(w) => w
+                .next(py)?
+                .map(|lines| lines.into_pyobject(py).map(|l| l.into_any().unbind())),
+        };
+        match next {
+            Some(v) => v,
             None => Err(PyStopIteration::new_err(())),
         }
     }
@@ -182,18 +164,18 @@ impl LineStream {
     /// Whether part of the log could not be read (`None` until the end).
     #[getter]
     fn partial(&self) -> Option<bool> {
-        self.worker
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .partial()
+        match &*self.items() {
+            Items::Batches(w) => w.partial(),
+            Items::Lines(w) => w.partial(),
+        }
     }
 
     /// What could not be read or decoded (complete at the end).
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.worker
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .warnings()
+        match &*self.items() {
+            Items::Batches(w) => w.warnings(),
+            Items::Lines(w) => w.warnings(),
+        }
     }
 }

@@ -99,23 +99,44 @@ def required() -> bool:
     return os.environ.get("PUMALAB_REQUIRE_PY") == "1" or (ci not in ("", "0", "false"))
 
 
+def need(module: str) -> Any:
+    """Imports an optional module, or skips the test (fails when
+    :func:`required`) naming it and the install command; for fixtures too."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
+        if required():
+            pytest.fail(msg)
+        pytest.skip(msg)
+
+
 @pytest.fixture
 def has(request: pytest.FixtureRequest):
-    """``has("ray")``: imports an optional module or skips (fails under
-    ``PUMALAB_REQUIRE_PY=1``) naming it."""
+    """``has("ray")``: :func:`need` as a fixture."""
+    return need
 
-    def check(module: str) -> Any:
-        import importlib
 
-        try:
-            return importlib.import_module(module)
-        except ImportError:
-            msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
-            if required():
-                pytest.fail(msg)
-            pytest.skip(msg)
+def export_concat(bins: Dict[str, Path], logs: List[Path], topic: str, out: Path) -> Any:
+    """``export``'s table of ``topic`` of every log that has it, each with a
+    last ``source`` column (the log's path), concatenated, strings as
+    ``string`` (what the engines' blocks hold)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
-    return check
+    from pumalab import _dataset
+
+    tables = []
+    for i, log in enumerate(logs):
+        files = cli_export(bins, log, out / f"x{i}", topic)
+        if topic not in files:
+            continue
+        t = pq.read_table(files[topic])
+        t = t.append_column("source", pa.array([str(log)] * t.num_rows, pa.string()))
+        tables.append(t.cast(_dataset.no_views(t.schema)))
+    return pa.concat_tables(tables, promote_options="permissive")
 
 
 def which_java() -> bool:

@@ -5,31 +5,18 @@ DataFrames equal the CLI's outputs on the same bags (``export``'s Parquet,
 
 from __future__ import annotations
 
-import importlib
-import os
 from pathlib import Path
 from typing import Any, Dict, List
 
 import pytest
 
-from conftest import cli, cli_export
-
-
-def _require(module: str) -> Any:
-    """Imports ``module`` or skips (fails under ``PUMALAB_REQUIRE_PY=1``), as conftest's ``has``."""
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
-        if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
-            pytest.fail(msg)
-        pytest.skip(msg)
+from conftest import cli, export_concat, need
 
 
 @pytest.fixture(scope="module")
 def client() -> Any:
-    _require("dask.dataframe")
-    distributed = _require("distributed")
+    need("dask.dataframe")
+    distributed = need("distributed")
     # Worker processes are spawned from this one's environment, so they
     # import the same pumalab (PYTHONPATH included).
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
@@ -52,23 +39,6 @@ def _arrow_of(df: Any) -> Any:
     import pyarrow as pa
 
     return pa.Table.from_pandas(df, preserve_index=False)
-
-
-def _export_concat(bins: Dict[str, Path], logs: List[Path], topic: str, out: Path) -> Any:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from pumalab import _dataset
-
-    tables = []
-    for i, log in enumerate(logs):
-        files = cli_export(bins, log, out / f"x{i}", topic)
-        if topic not in files:
-            continue
-        t = pq.read_table(files[topic])
-        t = t.append_column("source", pa.array([str(log)] * t.num_rows, pa.string()))
-        tables.append(t.cast(_dataset.no_views(t.schema)))
-    return pa.concat_tables(tables, promote_options="permissive")
 
 
 def _cli_table(bins: Dict[str, Path], logs: List[Any], out: Path) -> Any:
@@ -101,7 +71,7 @@ def test_read_bags_equals_export_of_each_bag(client: Any, bins: Dict[str, Path],
     df = pumalab.dask.read_bags(fleet, "/joint_states")
     assert df.npartitions == len(fleet)
     got = _sorted(_arrow_of(_computed(df)), "log_time_ns", "source")
-    want = _sorted(_export_concat(bins, fleet, "/joint_states", tmp_path), "log_time_ns", "source")
+    want = _sorted(export_concat(bins, fleet, "/joint_states", tmp_path), "log_time_ns", "source")
     assert got.column_names == want.column_names
     assert got.schema == want.schema, f"{got.schema}\n!=\n{want.schema}"
     assert got.num_rows == want.num_rows > 0
@@ -147,7 +117,7 @@ def test_a_bag_lacking_columns_gives_nulls(client: Any, bins: Dict[str, Path], f
     poses = _computed(pumalab.dask.read_bags(logs, "/ee_pose"))
     assert set(poses["source"]) == {str(fleet[1])}
     assert _sorted(_arrow_of(poses), "log_time_ns").equals(
-        _sorted(_export_concat(bins, [fleet[1]], "/ee_pose", tmp_path), "log_time_ns"))
+        _sorted(export_concat(bins, [fleet[1]], "/ee_pose", tmp_path), "log_time_ns"))
 
     # A schema with a fourth joint: null, and an unsigned column keeps its
     # type (ArrowDtype: no float64 from NumPy's missing values).
@@ -199,7 +169,7 @@ def test_the_docstring_example_runs(client: Any, bins: Dict[str, Path], fleet: L
     exec(compile(code.replace("Client()", f"Client({client.scheduler.address!r})"), "pumalab.dask example", "exec"), ns)
     assert len(ns["peak"]) == len(fleet)
     for log in fleet:
-        export = _export_concat(bins, [log], "/joint_states", tmp_path / log.stem)
+        export = export_concat(bins, [log], "/joint_states", tmp_path / log.stem)
         assert ns["peak"][f"runs/{log.name}"] == pc.max(export["effort.q1"]).as_py()
     want = _sorted(_cli_table(bins, ["runs"], tmp_path / "t.parquet"), "source")
     assert _sorted(_arrow_of(ns["fleet"].reset_index(drop=True)), "source").equals(want)

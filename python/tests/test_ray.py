@@ -4,30 +4,17 @@ once for the module): its Datasets equal the CLI's outputs on the same bags
 
 from __future__ import annotations
 
-import importlib
-import os
 from pathlib import Path
 from typing import Any, Dict, List
 
 import pytest
 
-from conftest import cli, cli_export
-
-
-def _require(module: str) -> Any:
-    """Imports ``module`` or skips (fails under ``PUMALAB_REQUIRE_PY=1``), as conftest's ``has``."""
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
-        if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
-            pytest.fail(msg)
-        pytest.skip(msg)
+from conftest import cli, export_concat, need
 
 
 @pytest.fixture(scope="module")
 def ray_cluster() -> Any:
-    ray = _require("ray")
+    ray = need("ray")
     # Workers are fresh processes started from this one's environment, so
     # they import the same pumalab (PYTHONPATH included): no runtime_env,
     # which would start a dedicated worker per task.
@@ -50,24 +37,6 @@ def _arrow(ray: Any, ds: Any) -> Any:
     return pa.concat_tables(blocks) if blocks else schema.empty_table()
 
 
-def _export_concat(bins: Dict[str, Path], logs: List[Path], topic: str, out: Path) -> Any:
-    """The CLI's ``export`` Parquet of ``topic`` of each log, with ``source``, concatenated."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from pumalab import _dataset
-
-    tables = []
-    for i, log in enumerate(logs):
-        files = cli_export(bins, log, out / f"x{i}", topic)
-        if topic not in files:
-            continue
-        t = pq.read_table(files[topic])
-        t = t.append_column("source", pa.array([str(log)] * t.num_rows, pa.string()))
-        tables.append(t.cast(_dataset.no_views(t.schema)))
-    return pa.concat_tables(tables, promote_options="permissive")
-
-
 def _sorted(t: Any, *keys: str) -> Any:
     return t.sort_by([(k, "ascending") for k in keys])
 
@@ -79,7 +48,7 @@ def test_read_bags_equals_export_of_each_bag(ray_cluster: Any, bins: Dict[str, P
     ds = pumalab.ray.read_bags(fleet, "/joint_states")
     assert len(pumalab.ray.BagDatasource(fleet, "/joint_states").get_read_tasks(2)) == len(fleet)
     got = _sorted(_arrow(ray_cluster, ds), "log_time_ns", "source")
-    want = _sorted(_export_concat(bins, fleet, "/joint_states", tmp_path), "log_time_ns", "source")
+    want = _sorted(export_concat(bins, fleet, "/joint_states", tmp_path), "log_time_ns", "source")
     assert got.column_names == want.column_names
     assert got.schema == want.schema
     assert got.num_rows == want.num_rows > 0
@@ -104,7 +73,7 @@ def test_split_file_gives_the_rows_of_one_task(ray_cluster: Any, bins: Dict[str,
     # Each message in exactly one window: no duplicate, none lost.
     assert len(set(split.column("log_time_ns").to_pylist())) == count
     assert _sorted(split, "log_time_ns").equals(_sorted(whole, "log_time_ns"))
-    want = _export_concat(bins, [recording], "/joint_states", tmp_path)
+    want = export_concat(bins, [recording], "/joint_states", tmp_path)
     assert _sorted(split, "log_time_ns").equals(_sorted(want, "log_time_ns"))
 
 
@@ -166,7 +135,7 @@ def test_a_bag_lacking_columns_gives_nulls(ray_cluster: Any, bins: Dict[str, Pat
     # A topic the converted bag lacks: its rows come from the other bag only.
     poses = _arrow(ray_cluster, pumalab.ray.read_bags(logs, "/ee_pose"))
     assert set(poses.column("source").to_pylist()) == {str(fleet[1])}
-    assert _sorted(poses, "log_time_ns").equals(_sorted(_export_concat(bins, [fleet[1]], "/ee_pose", tmp_path),
+    assert _sorted(poses, "log_time_ns").equals(_sorted(export_concat(bins, [fleet[1]], "/ee_pose", tmp_path),
                                                         "log_time_ns"))
 
     # A schema given with a fourth joint: its columns are null, the rest as read.
@@ -211,7 +180,7 @@ def test_the_docstring_example_runs(ray_cluster: Any, bins: Dict[str, Path], fle
     ns: Dict[str, Any] = {}
     exec(compile(code.replace("ray.init()", "ray.init(ignore_reinit_error=True)"), "pumalab.ray example", "exec"), ns)
     want = _sorted(_cli_table(bins, ["runs"], tmp_path / "t.parquet"), "source")
-    export = _export_concat(bins, fleet, "/joint_states", tmp_path)
+    export = export_concat(bins, fleet, "/joint_states", tmp_path)
     assert ns["peak"] == pc.max(export["effort.q1"]).as_py()
     assert ns["fast"] == pc.sum(pc.greater(export["velocity.q3"], 0.7)).as_py() > 0
     import pyarrow as pa

@@ -18,7 +18,7 @@ from typing import Any, Dict, Iterator, List
 
 import pytest
 
-from conftest import cli, cli_export, which_java
+from conftest import cli, cli_export, need, which_java
 
 pytestmark = pytest.mark.filterwarnings("ignore:PySpark does not yet fully support pandas:FutureWarning")
 
@@ -47,23 +47,9 @@ def _readme_blocks(heading: str) -> List[tuple]:
     return out
 
 
-def _need(module: str) -> Any:
-    """Imports ``module`` or skips (fails under ``PUMALAB_REQUIRE_PY=1``), as
-    conftest's ``has`` does, for the module-scoped fixtures."""
-    import importlib
-
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        msg = f"{module} is not installed: python3 -m pip install -r .ci/requirements.txt"
-        if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
-            pytest.fail(msg)
-        pytest.skip(msg)
-
-
 @pytest.fixture(scope="module")
 def pa() -> Any:
-    return _need("pyarrow")
+    return need("pyarrow")
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +62,7 @@ def work(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def spark(work: Path) -> Iterator[Any]:
     """One ``local[2]`` session for the module, whose Python workers run
     this interpreter and see this package (PYSPARK_PYTHON, PYTHONPATH)."""
-    _need("pyspark")
+    need("pyspark")
     if not which_java():
         msg = "java is not installed (Spark needs Java 17)"
         if os.environ.get("PUMALAB_REQUIRE_PY") == "1":
